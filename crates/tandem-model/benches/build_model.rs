@@ -1,0 +1,2 @@
+//! Benchmark of building each paper scene's model (being written).
+fn main() {}

@@ -1,0 +1,121 @@
+//! The one error type of the environment model.
+
+use std::fmt;
+use thiserror::Error;
+
+/// Where in a scene file something is: file name, 1-based line and column.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The scene file as it was named to the parser.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+}
+
+impl Location {
+    /// The location of byte `offset` in `text`.
+    pub fn from_offset(file: &str, text: &str, offset: usize) -> Self {
+        let offset = offset.min(text.len());
+        let before = &text[..text.floor_char_boundary(offset)];
+        let line = before.matches('\n').count() + 1;
+        let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+        let column = before[line_start..].chars().count() + 1;
+        Location {
+            file: file.to_string(),
+            line,
+            column,
+        }
+    }
+
+    /// A location naming only the file (for whole-file problems).
+    pub fn file_only(file: &str) -> Self {
+        Location {
+            file: file.to_string(),
+            line: 1,
+            column: 1,
+        }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// Everything that can go wrong while reading a scene or building its model.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ModelError {
+    /// The text is not valid TOML, or does not match the scene format (unknown key, wrong type…).
+    #[error("{location}: {message}")]
+    Syntax {
+        /// Where.
+        location: Location,
+        /// What the parser said.
+        message: String,
+    },
+    /// A value is well-formed but wrong (degenerate shape, bad bounds, duplicate name…).
+    #[error("{location}: {message}")]
+    Invalid {
+        /// Where.
+        location: Location,
+        /// What is wrong, with the offending values.
+        message: String,
+    },
+    /// A mesh file referenced by the scene is missing or malformed.
+    #[error("{location}: mesh '{mesh}': {message}")]
+    Mesh {
+        /// The entry that references the mesh.
+        location: Location,
+        /// The mesh file name as written in the scene.
+        mesh: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The model could not be built from a valid scene (e.g. a place with no border).
+    #[error("{location}: {message}")]
+    Model {
+        /// The scene entry the problem is about.
+        location: Location,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl ModelError {
+    /// The location the error points at.
+    pub fn location(&self) -> &Location {
+        match self {
+            ModelError::Syntax { location, .. }
+            | ModelError::Invalid { location, .. }
+            | ModelError::Mesh { location, .. }
+            | ModelError::Model { location, .. } => location,
+        }
+    }
+}
+
+/// Result alias of this crate.
+pub type Result<T, E = ModelError> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offsets_map_to_lines_and_columns() {
+        let text = "a = 1\nbb = 2\n  c = é3\n";
+        let l = Location::from_offset("s.toml", text, 0);
+        assert_eq!((l.line, l.column), (1, 1));
+        let l = Location::from_offset("s.toml", text, 6);
+        assert_eq!((l.line, l.column), (2, 1));
+        let off = text.find('3').expect("has 3");
+        let l = Location::from_offset("s.toml", text, off);
+        assert_eq!((l.line, l.column), (3, 8));
+        assert_eq!(l.to_string(), "s.toml:3:8");
+        // Past the end and inside a multibyte char never panic.
+        let _ = Location::from_offset("s.toml", text, 10_000);
+        let _ = Location::from_offset("s.toml", text, off - 1);
+    }
+}

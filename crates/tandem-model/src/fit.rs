@@ -1,0 +1,1 @@
+//! Geometric compatibility of objects and holes (the Table 3 test). Being written.

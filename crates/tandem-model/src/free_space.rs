@@ -1,0 +1,322 @@
+//! The *Free space* of the geometric layer: an octree decomposition of the workspace whose
+//! leaves (*Geometric cells*) are classified free, occupied by a fixed obstacle, or occupied
+//! only by moving obstacles over their whole sweep (paper §4.2).
+//!
+//! A cell is split while it is mixed (touches an obstacle or a sweep without being wholly
+//! inside one convex part) and larger than the minimum cell; a minimum-size cell that touches
+//! an obstacle is occupied. Cells wholly inside a fixed obstacle's convex part stop early.
+
+use crate::obstacle::Obstacle;
+use crate::shape::aabb_overlap_strict;
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::bounding_volume::Aabb;
+use serde::{Deserialize, Serialize};
+
+/// Class of a geometric cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellClass {
+    /// No obstacle, moving or fixed, ever touches it.
+    Free,
+    /// Touches a fixed obstacle.
+    Fixed,
+    /// Touches only the sweep of moving obstacles.
+    Moving,
+}
+
+/// A leaf of the octree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeometricCell {
+    /// Bounds.
+    pub aabb: Aabb,
+    /// Class.
+    pub class: CellClass,
+    /// Depth in the tree (root = 0).
+    pub depth: u8,
+}
+
+#[derive(Clone, Debug)]
+enum Node {
+    Leaf(u32),
+    Inner(u32), // index of the first of 8 children in `nodes`
+}
+
+/// Leaf counts per class.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CellCounts {
+    /// Free leaves.
+    pub free: usize,
+    /// Leaves touching a fixed obstacle.
+    pub fixed: usize,
+    /// Leaves touching only moving sweeps.
+    pub moving: usize,
+}
+
+/// The octree.
+#[derive(Clone, Debug)]
+pub struct FreeSpace {
+    root: Aabb,
+    max_depth: u8,
+    nodes: Vec<Node>,
+    node_boxes: Vec<Aabb>,
+    leaves: Vec<GeometricCell>,
+}
+
+/// Index of a leaf in [`FreeSpace::leaves`].
+pub type CellIndex = usize;
+
+impl FreeSpace {
+    /// Decomposes `workspace` against `obstacles` down to cells no larger than `min_cell`.
+    pub fn build(workspace: &Aabb, obstacles: &[Obstacle], min_cell: f64) -> Self {
+        let max_extent = workspace.extents().max();
+        let mut max_depth = 0u8;
+        while max_extent / f64::from(1u32 << max_depth) > min_cell + 1e-12 && max_depth < 10 {
+            max_depth += 1;
+        }
+        let mut fs = FreeSpace {
+            root: *workspace,
+            max_depth,
+            nodes: vec![Node::Leaf(0)],
+            node_boxes: vec![*workspace],
+            leaves: Vec::new(),
+        };
+        let fixed: Vec<&Obstacle> = obstacles.iter().filter(|o| o.motion.is_none()).collect();
+        let moving: Vec<&Obstacle> = obstacles.iter().filter(|o| o.motion.is_some()).collect();
+        let fixed_ix: Vec<usize> = (0..fixed.len()).collect();
+        let moving_ix: Vec<usize> = (0..moving.len()).collect();
+        fs.split(0, 0, &fixed, &moving, &fixed_ix, &moving_ix);
+        fs
+    }
+
+    fn split(
+        &mut self,
+        node: usize,
+        depth: u8,
+        fixed: &[&Obstacle],
+        moving: &[&Obstacle],
+        fixed_cand: &[usize],
+        moving_cand: &[usize],
+    ) {
+        let aabb = self.node_boxes[node];
+        // Cells are tested slightly shrunk so that cells merely touching an obstacle's face
+        // (sharing a boundary plane) count as free.
+        let probe = shrink(&aabb, 1e-9);
+        let f_hit: Vec<usize> = fixed_cand
+            .iter()
+            .copied()
+            .filter(|&i| fixed[i].shape.intersects_aabb(&fixed[i].pose, &probe))
+            .collect();
+        let class = if !f_hit.is_empty() {
+            if depth >= self.max_depth
+                || f_hit
+                    .iter()
+                    .any(|&i| fixed[i].shape.contains_aabb(&fixed[i].pose, &aabb))
+            {
+                Some(CellClass::Fixed)
+            } else {
+                None
+            }
+        } else {
+            let m_hit: Vec<usize> = moving_cand
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    moving[i]
+                        .sweep
+                        .as_ref()
+                        .is_some_and(|s| s.intersects_aabb(&Isometry3::identity(), &probe))
+                })
+                .collect();
+            if m_hit.is_empty() {
+                Some(CellClass::Free)
+            } else if depth >= self.max_depth
+                || m_hit.iter().any(|&i| {
+                    moving[i]
+                        .sweep
+                        .as_ref()
+                        .is_some_and(|s| s.contains_aabb(&Isometry3::identity(), &aabb))
+                })
+            {
+                Some(CellClass::Moving)
+            } else {
+                None
+            }
+        };
+        if let Some(class) = class {
+            let li = self.leaves.len() as u32;
+            self.leaves.push(GeometricCell { aabb, class, depth });
+            self.nodes[node] = Node::Leaf(li);
+            return;
+        }
+        let moving_next: Vec<usize> = moving_cand
+            .iter()
+            .copied()
+            .filter(|&i| {
+                moving[i]
+                    .sweep
+                    .as_ref()
+                    .is_some_and(|s| s.intersects_aabb(&Isometry3::identity(), &probe))
+            })
+            .collect();
+        let first = self.nodes.len() as u32;
+        self.nodes[node] = Node::Inner(first);
+        let c = aabb.center();
+        for k in 0..8 {
+            let mins = Point3::new(
+                if k & 1 == 0 { aabb.mins.x } else { c.x },
+                if k & 2 == 0 { aabb.mins.y } else { c.y },
+                if k & 4 == 0 { aabb.mins.z } else { c.z },
+            );
+            let maxs = Point3::new(
+                if k & 1 == 0 { c.x } else { aabb.maxs.x },
+                if k & 2 == 0 { c.y } else { aabb.maxs.y },
+                if k & 4 == 0 { c.z } else { aabb.maxs.z },
+            );
+            self.nodes.push(Node::Leaf(0));
+            self.node_boxes.push(Aabb::new(mins, maxs));
+        }
+        for k in 0..8 {
+            self.split(first as usize + k, depth + 1, fixed, moving, &f_hit, &moving_next);
+        }
+    }
+
+    /// The workspace box at the root.
+    pub fn root(&self) -> &Aabb {
+        &self.root
+    }
+
+    /// Deepest level; leaves at that depth have the minimum cell size.
+    pub fn max_depth(&self) -> u8 {
+        self.max_depth
+    }
+
+    /// Side lengths of a minimum-size cell.
+    pub fn min_cell_size(&self) -> Vector3<f64> {
+        self.root.extents() / f64::from(1u32 << self.max_depth)
+    }
+
+    /// All leaves, in depth-first order (children in z-y-x bit order).
+    pub fn leaves(&self) -> &[GeometricCell] {
+        &self.leaves
+    }
+
+    /// Leaf counts per class.
+    pub fn counts(&self) -> CellCounts {
+        let mut c = CellCounts::default();
+        for l in &self.leaves {
+            match l.class {
+                CellClass::Free => c.free += 1,
+                CellClass::Fixed => c.fixed += 1,
+                CellClass::Moving => c.moving += 1,
+            }
+        }
+        c
+    }
+
+    /// The leaf containing `p`, or `None` outside the workspace. Points on a split plane go to
+    /// the upper cell.
+    pub fn locate(&self, p: &[f64; 3]) -> Option<CellIndex> {
+        if (0..3).any(|i| !(self.root.mins[i] <= p[i] && p[i] <= self.root.maxs[i])) {
+            return None;
+        }
+        let mut n = 0usize;
+        loop {
+            match self.nodes[n] {
+                Node::Leaf(l) => return Some(l as usize),
+                Node::Inner(first) => {
+                    let c = self.node_boxes[n].center();
+                    let k = usize::from(p[0] >= c.x)
+                        | (usize::from(p[1] >= c.y) << 1)
+                        | (usize::from(p[2] >= c.z) << 2);
+                    n = first as usize + k;
+                }
+            }
+        }
+    }
+
+    /// The leaves sharing a face (of positive area) with leaf `cell`, sorted by index.
+    pub fn neighbours(&self, cell: CellIndex) -> Vec<CellIndex> {
+        let Some(c) = self.leaves.get(cell) else {
+            return Vec::new();
+        };
+        let a = c.aabb;
+        let eps = 1e-9;
+        let mut out = Vec::new();
+        for axis in 0..3 {
+            for side in [false, true] {
+                let mut slab = a;
+                if side {
+                    slab.mins[axis] = a.maxs[axis];
+                    slab.maxs[axis] = a.maxs[axis] + eps;
+                } else {
+                    slab.maxs[axis] = a.mins[axis];
+                    slab.mins[axis] = a.mins[axis] - eps;
+                }
+                for k in 0..3 {
+                    if k != axis {
+                        slab.mins[k] += eps;
+                        slab.maxs[k] -= eps;
+                    }
+                }
+                self.collect_overlapping(0, &slab, &mut out);
+            }
+        }
+        out.retain(|&l| l != cell);
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+
+    fn collect_overlapping(&self, n: usize, q: &Aabb, out: &mut Vec<CellIndex>) {
+        if !aabb_overlap_strict(&self.node_boxes[n], q) {
+            return;
+        }
+        match self.nodes[n] {
+            Node::Leaf(l) => out.push(l as usize),
+            Node::Inner(first) => {
+                for k in 0..8 {
+                    self.collect_overlapping(first as usize + k, q, out);
+                }
+            }
+        }
+    }
+
+    /// Leaves overlapping box `q` (positive volume), sorted by index.
+    pub fn cells_in(&self, q: &Aabb) -> Vec<CellIndex> {
+        let mut out = Vec::new();
+        self.collect_overlapping(0, q, &mut out);
+        out.sort_unstable();
+        out
+    }
+
+    /// Rasterises the leaves onto the uniform grid of minimum cells: `dims` per axis and,
+    /// in x-fastest order, the class of every grid cell.
+    pub fn rasterize(&self) -> (usize, Vec<CellClass>) {
+        let n = 1usize << self.max_depth;
+        let size = self.min_cell_size();
+        let mut grid = vec![CellClass::Free; n * n * n];
+        for l in &self.leaves {
+            if l.class == CellClass::Free {
+                continue;
+            }
+            let lo = [0, 1, 2].map(|i| {
+                (((l.aabb.mins[i] - self.root.mins[i]) / size[i]).round() as usize).min(n)
+            });
+            let hi = [0, 1, 2].map(|i| {
+                (((l.aabb.maxs[i] - self.root.mins[i]) / size[i]).round() as usize).min(n)
+            });
+            for z in lo[2]..hi[2] {
+                for y in lo[1]..hi[1] {
+                    for x in lo[0]..hi[0] {
+                        grid[(z * n + y) * n + x] = l.class;
+                    }
+                }
+            }
+        }
+        (n, grid)
+    }
+}
+
+fn shrink(a: &Aabb, e: f64) -> Aabb {
+    Aabb::new(a.mins + Vector3::repeat(e), a.maxs - Vector3::repeat(e))
+}

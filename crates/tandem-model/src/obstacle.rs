@@ -1,0 +1,152 @@
+//! Obstacles of the geometric layer (the paper's *Obstacle* / *Environment obstacle*): a shape,
+//! a base pose, and for moving obstacles a deterministic motion driven by session time.
+
+use crate::ids::ObstacleId;
+use crate::pose::interpolate;
+use crate::shape::{ConvexPart, Shape};
+use nalgebra::Isometry3;
+use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::shape::SharedShape;
+use serde::{Deserialize, Serialize};
+
+/// A deterministic motion of a moving obstacle.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Motion {
+    /// Back and forth between `from` and `to`, a full cycle every `period` seconds, with a
+    /// smooth (cosine) profile: `s(t) = (1 - cos(2π (t/period + phase))) / 2`.
+    BackAndForth {
+        /// Pose at `s = 0` (the obstacle's scene pose).
+        from: Isometry3<f64>,
+        /// Pose at `s = 1`.
+        to: Isometry3<f64>,
+        /// Seconds per full cycle (> 0).
+        period: f64,
+        /// Phase offset as a fraction of the period, in `[0, 1)`.
+        phase: f64,
+    },
+}
+
+impl Motion {
+    /// Pose at session time `t` (seconds).
+    pub fn pose_at(&self, t: f64) -> Isometry3<f64> {
+        match self {
+            Motion::BackAndForth {
+                from,
+                to,
+                period,
+                phase,
+            } => {
+                let s = 0.5 * (1.0 - (std::f64::consts::TAU * (t / period + phase)).cos());
+                interpolate(from, to, s)
+            }
+        }
+    }
+}
+
+/// Whether an obstacle is part of the static map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObstacleKind {
+    /// Never moves; used to identify places.
+    Fixed,
+    /// Moves with a [`Motion`]; excluded from place identification, marks places cluttered.
+    Moving,
+}
+
+/// An obstacle of the scene.
+#[derive(Clone, Debug)]
+pub struct Obstacle {
+    /// Its id (scene order).
+    pub id: ObstacleId,
+    /// Its name in the scene file.
+    pub name: String,
+    /// Collision geometry in the obstacle frame.
+    pub shape: Shape,
+    /// Pose of a fixed obstacle, or pose at `s = 0` of a moving one.
+    pub pose: Isometry3<f64>,
+    /// Motion of a moving obstacle.
+    pub motion: Option<Motion>,
+    /// Swept volume over the whole motion (moving obstacles), world frame.
+    pub sweep: Option<Shape>,
+}
+
+impl Obstacle {
+    /// Fixed or moving.
+    pub fn kind(&self) -> ObstacleKind {
+        if self.motion.is_some() {
+            ObstacleKind::Moving
+        } else {
+            ObstacleKind::Fixed
+        }
+    }
+
+    /// Pose at session time `t`.
+    pub fn pose_at(&self, t: f64) -> Isometry3<f64> {
+        match &self.motion {
+            Some(m) => m.pose_at(t),
+            None => self.pose,
+        }
+    }
+
+    /// World bounds at time `t`.
+    pub fn aabb_at(&self, t: f64) -> Aabb {
+        self.shape.local_aabb.transform_by(&self.pose_at(t))
+    }
+}
+
+/// Number of interpolation segments used to hull a rotating motion's sweep.
+const SWEEP_SEGMENTS: usize = 8;
+
+/// The volume swept by `shape` along `motion`, as a world-frame shape made of convex hulls of
+/// consecutive placements of each convex part (exact for translations; for rotations a close
+/// approximation from [`SWEEP_SEGMENTS`] segments).
+pub fn sweep_volume(shape: &Shape, motion: &Motion) -> Option<Shape> {
+    let Motion::BackAndForth { from, to, .. } = motion;
+    let rotates = from.rotation.angle_to(&to.rotation) > 1e-12;
+    let segs = if rotates { SWEEP_SEGMENTS } else { 1 };
+    let poses: Vec<Isometry3<f64>> = (0..=segs)
+        .map(|k| interpolate(from, to, k as f64 / segs as f64))
+        .collect();
+    let mut parts = Vec::new();
+    let mut all_points = Vec::new();
+    let mut sources: Vec<Vec<nalgebra::Point3<f64>>> =
+        shape.parts.iter().map(|p| p.points.clone()).collect();
+    if let Some(s) = &shape.surface {
+        sources.push(
+            s.mesh
+                .vertices
+                .iter()
+                .map(|v| nalgebra::Point3::new(v[0], v[1], v[2]))
+                .collect(),
+        );
+    }
+    for pts in &sources {
+        for w in poses.windows(2) {
+            let hull_pts: Vec<_> = pts
+                .iter()
+                .map(|p| w[0] * p)
+                .chain(pts.iter().map(|p| w[1] * p))
+                .collect();
+            let sh = SharedShape::convex_hull(&hull_pts)?;
+            all_points.extend(hull_pts.iter().copied());
+            parts.push(ConvexPart {
+                shape: sh,
+                offset: Isometry3::identity(),
+                points: hull_pts,
+                local_box: None,
+            });
+        }
+    }
+    let mut aabb = Aabb::new_invalid();
+    for p in &all_points {
+        aabb.take_point(*p);
+    }
+    Some(Shape {
+        kind: format!("sweep of {}", shape.kind),
+        parts,
+        surface: None,
+        local_aabb: aabb,
+        profile: None,
+        depth: None,
+    })
+}

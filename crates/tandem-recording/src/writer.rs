@@ -1,0 +1,472 @@
+//! Writing recordings: [`RecorderOptions`], [`Recorder`], [`Topic`].
+
+use std::{
+    collections::BTreeMap,
+    fs::File,
+    io::{BufWriter, Seek, Write},
+    marker::PhantomData,
+    path::{Path, PathBuf},
+    sync::atomic::{AtomicU64, Ordering},
+};
+
+use mcap::records::{MessageHeader, Metadata};
+use schemars::JsonSchema;
+use serde::Serialize;
+
+use crate::{
+    MESSAGE_ENCODING, RecordingError, Result, SCHEMA_ENCODING,
+    error::RecordingError as E,
+};
+
+/// Default chunk interval: 250 ms of session time.
+pub const DEFAULT_CHUNK_INTERVAL_NS: u64 = 250_000_000;
+/// Largest chunk interval accepted: 1 s of session time.
+pub const MAX_CHUNK_INTERVAL_NS: u64 = 1_000_000_000;
+/// Default MCAP profile written to the header.
+pub const DEFAULT_PROFILE: &str = "tandem";
+/// Upper bound on the uncompressed size of one chunk; a chunk is also closed when it grows past
+/// this, whatever the session time (this only makes chunks smaller, never weakens the
+/// crash-safety contract).
+pub const MAX_CHUNK_BYTES: u64 = 4 * 1024 * 1024;
+
+/// The library string written to the MCAP header.
+pub fn library_identifier() -> String {
+    format!(
+        "tandem-recording/{} ({})",
+        env!("CARGO_PKG_VERSION"),
+        mcap::LIBRARY_IDENTIFIER
+    )
+}
+
+/// Chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Compression {
+    /// Zstandard (the default).
+    Zstd,
+    /// LZ4 frame.
+    Lz4,
+}
+
+impl From<Compression> for mcap::Compression {
+    fn from(c: Compression) -> Self {
+        match c {
+            Compression::Zstd => mcap::Compression::Zstd,
+            Compression::Lz4 => mcap::Compression::Lz4,
+        }
+    }
+}
+
+/// Options for a [`Recorder`], builder style.
+///
+/// ```
+/// use tandem_recording::{Compression, RecorderOptions};
+/// let opts = RecorderOptions::new()
+///     .chunk_interval_ns(100_000_000)
+///     .compression(Some(Compression::Lz4))
+///     .profile("tandem");
+/// # let _ = opts;
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecorderOptions {
+    chunk_interval_ns: u64,
+    compression: Option<Compression>,
+    profile: String,
+}
+
+impl Default for RecorderOptions {
+    fn default() -> Self {
+        Self {
+            chunk_interval_ns: DEFAULT_CHUNK_INTERVAL_NS,
+            compression: Some(Compression::Zstd),
+            profile: DEFAULT_PROFILE.to_string(),
+        }
+    }
+}
+
+impl RecorderOptions {
+    /// Defaults: 250 ms chunk interval, zstd, profile `"tandem"`.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Close (and flush) the open chunk once the session time since its first message reaches
+    /// `ns`. Must be in `1..=1_000_000_000` (checked when the recorder is created).
+    pub fn chunk_interval_ns(mut self, ns: u64) -> Self {
+        self.chunk_interval_ns = ns;
+        self
+    }
+
+    /// Chunk compression, `None` for uncompressed chunks.
+    pub fn compression(mut self, compression: Option<Compression>) -> Self {
+        self.compression = compression;
+        self
+    }
+
+    /// MCAP header profile (default `"tandem"`).
+    pub fn profile(mut self, profile: impl Into<String>) -> Self {
+        self.profile = profile.into();
+        self
+    }
+
+    /// The configured chunk interval in ns.
+    pub fn get_chunk_interval_ns(&self) -> u64 {
+        self.chunk_interval_ns
+    }
+
+    /// The configured compression.
+    pub fn get_compression(&self) -> Option<Compression> {
+        self.compression
+    }
+
+    /// The configured profile.
+    pub fn get_profile(&self) -> &str {
+        &self.profile
+    }
+
+    /// Checks the options, returning [`RecordingError::InvalidOptions`] if they are not allowed.
+    pub fn validate(&self) -> Result<()> {
+        if self.chunk_interval_ns == 0 {
+            return Err(E::InvalidOptions(
+                "chunk_interval_ns must be at least 1 ns".to_string(),
+            ));
+        }
+        if self.chunk_interval_ns > MAX_CHUNK_INTERVAL_NS {
+            return Err(E::InvalidOptions(format!(
+                "chunk_interval_ns {} exceeds the maximum of {} ns (1 s): a crash could lose more than 1 s of data",
+                self.chunk_interval_ns, MAX_CHUNK_INTERVAL_NS
+            )));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn mcap_options(&self) -> mcap::WriteOptions {
+        mcap::WriteOptions::new()
+            .profile(self.profile.clone())
+            .library(library_identifier())
+            .compression(self.compression.map(Into::into))
+            .chunk_size(Some(MAX_CHUNK_BYTES))
+            // Buffer each chunk in memory and write it in one go when it closes: the file then
+            // never holds a placeholder chunk header, only whole chunks plus at most a torn tail.
+            .disable_seeking(true)
+            // Synchronous compression: no worker threads, chunk bytes exist when flush returns.
+            .compression_threads(0)
+    }
+}
+
+static NEXT_RECORDER_ID: AtomicU64 = AtomicU64::new(1);
+
+/// A typed handle to a registered topic, returned by [`Recorder::register_topic`].
+///
+/// It can only be used with the recorder that created it, and only to write values of `T`.
+pub struct Topic<T> {
+    recorder_id: u64,
+    channel_id: u16,
+    topic: String,
+    schema_name: String,
+    _type: PhantomData<fn(&T)>,
+}
+
+impl<T> Clone for Topic<T> {
+    fn clone(&self) -> Self {
+        Self {
+            recorder_id: self.recorder_id,
+            channel_id: self.channel_id,
+            topic: self.topic.clone(),
+            schema_name: self.schema_name.clone(),
+            _type: PhantomData,
+        }
+    }
+}
+
+impl<T> std::fmt::Debug for Topic<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Topic")
+            .field("topic", &self.topic)
+            .field("schema_name", &self.schema_name)
+            .field("channel_id", &self.channel_id)
+            .finish()
+    }
+}
+
+impl<T> Topic<T> {
+    /// The topic name.
+    pub fn topic(&self) -> &str {
+        &self.topic
+    }
+
+    /// The schema name, e.g. `tandem.DevicePose.v1`.
+    pub fn schema_name(&self) -> &str {
+        &self.schema_name
+    }
+
+    /// The MCAP channel id.
+    pub fn channel_id(&self) -> u16 {
+        self.channel_id
+    }
+}
+
+struct Registered {
+    channel_id: u16,
+    schema_name: String,
+    schema_json: Vec<u8>,
+}
+
+/// Writes one session recording as MCAP.
+///
+/// See the [crate docs](crate) for the file layout and the crash-safety contract.
+pub struct Recorder<W: Write + Seek> {
+    id: u64,
+    path: PathBuf,
+    options: RecorderOptions,
+    writer: mcap::Writer<W>,
+    topics: BTreeMap<String, Registered>,
+    /// Log time of the first message in the currently open chunk, if one is open.
+    chunk_start_ns: Option<u64>,
+    scratch: Vec<u8>,
+    messages_written: u64,
+}
+
+impl Recorder<BufWriter<File>> {
+    /// Creates (truncates) the file at `path` and starts a recording in it.
+    pub fn create(path: impl AsRef<Path>, options: RecorderOptions) -> Result<Self> {
+        let path = path.as_ref();
+        options.validate()?;
+        let file = File::create(path).map_err(|e| E::io(path, "create", e))?;
+        let mut rec = Self::new(BufWriter::with_capacity(256 * 1024, file), options)?;
+        rec.path = path.to_path_buf();
+        Ok(rec)
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Starts a recording on `writer` (the MCAP magic and header are written immediately).
+    pub fn new(writer: W, options: RecorderOptions) -> Result<Self> {
+        options.validate()?;
+        let path = PathBuf::from("<writer>");
+        let mut writer = options
+            .mcap_options()
+            .create(writer)
+            .map_err(|source| E::Write {
+                path: path.clone(),
+                what: "MCAP header".to_string(),
+                source,
+            })?;
+        writer.flush().map_err(|source| E::Write {
+            path: path.clone(),
+            what: "MCAP header".to_string(),
+            source,
+        })?;
+        Ok(Self {
+            id: NEXT_RECORDER_ID.fetch_add(1, Ordering::Relaxed),
+            path,
+            options,
+            writer,
+            topics: BTreeMap::new(),
+            chunk_start_ns: None,
+            scratch: Vec::with_capacity(1024),
+            messages_written: 0,
+        })
+    }
+
+    /// The options this recorder was created with.
+    pub fn options(&self) -> &RecorderOptions {
+        &self.options
+    }
+
+    /// Number of messages written so far.
+    pub fn messages_written(&self) -> u64 {
+        self.messages_written
+    }
+
+    fn write_err(&self, what: String) -> impl FnOnce(mcap::McapError) -> RecordingError + use<W> {
+        let path = self.path.clone();
+        move |source| E::Write { path, what, source }
+    }
+
+    /// Registers `topic` with the JSON Schema of `T` under `schema_name`.
+    ///
+    /// Schema names carry a version chosen by the caller, e.g. `tandem.DevicePose.v1`.
+    /// The schema and channel records are flushed to the file at once, so they survive a crash.
+    /// Registering the same topic again with the same schema returns an equivalent handle;
+    /// with a different schema it is an error.
+    pub fn register_topic<T: JsonSchema>(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+    ) -> Result<Topic<T>> {
+        let schema = schemars::schema_for!(T);
+        let schema_json = serde_json::to_vec(&schema).map_err(|source| E::Serialize {
+            topic: topic.to_string(),
+            schema_name: schema_name.to_string(),
+            source,
+        })?;
+        if let Some(existing) = self.topics.get(topic) {
+            if existing.schema_name == schema_name && existing.schema_json == schema_json {
+                return Ok(Topic {
+                    recorder_id: self.id,
+                    channel_id: existing.channel_id,
+                    topic: topic.to_string(),
+                    schema_name: schema_name.to_string(),
+                    _type: PhantomData,
+                });
+            }
+            return Err(E::TopicConflict {
+                topic: topic.to_string(),
+                existing: existing.schema_name.clone(),
+                requested: schema_name.to_string(),
+            });
+        }
+        let err = self.write_err(format!("schema {schema_name} for topic {topic}"));
+        let schema_id = self
+            .writer
+            .add_schema(schema_name, SCHEMA_ENCODING, &schema_json)
+            .map_err(err)?;
+        let err = self.write_err(format!("channel for topic {topic}"));
+        let channel_id = self
+            .writer
+            .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
+            .map_err(err)?;
+        self.close_chunk(format!("channel for topic {topic}"))?;
+        self.topics.insert(
+            topic.to_string(),
+            Registered {
+                channel_id,
+                schema_name: schema_name.to_string(),
+                schema_json,
+            },
+        );
+        Ok(Topic {
+            recorder_id: self.id,
+            channel_id,
+            topic: topic.to_string(),
+            schema_name: schema_name.to_string(),
+            _type: PhantomData,
+        })
+    }
+
+    /// Closes the open chunk (if any) and flushes the underlying writer, so everything written so
+    /// far is in the file (handed to the OS; no `fsync`).
+    pub fn flush(&mut self) -> Result<()> {
+        self.close_chunk("flush".to_string())
+    }
+
+    fn close_chunk(&mut self, what: String) -> Result<()> {
+        let err = self.write_err(what);
+        self.writer.flush().map_err(err)?;
+        self.chunk_start_ns = None;
+        Ok(())
+    }
+
+    /// Tells the recorder that session time has reached `now_ns` without writing anything.
+    ///
+    /// Closes and flushes the open chunk if it has been open for at least the chunk interval, so
+    /// the crash-safety contract holds even when no message follows. Call it once per tick.
+    pub fn advance(&mut self, now_ns: u64) -> Result<()> {
+        if let Some(start) = self.chunk_start_ns
+            && now_ns.saturating_sub(start) >= self.options.chunk_interval_ns
+        {
+            self.close_chunk(format!("chunk closed at session time {now_ns} ns"))?;
+        }
+        Ok(())
+    }
+
+    /// Writes `value` on `topic` at session time `log_time_ns` (also used as publish time).
+    ///
+    /// The MCAP `sequence` field is set to `tick as u32` (wrapping: it is the low 32 bits of the
+    /// tick, and wraps after 2^32 ticks, ~49.7 days at 1 kHz). The authoritative tick is the `tick`
+    /// field that `T` carries in its JSON payload.
+    ///
+    /// If the open chunk has spanned at least the chunk interval of session time, it is closed
+    /// and flushed first.
+    pub fn write<T: Serialize>(
+        &mut self,
+        topic: &Topic<T>,
+        tick: u64,
+        log_time_ns: u64,
+        value: &T,
+    ) -> Result<()> {
+        if topic.recorder_id != self.id {
+            return Err(E::ForeignHandle {
+                topic: topic.topic.clone(),
+            });
+        }
+        self.advance(log_time_ns)?;
+        self.scratch.clear();
+        serde_json::to_writer(&mut self.scratch, value).map_err(|source| E::Serialize {
+            topic: topic.topic.clone(),
+            schema_name: topic.schema_name.clone(),
+            source,
+        })?;
+        let header = MessageHeader {
+            channel_id: topic.channel_id,
+            sequence: tick as u32,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        if let Err(source) = self.writer.write_to_known_channel(&header, &self.scratch) {
+            return Err(E::Write {
+                path: self.path.clone(),
+                what: format!("message on topic {} at {log_time_ns} ns", topic.topic),
+                source,
+            });
+        }
+        if self.chunk_start_ns.is_none() {
+            self.chunk_start_ns = Some(log_time_ns);
+        }
+        self.messages_written += 1;
+        Ok(())
+    }
+
+    /// Stores a file (scene, config, ...) as an MCAP attachment at session time `log_time_ns`.
+    ///
+    /// Closes the open chunk and flushes, so the attachment is in the file when this returns.
+    pub fn attach(
+        &mut self,
+        name: &str,
+        media_type: &str,
+        bytes: &[u8],
+        log_time_ns: u64,
+    ) -> Result<()> {
+        let err = self.write_err(format!("attachment {name}"));
+        self.writer
+            .attach(&mcap::Attachment {
+                log_time: log_time_ns,
+                create_time: log_time_ns,
+                name: name.to_string(),
+                media_type: media_type.to_string(),
+                data: std::borrow::Cow::Borrowed(bytes),
+            })
+            .map_err(err)?;
+        self.close_chunk(format!("attachment {name}"))
+    }
+
+    /// Writes a metadata record named `name`. Closes the open chunk and flushes.
+    pub fn metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<()> {
+        let err = self.write_err(format!("metadata {name}"));
+        self.writer
+            .write_metadata(&Metadata {
+                name: name.to_string(),
+                metadata,
+            })
+            .map_err(err)?;
+        self.close_chunk(format!("metadata {name}"))
+    }
+
+    /// Closes the last chunk, writes the summary section (indexes, statistics) and footer,
+    /// flushes, and returns the underlying writer.
+    pub fn finish(self) -> Result<W> {
+        let Self {
+            mut writer, path, ..
+        } = self;
+        writer.finish().map_err(|source| E::Write {
+            path: path.clone(),
+            what: "summary and footer".to_string(),
+            source,
+        })?;
+        let mut inner = writer.into_inner();
+        inner
+            .flush()
+            .map_err(|e| E::io(path, "flush", e))?;
+        Ok(inner)
+    }
+}
