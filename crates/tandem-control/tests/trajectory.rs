@@ -1,0 +1,149 @@
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use tandem_control::{ControlError, Ring, Trajectory, TrajectoryConfig};
+use tandem_model::Pose;
+
+fn small() -> TrajectoryConfig {
+    TrajectoryConfig {
+        session_period_s: 0.01,
+        session_capacity: 50,
+        step_period_s: 0.0,
+        step_capacity: 1000,
+        velocity_window_s: 0.05,
+        recent_capacity: 256,
+    }
+}
+
+#[test]
+fn totals_decimation_and_velocity_of_a_straight_motion() {
+    let mut tr = Trajectory::new(small()).unwrap();
+    // 0.2 m/s along x at 1 kHz for 0.3 s.
+    for k in 0..=300 {
+        let t = k as f64 * 1e-3;
+        tr.push(t, Pose::from_position([0.2 * t, 1.0, 0.0])).unwrap();
+    }
+    assert!((tr.path_length() - 0.06).abs() < 1e-12);
+    assert!((tr.duration() - 0.3).abs() < 1e-12);
+    assert_eq!(tr.push_count(), 301);
+    // One kept every 10 ms: 31 samples (capacity 50).
+    assert_eq!(tr.samples().len(), 31);
+    let v = tr.velocity();
+    assert!((v[0] - 0.2).abs() < 1e-9 && v[1].abs() < 1e-12, "{v:?}");
+    let s = tr.summary();
+    assert_eq!(s.step_index, 0);
+    assert!((s.step_cost_m - 0.06).abs() < 1e-12);
+}
+
+#[test]
+fn session_ring_keeps_the_newest_samples() {
+    let mut tr = Trajectory::new(small()).unwrap();
+    for k in 0..=2000 {
+        let t = k as f64 * 1e-3;
+        tr.push(t, Pose::from_position([t, 0.0, 0.0])).unwrap();
+    }
+    let ring = tr.samples();
+    assert_eq!(ring.len(), 50);
+    assert!((ring.newest().unwrap().t - 2.0).abs() < 1e-9);
+    assert!((ring.oldest().unwrap().t - 1.51).abs() < 1e-9);
+    let ts: Vec<f64> = ring.iter().map(|s| s.t).collect();
+    assert!(ts.windows(2).all(|w| w[1] > w[0]));
+    // Totals are over the whole session, not only what the ring holds.
+    assert!((tr.path_length() - 2.0).abs() < 1e-9);
+}
+
+#[test]
+fn zero_dt_gives_zero_velocity_and_backwards_time_is_rejected() {
+    let mut tr = Trajectory::new(small()).unwrap();
+    assert_eq!(tr.velocity(), [0.0; 3]);
+    tr.push(1.0, Pose::from_position([0.0; 3])).unwrap();
+    assert_eq!(tr.velocity(), [0.0; 3]);
+    tr.push(1.0, Pose::from_position([1.0, 0.0, 0.0])).unwrap();
+    let v = tr.velocity();
+    assert_eq!(v, [0.0; 3]);
+    assert!(matches!(
+        tr.push(0.5, Pose::IDENTITY),
+        Err(ControlError::TimeWentBackwards { .. })
+    ));
+    assert!(matches!(
+        tr.push(f64::NAN, Pose::IDENTITY),
+        Err(ControlError::NonFinite { .. })
+    ));
+    assert!(matches!(
+        tr.push(2.0, Pose::from_position([f64::INFINITY, 0.0, 0.0])),
+        Err(ControlError::NonFinite { .. })
+    ));
+    assert_eq!(tr.push_count(), 2);
+}
+
+#[test]
+fn velocity_uses_the_window_not_the_last_tick() {
+    let mut tr = Trajectory::new(small()).unwrap();
+    // Jittery timestamps: a sample every 1 ms, positions exactly on a 0.5 m/s line,
+    // and one duplicated timestamp inside the window.
+    let mut t = 0.0;
+    for k in 0..100 {
+        tr.push(t, Pose::from_position([0.0, 0.5 * t, 0.0])).unwrap();
+        if k != 80 {
+            t += 1e-3;
+        }
+    }
+    let v = tr.velocity();
+    assert!((v[1] - 0.5).abs() < 1e-9, "{v:?}");
+}
+
+#[test]
+fn step_trajectory_resets_at_each_step() {
+    let mut tr = Trajectory::new(small()).unwrap();
+    tr.begin_step(); // before any sample: the step starts at the next one
+    for k in 0..=100 {
+        let t = k as f64 * 1e-2;
+        tr.push(t, Pose::from_position([t, 0.0, 0.0])).unwrap();
+    }
+    assert!((tr.step().cost() - 1.0).abs() < 1e-12);
+    assert_eq!(tr.step().start().unwrap().t, 0.0);
+    tr.begin_step();
+    let step = tr.step();
+    assert_eq!(step.index(), 2);
+    assert_eq!(step.cost(), 0.0);
+    assert_eq!(step.start().unwrap().position(), [1.0, 0.0, 0.0]);
+    assert_eq!(step.samples().len(), 1);
+    for k in 1..=10 {
+        let t = 1.0 + k as f64 * 1e-2;
+        tr.push(t, Pose::from_position([1.0, 0.1 * k as f64, 0.0]))
+            .unwrap();
+    }
+    let step = tr.step();
+    assert!((step.cost() - 1.0).abs() < 1e-12);
+    assert!((step.duration() - 0.1).abs() < 1e-12);
+    assert_eq!(step.samples().len(), 11);
+    assert!((tr.path_length() - 2.0).abs() < 1e-12);
+}
+
+#[test]
+fn ring_push_pop_wraps() {
+    let mut r: Ring<u32> = Ring::new(3);
+    for i in 0..5 {
+        r.push(i);
+    }
+    assert!(r.is_full());
+    assert_eq!(r.iter().collect::<Vec<_>>(), vec![2, 3, 4]);
+    assert_eq!(r.pop_oldest(), Some(2));
+    r.push(5);
+    assert_eq!(r.iter().collect::<Vec<_>>(), vec![3, 4, 5]);
+    assert_eq!(r.newest(), Some(5));
+    r.clear();
+    assert!(r.is_empty() && r.pop_oldest().is_none());
+}
+
+#[test]
+fn invalid_config_is_rejected_with_a_clear_message() {
+    let cfg = TrajectoryConfig {
+        velocity_window_s: 0.0,
+        ..TrajectoryConfig::default()
+    };
+    let err = Trajectory::new(cfg).unwrap_err();
+    let msg = err.to_string();
+    assert!(msg.contains("velocity_window_s") && msg.contains("> 0"), "{msg}");
+    let cfg: TrajectoryConfig = serde_json::from_str(r#"{"recent_capacity": 1}"#).unwrap();
+    assert!(cfg.validate().is_err());
+}

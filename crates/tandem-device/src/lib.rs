@@ -1,0 +1,13 @@
+//! # tandem-device — the device bridge
+//!
+//! A VR engine or a haptic driver talks to a Tandem session over UDP with the small binary
+//! protocol of [`protocol`] (documented in `docs/device-protocol.md`). [`udp::UdpBridge`] binds
+//! `127.0.0.1` by default, receives device poses and sends back the guidance torsor and
+//! authority weight for each. Malformed, oversized, out-of-order and duplicate packets are
+//! dropped and counted ([`udp::BridgeStats`]); nothing a peer sends can stop a session.
+
+pub mod protocol;
+pub mod udp;
+
+pub use protocol::{GuidancePacket, PosePacket, ProtocolError};
+pub use udp::{BridgeStats, UdpBridge};

@@ -1,0 +1,2 @@
+//! Planning benchmarks (being written).
+fn main() {}

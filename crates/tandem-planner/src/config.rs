@@ -1,0 +1,153 @@
+//! Planner configuration (serde; every field has a default, unknown keys are rejected).
+
+use crate::error::PlannerError;
+use serde::{Deserialize, Serialize};
+use tandem_model::CostModel;
+
+/// Parameters of the RRT / RRT-Connect geometric planners (also used by [`crate::rrt_only`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RrtConfig {
+    /// Extension step (metres of the configuration metric, see `rotation_weight`).
+    pub step_size: f64,
+    /// Probability of sampling the goal instead of a uniform configuration.
+    pub goal_bias: f64,
+    /// Cap on random configurations for one RRT run inside a place.
+    pub max_samples: u64,
+    /// Use RRT-Connect (two trees) instead of a single goal-biased RRT.
+    pub connect: bool,
+    /// Local paths are checked by interpolation every `collision_step` metres …
+    pub collision_step: f64,
+    /// … and every `angular_collision_step` radians, whichever needs more checks.
+    pub angular_collision_step: f64,
+    /// Metres per radian in the configuration distance `|Δp| + w·|Δθ|`.
+    pub rotation_weight: f64,
+    /// Greedy deterministic shortcutting of the RRT path (fewer intermediate milestones).
+    pub shortcut: bool,
+    /// Keep the RRT trees in the plan for display.
+    pub keep_trees: bool,
+}
+
+impl Default for RrtConfig {
+    fn default() -> Self {
+        Self {
+            step_size: 0.25,
+            goal_bias: 0.1,
+            max_samples: 5_000,
+            connect: false,
+            collision_step: 0.02,
+            angular_collision_step: 0.05,
+            rotation_weight: 0.1,
+            shortcut: true,
+            keep_trees: false,
+        }
+    }
+}
+
+/// Gains of the local planner's guidance torsor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Gains {
+    /// Force per metre of position error, N/m.
+    pub k_p: f64,
+    /// Torque per radian of orientation error, N·m/rad.
+    pub k_r: f64,
+    /// Linear damping, N·s/m (applied to the given linear velocity).
+    pub d_p: f64,
+    /// Angular damping, N·m·s/rad (applied to the given angular velocity).
+    pub d_r: f64,
+}
+
+impl Default for Gains {
+    fn default() -> Self {
+        Self {
+            k_p: 40.0,
+            k_r: 2.0,
+            d_p: 2.0,
+            d_r: 0.1,
+        }
+    }
+}
+
+/// Everything the planners can be tuned with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlannerConfig {
+    /// Semantic interpreter cost model (eq. 1–3).
+    pub cost_model: CostModel,
+    /// Fit-aware mode: places the object geometrically cannot pass (Table 3) are excluded from
+    /// the topological graph. Off by default (the paper's behaviour: shape tags only).
+    pub fit_aware: bool,
+    /// RRT parameters of the fine planning in cluttered places.
+    pub rrt: RrtConfig,
+    /// Cap on random configurations of the RRT-only baseline (paper: one million).
+    pub rrt_only_max_samples: u64,
+    /// Random configurations drawn per border milestone before relaxing to the border centre.
+    pub milestone_budget: u32,
+    /// θ_d: a geometric milestone / the goal is reached within this distance, metres.
+    pub theta_d: f64,
+    /// A geometric milestone also needs its orientation within this angle, radians.
+    pub angular_threshold: f64,
+    /// Guidance gains.
+    pub gains: Gains,
+    /// Device force limit, N (norm clamp).
+    pub force_limit: f64,
+    /// Device torque limit, N·m (norm clamp).
+    pub torque_limit: f64,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        Self {
+            cost_model: CostModel::default(),
+            fit_aware: false,
+            rrt: RrtConfig::default(),
+            rrt_only_max_samples: 1_000_000,
+            milestone_budget: 200,
+            theta_d: 0.05,
+            angular_threshold: 0.35,
+            gains: Gains::default(),
+            force_limit: 10.0,
+            torque_limit: 0.5,
+        }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks every value is in range.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        let bad = |m: String| Err(PlannerError::InvalidConfig(m));
+        let r = &self.rrt;
+        for (k, v) in [
+            ("rrt.step_size", r.step_size),
+            ("rrt.collision_step", r.collision_step),
+            ("rrt.angular_collision_step", r.angular_collision_step),
+            ("theta_d", self.theta_d),
+            ("angular_threshold", self.angular_threshold),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(format!("{k} must be positive, got {v}"));
+            }
+        }
+        for (k, v) in [
+            ("rrt.rotation_weight", r.rotation_weight),
+            ("force_limit", self.force_limit),
+            ("torque_limit", self.torque_limit),
+            ("gains.k_p", self.gains.k_p),
+            ("gains.k_r", self.gains.k_r),
+            ("gains.d_p", self.gains.d_p),
+            ("gains.d_r", self.gains.d_r),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(format!("{k} must be non-negative, got {v}"));
+            }
+        }
+        if !(0.0..1.0).contains(&r.goal_bias) {
+            return bad(format!("rrt.goal_bias must be in [0, 1), got {}", r.goal_bias));
+        }
+        if r.max_samples == 0 || self.rrt_only_max_samples == 0 {
+            return bad("sample caps must be positive".into());
+        }
+        Ok(())
+    }
+}

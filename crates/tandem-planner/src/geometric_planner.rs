@@ -1,0 +1,530 @@
+//! The *Geometric planner* (§3.2.2): milestone configurations inside borders, collision-checked
+//! local paths, and RRT / RRT-Connect inside a region (a cluttered place, or the whole
+//! workspace for the [`crate::rrt_only`] baseline).
+//!
+//! The manipulated object is a rigid body with 6 DoF; a configuration is an
+//! [`Isometry3`]. The configuration distance is `|Δp| + w·|Δθ|` with `w =
+//! rotation_weight` (metres per radian). Local paths interpolate linearly in position and
+//! spherically in orientation ([`tandem_model::pose::interpolate`]) and are checked densely:
+//! every `collision_step` metres and every `angular_collision_step` radians.
+//! Collisions are tested against fixed obstacles and against the moving obstacles at their
+//! pose at the planning time `t` ([`EnvironmentModel::collides_at`]); a configuration must
+//! also keep the object inside the workspace.
+//!
+//! Every configuration drawn from a sampler counts as one *random configuration*, accepted or
+//! not (goal-biased samples included).
+
+use crate::config::RrtConfig;
+use crate::plan::RrtTree;
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use serde::{Deserialize, Serialize};
+use tandem_model::border::Border;
+use tandem_model::pose::interpolate;
+use tandem_model::shape::Shape;
+use tandem_model::{EnvironmentModel, Region, SeededRng};
+
+/// Collision checking of one object in one model at one session time.
+#[derive(Clone, Copy, Debug)]
+pub struct CollisionChecker<'a> {
+    /// The model.
+    pub model: &'a EnvironmentModel,
+    /// The object's geometry.
+    pub shape: &'a Shape,
+    /// Session time for moving obstacles, seconds.
+    pub time: f64,
+    /// Position interpolation step, metres.
+    pub collision_step: f64,
+    /// Orientation interpolation step, radians.
+    pub angular_step: f64,
+}
+
+impl<'a> CollisionChecker<'a> {
+    /// A checker using the interpolation steps of `cfg`.
+    pub fn new(model: &'a EnvironmentModel, shape: &'a Shape, time: f64, cfg: &RrtConfig) -> Self {
+        Self {
+            model,
+            shape,
+            time,
+            collision_step: cfg.collision_step,
+            angular_step: cfg.angular_collision_step,
+        }
+    }
+
+    /// True if the object at `pose` is inside the workspace and touches no obstacle.
+    #[inline]
+    pub fn valid(&self, pose: &Isometry3<f64>) -> bool {
+        self.model.inside_workspace(self.shape, pose)
+            && !self.model.collides_at(self.shape, pose, self.time)
+    }
+
+    /// Number of interpolation intervals used to check the local path `a → b`.
+    pub fn intervals(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> usize {
+        let dp = (b.translation.vector - a.translation.vector).norm();
+        let da = a.rotation.angle_to(&b.rotation);
+        let n = (dp / self.collision_step)
+            .ceil()
+            .max((da / self.angular_step).ceil())
+            .max(1.0);
+        n as usize
+    }
+
+    /// True if every interpolated configuration of `a → b` (excluding `a`, including `b`)
+    /// is valid. `b` is tested first.
+    pub fn segment_free(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+        if !self.valid(b) {
+            return false;
+        }
+        let n = self.intervals(a, b);
+        (1..n).all(|k| self.valid(&interpolate(a, b, k as f64 / n as f64)))
+    }
+}
+
+/// Configuration distance `|Δp| + w·|Δθ|`.
+#[inline]
+pub fn config_distance(a: &Isometry3<f64>, b: &Isometry3<f64>, rotation_weight: f64) -> f64 {
+    let dp = (b.translation.vector - a.translation.vector).norm();
+    if rotation_weight == 0.0 {
+        return dp;
+    }
+    dp + rotation_weight * a.rotation.angle_to(&b.rotation)
+}
+
+/// How orientations are sampled.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum OrientationSampling {
+    /// Always this orientation.
+    Fixed(UnitQuaternion<f64>),
+    /// Spherical interpolation between two orientations at a uniform random fraction (one
+    /// draw; the fixed orientation when both are equal).
+    Between(UnitQuaternion<f64>, UnitQuaternion<f64>),
+    /// Uniform over SO(3).
+    Uniform,
+}
+
+/// The space sampled by a planner: a position region and an orientation law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleSpace {
+    /// Positions are uniform in this box.
+    pub region: Region,
+    /// Orientation law.
+    pub orientation: OrientationSampling,
+}
+
+/// A uniformly random rotation (Shoemake's method, three uniforms).
+pub fn uniform_rotation(rng: &mut SeededRng) -> UnitQuaternion<f64> {
+    let (u1, u2, u3) = (rng.next_f64(), rng.next_f64(), rng.next_f64());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    UnitQuaternion::new_normalize(Quaternion::new(
+        b * (tau * u3).cos(),
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+    ))
+}
+
+impl SampleSpace {
+    /// Draws one configuration (the caller counts it).
+    pub fn sample(&self, rng: &mut SeededRng) -> Isometry3<f64> {
+        let r = &self.region;
+        let p = Vector3::new(
+            rng.range(r.min[0], r.max[0]),
+            rng.range(r.min[1], r.max[1]),
+            rng.range(r.min[2], r.max[2]),
+        );
+        let q = match self.orientation {
+            OrientationSampling::Fixed(q) => q,
+            OrientationSampling::Between(a, b) => {
+                let t = rng.next_f64();
+                a.try_slerp(&b, t, 1e-9).unwrap_or(a)
+            }
+            OrientationSampling::Uniform => uniform_rotation(rng),
+        };
+        Isometry3::from_parts(Translation3::from(p), q)
+    }
+}
+
+/// A milestone configuration inside a border.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BorderMilestone {
+    /// The configuration.
+    pub pose: Isometry3<f64>,
+    /// True when the budget ran out and the border centre was taken although it collides.
+    pub colliding: bool,
+    /// Random configurations drawn.
+    pub samples: u64,
+}
+
+/// Finds a collision-free milestone inside `border`, keeping `orientation`.
+///
+/// The border centre is tried first (a deterministic candidate, not a random one). Then up
+/// to `budget` configurations are drawn uniformly in the border region: the first half keep
+/// `orientation` (orientation matters for shaped holes), the second half also draw a uniform
+/// orientation. When none is free the paper's relaxation applies: the centre is returned
+/// with `colliding: true`.
+pub fn border_milestone(
+    checker: &CollisionChecker<'_>,
+    border: &Border,
+    orientation: UnitQuaternion<f64>,
+    budget: u32,
+    rng: &mut SeededRng,
+) -> BorderMilestone {
+    let centre = Isometry3::from_parts(Translation3::from(Vector3::from(border.center)), orientation);
+    if checker.valid(&centre) {
+        return BorderMilestone {
+            pose: centre,
+            colliding: false,
+            samples: 0,
+        };
+    }
+    let keep = SampleSpace {
+        region: border.region,
+        orientation: OrientationSampling::Fixed(orientation),
+    };
+    let free = SampleSpace {
+        region: border.region,
+        orientation: OrientationSampling::Uniform,
+    };
+    for i in 0..budget {
+        let space = if i < budget.div_ceil(2) { &keep } else { &free };
+        let q = space.sample(rng);
+        if checker.valid(&q) {
+            return BorderMilestone {
+                pose: q,
+                colliding: false,
+                samples: u64::from(i) + 1,
+            };
+        }
+    }
+    BorderMilestone {
+        pose: centre,
+        colliding: true,
+        samples: u64::from(budget),
+    }
+}
+
+/// The result of an RRT run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RrtOutcome {
+    /// The path from start to goal (both included), if one was found.
+    pub path: Option<Vec<Isometry3<f64>>>,
+    /// Random configurations drawn.
+    pub samples: u64,
+    /// The tree(s), when asked for.
+    pub trees: Vec<RrtTree>,
+}
+
+#[derive(Clone, Debug)]
+struct Node {
+    pose: Isometry3<f64>,
+    parent: u32,
+}
+
+/// A tree with a uniform grid over positions for nearest-neighbour queries.
+struct Tree {
+    nodes: Vec<Node>,
+    grid: Vec<Vec<u32>>,
+    origin: [f64; 3],
+    cell: [f64; 3],
+    dims: [usize; 3],
+    w: f64,
+}
+
+const LINEAR_SCAN_BELOW: usize = 48;
+
+impl Tree {
+    fn new(root: Isometry3<f64>, region: &Region, step: f64, w: f64) -> Self {
+        let ext = region.extents();
+        let dims = ext.map(|e| ((e / step).ceil() as usize).clamp(1, 32));
+        let cell = [0, 1, 2].map(|k| (ext[k] / dims[k] as f64).max(1e-9));
+        let mut t = Tree {
+            nodes: Vec::new(),
+            grid: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
+            origin: region.min,
+            cell,
+            dims,
+            w,
+        };
+        t.push(root, u32::MAX);
+        t
+    }
+
+    fn cell_of(&self, p: &Vector3<f64>) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = ((p[k] - self.origin[k]) / self.cell[k]).floor();
+            (c.max(0.0) as usize).min(self.dims[k] - 1)
+        })
+    }
+
+    fn push(&mut self, pose: Isometry3<f64>, parent: u32) -> u32 {
+        let id = self.nodes.len() as u32;
+        let c = self.cell_of(&pose.translation.vector);
+        let idx = (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2];
+        self.grid[idx].push(id);
+        self.nodes.push(Node { pose, parent });
+        id
+    }
+
+    fn nearest(&self, q: &Isometry3<f64>) -> u32 {
+        let mut best = (f64::INFINITY, 0u32);
+        let consider = |i: u32, best: &mut (f64, u32)| {
+            let d = config_distance(&self.nodes[i as usize].pose, q, self.w);
+            if d < best.0 || (d == best.0 && i < best.1) {
+                *best = (d, i);
+            }
+        };
+        if self.nodes.len() < LINEAR_SCAN_BELOW {
+            for i in 0..self.nodes.len() as u32 {
+                consider(i, &mut best);
+            }
+            return best.1;
+        }
+        let c = self.cell_of(&q.translation.vector);
+        let min_cell = self.cell.iter().cloned().fold(f64::INFINITY, f64::min);
+        let max_r = self.dims.iter().copied().max().unwrap_or(1);
+        for r in 0..=max_r {
+            // Every point in ring r is at least (r - 1) * min_cell away in position.
+            if r >= 1 && (r as f64 - 1.0) * min_cell > best.0 {
+                break;
+            }
+            let lo = |k: usize| c[k].saturating_sub(r);
+            let hi = |k: usize| (c[k] + r).min(self.dims[k] - 1);
+            for x in lo(0)..=hi(0) {
+                for y in lo(1)..=hi(1) {
+                    for z in lo(2)..=hi(2) {
+                        let ring = x.abs_diff(c[0]).max(y.abs_diff(c[1])).max(z.abs_diff(c[2]));
+                        if ring != r {
+                            continue;
+                        }
+                        for &i in &self.grid[(x * self.dims[1] + y) * self.dims[2] + z] {
+                            consider(i, &mut best);
+                        }
+                    }
+                }
+            }
+        }
+        best.1
+    }
+
+    fn path_to_root(&self, mut i: u32) -> Vec<Isometry3<f64>> {
+        let mut out = Vec::new();
+        while i != u32::MAX {
+            out.push(self.nodes[i as usize].pose);
+            i = self.nodes[i as usize].parent;
+        }
+        out
+    }
+
+    fn display(&self, step: Option<usize>) -> RrtTree {
+        RrtTree {
+            step,
+            vertices: self
+                .nodes
+                .iter()
+                .map(|n| {
+                    let v = n.pose.translation.vector;
+                    [v.x, v.y, v.z]
+                })
+                .collect(),
+            edges: self
+                .nodes
+                .iter()
+                .enumerate()
+                .filter(|(_, n)| n.parent != u32::MAX)
+                .map(|(i, n)| (n.parent, i as u32))
+                .collect(),
+        }
+    }
+}
+
+/// `from` moved toward `to` by at most `step` (configuration distance).
+fn steer(from: &Isometry3<f64>, to: &Isometry3<f64>, step: f64, w: f64) -> Isometry3<f64> {
+    let d = config_distance(from, to, w);
+    if d <= step {
+        *to
+    } else {
+        interpolate(from, to, step / d)
+    }
+}
+
+/// The region a tree grid must cover: the sample region grown to hold the endpoints.
+fn cover(region: &Region, a: &Isometry3<f64>, b: &Isometry3<f64>) -> Region {
+    let mut r = *region;
+    for p in [a.translation.vector, b.translation.vector] {
+        for k in 0..3 {
+            r.min[k] = r.min[k].min(p[k]);
+            r.max[k] = r.max[k].max(p[k]);
+        }
+    }
+    r
+}
+
+/// Goal-biased RRT from `start` to `goal`, sampling `space`, at most `max_samples` random
+/// configurations. A direct connection is tried first (no sample drawn).
+pub fn rrt(
+    checker: &CollisionChecker<'_>,
+    space: &SampleSpace,
+    start: &Isometry3<f64>,
+    goal: &Isometry3<f64>,
+    cfg: &RrtConfig,
+    max_samples: u64,
+    rng: &mut SeededRng,
+) -> RrtOutcome {
+    if checker.segment_free(start, goal) {
+        return RrtOutcome {
+            path: Some(vec![*start, *goal]),
+            samples: 0,
+            trees: Vec::new(),
+        };
+    }
+    let w = cfg.rotation_weight;
+    let mut tree = Tree::new(*start, &cover(&space.region, start, goal), cfg.step_size, w);
+    let mut samples = 0u64;
+    let mut path = None;
+    while samples < max_samples {
+        samples += 1;
+        let q_rand = if rng.next_f64() < cfg.goal_bias {
+            *goal
+        } else {
+            space.sample(rng)
+        };
+        let near = tree.nearest(&q_rand);
+        let q_near = tree.nodes[near as usize].pose;
+        let q_new = steer(&q_near, &q_rand, cfg.step_size, w);
+        if !checker.segment_free(&q_near, &q_new) {
+            continue;
+        }
+        let id = tree.push(q_new, near);
+        if config_distance(&q_new, goal, w) <= cfg.step_size && checker.segment_free(&q_new, goal) {
+            let mut p = tree.path_to_root(id);
+            p.reverse();
+            p.push(*goal);
+            path = Some(p);
+            break;
+        }
+    }
+    let trees = if cfg.keep_trees {
+        vec![tree.display(None)]
+    } else {
+        Vec::new()
+    };
+    RrtOutcome {
+        path,
+        samples,
+        trees,
+    }
+}
+
+enum Extend {
+    Trapped,
+    Advanced(u32),
+    Reached(u32),
+}
+
+fn extend(
+    checker: &CollisionChecker<'_>,
+    tree: &mut Tree,
+    q: &Isometry3<f64>,
+    step: f64,
+) -> Extend {
+    let near = tree.nearest(q);
+    let q_near = tree.nodes[near as usize].pose;
+    let q_new = steer(&q_near, q, step, tree.w);
+    if !checker.segment_free(&q_near, &q_new) {
+        return Extend::Trapped;
+    }
+    let id = tree.push(q_new, near);
+    if config_distance(&q_new, q, tree.w) < 1e-12 {
+        Extend::Reached(id)
+    } else {
+        Extend::Advanced(id)
+    }
+}
+
+/// RRT-Connect (Kuffner & LaValle 2000): two trees, one from each end, alternately extended
+/// toward a random configuration and greedily connected to each other.
+pub fn rrt_connect(
+    checker: &CollisionChecker<'_>,
+    space: &SampleSpace,
+    start: &Isometry3<f64>,
+    goal: &Isometry3<f64>,
+    cfg: &RrtConfig,
+    max_samples: u64,
+    rng: &mut SeededRng,
+) -> RrtOutcome {
+    if checker.segment_free(start, goal) {
+        return RrtOutcome {
+            path: Some(vec![*start, *goal]),
+            samples: 0,
+            trees: Vec::new(),
+        };
+    }
+    let w = cfg.rotation_weight;
+    let region = cover(&space.region, start, goal);
+    let mut a = Tree::new(*start, &region, cfg.step_size, w);
+    let mut b = Tree::new(*goal, &region, cfg.step_size, w);
+    let mut a_is_start = true;
+    let mut samples = 0u64;
+    let mut path = None;
+    while samples < max_samples {
+        samples += 1;
+        let q_rand = space.sample(rng);
+        if let Extend::Advanced(ia) | Extend::Reached(ia) = extend(checker, &mut a, &q_rand, cfg.step_size) {
+            let target = a.nodes[ia as usize].pose;
+            loop {
+                match extend(checker, &mut b, &target, cfg.step_size) {
+                    Extend::Advanced(_) => continue,
+                    Extend::Trapped => break,
+                    Extend::Reached(ib) => {
+                        let mut pa = a.path_to_root(ia);
+                        pa.reverse();
+                        let pb = b.path_to_root(ib);
+                        // pb starts with the shared configuration; skip it.
+                        pa.extend(pb.into_iter().skip(1));
+                        if !a_is_start {
+                            pa.reverse();
+                        }
+                        path = Some(pa);
+                        break;
+                    }
+                }
+            }
+            if path.is_some() {
+                break;
+            }
+        }
+        std::mem::swap(&mut a, &mut b);
+        a_is_start = !a_is_start;
+    }
+    let trees = if cfg.keep_trees {
+        let (s, g) = if a_is_start { (&a, &b) } else { (&b, &a) };
+        vec![s.display(None), g.display(None)]
+    } else {
+        Vec::new()
+    };
+    RrtOutcome {
+        path,
+        samples,
+        trees,
+    }
+}
+
+/// Greedy deterministic shortcutting: from each kept waypoint, jump to the farthest later
+/// waypoint reachable by a collision-free local path.
+pub fn shortcut(checker: &CollisionChecker<'_>, path: &[Isometry3<f64>]) -> Vec<Isometry3<f64>> {
+    if path.len() <= 2 {
+        return path.to_vec();
+    }
+    let mut out = vec![path[0]];
+    let mut i = 0;
+    let last = path.len() - 1;
+    while i < last {
+        let mut j = last;
+        while j > i + 1 && !checker.segment_free(&path[i], &path[j]) {
+            j -= 1;
+        }
+        out.push(path[j]);
+        i = j;
+    }
+    out
+}

@@ -1,0 +1,2 @@
+//! Tick benchmarks (being written).
+fn main() {}

@@ -1,0 +1,25 @@
+//! # tandem-session — the deterministic session stack
+//!
+//! [`SessionStack`] joins the planners of `tandem-planner` and the control-sharing classes of
+//! `tandem-control` into one state machine: `tick(input) -> output`, inputs are session time
+//! and the device pose, outputs are the guidance torsor, the authority weight, the intent
+//! estimate, plan updates and events ([`io`]). [`SimulatedOperator`] is a device source that
+//! follows the guidance (with scripted intents, [`script`]); [`trial`] runs a whole simulated
+//! trial and [`digest`] fingerprints an output stream.
+//!
+//! **Determinism.** Same scene, config, seed and inputs → bit-identical outputs: no clock, no
+//! IO, no hash-map iteration, no threads, one seeded generator.
+
+pub mod config;
+pub mod digest;
+pub mod io;
+pub mod operator;
+pub mod script;
+pub mod stack;
+pub mod trial;
+
+pub use config::SessionConfig;
+pub use io::{TickInput, TickOutput};
+pub use operator::SimulatedOperator;
+pub use script::OperatorScript;
+pub use stack::{SessionCounters, SessionError, SessionStack};

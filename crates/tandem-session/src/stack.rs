@@ -1,0 +1,595 @@
+//! The session stack: the semantic, topological, geometric and local planners, the process
+//! monitor, the authority controller and the intent predictor joined into one deterministic
+//! state machine advanced by [`SessionStack::tick`].
+//!
+//! Each tick:
+//! 1. **validate** the input (finite values, unit-able quaternion, inside the workspace, time
+//!    strictly increasing and not jumping more than `max_time_jump_s`); a bad input is held:
+//!    the previous outputs are repeated with an `input_rejected` event and a counter;
+//! 2. record it in the *Trajectory* / *Step trajectory*;
+//! 3. plan on the first tick (from the device pose at that time);
+//! 4. feed the pose to the **process monitor** (milestones, borders, goal; a new step resets
+//!    the intent predictor's candidates to the new place's borders);
+//! 5. **re-plan** when the intent predictor decides the user heads for another border of the
+//!    place (the new topological path goes through that border, from the current
+//!    configuration), or when the user left the planned places;
+//! 6. compute the guidance **torsor** toward the next milestone (local planner), and the
+//!    **authority** weight α from the user's motion against it; the output is α · torsor.
+//!
+//! Planning allocates (a few hundred microseconds, on plan ticks only); a steady tick does not:
+//! the output buffers are reused.
+
+use crate::config::SessionConfig;
+use crate::io::*;
+use std::sync::Arc;
+use tandem_control::authority_controller::{AuthorityController, AuthorityMode};
+use tandem_control::intent_predictor::{Candidate, IntentDecision, IntentPredictor};
+use tandem_control::trajectory::Trajectory;
+use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, SeededRng};
+use tandem_planner::{
+    LocalPlanner, MonitorEvent, Plan, PlanRequest, ProcessMonitor, SemanticPlanner,
+};
+use thiserror::Error;
+
+/// Why a session could not be set up.
+#[derive(Debug, Error)]
+pub enum SessionError {
+    /// The object is not in the scene.
+    #[error("scene '{scene}' has no object '{object}' (objects: {available})")]
+    UnknownObject {
+        /// Scene name.
+        scene: String,
+        /// Name asked for.
+        object: String,
+        /// Names available.
+        available: String,
+    },
+    /// A configuration value is wrong.
+    #[error("invalid session configuration: {0}")]
+    Config(String),
+}
+
+/// Counters kept by the stack.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SessionCounters {
+    /// Inputs accepted.
+    pub accepted: u64,
+    /// Inputs rejected.
+    pub rejected: u64,
+    /// Plans made (initial included).
+    pub plans: u64,
+    /// Planning failures.
+    pub plan_failures: u64,
+    /// Random configurations drawn by all plans.
+    pub random_configurations: u64,
+}
+
+/// The deterministic session state machine.
+pub struct SessionStack {
+    model: Arc<EnvironmentModel>,
+    object: usize,
+    config: SessionConfig,
+    rng: SeededRng,
+    local: LocalPlanner,
+    authority: AuthorityController,
+    intent: IntentPredictor,
+    trajectory: Trajectory,
+    plan: Option<Plan>,
+    plan_index: u32,
+    monitor: Option<ProcessMonitor>,
+    last_time: Option<f64>,
+    last_plan_time: f64,
+    counters: SessionCounters,
+    goal_reached: bool,
+    candidates: Vec<Candidate>,
+    moving: Vec<usize>,
+    held: TickOutput,
+}
+
+fn iso_pos(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
+    let v = iso.translation.vector;
+    [v.x, v.y, v.z]
+}
+
+impl SessionStack {
+    /// A stack for `object` of `model`, configured by `config`, with all randomness from `seed`.
+    pub fn new(
+        model: Arc<EnvironmentModel>,
+        object: &str,
+        config: SessionConfig,
+        seed: u64,
+    ) -> Result<Self, SessionError> {
+        config.validate().map_err(SessionError::Config)?;
+        let Some(obj) = model.scene.objects.iter().position(|o| o.name == object) else {
+            return Err(SessionError::UnknownObject {
+                scene: model.scene.name.clone(),
+                object: object.to_string(),
+                available: model
+                    .scene
+                    .objects
+                    .iter()
+                    .map(|o| o.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        };
+        let authority = AuthorityController::new(config.authority.clone())
+            .map_err(|e| SessionError::Config(format!("authority: {e}")))?;
+        let intent = IntentPredictor::new(config.intent.clone())
+            .map_err(|e| SessionError::Config(format!("intent: {e}")))?;
+        let trajectory = Trajectory::new(config.trajectory.clone())
+            .map_err(|e| SessionError::Config(format!("trajectory: {e}")))?;
+        let moving: Vec<usize> = model
+            .scene
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.motion.is_some())
+            .map(|(i, _)| i)
+            .collect();
+        let mut held = TickOutput::default();
+        held.intent.candidates.reserve(MAX_CANDIDATES);
+        held.obstacles.obstacles.reserve(moving.len());
+        held.events.reserve(16);
+        held.authority.alpha = 1.0;
+        Ok(SessionStack {
+            local: LocalPlanner::from_config(&config.planner),
+            model,
+            object: obj,
+            rng: SeededRng::new(seed),
+            authority,
+            intent,
+            trajectory,
+            plan: None,
+            plan_index: 0,
+            monitor: None,
+            last_time: None,
+            last_plan_time: f64::NEG_INFINITY,
+            counters: SessionCounters::default(),
+            goal_reached: false,
+            candidates: Vec::with_capacity(tandem_control::intent_predictor::MAX_CANDIDATES),
+            moving,
+            held,
+            config,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Arc<EnvironmentModel> {
+        &self.model
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    /// The current plan.
+    pub fn plan(&self) -> Option<&Plan> {
+        self.plan.as_ref()
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> SessionCounters {
+        self.counters
+    }
+
+    /// True once the goal was reached.
+    pub fn goal_reached(&self) -> bool {
+        self.goal_reached
+    }
+
+    /// The session's *Trajectory*.
+    pub fn trajectory(&self) -> &Trajectory {
+        &self.trajectory
+    }
+
+    fn reject(&mut self, input: &TickInput, reason: RejectReason, out: &mut TickOutput) {
+        self.counters.rejected += 1;
+        out.clone_from(&self.held);
+        out.tick = input.tick;
+        out.time = self.last_time.unwrap_or(0.0);
+        out.accepted = false;
+        out.topological_plan = None;
+        out.geometric_plan = None;
+        out.events.clear();
+        out.events.push(EventMsg {
+            tick: input.tick,
+            time: out.time,
+            event: EventKind::InputRejected {
+                reason,
+                count: self.counters.rejected,
+            },
+        });
+        for m in [&mut out.guidance.tick, &mut out.authority.tick, &mut out.intent.tick] {
+            *m = input.tick;
+        }
+        out.obstacles.tick = input.tick;
+    }
+
+    fn validate(&self, input: &TickInput) -> Result<nalgebra::Isometry3<f64>, RejectReason> {
+        let pose: Pose = input.pose.into();
+        let finite_extra = input.velocity.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+            && input
+                .user_force
+                .is_none_or(|v| v.iter().all(|x| x.is_finite()));
+        if !input.time.is_finite() || !finite_extra {
+            return Err(RejectReason::NonFinite);
+        }
+        let Some(iso) = pose.to_isometry() else {
+            return Err(RejectReason::NonFinite);
+        };
+        if let Some(last) = self.last_time {
+            if input.time <= last {
+                return Err(RejectReason::TimeBackwards);
+            }
+            if input.time - last > self.config.max_time_jump_s {
+                return Err(RejectReason::TimeJump);
+            }
+        }
+        let w = &self.model.scene.workspace;
+        let p = pose.position;
+        if (0..3).any(|k| p[k] < w.mins[k] || p[k] > w.maxs[k]) {
+            return Err(RejectReason::OutsideWorkspace);
+        }
+        Ok(iso)
+    }
+
+    /// Advances the stack by one input; fills `out` (cleared first; its buffers are reused).
+    pub fn tick(&mut self, input: &TickInput, out: &mut TickOutput) {
+        let iso = match self.validate(input) {
+            Ok(iso) => iso,
+            Err(reason) => {
+                self.reject(input, reason, out);
+                return;
+            }
+        };
+        let t = input.time;
+        self.last_time = Some(t);
+        self.counters.accepted += 1;
+        out.tick = input.tick;
+        out.time = t;
+        out.accepted = true;
+        out.events.clear();
+        out.topological_plan = None;
+        out.geometric_plan = None;
+        let _ = self.trajectory.push(t, input.pose.into());
+        let position = iso_pos(&iso);
+
+        // Moving obstacles at this time.
+        out.obstacles.tick = input.tick;
+        out.obstacles.time = t;
+        out.obstacles.obstacles.clear();
+        for &i in &self.moving {
+            let o = &self.model.scene.obstacles[i];
+            out.obstacles.obstacles.push(ObstaclePose {
+                id: o.id.0,
+                pose: Pose::from_isometry(&o.pose_at(t)).into(),
+            });
+        }
+
+        if self.plan.is_none()
+            && !self.goal_reached
+            && t - self.last_plan_time >= self.config.replan_cooldown_s
+        {
+            self.replan(input.tick, t, &iso, None, PlanReason::Initial, out);
+        }
+
+        // Process monitoring.
+        let mut step_changed = false;
+        if let Some(mon) = self.monitor.as_mut() {
+            let evs = mon.update(&iso);
+            for e in evs.iter() {
+                let event = match e {
+                    MonitorEvent::MilestoneReached { milestone, step } => {
+                        EventKind::MilestoneReached {
+                            milestone: milestone as u32,
+                            step: step as u32,
+                        }
+                    }
+                    MonitorEvent::BorderEntered { border, step, .. } => EventKind::BorderEntered {
+                        border: border.0,
+                        step: step as u32,
+                    },
+                    MonitorEvent::StepStarted { step } => {
+                        step_changed = true;
+                        let place = self
+                            .plan
+                            .as_ref()
+                            .and_then(|p| p.steps.get(step))
+                            .map(|s| s.place.0)
+                            .unwrap_or(u32::MAX);
+                        EventKind::StepStarted {
+                            step: step as u32,
+                            place,
+                        }
+                    }
+                    MonitorEvent::GoalReached { .. } => {
+                        self.goal_reached = true;
+                        EventKind::GoalReached
+                    }
+                };
+                out.events.push(EventMsg {
+                    tick: input.tick,
+                    time: t,
+                    event,
+                });
+            }
+        }
+        if step_changed {
+            self.trajectory.begin_step();
+            self.reset_intent(t, position);
+        }
+
+        // Re-planning on intent or on leaving the planned places.
+        if !self.goal_reached && self.plan.is_some() {
+            let est = self.intent.update(t, position);
+            let cooled = t - self.last_plan_time >= self.config.replan_cooldown_s;
+            if let IntentDecision::Replan { via, probability } = est.decision
+                && self.config.intent_replanning
+                && cooled
+            {
+                self.replan(
+                    input.tick,
+                    t,
+                    &iso,
+                    Some(via),
+                    PlanReason::Intent {
+                        border: via.0,
+                        probability,
+                    },
+                    out,
+                );
+            } else if self.config.leave_replanning
+                && cooled
+                && let Some(place) = self.left_planned_places(&position)
+            {
+                self.replan(
+                    input.tick,
+                    t,
+                    &iso,
+                    None,
+                    PlanReason::LeftPlannedPlace { place: place.0 },
+                    out,
+                );
+            }
+        }
+
+        // Intent output.
+        let est = self.intent.estimate();
+        out.intent.tick = input.tick;
+        out.intent.time = t;
+        out.intent.candidates.clear();
+        for p in est.probabilities.iter() {
+            if out.intent.candidates.len() < MAX_CANDIDATES {
+                out.intent.candidates.push(IntentCandidate {
+                    border: p.border.0,
+                    probability: p.probability,
+                });
+            }
+        }
+        out.intent.most_likely = est.most_likely.map(|b| b.0);
+        out.intent.planned = self.intent.planned().map(|b| b.0);
+        out.intent.place = self.current_step_place().map(|p| p.0);
+
+        // Guidance and authority.
+        let (raw, milestone) = match self.monitor.as_ref().and_then(|m| {
+            m.current_target().map(|tg| (*tg, m.next_milestone()))
+        }) {
+            Some((target, k)) if !self.goal_reached => {
+                (self.local.torsor(&iso, &target, None), Some(k as u32))
+            }
+            _ => (tandem_planner::Torsor::default(), None),
+        };
+        let velocity = match input.velocity {
+            Some(v) => [v[0], v[1], v[2]],
+            None => self.trajectory.velocity(),
+        };
+        let a = self.authority.update(t, velocity, raw.force);
+        let alpha = a.alpha;
+        let scale = if self.config.guidance { alpha } else { 0.0 };
+        out.guidance = GuidanceMsg {
+            tick: input.tick,
+            time: t,
+            force: raw.force.map(|f| f * scale),
+            torque: raw.torque.map(|f| f * scale),
+            raw_force: raw.force,
+            raw_torque: raw.torque,
+            milestone,
+        };
+        out.authority = AuthorityMsg {
+            tick: input.tick,
+            time: t,
+            alpha,
+            disagreement: a.disagreement,
+            mode: match a.mode {
+                AuthorityMode::Following => Mode::Following,
+                AuthorityMode::Exploring => Mode::Exploring,
+            },
+        };
+        out.place = self.model.place_at(&position).map(|p| p.0);
+        out.step = self.monitor.as_ref().map_or(0, |m| m.current_step() as u32);
+        out.goal_reached = self.goal_reached;
+
+        // Keep what a rejected input repeats.
+        self.held.guidance = out.guidance;
+        self.held.authority = out.authority;
+        self.held.intent.clone_from(&out.intent);
+        self.held.obstacles.clone_from(&out.obstacles);
+        self.held.place = out.place;
+        self.held.step = out.step;
+        self.held.goal_reached = out.goal_reached;
+    }
+
+    fn current_step_place(&self) -> Option<PlaceId> {
+        let plan = self.plan.as_ref()?;
+        let step = self.monitor.as_ref()?.current_step();
+        plan.steps.get(step).map(|s| s.place)
+    }
+
+    /// The place the user is in when it is none of the current and next steps' places.
+    fn left_planned_places(&self, p: &[f64; 3]) -> Option<PlaceId> {
+        let plan = self.plan.as_ref()?;
+        let step = self.monitor.as_ref()?.current_step();
+        let inside = |k: usize| {
+            plan.steps
+                .get(k)
+                .is_some_and(|s| self.model.place(s.place).region.contains(p))
+        };
+        if inside(step) || inside(step + 1) {
+            return None;
+        }
+        self.model.place_at(p)
+    }
+
+    fn reset_intent(&mut self, t: f64, position: [f64; 3]) {
+        self.candidates.clear();
+        let (place, planned) = match (&self.plan, &self.monitor) {
+            (Some(plan), Some(mon)) => match plan.steps.get(mon.current_step()) {
+                Some(s) => (Some(s.place), s.border),
+                None => (None, None),
+            },
+            _ => (None, None),
+        };
+        if let Some(place) = place {
+            for b in &self.model.borders {
+                if b.touches(place)
+                    && self.candidates.len() < tandem_control::intent_predictor::MAX_CANDIDATES
+                {
+                    self.candidates.push(Candidate {
+                        border: b.id,
+                        centre: b.center,
+                        region: b.region,
+                    });
+                }
+            }
+        }
+        let _ = self.intent.reset(&self.candidates, planned, t, position);
+    }
+
+    fn replan(
+        &mut self,
+        tick: u64,
+        t: f64,
+        from: &nalgebra::Isometry3<f64>,
+        through: Option<BorderId>,
+        reason: PlanReason,
+        out: &mut TickOutput,
+    ) {
+        self.last_plan_time = t;
+        let model = Arc::clone(&self.model);
+        let object = &model.scene.objects[self.object];
+        let planner = match SemanticPlanner::new(&model, self.config.planner.clone()) {
+            Ok(p) => p,
+            Err(e) => {
+                self.plan_failed(tick, t, e.to_string(), out);
+                return;
+            }
+        };
+        let req = PlanRequest {
+            object,
+            from: *from,
+            goal: object.goal,
+            through,
+            time: t,
+        };
+        let plan = match planner.plan(&req, &mut self.rng) {
+            Ok(p) => p,
+            Err(e) => {
+                self.plan_failed(tick, t, e.to_string(), out);
+                return;
+            }
+        };
+        let index = self.counters.plans as u32;
+        self.counters.plans += 1;
+        self.counters.random_configurations += plan.random_configurations;
+        self.plan_index = index;
+        out.topological_plan = Some(TopologicalPlanMsg {
+            tick,
+            time: t,
+            plan: index,
+            reason: reason.clone(),
+            steps: plan
+                .steps
+                .iter()
+                .map(|s| TopologicalStepMsg {
+                    place: s.place.0,
+                    place_name: s.place_name.clone(),
+                    border: s.border.map(|b| b.0),
+                    border_label: s.border_label.clone(),
+                    strategy: strategy_name(s.choice.strategy).to_string(),
+                    reason: s.choice.reason.clone(),
+                })
+                .collect(),
+            cost: plan.topological_path.cost,
+            distance: plan.topological_path.distance,
+        });
+        out.geometric_plan = Some(GeometricPlanMsg {
+            tick,
+            time: t,
+            plan: index,
+            milestones: plan
+                .milestones
+                .iter()
+                .map(|m| MilestoneMsg {
+                    step: m.step as u32,
+                    kind: match m.kind {
+                        tandem_planner::MilestoneKind::Geometric => "geometric",
+                        tandem_planner::MilestoneKind::Border => "border",
+                        tandem_planner::MilestoneKind::Goal => "goal",
+                    }
+                    .to_string(),
+                    pose: m.pose.into(),
+                    border: m.border.map(|b| b.0),
+                    colliding: m.colliding,
+                })
+                .collect(),
+            step_paths: plan
+                .steps
+                .iter()
+                .map(|s| s.path.iter().map(|p| PoseMsg::from(*p)).collect())
+                .collect(),
+            trees: plan
+                .trees
+                .iter()
+                .map(|tr| TreeMsg {
+                    step: tr.step.map(|s| s as u32),
+                    vertices: tr.vertices.clone(),
+                    edges: tr.edges.iter().map(|&(a, b)| [a, b]).collect(),
+                })
+                .collect(),
+            random_configurations: plan.random_configurations,
+            success: plan.success,
+        });
+        out.events.push(EventMsg {
+            tick,
+            time: t,
+            event: EventKind::Replan {
+                reason,
+                plan: index,
+            },
+        });
+        self.monitor = Some(ProcessMonitor::new(&plan, &model, &self.config.planner));
+        self.plan = Some(plan);
+        self.trajectory.begin_step();
+        self.reset_intent(t, iso_pos(from));
+    }
+
+    fn plan_failed(&mut self, tick: u64, t: f64, message: String, out: &mut TickOutput) {
+        self.counters.plan_failures += 1;
+        out.events.push(EventMsg {
+            tick,
+            time: t,
+            event: EventKind::PlanFailed { message },
+        });
+    }
+}
+
+/// The recorded name of a strategy.
+pub fn strategy_name(s: tandem_planner::Strategy) -> &'static str {
+    match s {
+        tandem_planner::Strategy::DirectSegment => "direct_segment",
+        tandem_planner::Strategy::Rrt => "rrt",
+        tandem_planner::Strategy::RrtConnect => "rrt_connect",
+    }
+}
