@@ -1,17 +1,30 @@
 //! The `tandem` command line.
 //!
-//! Run without arguments it builds the model of the built-in default scene and prints its
-//! summary (later: the full demo). See `tandem --help`.
+//! Run without arguments it runs the demo on the built-in default scene. See `tandem --help`.
 
+mod demo;
+mod record_tools;
+mod replay_cmd;
+mod run;
 mod scene_check;
 mod scene_io;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
-#[command(name = "tandem", version, about = "Run, record, replay and view human-in-the-loop path-planning trials")]
+#[command(
+    name = "tandem",
+    version,
+    about = "Run, record, replay and view human-in-the-loop path-planning trials",
+    long_about = "Run without a command to run the demo: a simulated trial in the paper's \
+environment 1, recorded to MCAP, replayed bit-identical, and converted to a Rerun file."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
@@ -19,10 +32,102 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The demo: simulate, record, replay, convert (what `tandem` alone runs).
+    Demo {
+        /// Folder for the files it writes.
+        #[arg(long, default_value = "tandem-demo")]
+        out: PathBuf,
+    },
     /// Scene files.
     Scene {
         #[command(subcommand)]
         command: SceneCommand,
+    },
+    /// Run a session and record it to MCAP.
+    Run {
+        /// Scene file (default: the built-in environment 1).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Manipulated object.
+        #[arg(long, default_value = "cube")]
+        object: String,
+        /// Device: the simulated operator or a UDP device.
+        #[arg(long, value_enum, default_value = "sim")]
+        device: run::Device,
+        /// Operator script (simulated device).
+        #[arg(long)]
+        script: Option<PathBuf>,
+        /// Stop after this much session time, seconds.
+        #[arg(long, default_value_t = 120.0)]
+        duration: f64,
+        /// Seed of the session.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Tick rate, Hz (default 1000).
+        #[arg(long)]
+        rate: Option<f64>,
+        /// Session configuration override (TOML, same shape as the recorded config).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The recording to write.
+        #[arg(long)]
+        record: PathBuf,
+        /// Pace the simulated operator at real time.
+        #[arg(long)]
+        realtime: bool,
+        /// UDP address to listen on (device udp).
+        #[arg(long, default_value = "127.0.0.1:47800")]
+        bind: SocketAddr,
+        /// No live status line.
+        #[arg(long)]
+        quiet: bool,
+        /// A label `KEY=VALUE` stored in the recording (repeatable).
+        #[arg(long = "label")]
+        labels: Vec<String>,
+    },
+    /// Summarise a recording (like `ros2 bag info`).
+    Info {
+        /// The recording.
+        file: PathBuf,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Rebuild a valid, indexed MCAP file from a damaged one.
+    Recover {
+        /// The damaged recording.
+        input: PathBuf,
+        /// The recovered file to write.
+        output: PathBuf,
+    },
+    /// Re-run the planner stack against recordings and compare.
+    Replay {
+        /// A recording, or folders / several recordings for a batch.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Configuration override (TOML).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Write the replayed session to this recording (single file only).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Report: `.json` or `.md` for one recording, the summary `.csv` for a batch.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Take the K-th of N deterministic slices (`K/N`), or `slurm` for the job array task.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads for a batch.
+        #[arg(long, default_value_t = default_threads())]
+        threads: usize,
+        /// Exit with status 3 unless every replay is bit-identical.
+        #[arg(long)]
+        require_identical: bool,
+    },
+    /// Reports.
+    Report {
+        #[command(subcommand)]
+        command: ReportCommand,
     },
 }
 
@@ -38,9 +143,25 @@ enum SceneCommand {
     },
 }
 
+#[derive(Subcommand)]
+enum ReportCommand {
+    /// Join shard reports into the summary a single machine would have written.
+    Merge {
+        /// Folder holding `*.shard-K-of-N.json` files.
+        dir: PathBuf,
+        /// Write the merged CSV here (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 fn main() -> std::process::ExitCode {
-    match run(Cli::parse()) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
+    match run_cli(Cli::parse()) {
+        Ok(code) => std::process::ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
             std::process::ExitCode::FAILURE
@@ -48,13 +169,26 @@ fn main() -> std::process::ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn parse_labels(labels: &[String]) -> Result<BTreeMap<String, String>> {
+    labels
+        .iter()
+        .map(|l| {
+            l.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .ok_or_else(|| anyhow::anyhow!("label '{l}' is not KEY=VALUE"))
+        })
+        .collect()
+}
+
+fn run_cli(cli: Cli) -> Result<u8> {
     match cli.command {
         None => {
-            let scene = scene_io::default_scene()?;
-            let model = scene_io::build_model(scene)?;
-            print!("{}", scene_check::render_text(&model));
-            Ok(())
+            demo::demo(&PathBuf::from("tandem-demo"))?;
+            Ok(0)
+        }
+        Some(Command::Demo { out }) => {
+            demo::demo(&out)?;
+            Ok(0)
         }
         Some(Command::Scene {
             command: SceneCommand::Check { file, json },
@@ -65,7 +199,94 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 print!("{}", scene_check::render_text(&model));
             }
-            Ok(())
+            Ok(0)
+        }
+        Some(Command::Run {
+            scene,
+            object,
+            device,
+            script,
+            duration,
+            seed,
+            rate,
+            config,
+            record,
+            realtime,
+            bind,
+            quiet,
+            labels,
+        }) => {
+            let stop = Arc::new(AtomicBool::new(false));
+            let s2 = Arc::clone(&stop);
+            ctrlc::set_handler(move || s2.store(true, Ordering::SeqCst))
+                .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
+            let args = run::RunArgs {
+                scene,
+                object,
+                device,
+                script,
+                duration,
+                seed,
+                rate,
+                config,
+                record,
+                realtime,
+                bind,
+                status: !quiet,
+                labels: parse_labels(&labels)?,
+            };
+            let rep = run::run(&args, &stop)?;
+            println!(
+                "recorded {} ticks ({:.3} s of session time) to {}; ended by {}; goal {}; {} plans; {} inputs rejected",
+                rep.ticks,
+                rep.duration_s,
+                rep.recording.display(),
+                rep.ended_by,
+                if rep.goal_reached { "reached" } else { "not reached" },
+                rep.plans,
+                rep.rejected
+            );
+            if let Some(b) = &rep.bridge {
+                println!("device bridge: {b:?}");
+            }
+            Ok(0)
+        }
+        Some(Command::Info { file, json }) => {
+            print!("{}", record_tools::info_cmd(&file, json)?);
+            if json {
+                println!();
+            }
+            Ok(0)
+        }
+        Some(Command::Recover { input, output }) => {
+            print!("{}", record_tools::recover_cmd(&input, &output)?);
+            Ok(0)
+        }
+        Some(Command::Replay {
+            inputs,
+            config,
+            out,
+            report,
+            shard,
+            threads,
+            require_identical,
+        }) => {
+            let (text, identical) = replay_cmd::replay_cmd(&replay_cmd::ReplayArgs {
+                inputs,
+                config,
+                out,
+                report,
+                shard,
+                threads,
+            })?;
+            print!("{text}");
+            Ok(if require_identical && !identical { 3 } else { 0 })
+        }
+        Some(Command::Report {
+            command: ReportCommand::Merge { dir, out },
+        }) => {
+            print!("{}", replay_cmd::merge_cmd(&dir, out.as_deref())?);
+            Ok(0)
         }
     }
 }

@@ -115,9 +115,12 @@ impl AuthorityConfig {
             "alpha_min",
             || format!("must be in (0, 1], got {}", self.alpha_min),
         )?;
-        check(pos(self.disagreement_tau_s), C, "disagreement_tau_s", || {
-            format!("must be finite and > 0, got {}", self.disagreement_tau_s)
-        })?;
+        check(
+            pos(self.disagreement_tau_s),
+            C,
+            "disagreement_tau_s",
+            || format!("must be finite and > 0, got {}", self.disagreement_tau_s),
+        )?;
         check(pos(self.alpha_tau_s), C, "alpha_tau_s", || {
             format!("must be finite and > 0, got {}", self.alpha_tau_s)
         })?;
@@ -157,9 +160,12 @@ impl AuthorityConfig {
                 )
             },
         )?;
-        check(nonneg(self.min_guidance_force), C, "min_guidance_force", || {
-            format!("must be finite and ≥ 0, got {}", self.min_guidance_force)
-        })?;
+        check(
+            nonneg(self.min_guidance_force),
+            C,
+            "min_guidance_force",
+            || format!("must be finite and ≥ 0, got {}", self.min_guidance_force),
+        )?;
         check(pos(self.alpha_rate_min), C, "alpha_rate_min", || {
             format!("must be finite and > 0, got {}", self.alpha_rate_min)
         })?;

@@ -101,7 +101,9 @@ impl Candidate {
     pub fn distance(&self, x: &[f64; 3]) -> f64 {
         let mut s = 0.0;
         for i in 0..3 {
-            let d = (self.region.min[i] - x[i]).max(x[i] - self.region.max[i]).max(0.0);
+            let d = (self.region.min[i] - x[i])
+                .max(x[i] - self.region.max[i])
+                .max(0.0);
             s += d * d;
         }
         s.sqrt()
@@ -439,7 +441,7 @@ impl IntentPredictor {
         self.last_position = position;
         if let Some(h) = self.config.horizon_s {
             let newest = self.anchors.newest().map_or(f64::NEG_INFINITY, |a| a.t);
-            if t - newest >= self.config.anchor_period_s {
+            if t - newest + crate::trajectory::MIN_DT >= self.config.anchor_period_s {
                 self.anchors.push(Anchor {
                     t,
                     position,

@@ -23,11 +23,15 @@ pub mod inline_vec;
 pub mod intent_predictor;
 pub mod trajectory;
 
-pub use authority_controller::{AuthorityConfig, AuthorityController, AuthorityMode, AuthorityState};
+pub use authority_controller::{
+    AuthorityConfig, AuthorityController, AuthorityMode, AuthorityState,
+};
 pub use error::{ControlError, Result};
 pub use inline_vec::InlineVec;
 pub use intent_predictor::{
     BorderProbability, Candidate, IntentConfig, IntentDecision, IntentEstimate, IntentPredictor,
     MAX_CANDIDATES,
 };
-pub use trajectory::{Ring, Sample, StepTrajectory, Trajectory, TrajectoryConfig, TrajectorySummary};
+pub use trajectory::{
+    Ring, Sample, StepTrajectory, Trajectory, TrajectoryConfig, TrajectorySummary,
+};

@@ -22,7 +22,8 @@ use crate::error::{ControlError, Result, check};
 use serde::{Deserialize, Serialize};
 use tandem_model::Pose;
 
-/// Below this time difference (s) a finite difference is not taken.
+/// Below this time difference (s) a finite difference is not taken; also the tolerance of
+/// the decimation periods (so that 1 ms ticks keep exactly one sample every 10 ms).
 pub const MIN_DT: f64 = 1e-9;
 
 /// A fixed-capacity ring buffer: pushing onto a full ring overwrites the oldest value.
@@ -240,7 +241,7 @@ impl StepTrajectory {
             Some(last) => {
                 self.length += dist(&last.pose.position, &s.pose.position);
                 let kept = self.samples.newest().map_or(f64::NEG_INFINITY, |k| k.t);
-                if s.t - kept >= self.period_s {
+                if s.t - kept + MIN_DT >= self.period_s {
                     self.samples.push(s);
                 }
             }
@@ -354,7 +355,7 @@ impl Trajectory {
         }
         let s = Sample { t, pose };
         let kept = self.session.newest().map_or(f64::NEG_INFINITY, |k| k.t);
-        if self.first.is_none() || t - kept >= self.config.session_period_s {
+        if self.first.is_none() || t - kept + MIN_DT >= self.config.session_period_s {
             self.session.push(s);
         }
         self.first.get_or_insert(s);

@@ -31,7 +31,10 @@ fn run(
         let before = ctl.alpha();
         let (v, force) = f(t);
         let s = ctl.update(t, v, force);
-        assert!((s.alpha - before).abs() <= r_max * DT + 1e-12, "jump at t={t}");
+        assert!(
+            (s.alpha - before).abs() <= r_max * DT + 1e-12,
+            "jump at t={t}"
+        );
         check(t, s.alpha);
     }
     t
@@ -64,11 +67,17 @@ fn time_to_alpha_min(angle: f64) -> f64 {
     let g = [2.0, 0.0, 0.0];
     let v = rotate_z([0.2, 0.0, 0.0], angle);
     let mut reached = None;
-    run(&mut ctl, 0.0, 1000, |_| (v, g), |t, a| {
-        if a <= cfg.alpha_min && reached.is_none() {
-            reached = Some(t);
-        }
-    });
+    run(
+        &mut ctl,
+        0.0,
+        1000,
+        |_| (v, g),
+        |t, a| {
+            if a <= cfg.alpha_min && reached.is_none() {
+                reached = Some(t);
+            }
+        },
+    );
     assert_eq!(ctl.state().mode, AuthorityMode::Exploring);
     assert_eq!(ctl.alpha(), cfg.alpha_min);
     reached.unwrap()
@@ -86,7 +95,10 @@ fn pushing_elsewhere_drives_alpha_to_min_within_the_documented_time() {
         let t = time_to_alpha_min(angle);
         eprintln!("angle {angle:.3} rad: α_min reached after {t:.3} s");
         let bound = cfg.time_to_alpha_min_bound(d_raw).unwrap();
-        assert!(t <= bound + 2.0 * DT, "angle {angle}: {t} s > bound {bound} s");
+        assert!(
+            t <= bound + 2.0 * DT,
+            "angle {angle}: {t} s > bound {bound} s"
+        );
         assert!(t <= 0.5, "angle {angle}: {t} s > documented 0.5 s");
         let fastest = (1.0 - cfg.alpha_min) / cfg.alpha_rate_max;
         assert!(t >= fastest, "angle {angle}: {t} s faster than rate limit");
@@ -106,11 +118,17 @@ fn alpha_recovers_when_the_user_follows_again() {
     assert_eq!(ctl.alpha(), cfg.alpha_min);
     assert!(ctl.state().disagreement > 0.99);
     let mut back = None;
-    run(&mut ctl, t, 1000, |_| ([0.0, 0.3, 0.0], g), |tt, a| {
-        if a >= 0.95 && back.is_none() {
-            back = Some(tt - t);
-        }
-    });
+    run(
+        &mut ctl,
+        t,
+        1000,
+        |_| ([0.0, 0.3, 0.0], g),
+        |tt, a| {
+            if a >= 0.95 && back.is_none() {
+                back = Some(tt - t);
+            }
+        },
+    );
     let back = back.unwrap();
     eprintln!("α ≥ 0.95 again after {back:.3} s");
     let bound = cfg.recovery_time_bound(0.95);
@@ -145,9 +163,13 @@ fn an_idle_user_does_not_lose_authority() {
 #[test]
 fn no_guidance_means_no_disagreement() {
     let mut ctl = AuthorityController::new(AuthorityConfig::default()).unwrap();
-    run(&mut ctl, 0.0, 2000, |_| ([0.3, 0.0, 0.0], [0.0; 3]), |_, a| {
-        assert_eq!(a, 1.0)
-    });
+    run(
+        &mut ctl,
+        0.0,
+        2000,
+        |_| ([0.3, 0.0, 0.0], [0.0; 3]),
+        |_, a| assert_eq!(a, 1.0),
+    );
 }
 
 #[test]
@@ -182,7 +204,13 @@ fn alpha_stays_in_range_under_random_inputs() {
 #[test]
 fn bad_inputs_change_nothing() {
     let mut ctl = AuthorityController::new(AuthorityConfig::default()).unwrap();
-    let t = run(&mut ctl, 0.0, 100, |_| ([0.0, 0.5, 0.0], [1.0, 0.0, 0.0]), |_, _| {});
+    let t = run(
+        &mut ctl,
+        0.0,
+        100,
+        |_| ([0.0, 0.5, 0.0], [1.0, 0.0, 0.0]),
+        |_, _| {},
+    );
     let before = ctl.state();
     assert_eq!(ctl.update(f64::NAN, [0.0; 3], [1.0, 0.0, 0.0]), before);
     assert_eq!(ctl.update(t - 1.0, [0.0; 3], [1.0, 0.0, 0.0]), before);
@@ -209,22 +237,70 @@ fn config_validation_and_serde_defaults() {
         e.to_string()
     };
     let d = AuthorityConfig::default;
-    let msg = bad(AuthorityConfig { alpha_min: 0.0, ..d() }, "alpha_min");
-    assert!(msg.contains("(0, 1]"), "{msg}");
-    bad(AuthorityConfig { alpha_min: 1.5, ..d() }, "alpha_min");
-    bad(AuthorityConfig { disagreement_tau_s: 0.0, ..d() }, "disagreement_tau_s");
-    bad(AuthorityConfig { disagreement_tau_s: f64::NAN, ..d() }, "disagreement_tau_s");
     let msg = bad(
-        AuthorityConfig { enter_exploring: 0.1, leave_exploring: 0.2, ..d() },
+        AuthorityConfig {
+            alpha_min: 0.0,
+            ..d()
+        },
+        "alpha_min",
+    );
+    assert!(msg.contains("(0, 1]"), "{msg}");
+    bad(
+        AuthorityConfig {
+            alpha_min: 1.5,
+            ..d()
+        },
+        "alpha_min",
+    );
+    bad(
+        AuthorityConfig {
+            disagreement_tau_s: 0.0,
+            ..d()
+        },
+        "disagreement_tau_s",
+    );
+    bad(
+        AuthorityConfig {
+            disagreement_tau_s: f64::NAN,
+            ..d()
+        },
+        "disagreement_tau_s",
+    );
+    let msg = bad(
+        AuthorityConfig {
+            enter_exploring: 0.1,
+            leave_exploring: 0.2,
+            ..d()
+        },
         "enter_exploring",
     );
     assert!(msg.contains("leave_exploring"), "{msg}");
-    bad(AuthorityConfig { full_speed: 0.005, ..d() }, "full_speed");
-    bad(AuthorityConfig { alpha_rate_max: 1.0, ..d() }, "alpha_rate_max");
+    bad(
+        AuthorityConfig {
+            full_speed: 0.005,
+            ..d()
+        },
+        "full_speed",
+    );
+    bad(
+        AuthorityConfig {
+            alpha_rate_max: 1.0,
+            ..d()
+        },
+        "alpha_rate_max",
+    );
     // α_min = 1 is valid: guidance never scaled down.
-    let mut ctl = AuthorityController::new(AuthorityConfig { alpha_min: 1.0, ..d() }).unwrap();
+    let mut ctl = AuthorityController::new(AuthorityConfig {
+        alpha_min: 1.0,
+        ..d()
+    })
+    .unwrap();
     for k in 1..1000 {
-        assert_eq!(ctl.update(k as f64 * DT, [0.0, -1.0, 0.0], [0.0, 1.0, 0.0]).alpha, 1.0);
+        assert_eq!(
+            ctl.update(k as f64 * DT, [0.0, -1.0, 0.0], [0.0, 1.0, 0.0])
+                .alpha,
+            1.0
+        );
     }
 }
 
@@ -235,5 +311,8 @@ fn state_serialises_small() {
     let json = serde_json::to_string(&s).unwrap();
     assert!(json.contains("\"mode\":\"following\""), "{json}");
     assert!(json.len() < 120, "{json}");
-    assert_eq!(serde_json::from_str::<tandem_control::AuthorityState>(&json).unwrap(), s);
+    assert_eq!(
+        serde_json::from_str::<tandem_control::AuthorityState>(&json).unwrap(),
+        s
+    );
 }

@@ -30,9 +30,16 @@ const PLUS_Y: BorderId = BorderId(12);
 fn check_probabilities(e: &IntentEstimate) {
     let sum: f64 = e.probabilities.iter().map(|p| p.probability).sum();
     assert!((sum - 1.0).abs() < 1e-9, "sum {sum}");
-    assert!(e.probabilities.iter().all(|p| p.probability.is_finite()
-        && (0.0..=1.0).contains(&p.probability)));
-    assert!(e.probabilities.windows(2).all(|w| w[0].border < w[1].border));
+    assert!(
+        e.probabilities
+            .iter()
+            .all(|p| p.probability.is_finite() && (0.0..=1.0).contains(&p.probability))
+    );
+    assert!(
+        e.probabilities
+            .windows(2)
+            .all(|w| w[0].border < w[1].border)
+    );
 }
 
 /// Moves from `from` with constant velocity `v` for `secs`, returning every estimate.
@@ -85,14 +92,24 @@ fn heading_for_another_border_replans_after_the_dwell_and_not_before() {
     let (t_replan, via) = r[0];
     eprintln!("P(+y) ≥ threshold at {dominates:.3} s, re-plan at {t_replan:.3} s");
     assert_eq!(via, PLUS_Y);
-    assert!(t_replan - dominates >= cfg.dwell_s - 1e-9, "before the dwell");
-    assert!(t_replan - dominates <= cfg.dwell_s + 2.0 * DT, "late: {t_replan} vs {dominates}");
+    assert!(
+        t_replan - dominates >= cfg.dwell_s - 1e-9,
+        "before the dwell"
+    );
+    assert!(
+        t_replan - dominates <= cfg.dwell_s + 2.0 * DT,
+        "late: {t_replan} vs {dominates}"
+    );
     // In between it is being considered.
     for e in es.iter().filter(|e| e.t >= dominates && e.t < t_replan) {
         assert!(matches!(e.decision, IntentDecision::Considering { via, .. } if via == PLUS_Y));
     }
     // Before it, nothing is decided; at the end P(+y) dominates strongly.
-    assert!(es.iter().filter(|e| e.t < dominates).all(|e| e.decision == IntentDecision::Keep));
+    assert!(
+        es.iter()
+            .filter(|e| e.t < dominates)
+            .all(|e| e.decision == IntentDecision::Keep)
+    );
     assert!(es.last().unwrap().probability(PLUS_Y) > 0.9);
     assert!(ip.has_decided());
 
@@ -109,7 +126,10 @@ fn heading_for_another_border_replans_after_the_dwell_and_not_before() {
 #[test]
 fn heading_for_the_planned_border_never_replans() {
     for horizon_s in [Some(1.5), None] {
-        let cfg = IntentConfig { horizon_s, ..IntentConfig::default() };
+        let cfg = IntentConfig {
+            horizon_s,
+            ..IntentConfig::default()
+        };
         let mut ip = IntentPredictor::new(cfg).unwrap();
         ip.reset(&borders(), Some(PLUS_X), 0.0, CENTRE).unwrap();
         let es = drive(&mut ip, 0.0, CENTRE, [0.3, 0.0, 0.0], 3.0);
@@ -125,7 +145,10 @@ fn heading_for_the_planned_border_never_replans() {
 
 #[test]
 fn whole_step_variant_also_detects_a_straight_motion() {
-    let cfg = IntentConfig { horizon_s: None, ..IntentConfig::default() };
+    let cfg = IntentConfig {
+        horizon_s: None,
+        ..IntentConfig::default()
+    };
     let mut ip = IntentPredictor::new(cfg).unwrap();
     ip.reset(&borders(), Some(PLUS_X), 0.0, CENTRE).unwrap();
     let es = drive(&mut ip, 0.0, CENTRE, [0.0, -0.3, 0.0], 2.5);
@@ -191,7 +214,10 @@ fn probabilities_are_finite_and_normalised_for_random_scenes() {
             .map(|i| {
                 let c = [0, 1, 2].map(|_| rng.range(-scale, scale));
                 let h = rng.range(0.01, 0.5);
-                let region = Region { min: c.map(|x| x - h), max: c.map(|x| x + h) };
+                let region = Region {
+                    min: c.map(|x| x - h),
+                    max: c.map(|x| x + h),
+                };
                 Candidate::from((BorderId((n - i) as u32 * 3), c, region))
             })
             .collect();
@@ -251,7 +277,10 @@ fn reset_errors_and_bad_inputs() {
     assert!(ip.candidates().is_empty());
 
     // Non-finite or backwards inputs are ignored and never repeat a Replan.
-    let cfg = IntentConfig { dwell_s: 0.0, ..IntentConfig::default() };
+    let cfg = IntentConfig {
+        dwell_s: 0.0,
+        ..IntentConfig::default()
+    };
     let mut ip = IntentPredictor::new(cfg).unwrap();
     ip.reset(&borders(), Some(PLUS_X), 0.0, CENTRE).unwrap();
     let es = drive(&mut ip, 0.0, CENTRE, [0.0, 0.3, 0.0], 1.0);
@@ -260,7 +289,10 @@ fn reset_errors_and_bad_inputs() {
     let e = ip.update(f64::NAN, CENTRE);
     assert_eq!(e.decision, IntentDecision::Keep);
     assert_eq!(e.probabilities, last.probabilities);
-    assert_eq!(ip.update(0.5, [f64::INFINITY; 3]).decision, IntentDecision::Keep);
+    assert_eq!(
+        ip.update(0.5, [f64::INFINITY; 3]).decision,
+        IntentDecision::Keep
+    );
 }
 
 #[test]
@@ -270,30 +302,82 @@ fn config_validation_and_serde() {
     let cfg: IntentConfig = serde_json::from_str(r#"{"horizon_s": null}"#).unwrap();
     assert_eq!(cfg.horizon_s, None);
     let bad = |c: IntentConfig, field: &str| match IntentPredictor::new(c).unwrap_err() {
-        ControlError::InvalidConfig { field: f, reason, .. } => {
+        ControlError::InvalidConfig {
+            field: f, reason, ..
+        } => {
             assert_eq!(f, field, "{reason}")
         }
         other => panic!("{other}"),
     };
     let d = IntentConfig::default;
-    bad(IntentConfig { rationality: 0.0, ..d() }, "rationality");
-    bad(IntentConfig { threshold: 1.5, ..d() }, "threshold");
-    bad(IntentConfig { threshold: f64::NAN, ..d() }, "threshold");
-    bad(IntentConfig { dwell_s: -1.0, ..d() }, "dwell_s");
-    bad(IntentConfig { horizon_s: Some(0.0), ..d() }, "horizon_s");
-    bad(IntentConfig { horizon_s: Some(1e9), ..d() }, "horizon_s");
-    bad(IntentConfig { planned_prior: 0.0, ..d() }, "planned_prior");
+    bad(
+        IntentConfig {
+            rationality: 0.0,
+            ..d()
+        },
+        "rationality",
+    );
+    bad(
+        IntentConfig {
+            threshold: 1.5,
+            ..d()
+        },
+        "threshold",
+    );
+    bad(
+        IntentConfig {
+            threshold: f64::NAN,
+            ..d()
+        },
+        "threshold",
+    );
+    bad(
+        IntentConfig {
+            dwell_s: -1.0,
+            ..d()
+        },
+        "dwell_s",
+    );
+    bad(
+        IntentConfig {
+            horizon_s: Some(0.0),
+            ..d()
+        },
+        "horizon_s",
+    );
+    bad(
+        IntentConfig {
+            horizon_s: Some(1e9),
+            ..d()
+        },
+        "horizon_s",
+    );
+    bad(
+        IntentConfig {
+            planned_prior: 0.0,
+            ..d()
+        },
+        "planned_prior",
+    );
 
     // The estimate round-trips through JSON (it is recorded to MCAP).
     let mut ip = IntentPredictor::new(d()).unwrap();
     ip.reset(&borders(), Some(PLUS_X), 0.0, CENTRE).unwrap();
     let es = drive(&mut ip, 0.0, CENTRE, [0.0, 0.3, 0.0], 1.0);
-    for e in [es[0], *es.iter().find(|e| e.decision != IntentDecision::Keep).unwrap()] {
+    for e in [
+        es[0],
+        *es.iter()
+            .find(|e| e.decision != IntentDecision::Keep)
+            .unwrap(),
+    ] {
         let json = serde_json::to_string(&e).unwrap();
         let back: IntentEstimate = serde_json::from_str(&json).unwrap();
         assert_eq!(back, e, "{json}");
     }
-    let json = serde_json::to_string(&IntentDecision::Replan { via: PLUS_Y, probability: 0.8 })
-        .unwrap();
+    let json = serde_json::to_string(&IntentDecision::Replan {
+        via: PLUS_Y,
+        probability: 0.8,
+    })
+    .unwrap();
     assert_eq!(json, r#"{"kind":"replan","via":12,"probability":0.8}"#);
 }

@@ -20,7 +20,8 @@ fn totals_decimation_and_velocity_of_a_straight_motion() {
     // 0.2 m/s along x at 1 kHz for 0.3 s.
     for k in 0..=300 {
         let t = k as f64 * 1e-3;
-        tr.push(t, Pose::from_position([0.2 * t, 1.0, 0.0])).unwrap();
+        tr.push(t, Pose::from_position([0.2 * t, 1.0, 0.0]))
+            .unwrap();
     }
     assert!((tr.path_length() - 0.06).abs() < 1e-12);
     assert!((tr.duration() - 0.3).abs() < 1e-12);
@@ -82,7 +83,8 @@ fn velocity_uses_the_window_not_the_last_tick() {
     // and one duplicated timestamp inside the window.
     let mut t = 0.0;
     for k in 0..100 {
-        tr.push(t, Pose::from_position([0.0, 0.5 * t, 0.0])).unwrap();
+        tr.push(t, Pose::from_position([0.0, 0.5 * t, 0.0]))
+            .unwrap();
         if k != 80 {
             t += 1e-3;
         }
@@ -143,7 +145,10 @@ fn invalid_config_is_rejected_with_a_clear_message() {
     };
     let err = Trajectory::new(cfg).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("velocity_window_s") && msg.contains("> 0"), "{msg}");
+    assert!(
+        msg.contains("velocity_window_s") && msg.contains("> 0"),
+        "{msg}"
+    );
     let cfg: TrajectoryConfig = serde_json::from_str(r#"{"recent_capacity": 1}"#).unwrap();
     assert!(cfg.validate().is_err());
 }

@@ -13,6 +13,9 @@ use crate::topological_graph::{GraphEdge, TopologicalGraph};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 
+/// Deepest octree on which places are identified automatically (256 cells per side).
+pub const MAX_IDENTIFICATION_DEPTH: u8 = 8;
+
 /// Where the places of a model came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -75,6 +78,15 @@ impl EnvironmentModel {
                 })
                 .collect()
         } else {
+            if free_space.max_depth() > MAX_IDENTIFICATION_DEPTH {
+                return Err(ModelError::Model {
+                    location: scene.workspace_location.clone(),
+                    message: format!(
+                        "place identification needs octree.min_cell of at least 1/{} of the workspace (the grid it rasterises has n^3 cells); declare [[places]] or use a coarser octree",
+                        1u32 << MAX_IDENTIFICATION_DEPTH
+                    ),
+                });
+            }
             let object_size = scene
                 .objects
                 .iter()

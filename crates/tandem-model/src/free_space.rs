@@ -7,9 +7,10 @@
 //! an obstacle is occupied. Cells wholly inside a fixed obstacle's convex part stop early.
 
 use crate::obstacle::Obstacle;
-use crate::shape::aabb_overlap_strict;
+use crate::shape::{Shape, aabb_overlap, aabb_overlap_strict};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::shape::{Cuboid, SharedShape};
 use serde::{Deserialize, Serialize};
 
 /// Class of a geometric cell.
@@ -80,8 +81,15 @@ impl FreeSpace {
             node_boxes: vec![*workspace],
             leaves: Vec::new(),
         };
-        let fixed: Vec<&Obstacle> = obstacles.iter().filter(|o| o.motion.is_none()).collect();
-        let moving: Vec<&Obstacle> = obstacles.iter().filter(|o| o.motion.is_some()).collect();
+        let mut fixed = Vec::new();
+        let mut moving = Vec::new();
+        for o in obstacles {
+            match (&o.motion, &o.sweep) {
+                (None, _) => prepare(&o.shape, &o.pose, &mut fixed),
+                (Some(_), Some(sweep)) => prepare(sweep, &Isometry3::identity(), &mut moving),
+                (Some(_), None) => {}
+            }
+        }
         let fixed_ix: Vec<usize> = (0..fixed.len()).collect();
         let moving_ix: Vec<usize> = (0..moving.len()).collect();
         fs.split(0, 0, &fixed, &moving, &fixed_ix, &moving_ix);
@@ -92,8 +100,8 @@ impl FreeSpace {
         &mut self,
         node: usize,
         depth: u8,
-        fixed: &[&Obstacle],
-        moving: &[&Obstacle],
+        fixed: &[PreparedPart],
+        moving: &[PreparedPart],
         fixed_cand: &[usize],
         moving_cand: &[usize],
     ) {
@@ -104,38 +112,30 @@ impl FreeSpace {
         let f_hit: Vec<usize> = fixed_cand
             .iter()
             .copied()
-            .filter(|&i| fixed[i].shape.intersects_aabb(&fixed[i].pose, &probe))
+            .filter(|&i| fixed[i].intersects(&probe))
             .collect();
+        let mut moving_next: Vec<usize> = Vec::new();
         let class = if !f_hit.is_empty() {
-            if depth >= self.max_depth
-                || f_hit
-                    .iter()
-                    .any(|&i| fixed[i].shape.contains_aabb(&fixed[i].pose, &aabb))
-            {
+            if depth >= self.max_depth || f_hit.iter().any(|&i| fixed[i].contains(&aabb)) {
                 Some(CellClass::Fixed)
             } else {
+                moving_next = moving_cand
+                    .iter()
+                    .copied()
+                    .filter(|&i| moving[i].intersects(&probe))
+                    .collect();
                 None
             }
         } else {
-            let m_hit: Vec<usize> = moving_cand
+            moving_next = moving_cand
                 .iter()
                 .copied()
-                .filter(|&i| {
-                    moving[i]
-                        .sweep
-                        .as_ref()
-                        .is_some_and(|s| s.intersects_aabb(&Isometry3::identity(), &probe))
-                })
+                .filter(|&i| moving[i].intersects(&probe))
                 .collect();
-            if m_hit.is_empty() {
+            if moving_next.is_empty() {
                 Some(CellClass::Free)
             } else if depth >= self.max_depth
-                || m_hit.iter().any(|&i| {
-                    moving[i]
-                        .sweep
-                        .as_ref()
-                        .is_some_and(|s| s.contains_aabb(&Isometry3::identity(), &aabb))
-                })
+                || moving_next.iter().any(|&i| moving[i].contains(&aabb))
             {
                 Some(CellClass::Moving)
             } else {
@@ -148,16 +148,6 @@ impl FreeSpace {
             self.nodes[node] = Node::Leaf(li);
             return;
         }
-        let moving_next: Vec<usize> = moving_cand
-            .iter()
-            .copied()
-            .filter(|&i| {
-                moving[i]
-                    .sweep
-                    .as_ref()
-                    .is_some_and(|s| s.intersects_aabb(&Isometry3::identity(), &probe))
-            })
-            .collect();
         let first = self.nodes.len() as u32;
         self.nodes[node] = Node::Inner(first);
         let c = aabb.center();
@@ -314,6 +304,93 @@ impl FreeSpace {
             }
         }
         (n, grid)
+    }
+}
+
+/// One convex part (or triangle-mesh surface) of an obstacle, placed in the world once, with
+/// its world bounds, so that the recursion tests parts (not whole obstacles) and passes only
+/// the parts touching a cell down to its children.
+struct PreparedPart {
+    shape: SharedShape,
+    iso: Isometry3<f64>,
+    aabb: Aabb,
+    /// The part is exactly its world bounds (an axis-aligned box): tests are box-vs-box.
+    is_box: bool,
+    /// Surfaces never contain a cell (same rule as [`crate::shape::Shape::contains_aabb`]).
+    solid: bool,
+}
+
+impl PreparedPart {
+    /// Same answer as [`crate::shape::Shape::intersects_aabb`] for this part.
+    fn intersects(&self, probe: &Aabb) -> bool {
+        if !aabb_overlap(&self.aabb, probe) {
+            return false;
+        }
+        if self.is_box {
+            return aabb_overlap_strict(&self.aabb, probe);
+        }
+        let cub = Cuboid::new(probe.half_extents());
+        let c = probe.center();
+        let cpose = Isometry3::translation(c.x, c.y, c.z);
+        parry3d_f64::query::intersection_test(&self.iso, &*self.shape, &cpose, &cub).unwrap_or(true)
+    }
+
+    /// Same answer as [`crate::shape::Shape::contains_aabb`] for this part.
+    fn contains(&self, cell: &Aabb) -> bool {
+        if !self.solid {
+            return false;
+        }
+        // Bounds are compared with the same tolerance parry's point tests allow.
+        let e = 1e-9;
+        let inside = (0..3)
+            .all(|i| self.aabb.mins[i] - e <= cell.mins[i] && cell.maxs[i] <= self.aabb.maxs[i] + e);
+        if self.is_box || !inside {
+            return inside;
+        }
+        cell.vertices()
+            .iter()
+            .all(|c| self.shape.contains_point(&self.iso, c))
+    }
+}
+
+/// Splits `shape` at `pose` into world-placed parts.
+fn prepare(shape: &Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart>) {
+    for p in &shape.parts {
+        let iso = pose * p.offset;
+        let world: Vec<Point3<f64>> = p.points.iter().map(|q| pose * q).collect();
+        let aabb = p.shape.compute_aabb(&iso);
+        // The hull of the points is the box iff all eight corners of its bounds are among them.
+        let is_box = (p.shape.as_cuboid().is_some() || p.shape.as_convex_polyhedron().is_some())
+            && {
+                let b = {
+                    let mut b = Aabb::new_invalid();
+                    for q in &world {
+                        b.take_point(*q);
+                    }
+                    b
+                };
+                let tol = 1e-9 * (1.0 + b.extents().norm());
+                let close = |a: &Point3<f64>, c: &Point3<f64>| (a - c).abs().max() <= tol;
+                (b.mins - aabb.mins).abs().max() <= tol
+                    && (b.maxs - aabb.maxs).abs().max() <= tol
+                    && b.vertices().iter().all(|c| world.iter().any(|q| close(q, c)))
+            };
+        out.push(PreparedPart {
+            shape: p.shape.clone(),
+            iso,
+            aabb,
+            is_box,
+            solid: true,
+        });
+    }
+    if let Some(s) = &shape.surface {
+        out.push(PreparedPart {
+            shape: s.shape.clone(),
+            iso: *pose,
+            aabb: s.shape.compute_aabb(pose),
+            is_box: false,
+            solid: false,
+        });
     }
 }
 

@@ -193,16 +193,11 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     candidates.retain(|b| (0..3).all(|i| b.hi[i] - b.lo[i] >= cells_of(params.min_extent, i)));
     candidates.sort_by(|a, b| b.volume().cmp(&a.volume()).then(a.cmp(b)));
     let mut covered = vec![false; n * n * n];
+    // Covered-cell counts of any box in O(1) through a prefix sum rebuilt after each new room.
+    let mut covered_sum = Grid::new(n, &vec![CellClass::Free; n * n * n]);
     let mut rooms: Vec<GBox> = Vec::new();
     for c in &candidates {
-        let mut fresh = 0usize;
-        for z in c.lo[2]..c.hi[2] {
-            for y in c.lo[1]..c.hi[1] {
-                for x in c.lo[0]..c.hi[0] {
-                    fresh += usize::from(!covered[grid.idx(x, y, z)]);
-                }
-            }
-        }
+        let fresh = c.volume() - covered_sum.blocked(c) as usize;
         if 2 * fresh >= c.volume() {
             for z in c.lo[2]..c.hi[2] {
                 for y in c.lo[1]..c.hi[1] {
@@ -212,6 +207,11 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
                 }
             }
             rooms.push(*c);
+            let cls: Vec<CellClass> = covered
+                .iter()
+                .map(|&v| if v { CellClass::Fixed } else { CellClass::Free })
+                .collect();
+            covered_sum = Grid::new(n, &cls);
         }
     }
 

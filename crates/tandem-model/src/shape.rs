@@ -186,28 +186,42 @@ impl Shape {
         if !aabb_overlap(&wa, &wb) {
             return false;
         }
-        for pa in &self.parts {
-            let ia = pose * pa.offset;
-            for pb in &other.parts {
-                let ib = other_pose * pb.offset;
-                if parry3d_f64::query::intersection_test(&ia, &*pa.shape, &ib, &*pb.shape)
-                    .unwrap_or(true)
+        // World bounds of every part: only pairs whose bounds touch go to parry.
+        let placed = |s: &Shape, pose: &Isometry3<f64>| -> Vec<(Isometry3<f64>, Aabb)> {
+            s.parts
+                .iter()
+                .map(|p| {
+                    let iso = pose * p.offset;
+                    (iso, p.shape.compute_aabb(&iso))
+                })
+                .collect()
+        };
+        let mine = placed(self, pose);
+        let theirs = placed(other, other_pose);
+        for (pa, (ia, ba)) in self.parts.iter().zip(&mine) {
+            if !aabb_overlap(ba, &wb) {
+                continue;
+            }
+            for (pb, (ib, bb)) in other.parts.iter().zip(&theirs) {
+                if aabb_overlap(ba, bb)
+                    && parry3d_f64::query::intersection_test(ia, &*pa.shape, ib, &*pb.shape)
+                        .unwrap_or(true)
                 {
                     return true;
                 }
             }
             if let Some(s) = &other.surface
-                && parry3d_f64::query::intersection_test(&ia, &*pa.shape, other_pose, &*s.shape)
+                && parry3d_f64::query::intersection_test(ia, &*pa.shape, other_pose, &*s.shape)
                     .unwrap_or(true)
             {
                 return true;
             }
         }
         if let Some(s) = &self.surface {
-            for pb in &other.parts {
-                let ib = other_pose * pb.offset;
-                if parry3d_f64::query::intersection_test(pose, &*s.shape, &ib, &*pb.shape)
-                    .unwrap_or(true)
+            for (pb, (ib, bb)) in other.parts.iter().zip(&theirs) {
+                if aabb_overlap(bb, &wa)
+                    && parry3d_f64::query::intersection_test(pose, &*s.shape, ib, &*pb.shape)
+                        .unwrap_or(true)
                 {
                     return true;
                 }
@@ -270,6 +284,9 @@ pub fn aabb_overlap(a: &Aabb, b: &Aabb) -> bool {
     (0..3).all(|i| a.mins[i] <= b.maxs[i] && b.mins[i] <= a.maxs[i])
 }
 
+/// Most vertices a generated profile (regular polygon, star, circle) may have.
+pub const MAX_PROFILE_VERTICES: u32 = 1024;
+
 fn pos(name: &str, v: Option<f64>, what: &str) -> Result<f64, String> {
     match v {
         None => Err(format!("{name} needs `{what}`")),
@@ -310,14 +327,19 @@ impl ProfileSpec {
         let poly = if let Some(p) = &self.points {
             p.clone()
         } else if let Some(n) = self.regular {
-            if n < 3 {
-                return Err(format!("a regular polygon needs at least 3 sides, got {n}"));
+            if !(3..=MAX_PROFILE_VERTICES).contains(&n) {
+                return Err(format!(
+                    "a regular polygon needs 3 to {MAX_PROFILE_VERTICES} sides, got {n}"
+                ));
             }
             let r = pos("regular polygon", self.radius, "radius")?;
             ring(n, r, std::f64::consts::FRAC_PI_2)
         } else if let Some(n) = self.star {
-            if n < 3 {
-                return Err(format!("a star needs at least 3 branches, got {n}"));
+            if !(3..=MAX_PROFILE_VERTICES / 2).contains(&n) {
+                return Err(format!(
+                    "a star needs 3 to {} branches, got {n}",
+                    MAX_PROFILE_VERTICES / 2
+                ));
             }
             let r = pos("star", self.radius, "radius")?;
             let ri = pos("star", self.inner_radius, "inner_radius")?;
@@ -336,8 +358,10 @@ impl ProfileSpec {
         } else {
             let r = pos("circle", self.radius, "radius")?;
             let n = self.segments.unwrap_or(48);
-            if n < 8 {
-                return Err(format!("a circle needs at least 8 segments, got {n}"));
+            if !(8..=MAX_PROFILE_VERTICES).contains(&n) {
+                return Err(format!(
+                    "a circle needs 8 to {MAX_PROFILE_VERTICES} segments, got {n}"
+                ));
             }
             ring(n, r, 0.0)
         };
@@ -351,6 +375,12 @@ pub fn normalize_polygon(mut poly: Vec<[f64; 2]>) -> Result<Vec<[f64; 2]>, Strin
     if poly.len() < 3 {
         return Err(format!(
             "a polygon needs at least 3 vertices, got {}",
+            poly.len()
+        ));
+    }
+    if poly.len() > MAX_PROFILE_VERTICES as usize {
+        return Err(format!(
+            "a polygon may have at most {MAX_PROFILE_VERTICES} vertices, got {}",
             poly.len()
         ));
     }

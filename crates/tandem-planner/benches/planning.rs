@@ -1,2 +1,101 @@
-//! Planning benchmarks (being written).
-fn main() {}
+//! Planning benchmarks on the paper scenes: coarse planning alone (target < 20 µs) and full
+//! planning, coarse + fine (target p99 < 2 ms). Criterion reports the median; the p99 is
+//! measured here over 2000 runs with `Instant` (printed before criterion's output).
+#![allow(missing_docs, clippy::unwrap_used)]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+use tandem_model::{BuildOptions, EnvironmentModel, Scene, SeededRng, SemanticInterpreter};
+use tandem_planner::{
+    PlanRequest, PlannerConfig, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
+};
+
+fn load(name: &str) -> EnvironmentModel {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scenes");
+    let path = dir.join(format!("{name}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut resolve = |m: &str| std::fs::read(dir.join(m)).map_err(|e| e.to_string());
+    let scene = Scene::parse(&path.display().to_string(), &text, &mut resolve).unwrap();
+    EnvironmentModel::build(scene, &BuildOptions::default()).unwrap()
+}
+
+const CASES: [(&str, &str); 5] = [
+    ("env1", "cube"),
+    ("env2", "cube"),
+    ("env3", "cube"),
+    ("env4", "cube"),
+    ("shapes", "triangle"),
+];
+
+fn p(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
+    let v = iso.translation.vector;
+    [v.x, v.y, v.z]
+}
+
+fn percentile(mut v: Vec<f64>, q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() as f64 - 1.0) * q).round() as usize]
+}
+
+fn bench(c: &mut Criterion) {
+    let models: Vec<(&str, &str, EnvironmentModel)> =
+        CASES.iter().map(|(s, o)| (*s, *o, load(s))).collect();
+    println!(
+        "{:<8} {:>14} {:>14} {:>14} {:>14} {:>10}",
+        "scene", "coarse p50 µs", "coarse p99 µs", "full p50 µs", "full p99 µs", "succ"
+    );
+    for (scene, obj, m) in &models {
+        let o = m.object(obj).unwrap();
+        let tp = TopologicalPlanner::new(m, SemanticInterpreter::default());
+        let q = TopologicalQuery::new(p(&o.start), p(&o.goal), o.shape_tag.as_deref());
+        let sp = SemanticPlanner::new(m, PlannerConfig::default()).unwrap();
+        let req = PlanRequest::new(o);
+        let mut coarse = Vec::with_capacity(2000);
+        let mut full = Vec::with_capacity(2000);
+        let mut ok = 0;
+        for i in 0..2000u64 {
+            let t = Instant::now();
+            black_box(tp.plan(black_box(&q)).unwrap());
+            coarse.push(t.elapsed().as_secs_f64() * 1e6);
+            let mut rng = SeededRng::new(i);
+            let t = Instant::now();
+            let plan = sp.plan(black_box(&req), &mut rng).unwrap();
+            full.push(t.elapsed().as_secs_f64() * 1e6);
+            ok += usize::from(plan.success);
+        }
+        println!(
+            "{scene:<8} {:>14.2} {:>14.2} {:>14.1} {:>14.1} {:>9.1}%",
+            percentile(coarse.clone(), 0.5),
+            percentile(coarse, 0.99),
+            percentile(full.clone(), 0.5),
+            percentile(full, 0.99),
+            100.0 * ok as f64 / 2000.0
+        );
+    }
+    for (scene, obj, m) in &models {
+        let o = m.object(obj).unwrap();
+        let tp = TopologicalPlanner::new(m, SemanticInterpreter::default());
+        let q = TopologicalQuery::new(p(&o.start), p(&o.goal), o.shape_tag.as_deref());
+        c.bench_function(&format!("coarse/{scene}"), |b| {
+            b.iter(|| tp.plan(black_box(&q)).unwrap())
+        });
+        let sp = SemanticPlanner::new(m, PlannerConfig::default()).unwrap();
+        let req = PlanRequest::new(o);
+        let mut seed = 0u64;
+        c.bench_function(&format!("full/{scene}"), |b| {
+            b.iter(|| {
+                seed += 1;
+                sp.plan(black_box(&req), &mut SeededRng::new(seed)).unwrap()
+            })
+        });
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(50).measurement_time(std::time::Duration::from_secs(3));
+    targets = bench
+}
+criterion_main!(benches);

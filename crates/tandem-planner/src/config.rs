@@ -16,10 +16,9 @@ pub struct RrtConfig {
     pub max_samples: u64,
     /// Use RRT-Connect (two trees) instead of a single goal-biased RRT.
     pub connect: bool,
-    /// Local paths are checked by interpolation every `collision_step` metres …
-    pub collision_step: f64,
-    /// … and every `angular_collision_step` radians, whichever needs more checks.
-    pub angular_collision_step: f64,
+    /// Local paths are certified by conservative advancement; a clearance at or below this
+    /// many metres counts as a collision.
+    pub clearance_epsilon: f64,
     /// Metres per radian in the configuration distance `|Δp| + w·|Δθ|`.
     pub rotation_weight: f64,
     /// Greedy deterministic shortcutting of the RRT path (fewer intermediate milestones).
@@ -35,8 +34,7 @@ impl Default for RrtConfig {
             goal_bias: 0.1,
             max_samples: 5_000,
             connect: false,
-            collision_step: 0.02,
-            angular_collision_step: 0.05,
+            clearance_epsilon: 1e-4,
             rotation_weight: 0.1,
             shortcut: true,
             keep_trees: false,
@@ -120,8 +118,7 @@ impl PlannerConfig {
         let r = &self.rrt;
         for (k, v) in [
             ("rrt.step_size", r.step_size),
-            ("rrt.collision_step", r.collision_step),
-            ("rrt.angular_collision_step", r.angular_collision_step),
+            ("rrt.clearance_epsilon", r.clearance_epsilon),
             ("theta_d", self.theta_d),
             ("angular_threshold", self.angular_threshold),
         ] {
@@ -143,7 +140,10 @@ impl PlannerConfig {
             }
         }
         if !(0.0..1.0).contains(&r.goal_bias) {
-            return bad(format!("rrt.goal_bias must be in [0, 1), got {}", r.goal_bias));
+            return bad(format!(
+                "rrt.goal_bias must be in [0, 1), got {}",
+                r.goal_bias
+            ));
         }
         if r.max_samples == 0 || self.rrt_only_max_samples == 0 {
             return bad("sample caps must be positive".into());

@@ -135,7 +135,9 @@ pub fn run_once(
     let mut rng = SeededRng::new(seed);
     let req = PlanRequest::new(obj);
     match kind {
-        PlannerKind::Multilayer => SemanticPlanner::new(model, config.clone())?.plan(&req, &mut rng),
+        PlannerKind::Multilayer => {
+            SemanticPlanner::new(model, config.clone())?.plan(&req, &mut rng)
+        }
         PlannerKind::Rrt => crate::rrt_only::plan(model, config, &req, &mut rng),
     }
 }
@@ -191,7 +193,10 @@ fn run_case_inner(
 
 fn aggregate(case: &ExperimentCase<'_>, per_run: Vec<RunResult>) -> CaseResult {
     let n = per_run.len().max(1) as f64;
-    let rc: Vec<f64> = per_run.iter().map(|r| r.random_configurations as f64).collect();
+    let rc: Vec<f64> = per_run
+        .iter()
+        .map(|r| r.random_configurations as f64)
+        .collect();
     let pl: Vec<f64> = per_run
         .iter()
         .filter(|r| r.success)
@@ -356,7 +361,10 @@ pub fn to_svg(results: &[CaseResult], title: &str) -> String {
     for (gi, label) in labels.iter().enumerate() {
         let gx = left + gi as f64 * group_w + group_w * 0.15;
         for (ki, kind) in kinds.iter().enumerate() {
-            let Some(r) = results.iter().find(|r| r.label == *label && r.kind == *kind) else {
+            let Some(r) = results
+                .iter()
+                .find(|r| r.label == *label && r.kind == *kind)
+            else {
                 continue;
             };
             let st = &r.random_configurations;

@@ -1,42 +1,16 @@
-//! Adapter to the geometric object/hole compatibility (paper Table 3) used by the fit-aware
-//! mode of the semantic planner.
-//!
-//! The real test is to be `tandem_model::fit::compatibility(model, object) ->
-//! Vec<(PlaceId, bool)>` (being written in `tandem-model`). Until it lands, this module
-//! provides the same signature with a simple geometric stand-in: a place carrying a shape tag
-//! (a hole) is passable when the object, at its start orientation turned about its own local
-//! `z` axis (the extrusion axis of prisms) by a multiple of 5°, placed at the centre of the
-//! place region, touches no fixed obstacle. Places without a shape tag are passable.
-//! Swap the body of [`compatibility`] for the model's function once it exists.
+//! Adapter to the geometric object/hole compatibility of `tandem_model::fit` (paper Table 3):
+//! used by the fit-aware mode of the semantic planner to exclude holes, and by the fine
+//! planning to orient and centre the object in the holes it crosses.
 
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use tandem_model::fit::{self, FitParams};
 use tandem_model::scene::ManipulatedObject;
 use tandem_model::{EnvironmentModel, PlaceId};
 
-/// Rotation steps tried about the object's local z axis.
-const ROTATION_STEPS: usize = 72;
-
-/// For every place: can `object` pass through it? (Table 3 geometric fit.)
+/// For every shape-tagged place (hole): can `object` pass through it?
+/// (`tandem_model::fit::compatibility`.)
 pub fn compatibility(model: &EnvironmentModel, object: &ManipulatedObject) -> Vec<(PlaceId, bool)> {
-    model
-        .places
-        .iter()
-        .map(|p| {
-            if p.shape.is_none() {
-                return (p.id, true);
-            }
-            let c = Vector3::from(p.region.center());
-            let ok = (0..ROTATION_STEPS).any(|k| {
-                let spin = UnitQuaternion::from_axis_angle(
-                    &Vector3::z_axis(),
-                    std::f64::consts::TAU * k as f64 / ROTATION_STEPS as f64,
-                );
-                let pose = Isometry3::from_parts(Translation3::from(c), object.start.rotation * spin);
-                !model.collides_fixed(&object.shape, &pose)
-            });
-            (p.id, ok)
-        })
-        .collect()
+    fit::compatibility(model, object)
 }
 
 /// The places `object` cannot pass, sorted by id.
@@ -46,4 +20,79 @@ pub fn incompatible_places(model: &EnvironmentModel, object: &ManipulatedObject)
         .filter(|(_, ok)| !ok)
         .map(|(p, _)| p)
         .collect()
+}
+
+/// A way through a hole found by the fit test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HoleCrossing {
+    /// The object's pose centred in the wall slab.
+    pub pose: Isometry3<f64>,
+    /// Unit hole axis (wall normal), world frame.
+    pub normal: Vector3<f64>,
+}
+
+impl HoleCrossing {
+    /// The crossing pose moved along the axis to the plane through `p` normal to the axis.
+    pub fn at_plane_of(&self, p: &[f64; 3]) -> Isometry3<f64> {
+        let t = self.pose.translation.vector;
+        let d = (Vector3::from(*p) - t).dot(&self.normal);
+        Isometry3::from_parts(Translation3::from(t + d * self.normal), self.pose.rotation)
+    }
+}
+
+/// Fit parameters used to place the object in a hole during fine planning (coarser than the
+/// compatibility table's: 1° steps).
+pub fn crossing_params() -> FitParams {
+    FitParams {
+        rotation_step_deg: 1.0,
+        ..FitParams::default()
+    }
+}
+
+/// The pose with which `object` crosses the hole of `place`, when it fits. Rebuilds the pose
+/// `tandem_model::fit::passes_through_with` tested from its rotation and offset (the same
+/// construction: local z onto the axis, turn θ about it, bounding-box centre of the
+/// cross-section on the hole centre plus the offset, centred in the slab).
+pub fn crossing(
+    model: &EnvironmentModel,
+    object: &ManipulatedObject,
+    place: PlaceId,
+) -> Option<HoleCrossing> {
+    let r = fit::passes_through_with(model, object, place, &crossing_params());
+    let (theta, off) = (r.rotation_deg?, r.offset?);
+    if !r.passes {
+        return None;
+    }
+    let frame = fit::hole_frame(model, place)?;
+    let n = frame.normal;
+    let align = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    let rot = UnitQuaternion::from_axis_angle(&Unit::new_normalize(n), theta.to_radians()) * align;
+    let points: Vec<Point3<f64>> = object
+        .shape
+        .parts
+        .iter()
+        .flat_map(|p| p.points.iter().copied())
+        .collect();
+    let (mut ulo, mut uhi, mut vlo, mut vhi) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let (mut alo, mut ahi) = (f64::MAX, f64::MIN);
+    for p in &points {
+        let q = rot * p;
+        let (pu, pv) = (q.coords.dot(&frame.u), q.coords.dot(&frame.v));
+        ulo = ulo.min(pu);
+        uhi = uhi.max(pu);
+        vlo = vlo.min(pv);
+        vhi = vhi.max(pv);
+        let a = (align * p).coords.dot(&n);
+        alo = alo.min(a);
+        ahi = ahi.max(a);
+    }
+    let (cu, cv) = (0.5 * (ulo + uhi), 0.5 * (vlo + vhi));
+    let a_mid = 0.5 * (alo + ahi);
+    let lateral = frame.center.coords + (off[0] - cu) * frame.u + (off[1] - cv) * frame.v;
+    Some(HoleCrossing {
+        pose: Isometry3::from_parts(Translation3::from(lateral - a_mid * n), rot),
+        normal: n,
+    })
 }

@@ -5,8 +5,9 @@
 //! The manipulated object is a rigid body with 6 DoF; a configuration is an
 //! [`Isometry3`]. The configuration distance is `|Δp| + w·|Δθ|` with `w =
 //! rotation_weight` (metres per radian). Local paths interpolate linearly in position and
-//! spherically in orientation ([`tandem_model::pose::interpolate`]) and are checked densely:
-//! every `collision_step` metres and every `angular_collision_step` radians.
+//! spherically in orientation ([`tandem_model::pose::interpolate`]) and are certified
+//! collision-free by conservative advancement on distance queries
+//! ([`CollisionChecker::segment_free`]), not by a fixed sampling step.
 //! Collisions are tested against fixed obstacles and against the moving obstacles at their
 //! pose at the planning time `t` ([`EnvironmentModel::collides_at`]); a configuration must
 //! also keep the object inside the workspace.
@@ -17,10 +18,11 @@
 use crate::config::RrtConfig;
 use crate::plan::RrtTree;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use parry3d_f64::bounding_volume::Aabb;
 use serde::{Deserialize, Serialize};
 use tandem_model::border::Border;
 use tandem_model::pose::interpolate;
-use tandem_model::shape::Shape;
+use tandem_model::shape::{ConvexPart, Shape};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
 /// Collision checking of one object in one model at one session time.
@@ -32,50 +34,152 @@ pub struct CollisionChecker<'a> {
     pub shape: &'a Shape,
     /// Session time for moving obstacles, seconds.
     pub time: f64,
-    /// Position interpolation step, metres.
-    pub collision_step: f64,
-    /// Orientation interpolation step, radians.
-    pub angular_step: f64,
+    /// Clearance at or below which a configuration counts as colliding, metres.
+    pub epsilon: f64,
+    /// Radius of an origin-centred sphere holding the object (motion bound), metres.
+    pub radius: f64,
+}
+
+/// Distance between two convex parts. GJK on their support maps: parry 0.25.3's dedicated
+/// cuboid–cuboid `query::distance` returns wrong (too large) values for some separated
+/// configurations, which would break the conservative advancement.
+fn convex_distance(
+    ia: &Isometry3<f64>,
+    a: &ConvexPart,
+    ib: &Isometry3<f64>,
+    b: &ConvexPart,
+) -> f64 {
+    match (a.shape.as_support_map(), b.shape.as_support_map()) {
+        (Some(sa), Some(sb)) => {
+            parry3d_f64::query::details::distance_support_map_support_map(&ia.inv_mul(ib), sa, sb)
+        }
+        _ => parry3d_f64::query::distance(ia, &*a.shape, ib, &*b.shape).unwrap_or(0.0),
+    }
+}
+
+fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
+    let mut s = 0.0;
+    for k in 0..3 {
+        let g = (a.mins[k] - b.maxs[k]).max(b.mins[k] - a.maxs[k]).max(0.0);
+        s += g * g;
+    }
+    s.sqrt()
 }
 
 impl<'a> CollisionChecker<'a> {
-    /// A checker using the interpolation steps of `cfg`.
+    /// A checker with the clearance epsilon of `cfg`.
     pub fn new(model: &'a EnvironmentModel, shape: &'a Shape, time: f64, cfg: &RrtConfig) -> Self {
         Self {
             model,
             shape,
             time,
-            collision_step: cfg.collision_step,
-            angular_step: cfg.angular_collision_step,
+            epsilon: cfg.clearance_epsilon,
+            radius: shape.bounding_radius(),
         }
     }
 
-    /// True if the object at `pose` is inside the workspace and touches no obstacle.
+    /// True if the object at `pose` is inside the workspace and touches no obstacle
+    /// (an exact intersection test).
     #[inline]
     pub fn valid(&self, pose: &Isometry3<f64>) -> bool {
-        self.model.inside_workspace(self.shape, pose)
+        let b = self.world_aabb(pose);
+        let w = &self.model.scene.workspace;
+        (0..3).all(|k| b.mins[k] >= w.mins[k] - 1e-9 && b.maxs[k] <= w.maxs[k] + 1e-9)
             && !self.model.collides_at(self.shape, pose, self.time)
     }
 
-    /// Number of interpolation intervals used to check the local path `a → b`.
-    pub fn intervals(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> usize {
-        let dp = (b.translation.vector - a.translation.vector).norm();
-        let da = a.rotation.angle_to(&b.rotation);
-        let n = (dp / self.collision_step)
-            .ceil()
-            .max((da / self.angular_step).ceil())
-            .max(1.0);
-        n as usize
+    /// Tight world bounds of the object at `pose` (union of its convex parts' bounds).
+    /// (`EnvironmentModel::inside_workspace` transforms the local box, which is loose for a
+    /// rotated object and can wrongly forbid poses near the workspace bounds.)
+    pub fn world_aabb(&self, pose: &Isometry3<f64>) -> Aabb {
+        if self.shape.parts.is_empty() {
+            return self.shape.local_aabb.transform_by(pose);
+        }
+        let mut a = Aabb::new_invalid();
+        for p in &self.shape.parts {
+            let pb = p.shape.compute_aabb(&(pose * p.offset));
+            for k in 0..3 {
+                a.mins[k] = a.mins[k].min(pb.mins[k]);
+                a.maxs[k] = a.maxs[k].max(pb.maxs[k]);
+            }
+        }
+        a
     }
 
-    /// True if every interpolated configuration of `a → b` (excluding `a`, including `b`)
-    /// is valid. `b` is tested first.
+    /// Clearance of the object at `pose`: its distance to the nearest obstacle (moving ones
+    /// at the checker's time) and to the workspace bounds, or `cap` if that is smaller
+    /// (obstacles farther than `cap` are not measured). 0 when colliding.
+    pub fn clearance(&self, pose: &Isometry3<f64>, cap: f64) -> f64 {
+        let ob = self.world_aabb(pose);
+        let w = &self.model.scene.workspace;
+        let mut best = cap;
+        for k in 0..3 {
+            best = best.min(ob.mins[k] - w.mins[k]).min(w.maxs[k] - ob.maxs[k]);
+        }
+        if best <= 0.0 {
+            return 0.0;
+        }
+        for o in &self.model.scene.obstacles {
+            let op = o.pose_at(self.time);
+            if aabb_gap(&ob, &o.shape.local_aabb.transform_by(&op)) >= best {
+                continue;
+            }
+            for pb in &o.shape.parts {
+                let ib = op * pb.offset;
+                if aabb_gap(&ob, &pb.shape.compute_aabb(&ib)) >= best {
+                    continue;
+                }
+                for pa in &self.shape.parts {
+                    let ia = pose * pa.offset;
+                    best = best.min(convex_distance(&ia, pa, &ib, pb));
+                }
+                if best <= 0.0 {
+                    return 0.0;
+                }
+            }
+            if let Some(s) = &o.shape.surface {
+                for pa in &self.shape.parts {
+                    let ia = pose * pa.offset;
+                    let d = parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape)
+                        .unwrap_or(0.0);
+                    best = best.min(d);
+                }
+            }
+        }
+        best.max(0.0)
+    }
+
+    /// True if the whole local path `a → b` is collision-free, **certified** by conservative
+    /// advancement: at each checked configuration with clearance `c`, no point of the object
+    /// can move more than `c` before the next one (the motion bound of the interpolation is
+    /// `|Δp| + r·|Δθ|` per unit of the path parameter, `r` the object's bounding radius).
+    /// A clearance at or below `epsilon` counts as a collision. `b` is tested first.
     pub fn segment_free(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
         if !self.valid(b) {
             return false;
         }
-        let n = self.intervals(a, b);
-        (1..n).all(|k| self.valid(&interpolate(a, b, k as f64 / n as f64)))
+        let dp = (b.translation.vector - a.translation.vector).norm();
+        let da = a.rotation.angle_to(&b.rotation);
+        let len = dp + self.radius * da;
+        let mut s = 0.0_f64;
+        loop {
+            let q = if s == 0.0 {
+                *a
+            } else if s >= 1.0 {
+                *b
+            } else {
+                interpolate(a, b, s)
+            };
+            let remaining = len * (1.0 - s);
+            let c = self.clearance(&q, remaining + 2.0 * self.epsilon);
+            if c <= self.epsilon {
+                return false;
+            }
+            if s >= 1.0 || c > remaining {
+                return true;
+            }
+            s = (s + (c - 0.5 * self.epsilon) / len).min(1.0);
+        }
     }
 }
 
@@ -97,6 +201,14 @@ pub enum OrientationSampling {
     /// Spherical interpolation between two orientations at a uniform random fraction (one
     /// draw; the fixed orientation when both are equal).
     Between(UnitQuaternion<f64>, UnitQuaternion<f64>),
+    /// A uniform turn about a world axis applied to a base orientation (for blocked
+    /// segments: turning about the direction of motion, as through a passage).
+    Spin {
+        /// Base orientation.
+        base: UnitQuaternion<f64>,
+        /// Unit world axis.
+        axis: nalgebra::Unit<Vector3<f64>>,
+    },
     /// Uniform over SO(3).
     Uniform,
 }
@@ -138,6 +250,12 @@ impl SampleSpace {
                 let t = rng.next_f64();
                 a.try_slerp(&b, t, 1e-9).unwrap_or(a)
             }
+            OrientationSampling::Spin { base, axis } => {
+                UnitQuaternion::from_axis_angle(
+                    &axis,
+                    rng.range(-std::f64::consts::PI, std::f64::consts::PI),
+                ) * base
+            }
             OrientationSampling::Uniform => uniform_rotation(rng),
         };
         Isometry3::from_parts(Translation3::from(p), q)
@@ -169,7 +287,10 @@ pub fn border_milestone(
     budget: u32,
     rng: &mut SeededRng,
 ) -> BorderMilestone {
-    let centre = Isometry3::from_parts(Translation3::from(Vector3::from(border.center)), orientation);
+    let centre = Isometry3::from_parts(
+        Translation3::from(Vector3::from(border.center)),
+        orientation,
+    );
     if checker.valid(&centre) {
         return BorderMilestone {
             pose: centre,
@@ -469,7 +590,9 @@ pub fn rrt_connect(
     while samples < max_samples {
         samples += 1;
         let q_rand = space.sample(rng);
-        if let Extend::Advanced(ia) | Extend::Reached(ia) = extend(checker, &mut a, &q_rand, cfg.step_size) {
+        if let Extend::Advanced(ia) | Extend::Reached(ia) =
+            extend(checker, &mut a, &q_rand, cfg.step_size)
+        {
             let target = a.nodes[ia as usize].pose;
             loop {
                 match extend(checker, &mut b, &target, cfg.step_size) {

@@ -152,7 +152,8 @@ impl ProcessMonitor {
         let dp = (t.pose.translation.vector - p).norm();
         match t.kind {
             MilestoneKind::Geometric => {
-                dp <= self.theta_d && t.pose.rotation.angle_to(&pose.rotation) <= self.angular_threshold
+                dp <= self.theta_d
+                    && t.pose.rotation.angle_to(&pose.rotation) <= self.angular_threshold
             }
             MilestoneKind::Border => match &t.border {
                 Some((_, r)) => r.contains(&[p.x, p.y, p.z]),
@@ -194,7 +195,10 @@ impl ProcessMonitor {
             let (idx, step, kind, border) = (self.next, t.step, t.kind, t.border);
             self.next += 1;
             match kind {
-                MilestoneKind::Geometric => ev.push(MonitorEvent::MilestoneReached { milestone: idx, step }),
+                MilestoneKind::Geometric => ev.push(MonitorEvent::MilestoneReached {
+                    milestone: idx,
+                    step,
+                }),
                 MilestoneKind::Border => {
                     if let Some((b, _)) = border {
                         ev.push(MonitorEvent::BorderEntered {

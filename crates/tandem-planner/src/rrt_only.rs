@@ -32,9 +32,25 @@ pub fn plan(
     let valid_ends = checker.valid(&req.from) && checker.valid(&req.goal);
     let out = if valid_ends {
         if connect {
-            rrt_connect(&checker, &space, &req.from, &req.goal, &config.rrt, cap, rng)
+            rrt_connect(
+                &checker,
+                &space,
+                &req.from,
+                &req.goal,
+                &config.rrt,
+                cap,
+                rng,
+            )
         } else {
-            rrt(&checker, &space, &req.from, &req.goal, &config.rrt, cap, rng)
+            rrt(
+                &checker,
+                &space,
+                &req.from,
+                &req.goal,
+                &config.rrt,
+                cap,
+                rng,
+            )
         }
     } else {
         crate::geometric_planner::RrtOutcome {
@@ -55,7 +71,10 @@ pub fn plan(
         Strategy::Rrt
     };
     let reason = if success {
-        format!("RRT-only baseline over the whole workspace ({} random configurations)", out.samples)
+        format!(
+            "RRT-only baseline over the whole workspace ({} random configurations)",
+            out.samples
+        )
     } else if !valid_ends {
         "RRT-only baseline: the start or the goal collides".to_string()
     } else {

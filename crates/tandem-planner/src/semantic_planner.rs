@@ -154,7 +154,11 @@ impl<'m> SemanticPlanner<'m> {
                 reason: format!(
                     "place '{}' is cluttered (a moving obstacle crosses it): {} in its region",
                     place.name,
-                    if self.config.rrt.connect { "RRT-Connect" } else { "RRT" }
+                    if self.config.rrt.connect {
+                        "RRT-Connect"
+                    } else {
+                        "RRT"
+                    }
                 ),
             }
         } else {
@@ -175,52 +179,90 @@ impl<'m> SemanticPlanner<'m> {
         let m = self.model;
         let cfg = &self.config;
         let checker = CollisionChecker::new(m, &req.object.shape, req.time, &cfg.rrt);
-        let orientation = req.from.rotation;
         let mut current = req.from;
         let mut steps = Vec::with_capacity(topo.steps.len());
         let mut milestones = Vec::with_capacity(topo.steps.len() + 4);
         let mut trees: Vec<RrtTree> = Vec::new();
         let mut total = 0u64;
         let mut success = true;
+        // Ways through the shaped holes of the path (fit test), by step.
+        let crossings: Vec<Option<fit_adapter::HoleCrossing>> = topo
+            .steps
+            .iter()
+            .map(|ts| {
+                m.place(ts.place)
+                    .shape
+                    .as_ref()
+                    .and_then(|_| fit_adapter::crossing(m, req.object, ts.place))
+            })
+            .collect();
         for (i, ts) in topo.steps.iter().enumerate() {
             let place = m.place(ts.place);
             let mut choice = self.choose_strategy(i, place);
             let mut step_samples = 0u64;
             let (end, end_colliding) = match ts.border {
                 Some(b) => {
-                    let ms = border_milestone(
-                        &checker,
-                        m.border(b),
-                        orientation,
-                        cfg.milestone_budget,
-                        rng,
-                    );
-                    step_samples += ms.samples;
-                    (ms.pose, ms.colliding)
+                    let border = m.border(b);
+                    // Entering or leaving a hole: take the fit test's pose, moved along the
+                    // hole axis into the border, when it is free.
+                    let guided = [crossings.get(i + 1), crossings.get(i)]
+                        .into_iter()
+                        .flatten()
+                        .flatten()
+                        .map(|c| c.at_plane_of(&border.center))
+                        .find(|q| border.region.contains(&pos(q)) && checker.valid(q));
+                    match guided {
+                        Some(q) => (q, false),
+                        None => {
+                            let ms = border_milestone(
+                                &checker,
+                                border,
+                                current.rotation,
+                                cfg.milestone_budget,
+                                rng,
+                            );
+                            step_samples += ms.samples;
+                            (ms.pose, ms.colliding)
+                        }
+                    }
                 }
                 None => (req.goal, !checker.valid(&req.goal)),
             };
             let start_free = checker.valid(&current);
             let mut run_rrt = choice.strategy != Strategy::DirectSegment;
             let mut path: Option<Vec<Isometry3<f64>>> = None;
+            let mut blocked = false;
             if !run_rrt {
                 if checker.segment_free(&current, &end) && start_free {
                     path = Some(vec![current, end]);
                 } else if start_free && !end_colliding {
                     run_rrt = true;
+                    blocked = true;
                     choice.strategy = if cfg.rrt.connect {
                         Strategy::RrtConnect
                     } else {
                         Strategy::Rrt
                     };
-                    choice.reason.push_str("; the direct segment is blocked: RRT in the place region");
+                    choice
+                        .reason
+                        .push_str("; the direct segment is blocked: RRT in the place region");
                 }
             }
             if run_rrt {
                 if start_free && !end_colliding {
+                    // Cluttered place: orientations between the two ends. Blocked segment:
+                    // also turn about the direction of motion (passages, holes).
+                    let dir = end.translation.vector - current.translation.vector;
+                    let orientation = match nalgebra::Unit::try_new(dir, 1e-9) {
+                        Some(axis) if blocked => OrientationSampling::Spin {
+                            base: current.rotation,
+                            axis,
+                        },
+                        _ => OrientationSampling::Between(current.rotation, end.rotation),
+                    };
                     let space = SampleSpace {
                         region: place.region,
-                        orientation: OrientationSampling::Between(current.rotation, end.rotation),
+                        orientation,
                     };
                     let out: RrtOutcome = match choice.strategy {
                         Strategy::RrtConnect => rrt_connect(

@@ -7,7 +7,8 @@
 //! becomes two arcs; the arc into border `n` carries the place's edge cost `C_e` plus the
 //! border's node cost `C_n`, so the arc sum along a path is exactly eq. (2),
 //! `C_path = Σ C_n + Σ C_e`. `S` joins every border of every place containing the start
-//! position (or only the forced border, see [`TopologicalQuery::through`]), with the edge cost
+//! position (or only the forced border, see [`TopologicalQuery::through`]: a copy of its node
+//! that is left only into the place across it, so the path really crosses it), with the edge cost
 //! of that place over the distance from the start to the border centre; every border of every
 //! place containing the goal joins `G` likewise. `S` and `G` have no node cost. When a place
 //! contains both positions, a direct arc `S → G` crosses it.
@@ -209,17 +210,36 @@ impl<'m> TopologicalPlanner<'m> {
         let node_costs: Vec<f64> = (0..nb)
             .map(|i| self.node_cost(BorderId(i as u32), shape))
             .collect();
-        // Start arcs (forced border first when asked).
+        // A forced border gets its own node `f`, reached only from `S` and left only into
+        // the place across the border (so the path really crosses it).
+        let forced = q.through.map(|b| {
+            let f = g.add_node(());
+            let border = m.border(b);
+            let from_place = if start_places.contains(&border.places.0) {
+                border.places.0
+            } else {
+                border.places.1
+            };
+            (
+                b,
+                f,
+                from_place,
+                border.other(from_place).unwrap_or(from_place),
+            )
+        });
+        // Start arcs.
         for &p in &start_places {
             let place = m.place(p);
             for bid in m.borders_of(p) {
-                if q.through.is_some_and(|f| f != bid) {
-                    continue;
-                }
+                let target = match forced {
+                    Some((fb, f, fp, _)) if fb == bid && fp == p => f,
+                    Some(_) => continue,
+                    None => NodeIndex::new(bid.index()),
+                };
                 let d = dist(&q.start, &m.border(bid).center);
                 g.add_edge(
                     s,
-                    NodeIndex::new(bid.index()),
+                    target,
                     Arc {
                         place: p,
                         weight: PathCost {
@@ -240,6 +260,23 @@ impl<'m> TopologicalPlanner<'m> {
             let place = m.place(w.place);
             let c = si.edge_cost(place, w.distance, shape);
             let (a, b) = (e.source().index(), e.target().index());
+            if let Some((fb, f, _, across)) = forced
+                && w.place == across
+                && (a == fb.index() || b == fb.index())
+            {
+                let v = if a == fb.index() { b } else { a };
+                g.add_edge(
+                    f,
+                    NodeIndex::new(v),
+                    Arc {
+                        place: w.place,
+                        weight: PathCost {
+                            cost: c + node_costs[v],
+                            distance: w.distance,
+                        },
+                    },
+                );
+            }
             for (u, v) in [(a, b), (b, a)] {
                 g.add_edge(
                     NodeIndex::new(u),
@@ -259,6 +296,22 @@ impl<'m> TopologicalPlanner<'m> {
             let place = m.place(p);
             for bid in m.borders_of(p) {
                 let d = dist(&m.border(bid).center, &q.goal);
+                if let Some((fb, f, _, across)) = forced
+                    && fb == bid
+                    && across == p
+                {
+                    g.add_edge(
+                        f,
+                        t,
+                        Arc {
+                            place: p,
+                            weight: PathCost {
+                                cost: si.edge_cost(place, d, shape),
+                                distance: d,
+                            },
+                        },
+                    );
+                }
                 g.add_edge(
                     NodeIndex::new(bid.index()),
                     t,
@@ -315,7 +368,11 @@ impl<'m> TopologicalPlanner<'m> {
                 continue;
             };
             let place = g[eid].place;
-            let border = (v != t).then(|| BorderId(v.index() as u32));
+            let border = match forced {
+                _ if v == t => None,
+                Some((fb, f, _, _)) if v == f => Some(fb),
+                _ => Some(BorderId(v.index() as u32)),
+            };
             steps.push(TopologicalStep { place, border });
         }
         Ok(TopologicalPath {

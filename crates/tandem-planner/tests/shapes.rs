@@ -13,8 +13,7 @@ fn hole_of(m: &tandem_model::EnvironmentModel, plan: &tandem_planner::Plan) -> V
         .steps
         .iter()
         .map(|s| m.place(s.place))
-        .filter(|p| p.shape.is_some())
-        .map(|p| p.shape.clone().unwrap())
+        .filter_map(|p| p.shape.clone())
         .collect()
 }
 
@@ -69,27 +68,23 @@ fn fit_adapter_matches_table3_for_the_inline_holes() {
         v
     };
     assert_eq!(fits("star"), ["pentagonal"]);
-    // Triangle (Table 3 row): square, triangle, pentagon (and not round).
-    assert_eq!(fits("triangle"), ["pentagonal", "square", "triangular"]);
+    // The inline triangle (circumradius 0.2) is small enough for every hole of this scene
+    // (round r 0.22 included); shapes.toml's Table 3 geometry is tested below.
+    assert_eq!(
+        fits("triangle"),
+        ["pentagonal", "round", "square", "triangular"]
+    );
 }
 
 #[test]
-fn paper_shapes_scene_star() {
-    let Some(m) = paper_scene("shapes") else {
-        eprintln!("shapes.toml not written yet");
-        return;
-    };
-    let star = m
-        .scene
-        .objects
-        .iter()
-        .find(|o| o.shape_tag.as_deref() == Some("star"))
-        .map(|o| o.name.clone())
-        .unwrap();
-    let sp = SemanticPlanner::new(&m, PlannerConfig::default()).unwrap();
-    let plan = sp.plan_object(&star, &mut SeededRng::new(3)).unwrap();
-    assert_eq!(hole_of(&m, &plan), ["triangular"]);
-    let sp = SemanticPlanner::new(
+fn paper_shapes_scene() {
+    let m = paper_scene("shapes").expect("experiments/scenes/shapes.toml");
+    // Costs (shapes.toml header; eq. 3 + shape_mismatch 10): a hole is high (C = 1, +10 when
+    // its tag differs from the object's); its borders' centres are 0.5 m apart, so a hole
+    // costs C/2 + 0.5 C + C/2 = 1.5 C: 1.5 with the matching tag, 16.5 otherwise. Then P2,
+    // and the large passage P8 (high, 1.5) rather than the narrow P9 (very high, 7.5).
+    let default = SemanticPlanner::new(&m, PlannerConfig::default()).unwrap();
+    let fit_aware = SemanticPlanner::new(
         &m,
         PlannerConfig {
             fit_aware: true,
@@ -97,6 +92,47 @@ fn paper_shapes_scene_star() {
         },
     )
     .unwrap();
-    let plan = sp.plan_object(&star, &mut SeededRng::new(3)).unwrap();
+    for (obj, hole) in [
+        ("circle", "round"),
+        ("square", "square"),
+        ("triangle", "triangular"),
+        ("pentagon", "pentagonal"),
+    ] {
+        let plan = default.plan_object(obj, &mut SeededRng::new(3)).unwrap();
+        assert_eq!(hole_of(&m, &plan), [hole], "{obj}");
+        assert_eq!(
+            place_names(&m, &plan.topological_path)[2..],
+            ["P2", "P8", "P3"],
+            "{obj}"
+        );
+        assert!((plan.topological_path.cost - 3.0).abs() < 1e-9, "{obj}");
+        assert!(plan.success, "{obj}: {:#?}", plan.steps);
+        assert_eq!(first_collision(&m, &plan, obj), None, "{obj}");
+    }
+    // The star matches no hole: every hole costs 16.5 (total 18). The tie is broken by
+    // distance: from the scene's own start (y = 3.6) the nearest hole is the pentagonal one
+    // (y 3.25). From in front of the triangular hole (y = 2.3, the paper's Fig. 13 query) the
+    // triangular hole wins the tie — and the star cannot pass it (§5.2.2): the plan fails.
+    let star = m.object("star").unwrap();
+    let own = default.plan_object("star", &mut SeededRng::new(3)).unwrap();
+    assert_eq!(hole_of(&m, &own), ["pentagonal"]);
+    assert!((own.topological_path.cost - 18.0).abs() < 1e-9);
+    let shifted = |iso: &nalgebra::Isometry3<f64>| {
+        let mut q = *iso;
+        q.translation.vector.y = 2.3;
+        q
+    };
+    let req = tandem_planner::PlanRequest {
+        from: shifted(&star.start),
+        goal: shifted(&star.goal),
+        ..tandem_planner::PlanRequest::new(star)
+    };
+    let plan = default.plan(&req, &mut SeededRng::new(3)).unwrap();
+    assert_eq!(hole_of(&m, &plan), ["triangular"]);
+    assert!(!plan.success);
+    // Fit-aware: only the pentagonal hole is compatible (Table 3), whatever the start.
+    let plan = fit_aware.plan(&req, &mut SeededRng::new(3)).unwrap();
     assert_eq!(hole_of(&m, &plan), ["pentagonal"]);
+    assert!(plan.success, "{:#?}", plan.steps);
+    assert_eq!(first_collision(&m, &plan, "star"), None);
 }

@@ -28,7 +28,9 @@ fn eq3_costs_by_hand_match_the_planner_path_cost() {
     let b24 = m.border(path.steps[1].border.unwrap());
     assert_eq!(b14.center, [2.1, 3.6, 1.0]);
     assert_eq!(b24.center, [3.9, 3.6, 1.0]);
-    let d = dist([1.0, 2.0, 1.0], b14.center) + dist(b14.center, b24.center) + dist(b24.center, [5.0, 2.0, 1.0]);
+    let d = dist([1.0, 2.0, 1.0], b14.center)
+        + dist(b14.center, b24.center)
+        + dist(b24.center, [5.0, 2.0, 1.0]);
     assert!((path.distance - d).abs() < 1e-12);
     assert_eq!(path.steps[2].border, None);
 }
@@ -55,9 +57,15 @@ fn forcing_a_border_first_plans_through_it() {
         through: Some(b23),
         ..q
     };
-    assert!(matches!(tp.plan(&bad), Err(PlannerError::BorderNotAdjacent { .. })));
     assert!(matches!(
-        tp.plan(&TopologicalQuery { through: Some(BorderId(99)), ..q }),
+        tp.plan(&bad),
+        Err(PlannerError::BorderNotAdjacent { .. })
+    ));
+    assert!(matches!(
+        tp.plan(&TopologicalQuery {
+            through: Some(BorderId(99)),
+            ..q
+        }),
         Err(PlannerError::UnknownBorder(_))
     ));
 }
@@ -69,7 +77,11 @@ fn planning_from_any_current_position() {
     // From inside corridor P3 the cheapest way is to go on through P3 (2.5 to leave P3 into
     // P2 plus 5 × 0.9 m) rather than back (0.9 × 5 + 2.5 + 0.25 + 0.9 + 0.25).
     let path = tp
-        .plan(&TopologicalQuery::new([3.0, 0.4, 1.0], [5.0, 2.0, 1.0], None))
+        .plan(&TopologicalQuery::new(
+            [3.0, 0.4, 1.0],
+            [5.0, 2.0, 1.0],
+            None,
+        ))
         .unwrap();
     assert_eq!(place_names(&m, &path), ["P3", "P2"]);
     assert!((path.cost - (0.9 * 5.0 + 2.5)).abs() < 1e-12);
@@ -80,7 +92,11 @@ fn same_place_is_one_step() {
     let m = build(CORRIDORS);
     let tp = TopologicalPlanner::new(&m, SemanticInterpreter::default());
     let path = tp
-        .plan(&TopologicalQuery::new([0.5, 0.5, 0.5], [1.5, 3.0, 1.0], None))
+        .plan(&TopologicalQuery::new(
+            [0.5, 0.5, 0.5],
+            [1.5, 3.0, 1.0],
+            None,
+        ))
         .unwrap();
     assert_eq!(path.steps.len(), 1);
     assert_eq!(path.steps[0].place, place_id(&m, "P1"));
@@ -93,7 +109,11 @@ fn no_path_names_the_places() {
     let m = build(DISCONNECTED);
     let tp = TopologicalPlanner::new(&m, SemanticInterpreter::default());
     let err = tp
-        .plan(&TopologicalQuery::new([0.5, 0.5, 0.5], [3.5, 3.5, 0.5], None))
+        .plan(&TopologicalQuery::new(
+            [0.5, 0.5, 0.5],
+            [3.5, 3.5, 0.5],
+            None,
+        ))
         .unwrap_err();
     assert_eq!(
         err,
@@ -113,7 +133,11 @@ fn no_path_names_the_places() {
     ));
     // Outside every place.
     assert!(matches!(
-        tp.plan(&TopologicalQuery::new([0.5, 2.5, 0.5], [3.5, 3.5, 0.5], None)),
+        tp.plan(&TopologicalQuery::new(
+            [0.5, 2.5, 0.5],
+            [3.5, 3.5, 0.5],
+            None
+        )),
         Err(PlannerError::OutsidePlaces { what: "start", .. })
     ));
 }
@@ -126,6 +150,14 @@ fn expected(env: &str) -> Option<(&'static [&'static str], f64)> {
         // env1: P4 (A, average) and P7 (B, average): 1.5 × (0.5 + 0.5) = 1.5, cheaper than
         // P6 (narrow, 7.5), P4+P8 (2.25), P5+P7 (2.25), P5+P8 (3.0).
         "env1" => Some((&["P1", "P4", "P3", "P7", "P2"], 1.5)),
+        // env2: O1 up, hole N whole: P6 average → direct 1.5 × 0.5 = 0.75 beats via P3 1.5.
+        "env2" => Some((&["P1", "P6", "P2"], 0.75)),
+        // env3: O2 down, P7 very high: P4 + P8 = 1.5 × (0.5 + 1) = 2.25 beats P6 7.5,
+        // P4 + P7 8.25, P5 + P8 3.0, P5 + P7 9.0.
+        "env3" => Some((&["P1", "P4", "P3", "P8", "P2"], 2.25)),
+        // env4: O3 slid, P4 very high: P5 + P7 = 1.5 × (1 + 0.5) = 2.25 beats P6 7.5,
+        // P5 + P8 3.0, P4 + P7 8.25, P4 + P8 9.0.
+        "env4" => Some((&["P1", "P5", "P3", "P7", "P2"], 2.25)),
         _ => None,
     }
 }
@@ -134,10 +166,7 @@ fn expected(env: &str) -> Option<(&'static [&'static str], f64)> {
 fn paper_environments_give_the_expected_topological_paths() {
     let mut checked = 0;
     for env in ["env1", "env2", "env3", "env4"] {
-        let Some(m) = paper_scene(env) else {
-            eprintln!("{env}: scene file not written yet");
-            continue;
-        };
+        let m = paper_scene(env).unwrap_or_else(|| panic!("experiments/scenes/{env}.toml"));
         let Some((places, cost)) = expected(env) else {
             panic!("{env}.toml exists: add its expected path to this test");
         };
@@ -148,11 +177,15 @@ fn paper_environments_give_the_expected_topological_paths() {
         };
         let tp = TopologicalPlanner::new(&m, SemanticInterpreter::default());
         let path = tp
-            .plan(&TopologicalQuery::new(p(&obj.start), p(&obj.goal), obj.shape_tag.as_deref()))
+            .plan(&TopologicalQuery::new(
+                p(&obj.start),
+                p(&obj.goal),
+                obj.shape_tag.as_deref(),
+            ))
             .unwrap();
         assert_eq!(place_names(&m, &path), places, "{env}");
         assert!((path.cost - cost).abs() < 1e-9, "{env}: cost {}", path.cost);
         checked += 1;
     }
-    assert!(checked >= 1, "env1.toml at least must exist");
+    assert_eq!(checked, 4);
 }

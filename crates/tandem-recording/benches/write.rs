@@ -39,7 +39,8 @@ fn record<W: std::io::Write + std::io::Seek>(w: W, c: Option<Compression>) -> W 
         .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")
         .unwrap();
     for tick in 0..N {
-        rec.write(&topic, tick, tick * TICK_NS, &pose(tick)).unwrap();
+        rec.write(&topic, tick, tick * TICK_NS, &pose(tick))
+            .unwrap();
     }
     rec.finish().unwrap()
 }
@@ -79,7 +80,8 @@ fn bench(c: &mut Criterion) {
                 .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")
                 .unwrap();
             for tick in 0..N {
-                rec.write(&topic, tick, tick * TICK_NS, &pose(tick)).unwrap();
+                rec.write(&topic, tick, tick * TICK_NS, &pose(tick))
+                    .unwrap();
             }
             black_box(rec.finish().unwrap());
         })

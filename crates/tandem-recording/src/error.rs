@@ -19,6 +19,16 @@ pub enum RecordingError {
         source: std::io::Error,
     },
 
+    /// The file is MCAP but not a Tandem session recording of a schema version this build
+    /// reads.
+    #[error("{path}: {detail}")]
+    Schema {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with the versions involved.
+        detail: String,
+    },
+
     /// [`RecorderOptions`](crate::RecorderOptions) hold a value that is not allowed.
     #[error("invalid recorder options: {0}")]
     InvalidOptions(String),
@@ -48,7 +58,9 @@ pub enum RecordingError {
     },
 
     /// A topic was registered twice with different schemas.
-    #[error("topic {topic} is already registered with schema {existing}; cannot register it again with schema {requested}")]
+    #[error(
+        "topic {topic} is already registered with schema {existing}; cannot register it again with schema {requested}"
+    )]
     TopicConflict {
         /// The topic.
         topic: String,
@@ -77,8 +89,9 @@ pub enum RecordingError {
     /// The file is an MCAP file but is damaged (truncated, corrupted, or never closed).
     #[error(
         "{path}: damaged at byte offset {offset}: {what} ({messages_before} messages read before the damage, last log time {last}); \
-         to salvage everything readable run `tandem recover IN OUT`",
-        last = fmt_time(*.last_log_time_ns)
+         to salvage everything readable run `tandem recover {in_path} OUT.mcap`",
+        last = fmt_time(*.last_log_time_ns),
+        in_path = .path.display()
     )]
     Damaged {
         /// The file.
@@ -94,7 +107,9 @@ pub enum RecordingError {
     },
 
     /// A message payload could not be decoded into the requested type.
-    #[error("decoding message on topic {topic} (schema {schema_name}, log time {log_time_ns} ns) failed: {source}")]
+    #[error(
+        "decoding message on topic {topic} (schema {schema_name}, log time {log_time_ns} ns) failed: {source}"
+    )]
     Decode {
         /// The topic.
         topic: String,
@@ -117,7 +132,11 @@ fn fmt_time(t: Option<u64>) -> String {
 
 impl RecordingError {
     /// Shorthand for an [`RecordingError::Io`].
-    pub(crate) fn io(path: impl Into<PathBuf>, action: &'static str, source: std::io::Error) -> Self {
+    pub(crate) fn io(
+        path: impl Into<PathBuf>,
+        action: &'static str,
+        source: std::io::Error,
+    ) -> Self {
         Self::Io {
             path: path.into(),
             action,

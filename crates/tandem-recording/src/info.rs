@@ -140,7 +140,11 @@ pub fn info(path: impl AsRef<Path>) -> Result<RecordingInfo> {
             }
         })
         .collect();
-    topics.sort_by(|a, b| a.topic.cmp(&b.topic).then(a.schema_name.cmp(&b.schema_name)));
+    topics.sort_by(|a, b| {
+        a.topic
+            .cmp(&b.topic)
+            .then(a.schema_name.cmp(&b.schema_name))
+    });
     let mut attachments: Vec<AttachmentInfo> = reader
         .attachments()
         .iter()
@@ -199,7 +203,12 @@ fn bytes(n: u64) -> String {
 
 impl fmt::Display for RecordingInfo {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "File:           {} ({})", self.path, bytes(self.file_size))?;
+        writeln!(
+            f,
+            "File:           {} ({})",
+            self.path,
+            bytes(self.file_size)
+        )?;
         writeln!(f, "Profile:        {}", self.profile)?;
         writeln!(f, "Library:        {}", self.library)?;
         writeln!(
@@ -229,7 +238,13 @@ impl fmt::Display for RecordingInfo {
         }
         writeln!(f, "Topics:         {}", self.topics.len())?;
         if !self.topics.is_empty() {
-            let tw = self.topics.iter().map(|t| t.topic.len()).max().unwrap_or(0).max(5);
+            let tw = self
+                .topics
+                .iter()
+                .map(|t| t.topic.len())
+                .max()
+                .unwrap_or(0)
+                .max(5);
             let sw = self
                 .topics
                 .iter()

@@ -39,12 +39,16 @@
 //! [`RecordingReader`] streams messages in file order with memory bounded by the largest chunk,
 //! verifying chunk, attachment, data-section and summary CRCs. Damage is reported as
 //! [`RecordingError::Damaged`] with the file, the byte offset, what is wrong, and how many
-//! messages were read before it. [`info`] summarizes a file like `ros2 bag info`.
+//! messages were read before it. [`read_attachments_and_metadata`] gets attachments and metadata
+//! of a closed file by seeking through the summary indexes. [`info`] summarizes a file like
+//! `ros2 bag info`.
 
 mod error;
 mod info;
 mod reader;
 mod recover;
+pub mod session;
+mod summary;
 mod writer;
 
 pub use error::{RecordingError, Result};
@@ -54,6 +58,7 @@ pub use reader::{
     RecordingReader,
 };
 pub use recover::{RecoverReport, recover};
+pub use summary::read_attachments_and_metadata;
 pub use writer::{
     Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, MAX_CHUNK_BYTES,
     MAX_CHUNK_INTERVAL_NS, Recorder, RecorderOptions, Topic, library_identifier,

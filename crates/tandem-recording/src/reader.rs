@@ -246,10 +246,7 @@ impl RecordingReader {
 
     pub(crate) fn open_with(path: &Path, mode: Mode) -> Result<Self> {
         let mut file = File::open(path).map_err(|e| E::io(path, "open", e))?;
-        let file_len = file
-            .metadata()
-            .map_err(|e| E::io(path, "stat", e))?
-            .len();
+        let file_len = file.metadata().map_err(|e| E::io(path, "stat", e))?.len();
         if file_len == 0 {
             return Err(E::NotMcap {
                 path: path.to_path_buf(),
@@ -446,7 +443,9 @@ impl RecordingReader {
         match self.peek_record_header(pos) {
             None => {
                 if self.st.saw_footer {
-                    format!("file ends at byte {file_len} right after the footer: the closing MCAP magic is missing")
+                    format!(
+                        "file ends at byte {file_len} right after the footer: the closing MCAP magic is missing"
+                    )
                 } else {
                     format!(
                         "file ends at byte {file_len} without a footer: the recording was not closed cleanly (process killed?)"
@@ -536,7 +535,9 @@ impl RecordingReader {
                         Ok(()) => Ok(true),
                         Err(what) => {
                             if self.st.mode.salvage {
-                                self.st.damages.push(format!("byte offset {offset}: {what}"));
+                                self.st
+                                    .damages
+                                    .push(format!("byte offset {offset}: {what}"));
                                 Ok(true)
                             } else {
                                 Err(self.damage(offset, what))
@@ -611,8 +612,15 @@ impl State {
     fn handle(&mut self, opcode: u8, data: &[u8], offset: u64) -> std::result::Result<(), String> {
         match opcode {
             op::CHUNK => self.handle_chunk(data, offset),
-            op::HEADER | op::SCHEMA | op::CHANNEL | op::MESSAGE | op::ATTACHMENT | op::METADATA
-            | op::STATISTICS | op::FOOTER | op::DATA_END => {
+            op::HEADER
+            | op::SCHEMA
+            | op::CHANNEL
+            | op::MESSAGE
+            | op::ATTACHMENT
+            | op::METADATA
+            | op::STATISTICS
+            | op::FOOTER
+            | op::DATA_END => {
                 let rec = parse_record(opcode, data)
                     .map_err(|e| format!("invalid {} record: {e}", opcode_name(opcode)))?;
                 match rec {

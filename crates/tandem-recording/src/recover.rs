@@ -99,10 +99,8 @@ pub fn recover(input: impl AsRef<Path>, output: impl AsRef<Path>) -> Result<Reco
                     let out_id = match channel_map.get(&m.channel_id) {
                         Some(id) => *id,
                         None => {
-                            let Some(ch) = reader
-                                .channels()
-                                .into_iter()
-                                .find(|c| c.id == m.channel_id)
+                            let Some(ch) =
+                                reader.channels().into_iter().find(|c| c.id == m.channel_id)
                             else {
                                 continue;
                             };

@@ -14,8 +14,7 @@ use schemars::JsonSchema;
 use serde::Serialize;
 
 use crate::{
-    MESSAGE_ENCODING, RecordingError, Result, SCHEMA_ENCODING,
-    error::RecordingError as E,
+    MESSAGE_ENCODING, RecordingError, Result, SCHEMA_ENCODING, error::RecordingError as E,
 };
 
 /// Default chunk interval: 250 ms of session time.
@@ -213,7 +212,9 @@ struct Registered {
 
 /// Writes one session recording as MCAP.
 ///
-/// See the [crate docs](crate) for the file layout and the crash-safety contract.
+/// See the [crate docs](crate) for the file layout and the crash-safety contract. Call
+/// [`finish`](Self::finish) to close the file and see errors; a recorder dropped without it
+/// still writes the summary and footer (best effort, errors ignored).
 pub struct Recorder<W: Write + Seek> {
     id: u64,
     path: PathBuf,
@@ -362,8 +363,10 @@ impl<W: Write + Seek> Recorder<W> {
     /// Closes and flushes the open chunk if it has been open for at least the chunk interval, so
     /// the crash-safety contract holds even when no message follows. Call it once per tick.
     pub fn advance(&mut self, now_ns: u64) -> Result<()> {
+        // Session time going backwards (should not happen) also closes the chunk, so the
+        // contract cannot silently stretch.
         if let Some(start) = self.chunk_start_ns
-            && now_ns.saturating_sub(start) >= self.options.chunk_interval_ns
+            && (now_ns < start || now_ns - start >= self.options.chunk_interval_ns)
         {
             self.close_chunk(format!("chunk closed at session time {now_ns} ns"))?;
         }
@@ -464,9 +467,7 @@ impl<W: Write + Seek> Recorder<W> {
             source,
         })?;
         let mut inner = writer.into_inner();
-        inner
-            .flush()
-            .map_err(|e| E::io(path, "flush", e))?;
+        inner.flush().map_err(|e| E::io(path, "flush", e))?;
         Ok(inner)
     }
 }

@@ -27,7 +27,8 @@ fn read_partial(path: &std::path::Path) -> (Vec<(u64, u64)>, Option<RecordingErr
 fn check_interval(interval_ns: u64, name: &str) {
     let dir = tmp_dir(name);
     let path = dir.join("live.mcap");
-    let mut rec = Recorder::create(&path, RecorderOptions::new().chunk_interval_ns(interval_ns)).unwrap();
+    let mut rec =
+        Recorder::create(&path, RecorderOptions::new().chunk_interval_ns(interval_ns)).unwrap();
     let pose_t = rec
         .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")
         .unwrap();
@@ -40,12 +41,12 @@ fn check_interval(interval_ns: u64, name: &str) {
         let t = tick * TICK_NS;
         rec.write(&pose_t, tick, t, &pose(tick)).unwrap();
         written.push((t, tick));
-        if tick % 7 == 0 {
+        if tick.is_multiple_of(7) {
             rec.write(&status_t, tick, t, &status(tick)).unwrap();
             written.push((t, tick));
         }
         rec.advance(t).unwrap();
-        if tick % 173 == 0 || tick == 2_499 {
+        if tick.is_multiple_of(173) || tick == 2_499 {
             // "Crash" now: take whatever is in the file on disk.
             let crashed = dir.join(format!("crash_{tick}.mcap"));
             std::fs::copy(&path, &crashed).unwrap();
@@ -118,10 +119,18 @@ fn advance_closes_chunk_without_new_messages() {
     rec.advance(249_999_999).unwrap();
     let copy = dir.join("before.mcap");
     std::fs::copy(&path, &copy).unwrap();
-    assert_eq!(read_partial(&copy).0.len(), 0, "chunk still open before the interval");
+    assert_eq!(
+        read_partial(&copy).0.len(),
+        0,
+        "chunk still open before the interval"
+    );
     rec.advance(250_000_000).unwrap();
     std::fs::copy(&path, &copy).unwrap();
-    assert_eq!(read_partial(&copy).0, vec![(0, 0)], "chunk closed once the interval passed");
+    assert_eq!(
+        read_partial(&copy).0,
+        vec![(0, 0)],
+        "chunk closed once the interval passed"
+    );
     rec.finish().unwrap();
 }
 
@@ -130,8 +139,10 @@ fn attachments_and_metadata_are_flushed_at_once() {
     let dir = tmp_dir("crash_attach");
     let path = dir.join("live.mcap");
     let mut rec = Recorder::create(&path, RecorderOptions::new()).unwrap();
-    rec.attach("scene.json", "application/json", b"{}", 0).unwrap();
-    rec.metadata("trial", [("k".to_string(), "v".to_string())].into()).unwrap();
+    rec.attach("scene.json", "application/json", b"{}", 0)
+        .unwrap();
+    rec.metadata("trial", [("k".to_string(), "v".to_string())].into())
+        .unwrap();
     let copy = dir.join("copy.mcap");
     std::fs::copy(&path, &copy).unwrap();
     let mut r = RecordingReader::open(&copy).unwrap();

@@ -103,11 +103,19 @@ fn truncation(compression: Option<Compression>, name: &str) {
         // recover: never panics, keeps a growing prefix, output re-reads cleanly.
         match recover(&cut_path, &out_path) {
             Ok(rep) => {
-                assert!(rep.messages_kept >= prev_kept, "cut at {cut}: kept fewer messages than a shorter cut");
+                assert!(
+                    rep.messages_kept >= prev_kept,
+                    "cut at {cut}: kept fewer messages than a shorter cut"
+                );
                 prev_kept = rep.messages_kept;
                 assert!(rep.messages_kept >= got.len() as u64);
                 assert_eq!(rep.closed_cleanly_before, cut == len, "cut at {cut}");
-                assert_eq!(rep.damage.is_none(), cut == len, "cut at {cut}: {:?}", rep.damage);
+                assert_eq!(
+                    rep.damage.is_none(),
+                    cut == len,
+                    "cut at {cut}: {:?}",
+                    rep.damage
+                );
                 let i = info(&out_path).unwrap();
                 assert!(i.closed_cleanly);
                 assert_eq!(i.message_count, rep.messages_kept);
@@ -151,7 +159,7 @@ fn bit_flips(compression: Option<Compression>, name: &str, flips: usize) {
     for i in 0..flips {
         let mut b = bytes.clone();
         // Bias a third of the flips towards the first 400 bytes (header, schemas, channels).
-        let at = if i % 3 == 0 {
+        let at = if i.is_multiple_of(3) {
             rng.below(400) as usize
         } else {
             rng.below(b.len() as u64) as usize
@@ -167,7 +175,10 @@ fn bit_flips(compression: Option<Compression>, name: &str, flips: usize) {
                 let msg = e.to_string();
                 assert!(msg.contains("flipped.mcap"), "{msg}");
                 assert!(
-                    matches!(e, RecordingError::Damaged { .. } | RecordingError::NotMcap { .. }),
+                    matches!(
+                        e,
+                        RecordingError::Damaged { .. } | RecordingError::NotMcap { .. }
+                    ),
                     "flip at {at}: {msg}"
                 );
             }
@@ -180,7 +191,10 @@ fn bit_flips(compression: Option<Compression>, name: &str, flips: usize) {
         }
     }
     // CRCs cover every byte that matters; nearly every flip must be caught.
-    assert!(detected * 10 >= flips * 9, "only {detected} of {flips} flips detected");
+    assert!(
+        detected * 10 >= flips * 9,
+        "only {detected} of {flips} flips detected"
+    );
 }
 
 #[test]
@@ -206,15 +220,25 @@ fn bit_flip_in_one_chunk_loses_only_that_chunk_on_recover() {
     assert!(err.unwrap().to_string().contains("CRC"));
     let out = dir.join("out.mcap");
     let rep = recover(&bad, &out).unwrap();
-    assert!(rep.damage.as_deref().unwrap().contains("CRC"), "{:?}", rep.damage);
-    assert!(rep.messages_kept > got.len() as u64, "recover continues past a damaged chunk");
+    assert!(
+        rep.damage.as_deref().unwrap().contains("CRC"),
+        "{:?}",
+        rep.damage
+    );
+    assert!(
+        rep.messages_kept > got.len() as u64,
+        "recover continues past a damaged chunk"
+    );
     assert!(rep.messages_kept < all.len() as u64);
     let (kept, e) = read_all(&out);
     assert!(e.is_none());
     // Kept messages are the original ones in order, with one gap.
     let mut it = all.iter();
     for k in &kept {
-        assert!(it.any(|a| a == k), "recovered message not in the original, or out of order");
+        assert!(
+            it.any(|a| a == k),
+            "recovered message not in the original, or out of order"
+        );
     }
 }
 
@@ -246,13 +270,19 @@ fn foreign_files_give_clear_errors() {
     // The magic alone is an MCAP file that was never written to: damaged, not foreign.
     let p = dir.join("magic_only.mcap");
     std::fs::write(&p, mcap::MAGIC).unwrap();
-    let e = RecordingReader::open(&p).unwrap().next().unwrap().unwrap_err();
+    let e = RecordingReader::open(&p)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap_err();
     assert!(e.to_string().contains("not closed cleanly"), "{e}");
     let rep = recover(&p, dir.join("out.mcap")).unwrap();
     assert_eq!(rep.messages_kept, 0);
     assert!(info(dir.join("out.mcap")).unwrap().closed_cleanly);
     // A missing file is an I/O error naming the path.
-    let e = RecordingReader::open(dir.join("missing.mcap")).err().unwrap();
+    let e = RecordingReader::open(dir.join("missing.mcap"))
+        .err()
+        .unwrap();
     assert!(e.to_string().contains("missing.mcap"), "{e}");
 }
 

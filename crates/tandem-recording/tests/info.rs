@@ -68,5 +68,8 @@ fn info_on_damaged_file_says_what_and_suggests_recover() {
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let e = info(&cut).unwrap_err().to_string();
     println!("{e}");
-    assert!(e.contains("cut.mcap") && e.contains("byte offset") && e.contains("tandem recover"), "{e}");
+    assert!(
+        e.contains("cut.mcap") && e.contains("byte offset") && e.contains("tandem recover"),
+        "{e}"
+    );
 }

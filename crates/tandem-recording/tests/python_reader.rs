@@ -29,10 +29,18 @@ fn sample_file_passes_python_reader() {
             println!("python3 with the `mcap` package not found; skipping {script}");
             continue;
         }
-        let out = Command::new("python3").arg(script).arg(&path).output().unwrap();
+        let out = Command::new("python3")
+            .arg(script)
+            .arg(&path)
+            .output()
+            .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
         println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
-        assert!(out.status.success(), "check_mcap.py failed on {}", path.display());
+        assert!(
+            out.status.success(),
+            "check_mcap.py failed on {}",
+            path.display()
+        );
         assert!(stdout.contains("messages=1110"), "{stdout}");
     }
 }

@@ -51,7 +51,10 @@ fn roundtrip_with(compression: Option<Compression>, name: &str) {
     assert_eq!(poses, w.poses);
     assert_eq!(statuses, w.statuses);
     assert_eq!(events, w.events);
-    assert_eq!(reader.messages_read(), (poses.len() + statuses.len() + events.len()) as u64);
+    assert_eq!(
+        reader.messages_read(),
+        (poses.len() + statuses.len() + events.len()) as u64
+    );
     assert_eq!(reader.last_log_time_ns(), Some((ticks - 1) * TICK_NS));
     assert_eq!(reader.profile(), Some("tandem"));
     assert!(reader.library().unwrap().starts_with("tandem-recording/"));
@@ -74,7 +77,10 @@ fn roundtrip_with(compression: Option<Compression>, name: &str) {
         assert_eq!(c.message_encoding, "json");
         assert_eq!(c.schema_encoding, "jsonschema");
         let schema: serde_json::Value = serde_json::from_slice(&c.schema).unwrap();
-        assert!(schema.get("properties").unwrap().get("tick").is_some(), "{schema}");
+        assert!(
+            schema.get("properties").unwrap().get("tick").is_some(),
+            "{schema}"
+        );
     }
 
     let i = info(&path).unwrap();
@@ -100,8 +106,7 @@ fn roundtrip_uncompressed() {
 #[test]
 fn in_memory_writer_roundtrip() {
     let dir = tmp_dir("in_memory");
-    let mut rec =
-        Recorder::new(std::io::Cursor::new(Vec::new()), RecorderOptions::new()).unwrap();
+    let mut rec = Recorder::new(std::io::Cursor::new(Vec::new()), RecorderOptions::new()).unwrap();
     let t = rec
         .register_topic::<TrialEvent>("/e", "tandem.TrialEvent.v1")
         .unwrap();
@@ -123,12 +128,21 @@ fn in_memory_writer_roundtrip() {
 fn options_are_validated() {
     let dir = tmp_dir("options");
     for bad in [0, 1_000_000_001, u64::MAX] {
-        let err = Recorder::create(dir.join("x.mcap"), RecorderOptions::new().chunk_interval_ns(bad))
-            .err()
-            .unwrap();
+        let err = Recorder::create(
+            dir.join("x.mcap"),
+            RecorderOptions::new().chunk_interval_ns(bad),
+        )
+        .err()
+        .unwrap();
         assert!(matches!(err, RecordingError::InvalidOptions(_)), "{err}");
     }
-    assert!(Recorder::create(dir.join("ok.mcap"), RecorderOptions::new().chunk_interval_ns(1_000_000_000)).is_ok());
+    assert!(
+        Recorder::create(
+            dir.join("ok.mcap"),
+            RecorderOptions::new().chunk_interval_ns(1_000_000_000)
+        )
+        .is_ok()
+    );
     let o = RecorderOptions::new();
     assert_eq!(o.get_chunk_interval_ns(), 250_000_000);
     assert_eq!(o.get_profile(), "tandem");
@@ -168,7 +182,11 @@ fn decode_error_names_topic() {
         .unwrap();
     rec.write(&t, 5, 5_000, &event(5)).unwrap();
     rec.finish().unwrap();
-    let m = RecordingReader::open(&path).unwrap().next().unwrap().unwrap();
+    let m = RecordingReader::open(&path)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap();
     let err = m.decode::<DevicePose>().unwrap_err();
     let s = err.to_string();
     assert!(s.contains("/trial/events") && s.contains("5000"), "{s}");
@@ -185,7 +203,11 @@ fn sequence_wraps_but_tick_is_exact() {
     let big = (1u64 << 32) + 7;
     rec.write(&t, big, 1, &event(big)).unwrap();
     rec.finish().unwrap();
-    let m = RecordingReader::open(&path).unwrap().next().unwrap().unwrap();
+    let m = RecordingReader::open(&path)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap();
     assert_eq!(m.sequence, 7);
     assert_eq!(m.tick(), Some(big));
 }
@@ -203,4 +225,64 @@ fn empty_recording_is_valid() {
     assert_eq!(i.message_count, 0);
     assert!(i.topics.is_empty());
     let _ = BTreeMap::<String, String>::new();
+}
+
+#[test]
+fn attachments_and_metadata_by_summary_index() {
+    use tandem_recording::read_attachments_and_metadata;
+    let dir = tmp_dir("by_index");
+    let path = dir.join("s.mcap");
+    let mut rec = Recorder::create(&path, RecorderOptions::new()).unwrap();
+    let t = rec
+        .register_topic::<TrialEvent>("/e", "tandem.TrialEvent.v1")
+        .unwrap();
+    rec.attach("first.bin", "application/octet-stream", &[1, 2, 3], 0)
+        .unwrap();
+    for tick in 0..2_000 {
+        rec.write(&t, tick, tick * TICK_NS, &event(tick)).unwrap();
+    }
+    let mut md = BTreeMap::new();
+    md.insert("result".to_string(), "success".to_string());
+    rec.metadata("outcome", md.clone()).unwrap();
+    let big: Vec<u8> = (0..100_000u32).map(|i| (i % 251) as u8).collect();
+    rec.attach(
+        "final_scene.json",
+        "application/json",
+        &big,
+        2_000 * TICK_NS,
+    )
+    .unwrap();
+    rec.finish().unwrap();
+
+    let (atts, metas) = read_attachments_and_metadata(&path).unwrap();
+    assert_eq!(atts.len(), 2);
+    assert_eq!(atts[0].name, "first.bin");
+    assert_eq!(atts[0].data, [1, 2, 3]);
+    assert_eq!(atts[1].name, "final_scene.json");
+    assert_eq!(atts[1].data, big);
+    assert_eq!(atts[1].log_time_ns, 2_000 * TICK_NS);
+    assert_eq!(metas.len(), 1);
+    assert_eq!(metas[0].metadata, md);
+
+    // Same answer as the streaming pass.
+    let mut r = RecordingReader::open(&path).unwrap();
+    r.read_to_end().unwrap();
+    assert_eq!(r.attachments(), &atts[..]);
+    assert_eq!(r.metadata(), &metas[..]);
+
+    // A file without a summary falls back to streaming, which reports the damage.
+    let bytes = std::fs::read(&path).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() - 100]).unwrap();
+    let e = read_attachments_and_metadata(&cut).unwrap_err();
+    assert!(e.is_damage(), "{e}");
+
+    // A corrupted summary is detected by its CRC.
+    let mut flipped = bytes.clone();
+    let n = flipped.len();
+    flipped[n - 60] ^= 0x10;
+    let bad = dir.join("bad_summary.mcap");
+    std::fs::write(&bad, &flipped).unwrap();
+    let e = read_attachments_and_metadata(&bad).unwrap_err().to_string();
+    assert!(e.contains("bad_summary.mcap") && e.contains("CRC"), "{e}");
 }

@@ -1,6 +1,7 @@
 //! What goes into and comes out of one tick of the session stack. These types are also the
 //! messages of the recording topics (JSON with a JSON Schema per channel): the field names are
 //! a contract other tools rely on. Every message carries its `tick` and session `time`.
+//! Inputs keep non-finite values losslessly ([`crate::lossless`]).
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -9,8 +10,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PoseMsg {
     /// Position, metres.
+    #[serde(with = "crate::lossless::array3")]
+    #[schemars(with = "[crate::lossless::JsonF64; 3]")]
     pub position: [f64; 3],
     /// Orientation quaternion `[x, y, z, w]`.
+    #[serde(with = "crate::lossless::array4")]
+    #[schemars(with = "[crate::lossless::JsonF64; 4]")]
     pub orientation: [f64; 4],
 }
 
@@ -38,14 +43,18 @@ pub struct TickInput {
     /// Tick index (0, 1, 2… as fed).
     pub tick: u64,
     /// Session time, seconds (from the device or the simulator, never from a clock).
+    #[serde(with = "crate::lossless::scalar")]
+    #[schemars(with = "crate::lossless::JsonF64")]
     pub time: f64,
     /// Pose of the manipulated object as held by the device.
     pub pose: PoseMsg,
     /// Linear and angular velocity `[vx, vy, vz, wx, wy, wz]` if the device measures it.
-    #[serde(default)]
+    #[serde(default, with = "crate::lossless::opt_array6")]
+    #[schemars(with = "Option<[crate::lossless::JsonF64; 6]>")]
     pub velocity: Option<[f64; 6]>,
     /// Force the user applies, N, if the device measures it.
-    #[serde(default)]
+    #[serde(default, with = "crate::lossless::opt_array3")]
+    #[schemars(with = "Option<[crate::lossless::JsonF64; 3]>")]
     pub user_force: Option<[f64; 3]>,
     /// Button bit mask.
     #[serde(default)]

@@ -13,6 +13,7 @@
 pub mod config;
 pub mod digest;
 pub mod io;
+pub mod lossless;
 pub mod operator;
 pub mod script;
 pub mod stack;

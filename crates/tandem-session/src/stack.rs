@@ -451,7 +451,9 @@ impl SessionStack {
             },
             _ => (None, None),
         };
-        if let Some(place) = place {
+        // In the last step the target is the goal, not a border: no border is a candidate
+        // (the user heading elsewhere is caught by the left-the-planned-places rule).
+        if let (Some(place), Some(_)) = (place, planned) {
             for b in &self.model.borders {
                 if b.touches(place)
                     && self.candidates.len() < tandem_control::intent_predictor::MAX_CANDIDATES

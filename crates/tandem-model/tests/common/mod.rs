@@ -53,3 +53,131 @@ pub fn bound_gap(a: &Region, b: &Region) -> f64 {
         .map(|i| (a.min[i] - b.min[i]).abs().max((a.max[i] - b.max[i]).abs()))
         .fold(0.0, f64::max)
 }
+
+/// A box shape with the given half extents.
+pub fn box_shape(he: [f64; 3]) -> tandem_model::shape::Shape {
+    let spec = tandem_model::shape::ShapeSpec {
+        kind: "box".into(),
+        half_extents: Some(he),
+        radius: None,
+        half_height: None,
+        profile: None,
+        height: None,
+        points: None,
+        file: None,
+        scale: None,
+        size: None,
+        thickness: None,
+        holes: None,
+    };
+    tandem_model::shape::build_shape(&spec, &mut |_| Err("no meshes".into())).unwrap()
+}
+
+/// A topological path found by brute force: the places crossed (names), its eq. 3 cost and
+/// its length (sum of edge distances).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BrutePath {
+    pub places: Vec<String>,
+    pub cost: f64,
+    pub distance: f64,
+}
+
+/// Every simple path from the object's start to its goal through the border graph, with
+/// eq. 3 costs (paper cost model, the object's shape tag), cheapest first (ties: shorter).
+/// Start and goal are joined to the borders of the place they are in, the edge crossing that
+/// place over the distance to each border centre.
+pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
+    use tandem_model::semantic_interpreter::SemanticInterpreter;
+    let si = SemanticInterpreter::default();
+    let obj = model.object(object).unwrap();
+    let tag = obj.shape_tag.as_deref();
+    let pos = |iso: &nalgebra::Isometry3<f64>| {
+        let t = iso.translation.vector;
+        [t.x, t.y, t.z]
+    };
+    let (s, g) = (pos(&obj.start), pos(&obj.goal));
+    let ps = model.place_at(&s).unwrap();
+    let pg = model.place_at(&g).unwrap();
+    let d = |a: &[f64; 3], b: &[f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let node_cost = |b: usize| {
+        let (x, y) = model.borders[b].places;
+        si.node_cost(model.place(x), model.place(y), tag)
+    };
+    let edges = model.graph.edges();
+    let mut out = Vec::new();
+    // DFS over border sequences.
+    fn dfs(
+        at: usize,
+        visited: &mut Vec<usize>,
+        places: &mut Vec<tandem_model::PlaceId>,
+        cost: f64,
+        dist: f64,
+        ctx: &dyn Fn(usize, &[usize], &[tandem_model::PlaceId], f64, f64, &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>),
+        nexts: &dyn Fn(usize) -> Vec<(usize, tandem_model::PlaceId, f64)>,
+        acc: &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>,
+        step: &dyn Fn(tandem_model::PlaceId, f64, usize) -> f64,
+    ) {
+        ctx(at, visited, places, cost, dist, acc);
+        for (nb, place, len) in nexts(at) {
+            if visited.contains(&nb) {
+                continue;
+            }
+            visited.push(nb);
+            places.push(place);
+            dfs(nb, visited, places, cost + step(place, len, nb), dist + len, ctx, nexts, acc, step);
+            places.pop();
+            visited.pop();
+        }
+    }
+    let nexts = |b: usize| -> Vec<(usize, tandem_model::PlaceId, f64)> {
+        edges
+            .iter()
+            .filter_map(|e| {
+                if e.from.index() == b {
+                    Some((e.to.index(), e.place, e.distance))
+                } else if e.to.index() == b {
+                    Some((e.from.index(), e.place, e.distance))
+                } else {
+                    None
+                }
+            })
+            .collect()
+    };
+    let step = |place: tandem_model::PlaceId, len: f64, nb: usize| si.edge_cost(model.place(place), len, tag) + node_cost(nb);
+    let finish = |at: usize, _v: &[usize], places: &[tandem_model::PlaceId], cost: f64, dist: f64, acc: &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>| {
+        let b = &model.borders[at];
+        if b.touches(pg) {
+            let len = d(&b.center, &g);
+            let mut p = places.to_vec();
+            p.push(pg);
+            acc.push((p, cost + si.edge_cost(model.place(pg), len, tag), dist + len));
+        }
+    };
+    let mut acc = Vec::new();
+    for b in model.borders.iter().filter(|b| b.touches(ps)) {
+        let len = d(&s, &b.center);
+        let mut visited = vec![b.id.index()];
+        let mut places = vec![ps];
+        dfs(
+            b.id.index(),
+            &mut visited,
+            &mut places,
+            si.edge_cost(model.place(ps), len, tag) + node_cost(b.id.index()),
+            len,
+            &finish,
+            &nexts,
+            &mut acc,
+            &step,
+        );
+    }
+    for (places, cost, distance) in acc {
+        let mut names: Vec<String> = places.iter().map(|p| model.place(*p).name.clone()).collect();
+        names.dedup();
+        out.push(BrutePath { places: names, cost, distance });
+    }
+    out.sort_by(|a, b| {
+        let c = if (a.cost - b.cost).abs() < 1e-9 { std::cmp::Ordering::Equal } else { a.cost.total_cmp(&b.cost) };
+        c.then(a.distance.total_cmp(&b.distance)).then(a.places.cmp(&b.places))
+    });
+    out
+}

@@ -172,16 +172,29 @@ pub fn paper_scene(name: &str) -> Option<EnvironmentModel> {
 }
 
 pub fn place_id(model: &EnvironmentModel, name: &str) -> tandem_model::PlaceId {
-    model.place_named(name).unwrap_or_else(|| panic!("no place {name}")).id
+    model
+        .place_named(name)
+        .unwrap_or_else(|| panic!("no place {name}"))
+        .id
 }
 
-pub fn place_names(model: &EnvironmentModel, path: &tandem_planner::TopologicalPath) -> Vec<String> {
-    path.steps.iter().map(|s| model.place(s.place).name.clone()).collect()
+pub fn place_names(
+    model: &EnvironmentModel,
+    path: &tandem_planner::TopologicalPath,
+) -> Vec<String> {
+    path.steps
+        .iter()
+        .map(|s| model.place(s.place).name.clone())
+        .collect()
 }
 
 /// Checks every local path of the plan by its own dense sampling (1 cm, 0.01 rad), at the
 /// plan's time, not trusting the planner. Returns the first colliding configuration.
-pub fn first_collision(model: &EnvironmentModel, plan: &Plan, object: &str) -> Option<(usize, Isometry3<f64>)> {
+pub fn first_collision(
+    model: &EnvironmentModel,
+    plan: &Plan,
+    object: &str,
+) -> Option<(usize, Isometry3<f64>)> {
     let shape = &model.object(object).unwrap().shape;
     for step in &plan.steps {
         for w in step.path.windows(2) {
@@ -192,11 +205,27 @@ pub fn first_collision(model: &EnvironmentModel, plan: &Plan, object: &str) -> O
             let n = ((dp / 0.01).max(da / 0.01).ceil() as usize).max(1);
             for k in 0..=n {
                 let q = interpolate(&a, &b, k as f64 / n as f64);
-                if model.collides_at(shape, &q, plan.at_time) || !model.inside_workspace(shape, &q) {
+                if model.collides_at(shape, &q, plan.at_time)
+                    || !inside_workspace_tight(model, shape, &q)
+                {
                     return Some((step.index, q));
                 }
             }
         }
     }
     None
+}
+
+/// Exact "inside the workspace" test from the convex parts' bounds
+/// (`EnvironmentModel::inside_workspace` uses the rotated local box, which is loose).
+pub fn inside_workspace_tight(
+    model: &EnvironmentModel,
+    shape: &tandem_model::shape::Shape,
+    pose: &Isometry3<f64>,
+) -> bool {
+    let w = &model.scene.workspace;
+    shape.parts.iter().all(|p| {
+        let b = p.shape.compute_aabb(&(pose * p.offset));
+        (0..3).all(|k| b.mins[k] >= w.mins[k] - 1e-9 && b.maxs[k] <= w.maxs[k] + 1e-9)
+    })
 }

@@ -75,7 +75,12 @@ pub fn pose(tick: u64) -> DevicePose {
     let t = tick as f64 * 1e-3;
     DevicePose {
         tick,
-        device: if tick % 2 == 0 { "hmd" } else { "controller_r" }.to_string(),
+        device: if tick.is_multiple_of(2) {
+            "hmd"
+        } else {
+            "controller_r"
+        }
+        .to_string(),
         position: [t.sin(), 1.6 + 0.01 * t.cos(), -t],
         orientation: [0.0, 0.0, (t * 0.5).sin(), (t * 0.5).cos()],
     }
@@ -90,7 +95,9 @@ pub fn status(tick: u64) -> PlannerStatus {
             _ => PlannerState::Done,
         },
         cost: tick as f64 * 0.25,
-        path: (0..(tick % 4)).map(|i| [i as f64, 0.5, -(i as f64)]).collect(),
+        path: (0..(tick % 4))
+            .map(|i| [i as f64, 0.5, -(i as f64)])
+            .collect(),
     }
 }
 
@@ -98,7 +105,9 @@ pub fn event(tick: u64) -> TrialEvent {
     TrialEvent {
         tick,
         kind: "checkpoint".to_string(),
-        note: (tick % 20 == 0).then(|| format!("note at tick {tick}")),
+        note: tick
+            .is_multiple_of(20)
+            .then(|| format!("note at tick {tick}")),
     }
 }
 
@@ -142,12 +151,12 @@ pub fn write_session(path: &Path, ticks: u64, options: RecorderOptions) -> Writt
         let p = pose(tick);
         rec.write(&pose_t, tick, t, &p).unwrap();
         w.poses.push((t, p));
-        if tick % 10 == 0 {
+        if tick.is_multiple_of(10) {
             let s = status(tick);
             rec.write(&status_t, tick, t, &s).unwrap();
             w.statuses.push((t, s));
         }
-        if tick % 100 == 0 {
+        if tick.is_multiple_of(100) {
             let e = event(tick);
             rec.write(&event_t, tick, t, &e).unwrap();
             w.events.push((t, e));

@@ -1,0 +1,72 @@
+//! `tandem info` and `tandem recover`.
+
+use anyhow::{Context, Result};
+use std::path::Path;
+use tandem_recording::session::{SessionInfo, SessionReader};
+use tandem_recording::{RecordingError, info, recover};
+
+/// What `tandem info --json` prints.
+#[derive(serde::Serialize)]
+pub struct InfoOut {
+    /// Generic MCAP facts.
+    pub file: tandem_recording::RecordingInfo,
+    /// The session header, when the file is a Tandem session recording.
+    pub session: Option<SessionInfo>,
+}
+
+/// `tandem info FILE [--json]`.
+pub fn info_cmd(path: &Path, json: bool) -> Result<String> {
+    let file = match info(path) {
+        Ok(i) => i,
+        Err(e @ RecordingError::Damaged { .. }) => {
+            return Err(anyhow::anyhow!(
+                "{e}\nthe file is damaged (was the recorder killed?); rebuild a valid file with: tandem recover {} FIXED.mcap",
+                path.display()
+            ));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let session = SessionReader::open(path).ok().map(|r| r.info().clone());
+    if json {
+        return Ok(serde_json::to_string_pretty(&InfoOut { file, session })?);
+    }
+    let mut s = format!("{file}");
+    if let Some(si) = session {
+        s.push_str(&format!(
+            "session:     scene {} (digest {}), object {}, seed {}, device {}, {} Hz\n             Tandem {} ({}), schema v{}\n",
+            si.scene_name,
+            &si.scene_digest[..12.min(si.scene_digest.len())],
+            si.object,
+            si.seed,
+            si.device,
+            si.rate_hz,
+            si.tandem_version,
+            si.git_revision,
+            si.schema_version
+        ));
+        for (k, v) in &si.labels {
+            s.push_str(&format!("             {k} = {v}\n"));
+        }
+    } else {
+        s.push_str("session:     (not a Tandem session recording: no /session/info)\n");
+    }
+    Ok(s)
+}
+
+/// `tandem recover IN OUT`.
+pub fn recover_cmd(input: &Path, output: &Path) -> Result<String> {
+    let r = recover(input, output)
+        .with_context(|| format!("recovering {} into {}", input.display(), output.display()))?;
+    Ok(format!(
+        "recovered {} messages up to session time {} into {} ({} attachments, {} metadata records){}\n",
+        r.messages_kept,
+        r.last_log_time_ns
+            .map_or("-".to_string(), |t| format!("{:.3} s", t as f64 * 1e-9)),
+        output.display(),
+        r.attachments_kept,
+        r.metadata_kept,
+        r.damage
+            .as_ref()
+            .map_or(String::new(), |d| format!("\ndamage found: {d}"))
+    ))
+}

@@ -1,0 +1,138 @@
+//! `tandem replay` (one recording or a batch) and `tandem report merge`.
+
+use anyhow::{Context, Result, bail};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use tandem_replay::batch::{
+    MergeError, Shard, ShardReport, list_recordings, merge_reports, replay_batch, shard_file_name,
+    summary_csv, write_atomic,
+};
+use tandem_replay::{ReplayOptions, replay_file};
+
+/// Arguments of `tandem replay`.
+pub struct ReplayArgs {
+    /// Recordings or folders.
+    pub inputs: Vec<PathBuf>,
+    /// Config override file.
+    pub config: Option<PathBuf>,
+    /// Replayed recording (single file).
+    pub out: Option<PathBuf>,
+    /// Report file (.json, .md or .csv for batches).
+    pub report: Option<PathBuf>,
+    /// Shard spec: `K/N` or `slurm`.
+    pub shard: Option<String>,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+fn read_override(p: &Option<PathBuf>) -> Result<Option<String>> {
+    p.as_ref()
+        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read config {}", p.display())))
+        .transpose()
+}
+
+/// Runs `tandem replay`; returns the text to print and whether the result is "identical".
+pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
+    let over = read_override(&a.config)?;
+    let single = a.inputs.len() == 1 && a.inputs[0].is_file() && a.shard.is_none();
+    if single {
+        let rep = replay_file(
+            &a.inputs[0],
+            &ReplayOptions {
+                config_override: over,
+                out: a.out.clone(),
+            },
+        )?;
+        let md = rep.to_markdown();
+        if let Some(r) = &a.report {
+            let bytes = if r.extension().is_some_and(|e| e == "md") {
+                md.clone().into_bytes()
+            } else {
+                serde_json::to_vec_pretty(&rep)?
+            };
+            write_atomic(r, &bytes).with_context(|| format!("cannot write {}", r.display()))?;
+        }
+        let mut text = md;
+        if let Some(o) = &a.out {
+            text.push_str(&format!("\nreplayed session written to {}\n", o.display()));
+        }
+        return Ok((text, rep.bit_identical && rep.damage.is_none()));
+    }
+    if a.out.is_some() {
+        bail!("--out is for a single recording; a batch writes only its summary (--report)");
+    }
+    let shard = match a.shard.as_deref() {
+        None => Shard::ALL,
+        Some("slurm") => Shard::from_slurm_env(&|k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?,
+        Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
+    };
+    let list = list_recordings(&a.inputs)?;
+    if list.is_empty() {
+        bail!("no .mcap recordings found in {:?}", a.inputs);
+    }
+    let selected = shard.select(&list).len();
+    eprintln!(
+        "replaying {selected} of {} recordings (shard {}/{}) on {} threads",
+        list.len(),
+        shard.k,
+        shard.n,
+        a.threads
+    );
+    let progress = |done: usize, total: usize| {
+        let w = 30;
+        let filled = if total == 0 { w } else { done * w / total };
+        let mut e = std::io::stderr();
+        let _ = write!(e, "\r[{}{}] {done}/{total}", "#".repeat(filled), ".".repeat(w - filled));
+        if done == total {
+            let _ = writeln!(e);
+        }
+    };
+    let report = replay_batch(&list, shard, over.as_deref(), a.threads, &progress);
+    let csv = summary_csv(&report.rows);
+    let identical = report.rows.iter().all(|r| r.bit_identical);
+    match (&a.report, a.shard.is_some()) {
+        (Some(r), true) => {
+            let name = shard_file_name(r, shard);
+            write_atomic(&name, &serde_json::to_vec_pretty(&report)?)
+                .with_context(|| format!("cannot write {}", name.display()))?;
+            Ok((format!("{csv}shard report written to {}\n", name.display()), identical))
+        }
+        (Some(r), false) => {
+            write_atomic(r, csv.as_bytes()).with_context(|| format!("cannot write {}", r.display()))?;
+            Ok((format!("{csv}summary written to {}\n", r.display()), identical))
+        }
+        (None, _) => Ok((csv, identical)),
+    }
+}
+
+/// `tandem report merge DIR [--out FILE]`.
+pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("cannot read {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().contains(".shard-") && n.to_string_lossy().ends_with(".json"))
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(MergeError::Empty(dir.display().to_string()).into());
+    }
+    let mut reports = Vec::new();
+    for f in &files {
+        let text = std::fs::read(f).with_context(|| format!("cannot read {}", f.display()))?;
+        let r: ShardReport = serde_json::from_slice(&text).map_err(|e| MergeError::Bad {
+            file: f.display().to_string(),
+            detail: e.to_string(),
+        })?;
+        reports.push((f.display().to_string(), r));
+    }
+    let rows = merge_reports(reports)?;
+    let csv = summary_csv(&rows);
+    if let Some(o) = out {
+        write_atomic(o, csv.as_bytes()).with_context(|| format!("cannot write {}", o.display()))?;
+        return Ok(format!("merged {} shard reports into {}\n", files.len(), o.display()));
+    }
+    Ok(csv)
+}

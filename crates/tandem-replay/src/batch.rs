@@ -1,0 +1,499 @@
+//! Batch replay: many recordings, several threads, deterministic shards, mergeable reports.
+//!
+//! The list of recordings is every `*.mcap` below the given paths, sorted by path. Shard
+//! `K/N` (1-based) takes the recordings whose index `i` in that list has `i % N == K − 1`.
+//! Each recording is replayed by one worker; results are stored by list index, so the summary
+//! is the same whatever the number of threads. A shard report carries what `report merge`
+//! needs to check the shards belong together: the digest of the full list, of the
+//! configuration override and the Tandem version.
+
+use crate::replay::{ReplayOptions, replay_file};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Every `*.mcap` file below `roots` (files given directly are kept), sorted, deduplicated.
+pub fn list_recordings(roots: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for r in roots {
+        if r.is_dir() {
+            walk(r, &mut out)?;
+        } else {
+            out.push(r.clone());
+        }
+    }
+    out.sort();
+    out.dedup();
+    Ok(out)
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            walk(&p, out)?;
+        } else if p.extension().is_some_and(|e| e == "mcap") {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// A shard `K/N` (1-based `k`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// 1-based index.
+    pub k: u32,
+    /// Count.
+    pub n: u32,
+}
+
+impl Shard {
+    /// The whole list.
+    pub const ALL: Shard = Shard { k: 1, n: 1 };
+
+    /// Parses `K/N`.
+    pub fn parse(s: &str) -> Result<Shard, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("shard '{s}' is not K/N"))?;
+        let k: u32 = k.trim().parse().map_err(|_| format!("shard '{s}': K is not a number"))?;
+        let n: u32 = n.trim().parse().map_err(|_| format!("shard '{s}': N is not a number"))?;
+        Shard::new(k, n)
+    }
+
+    /// Checks `1 ≤ k ≤ n`.
+    pub fn new(k: u32, n: u32) -> Result<Shard, String> {
+        if n == 0 || k == 0 || k > n {
+            return Err(format!("shard {k}/{n}: need 1 <= K <= N"));
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// The shard of a Slurm job array task: `SLURM_ARRAY_TASK_ID` (0- or 1-based, see
+    /// `SLURM_ARRAY_TASK_MIN`) and `SLURM_ARRAY_TASK_COUNT`.
+    pub fn from_slurm_env(get: &dyn Fn(&str) -> Option<String>) -> Result<Shard, String> {
+        let id: u32 = get("SLURM_ARRAY_TASK_ID")
+            .ok_or("SLURM_ARRAY_TASK_ID is not set (is this a Slurm job array task?)")?
+            .parse()
+            .map_err(|_| "SLURM_ARRAY_TASK_ID is not a number".to_string())?;
+        let count: u32 = get("SLURM_ARRAY_TASK_COUNT")
+            .ok_or("SLURM_ARRAY_TASK_COUNT is not set")?
+            .parse()
+            .map_err(|_| "SLURM_ARRAY_TASK_COUNT is not a number".to_string())?;
+        let min: u32 = get("SLURM_ARRAY_TASK_MIN")
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        Shard::new(id - min.min(id) + 1, count)
+    }
+
+    /// Selects this shard's items (round robin over the sorted list).
+    pub fn select<T: Clone>(&self, items: &[T]) -> Vec<(usize, T)> {
+        items
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| (*i as u32) % self.n == self.k - 1)
+            .map(|(i, x)| (i, x.clone()))
+            .collect()
+    }
+}
+
+/// One row of the batch summary.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// Index in the full sorted list.
+    pub index: usize,
+    /// Recording path as listed.
+    pub recording: String,
+    /// `ok`, `diverged` or `error`.
+    pub status: String,
+    /// Ticks replayed.
+    pub ticks: u64,
+    /// Bit-identical.
+    pub bit_identical: bool,
+    /// First divergence tick.
+    pub first_divergence_tick: Option<u64>,
+    /// Goal reached (recorded / replayed).
+    pub goal_recorded: bool,
+    /// Goal reached in the replay.
+    pub goal_replayed: bool,
+    /// Time to goal recorded, s.
+    pub time_to_goal_recorded_s: Option<f64>,
+    /// Time to goal replayed, s.
+    pub time_to_goal_replayed_s: Option<f64>,
+    /// Re-plans recorded.
+    pub replans_recorded: u64,
+    /// Re-plans replayed.
+    pub replans_replayed: u64,
+    /// Random configurations recorded.
+    pub random_configurations_recorded: u64,
+    /// Random configurations replayed.
+    pub random_configurations_replayed: u64,
+    /// Max force difference, N.
+    pub max_force_difference_n: f64,
+    /// Replayed output digest.
+    pub digest: String,
+    /// Error message.
+    pub error: String,
+}
+
+/// A shard's report (what `report merge` joins).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardReport {
+    /// Format marker.
+    pub format: String,
+    /// Tandem version.
+    pub tandem_version: String,
+    /// Digest of the full recording list (paths and sizes).
+    pub list_digest: String,
+    /// Number of recordings in the full list.
+    pub list_len: usize,
+    /// Digest of the configuration override text (empty string when none).
+    pub config_digest: String,
+    /// Which shard.
+    pub shard: Shard,
+    /// Rows of this shard, by index.
+    pub rows: Vec<SummaryRow>,
+}
+
+fn hex(d: impl AsRef<[u8]>) -> String {
+    d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Digest of a recording list (paths and file sizes).
+pub fn list_digest(list: &[PathBuf]) -> String {
+    let mut h = Sha256::new();
+    for p in list {
+        h.update(p.display().to_string().as_bytes());
+        h.update([0]);
+        let len = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+        h.update(len.to_le_bytes());
+    }
+    hex(h.finalize())
+}
+
+/// Digest of a configuration override.
+pub fn config_digest(text: Option<&str>) -> String {
+    hex(Sha256::digest(text.unwrap_or("").as_bytes()))
+}
+
+/// Replays `shard` of `list` on `threads` workers; `progress(done, total)` is called after
+/// each recording.
+pub fn replay_batch(
+    list: &[PathBuf],
+    shard: Shard,
+    config_override: Option<&str>,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> ShardReport {
+    let items = shard.select(list);
+    let total = items.len();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<SummaryRow>>> = Mutex::new(vec![None; total]);
+    let threads = threads.clamp(1, total.max(1));
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| {
+                loop {
+                    let j = next.fetch_add(1, Ordering::SeqCst);
+                    if j >= total {
+                        break;
+                    }
+                    let (index, path) = &items[j];
+                    let row = replay_row(*index, path, config_override);
+                    if let Ok(mut r) = results.lock() {
+                        r[j] = Some(row);
+                    }
+                    let d = done.fetch_add(1, Ordering::SeqCst) + 1;
+                    progress(d, total);
+                }
+            });
+        }
+    });
+    let rows = results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .collect();
+    ShardReport {
+        format: "tandem-shard-report/1".to_string(),
+        tandem_version: env!("CARGO_PKG_VERSION").to_string(),
+        list_digest: list_digest(list),
+        list_len: list.len(),
+        config_digest: config_digest(config_override),
+        shard,
+        rows,
+    }
+}
+
+fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> SummaryRow {
+    let opts = ReplayOptions {
+        config_override: config_override.map(str::to_string),
+        out: None,
+    };
+    let mut row = SummaryRow {
+        index,
+        recording: path.display().to_string(),
+        status: "error".into(),
+        ticks: 0,
+        bit_identical: false,
+        first_divergence_tick: None,
+        goal_recorded: false,
+        goal_replayed: false,
+        time_to_goal_recorded_s: None,
+        time_to_goal_replayed_s: None,
+        replans_recorded: 0,
+        replans_replayed: 0,
+        random_configurations_recorded: 0,
+        random_configurations_replayed: 0,
+        max_force_difference_n: 0.0,
+        digest: String::new(),
+        error: String::new(),
+    };
+    match replay_file(path, &opts) {
+        Err(e) => row.error = e.to_string(),
+        Ok(r) => {
+            row.status = if r.damage.is_some() {
+                "damaged".into()
+            } else if r.bit_identical {
+                "ok".into()
+            } else {
+                "diverged".into()
+            };
+            row.ticks = r.ticks;
+            row.bit_identical = r.bit_identical;
+            row.first_divergence_tick = r.first_divergence().map(|d| d.0);
+            row.goal_recorded = r.recorded_metrics.goal_reached;
+            row.goal_replayed = r.replayed_metrics.goal_reached;
+            row.time_to_goal_recorded_s = r.recorded_metrics.time_to_goal_s;
+            row.time_to_goal_replayed_s = r.replayed_metrics.time_to_goal_s;
+            row.replans_recorded = r.recorded_metrics.replans;
+            row.replans_replayed = r.replayed_metrics.replans;
+            row.random_configurations_recorded = r.recorded_metrics.random_configurations;
+            row.random_configurations_replayed = r.replayed_metrics.random_configurations;
+            row.max_force_difference_n = r
+                .channels
+                .iter()
+                .find(|c| c.topic == "/guidance/torsor")
+                .and_then(|c| c.max_difference)
+                .unwrap_or(0.0);
+            row.digest = r.replayed_digest;
+            row.error = r.damage.unwrap_or_default();
+        }
+    }
+    row
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn opt_f(v: Option<f64>) -> String {
+    v.map_or(String::new(), |x| format!("{x:.6}"))
+}
+
+/// The summary CSV: one row per recording (by list index) plus a totals row.
+pub fn summary_csv(rows: &[SummaryRow]) -> String {
+    let mut s = String::from(
+        "recording,status,ticks,bit_identical,first_divergence_tick,goal_recorded,goal_replayed,time_to_goal_recorded_s,time_to_goal_replayed_s,replans_recorded,replans_replayed,random_configurations_recorded,random_configurations_replayed,max_force_difference_n,digest,error\n",
+    );
+    let mut rows: Vec<&SummaryRow> = rows.iter().collect();
+    rows.sort_by_key(|r| r.index);
+    for r in &rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{},{}",
+            csv_field(&r.recording),
+            r.status,
+            r.ticks,
+            r.bit_identical,
+            r.first_divergence_tick.map_or(String::new(), |t| t.to_string()),
+            r.goal_recorded,
+            r.goal_replayed,
+            opt_f(r.time_to_goal_recorded_s),
+            opt_f(r.time_to_goal_replayed_s),
+            r.replans_recorded,
+            r.replans_replayed,
+            r.random_configurations_recorded,
+            r.random_configurations_replayed,
+            r.max_force_difference_n,
+            r.digest,
+            csv_field(&r.error)
+        );
+    }
+    let n = rows.len();
+    let identical = rows.iter().filter(|r| r.bit_identical).count();
+    let errors = rows.iter().filter(|r| r.status == "error").count();
+    let _ = writeln!(
+        s,
+        "TOTAL ({n} recordings),{identical} identical / {} diverged / {errors} errors,{},{identical},,{},{},,,{},{},{},{},{:.6},,",
+        rows.iter().filter(|r| r.status == "diverged").count(),
+        rows.iter().map(|r| r.ticks).sum::<u64>(),
+        rows.iter().filter(|r| r.goal_recorded).count(),
+        rows.iter().filter(|r| r.goal_replayed).count(),
+        rows.iter().map(|r| r.replans_recorded).sum::<u64>(),
+        rows.iter().map(|r| r.replans_replayed).sum::<u64>(),
+        rows.iter().map(|r| r.random_configurations_recorded).sum::<u64>(),
+        rows.iter().map(|r| r.random_configurations_replayed).sum::<u64>(),
+        rows.iter().map(|r| r.max_force_difference_n).fold(0.0, f64::max),
+    );
+    s
+}
+
+/// Why shard reports do not merge.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum MergeError {
+    /// No report found.
+    #[error("no shard reports in {0}")]
+    Empty(String),
+    /// Reports disagree on N.
+    #[error("shard counts differ: {a} says N = {na}, {b} says N = {nb}")]
+    Count {
+        /// First file.
+        a: String,
+        /// Its N.
+        na: u32,
+        /// Other file.
+        b: String,
+        /// Its N.
+        nb: u32,
+    },
+    /// A shard is missing.
+    #[error("shard {k}/{n} is missing (have {have})")]
+    Missing {
+        /// Missing K.
+        k: u32,
+        /// N.
+        n: u32,
+        /// Shards present.
+        have: String,
+    },
+    /// A shard appears twice.
+    #[error("shard {k}/{n} appears twice: {a} and {b}")]
+    Duplicate {
+        /// K.
+        k: u32,
+        /// N.
+        n: u32,
+        /// First file.
+        a: String,
+        /// Second file.
+        b: String,
+    },
+    /// A shard came from a different list, config or version.
+    #[error("{file} ({what}) differs from {reference}: {detail}")]
+    Mismatch {
+        /// Offending file.
+        file: String,
+        /// `recording list`, `config` or `Tandem version`.
+        what: String,
+        /// Reference file.
+        reference: String,
+        /// Values.
+        detail: String,
+    },
+    /// A file is not a shard report.
+    #[error("{file}: not a shard report: {detail}")]
+    Bad {
+        /// File.
+        file: String,
+        /// Parser message.
+        detail: String,
+    },
+}
+
+/// Merges shard reports (file name, report) into the rows a single machine would have
+/// produced, refusing incomplete or inconsistent sets.
+pub fn merge_reports(mut reports: Vec<(String, ShardReport)>) -> Result<Vec<SummaryRow>, MergeError> {
+    reports.sort_by(|a, b| (a.1.shard.k, &a.0).cmp(&(b.1.shard.k, &b.0)));
+    let Some((ref_name, reference)) = reports.first().cloned() else {
+        return Err(MergeError::Empty(String::new()));
+    };
+    for (name, r) in &reports {
+        if r.shard.n != reference.shard.n {
+            return Err(MergeError::Count {
+                a: ref_name.clone(),
+                na: reference.shard.n,
+                b: name.clone(),
+                nb: r.shard.n,
+            });
+        }
+        for (what, a, b) in [
+            ("recording list", &reference.list_digest, &r.list_digest),
+            ("config", &reference.config_digest, &r.config_digest),
+            ("Tandem version", &reference.tandem_version, &r.tandem_version),
+        ] {
+            if a != b {
+                return Err(MergeError::Mismatch {
+                    file: name.clone(),
+                    what: what.to_string(),
+                    reference: ref_name.clone(),
+                    detail: format!("{b} vs {a}"),
+                });
+            }
+        }
+    }
+    let n = reference.shard.n;
+    for w in reports.windows(2) {
+        if w[0].1.shard.k == w[1].1.shard.k {
+            return Err(MergeError::Duplicate {
+                k: w[0].1.shard.k,
+                n,
+                a: w[0].0.clone(),
+                b: w[1].0.clone(),
+            });
+        }
+    }
+    let have: Vec<u32> = reports.iter().map(|r| r.1.shard.k).collect();
+    for k in 1..=n {
+        if !have.contains(&k) {
+            return Err(MergeError::Missing {
+                k,
+                n,
+                have: have.iter().map(|k| format!("{k}/{n}")).collect::<Vec<_>>().join(", "),
+            });
+        }
+    }
+    let mut rows: Vec<SummaryRow> = reports.into_iter().flat_map(|r| r.1.rows).collect();
+    rows.sort_by_key(|r| r.index);
+    Ok(rows)
+}
+
+/// The per-shard report file name for `summary` (e.g. `summary.csv` → `summary.shard-2-of-4.json`).
+pub fn shard_file_name(summary: &Path, shard: Shard) -> PathBuf {
+    let stem = summary
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "summary".into());
+    summary.with_file_name(format!("{stem}.shard-{}-of-{}.json", shard.k, shard.n))
+}
+
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default(),
+        std::process::id()
+    ));
+    {
+        use std::io::Write as _;
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
