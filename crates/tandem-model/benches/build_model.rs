@@ -5,11 +5,12 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
-use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
 use tandem_model::Scene;
+use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
 
 fn scene_text(name: &str) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/scenes/{name}.toml"));
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/scenes/{name}.toml"));
     std::fs::read_to_string(p).unwrap()
 }
 

@@ -92,7 +92,8 @@ impl EnvironmentModel {
                 .iter()
                 .map(|o| 2.0 * o.shape.bounding_radius())
                 .fold(0.0, f64::max);
-            let params = IdentificationParams::from_scene(&scene.identification, &free_space, object_size);
+            let params =
+                IdentificationParams::from_scene(&scene.identification, &free_space, object_size);
             identify_places(&free_space, &params)
                 .into_iter()
                 .enumerate()

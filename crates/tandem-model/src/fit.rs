@@ -138,7 +138,8 @@ pub fn hole_frame(model: &EnvironmentModel, place: PlaceId) -> Option<HoleFrame>
         let t = w.shape.depth.unwrap_or(w.shape.local_aabb.extents().z);
         let mid = w.pose.translation.vector.dot(&n);
         let across = ext.x * n.x.abs() + ext.y * n.y.abs() + ext.z * n.z.abs();
-        ((c.coords.dot(&n) - mid).abs() <= 0.5 * t + 1e-9 && across > t + 1e-9).then_some((n, mid, t))
+        ((c.coords.dot(&n) - mid).abs() <= 0.5 * t + 1e-9 && across > t + 1e-9)
+            .then_some((n, mid, t))
     });
     let (normal, mid, thickness) = if let Some(found) = pierced {
         found
@@ -156,9 +157,10 @@ pub fn hole_frame(model: &EnvironmentModel, place: PlaceId) -> Option<HoleFrame>
             let free = (0..=samples).all(|k| {
                 let mut p = c;
                 p[a] = ra.mins[a] + (ra.maxs[a] - ra.mins[a]) * k as f64 / samples as f64;
-                !walls
-                    .iter()
-                    .any(|w| w.shape.intersects(&w.pose, &probe, &Isometry3::translation(p.x, p.y, p.z)))
+                !walls.iter().any(|w| {
+                    w.shape
+                        .intersects(&w.pose, &probe, &Isometry3::translation(p.x, p.y, p.z))
+                })
             });
             sticks_out && free
         })?;
@@ -228,7 +230,11 @@ fn any_perpendicular(n: &Vector3<f64>) -> Vector3<f64> {
 fn symmetry_order(shape: &Shape) -> u32 {
     let Some(p) = &shape.profile else { return 1 };
     let n = p.len() as u32;
-    let scale = p.iter().map(|q| q[0].hypot(q[1])).fold(0.0, f64::max).max(1e-12);
+    let scale = p
+        .iter()
+        .map(|q| q[0].hypot(q[1]))
+        .fold(0.0, f64::max)
+        .max(1e-12);
     for k in (2..=n).rev() {
         if n % k != 0 {
             continue;
@@ -249,7 +255,11 @@ fn symmetry_order(shape: &Shape) -> u32 {
 
 /// [`passes_through_with`] with the default [`FitParams`] (0.5° steps, 5 × 5 offsets,
 /// 8 positions per wall thickness).
-pub fn passes_through(model: &EnvironmentModel, object: &ManipulatedObject, place: PlaceId) -> FitResult {
+pub fn passes_through(
+    model: &EnvironmentModel,
+    object: &ManipulatedObject,
+    place: PlaceId,
+) -> FitResult {
     passes_through_with(model, object, place, &FitParams::default())
 }
 
@@ -276,10 +286,15 @@ pub fn passes_through_with(
     };
     let period = 360.0 / f64::from(symmetry_order(shape));
     let rotations = ((period / step).ceil() as usize).clamp(1, 100_000);
-    let align = UnitQuaternion::rotation_between(&Vector3::z(), &n)
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let align = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
     let n_axis = Unit::new_normalize(n);
-    let points: Vec<Point3<f64>> = shape.parts.iter().flat_map(|p| p.points.iter().copied()).collect();
+    let points: Vec<Point3<f64>> = shape
+        .parts
+        .iter()
+        .flat_map(|p| p.points.iter().copied())
+        .collect();
     let radius = shape.bounding_radius();
 
     // Offsets, nearest the centre first.
@@ -297,12 +312,19 @@ pub fn passes_through_with(
             offsets.push([f(i, frame.half_size[0]), f(j, frame.half_size[1])]);
         }
     }
-    offsets.sort_by(|a, b| (a[0].hypot(a[1])).total_cmp(&b[0].hypot(b[1])).then(a[0].total_cmp(&b[0])).then(a[1].total_cmp(&b[1])));
+    offsets.sort_by(|a, b| {
+        (a[0].hypot(a[1]))
+            .total_cmp(&b[0].hypot(b[1]))
+            .then(a[0].total_cmp(&b[0]))
+            .then(a[1].total_cmp(&b[1]))
+    });
     let max_off = offsets.iter().map(|o| o[0].hypot(o[1])).fold(0.0, f64::max);
 
     // The object's extent along the axis once aligned (independent of θ).
     let along: Vec<f64> = points.iter().map(|p| (align * p).coords.dot(&n)).collect();
-    let (a_lo, a_hi) = along.iter().fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
+    let (a_lo, a_hi) = along
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(*v), h.max(*v)));
     let half_len = 0.5 * (a_hi - a_lo);
     let a_mid = 0.5 * (a_hi + a_lo);
     let reach = 0.5 * frame.thickness + half_len;
@@ -320,15 +342,17 @@ pub fn passes_through_with(
         .filter(|o| frame.walls.contains(&o.id))
         .map(|o| {
             let mut s = o.shape.clone();
-            s.parts.retain(|p| aabb_overlap(&p.shape.compute_aabb(&(o.pose * p.offset)), &corridor));
+            s.parts
+                .retain(|p| aabb_overlap(&p.shape.compute_aabb(&(o.pose * p.offset)), &corridor));
             (s, o.pose)
         })
         .collect();
     let hits = |pose: &Isometry3<f64>| walls.iter().any(|(s, wp)| s.intersects(wp, shape, pose));
 
-    let positions = (params.positions_per_thickness.max(1) as f64 * 2.0 * reach / frame.thickness.max(1e-9))
-        .ceil()
-        .clamp(2.0, 10_000.0) as usize;
+    let positions = (params.positions_per_thickness.max(1) as f64 * 2.0 * reach
+        / frame.thickness.max(1e-9))
+    .ceil()
+    .clamp(2.0, 10_000.0) as usize;
     for r in 0..rotations {
         let theta = (r as f64 * step).min(period);
         let rot = UnitQuaternion::from_axis_angle(&n_axis, theta.to_radians()) * align;
@@ -345,9 +369,8 @@ pub fn passes_through_with(
         let (cu, cv) = (0.5 * (ulo + uhi), 0.5 * (vlo + vhi));
         for off in &offsets {
             let lateral = frame.center.coords + (off[0] - cu) * frame.u + (off[1] - cv) * frame.v;
-            let at = |s: f64| {
-                Isometry3::from_parts(Translation3::from(lateral + (s - a_mid) * n), rot)
-            };
+            let at =
+                |s: f64| Isometry3::from_parts(Translation3::from(lateral + (s - a_mid) * n), rot);
             if hits(&at(0.0)) {
                 continue;
             }

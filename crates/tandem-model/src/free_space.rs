@@ -166,7 +166,14 @@ impl FreeSpace {
             self.node_boxes.push(Aabb::new(mins, maxs));
         }
         for k in 0..8 {
-            self.split(first as usize + k, depth + 1, fixed, moving, &f_hit, &moving_next);
+            self.split(
+                first as usize + k,
+                depth + 1,
+                fixed,
+                moving,
+                &f_hit,
+                &moving_next,
+            );
         }
     }
 
@@ -342,8 +349,9 @@ impl PreparedPart {
         }
         // Bounds are compared with the same tolerance parry's point tests allow.
         let e = 1e-9;
-        let inside = (0..3)
-            .all(|i| self.aabb.mins[i] - e <= cell.mins[i] && cell.maxs[i] <= self.aabb.maxs[i] + e);
+        let inside = (0..3).all(|i| {
+            self.aabb.mins[i] - e <= cell.mins[i] && cell.maxs[i] <= self.aabb.maxs[i] + e
+        });
         if self.is_box || !inside {
             return inside;
         }
@@ -373,7 +381,9 @@ fn prepare(shape: &Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart>) {
                 let close = |a: &Point3<f64>, c: &Point3<f64>| (a - c).abs().max() <= tol;
                 (b.mins - aabb.mins).abs().max() <= tol
                     && (b.maxs - aabb.maxs).abs().max() <= tol
-                    && b.vertices().iter().all(|c| world.iter().any(|q| close(q, c)))
+                    && b.vertices()
+                        .iter()
+                        .all(|c| world.iter().any(|q| close(q, c)))
             };
         out.push(PreparedPart {
             shape: p.shape.clone(),

@@ -29,7 +29,11 @@ fn validate(mesh: &TriangleMesh) -> Result<(), String> {
     if mesh.triangles.is_empty() {
         return Err("mesh has no triangles".to_string());
     }
-    if let Some(v) = mesh.vertices.iter().find(|v| !v.iter().all(|c| c.is_finite())) {
+    if let Some(v) = mesh
+        .vertices
+        .iter()
+        .find(|v| !v.iter().all(|c| c.is_finite()))
+    {
         return Err(format!("vertex {v:?} is not finite"));
     }
     let n = mesh.vertices.len() as u32;
@@ -58,7 +62,11 @@ pub fn parse_obj(bytes: &[u8]) -> Result<TriangleMesh, String> {
                         .next()
                         .ok_or_else(|| format!("line {}: vertex needs 3 coordinates", ln + 1))?;
                     *slot = tok.parse().map_err(|_| {
-                        format!("line {}: coordinate {} '{tok}' is not a number", ln + 1, k + 1)
+                        format!(
+                            "line {}: coordinate {} '{tok}' is not a number",
+                            ln + 1,
+                            k + 1
+                        )
                     })?;
                 }
                 mesh.vertices.push(v);
@@ -67,9 +75,9 @@ pub fn parse_obj(bytes: &[u8]) -> Result<TriangleMesh, String> {
                 let mut idx = Vec::new();
                 for tok in it {
                     let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first
-                        .parse()
-                        .map_err(|_| format!("line {}: face index '{tok}' is not an integer", ln + 1))?;
+                    let i: i64 = first.parse().map_err(|_| {
+                        format!("line {}: face index '{tok}' is not an integer", ln + 1)
+                    })?;
                     let n = mesh.vertices.len() as i64;
                     let resolved = if i > 0 { i - 1 } else { n + i };
                     if resolved < 0 || resolved >= n {
@@ -124,8 +132,8 @@ pub fn parse_stl(bytes: &[u8]) -> Result<TriangleMesh, String> {
             let mut v = [0.0; 3];
             for (c, out) in v.iter_mut().enumerate() {
                 let o = base + k * 12 + c * 4;
-                *out = f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]])
-                    as f64;
+                *out =
+                    f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]) as f64;
             }
             *slot = mesh.vertices.len() as u32;
             mesh.vertices.push(v);

@@ -68,7 +68,9 @@ impl Region {
 
     /// True if all values are finite and `min < max` on every axis.
     pub fn is_valid(&self) -> bool {
-        (0..3).all(|i| self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i])
+        (0..3).all(|i| {
+            self.min[i].is_finite() && self.max[i].is_finite() && self.min[i] < self.max[i]
+        })
     }
 }
 

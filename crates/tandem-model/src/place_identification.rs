@@ -90,7 +90,9 @@ impl Grid {
                 for x in 0..n {
                     let b = u32::from(!open[(z * n + y) * n + x]);
                     let at = |x: usize, y: usize, z: usize| (z * m + y) * m + x;
-                    let v = b + prefix[at(x, y + 1, z + 1)] + prefix[at(x + 1, y, z + 1)]
+                    let v = b
+                        + prefix[at(x, y + 1, z + 1)]
+                        + prefix[at(x + 1, y, z + 1)]
                         + prefix[at(x + 1, y + 1, z)]
                         - prefix[at(x, y, z + 1)]
                         - prefix[at(x, y + 1, z)]
@@ -109,7 +111,9 @@ impl Grid {
         let [x0, y0, z0] = b.lo;
         let [x1, y1, z1] = b.hi;
         // Inclusion–exclusion; evaluated in i64 to stay exact.
-        let s = i64::from(at(x1, y1, z1)) - i64::from(at(x0, y1, z1)) - i64::from(at(x1, y0, z1))
+        let s = i64::from(at(x1, y1, z1))
+            - i64::from(at(x0, y1, z1))
+            - i64::from(at(x1, y0, z1))
             - i64::from(at(x1, y1, z0))
             + i64::from(at(x0, y0, z1))
             + i64::from(at(x0, y1, z0))
@@ -169,7 +173,14 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
 
     // 2. Rooms.
     let stride = (n / 16).max(1);
-    let orders = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    let orders = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     let mut candidates: Vec<GBox> = Vec::new();
     let mut z = stride / 2;
     while z < n {

@@ -66,7 +66,10 @@ impl Pose {
 
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.position.iter().chain(self.orientation.iter()).all(|v| v.is_finite())
+        self.position
+            .iter()
+            .chain(self.orientation.iter())
+            .all(|v| v.is_finite())
     }
 }
 

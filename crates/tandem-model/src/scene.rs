@@ -240,7 +240,8 @@ impl Scene {
             message: e.message().trim().to_string(),
         })?;
         let at = |span: std::ops::Range<usize>| Location::from_offset(file, text, span.start);
-        let invalid = |location: Location, message: String| ModelError::Invalid { location, message };
+        let invalid =
+            |location: Location, message: String| ModelError::Invalid { location, message };
 
         let ws_loc = at(raw.workspace.span());
         let ws = *raw.workspace.get_ref();
@@ -344,7 +345,10 @@ impl Scene {
             let spec = o.get_ref();
             check_name(&spec.name, &loc, "obstacle")?;
             if !spec.pose.is_finite() {
-                return Err(invalid(loc, format!("obstacle '{}': pose is not finite", spec.name)));
+                return Err(invalid(
+                    loc,
+                    format!("obstacle '{}': pose is not finite", spec.name),
+                ));
             }
             let shape = build(&spec.shape, &format!("obstacle '{}'", spec.name))?;
             let pose = spec.pose.to_isometry();
@@ -462,7 +466,11 @@ impl Scene {
                                 spec.name,
                                 ps.position,
                                 ob.name,
-                                if ob.sweep.is_some() { " (its swept volume)" } else { "" }
+                                if ob.sweep.is_some() {
+                                    " (its swept volume)"
+                                } else {
+                                    ""
+                                }
                             ),
                         ));
                     }
@@ -503,7 +511,10 @@ impl Scene {
             if (0..3).any(|k| r.min[k] < ws.min[k] - 1e-9 || r.max[k] > ws.max[k] + 1e-9) {
                 return Err(invalid(
                     loc,
-                    format!("place '{}': region reaches outside the workspace", spec.name),
+                    format!(
+                        "place '{}': region reaches outside the workspace",
+                        spec.name
+                    ),
                 ));
             }
             places.push(DeclaredPlace {

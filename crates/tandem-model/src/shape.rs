@@ -249,8 +249,7 @@ impl Shape {
                 }
                 continue;
             }
-            if parry3d_f64::query::intersection_test(&ip, &*p.shape, &cpose, &cub).unwrap_or(true)
-            {
+            if parry3d_f64::query::intersection_test(&ip, &*p.shape, &cpose, &cub).unwrap_or(true) {
                 return true;
             }
         }
@@ -267,9 +266,7 @@ impl Shape {
         let corners = aabb.vertices();
         self.parts.iter().any(|p| {
             let ip = pose * p.offset;
-            corners
-                .iter()
-                .all(|c| p.shape.contains_point(&ip, c))
+            corners.iter().all(|c| p.shape.contains_point(&ip, c))
         })
     }
 }
@@ -290,9 +287,9 @@ pub const MAX_PROFILE_VERTICES: u32 = 1024;
 fn pos(name: &str, v: Option<f64>, what: &str) -> Result<f64, String> {
     match v {
         None => Err(format!("{name} needs `{what}`")),
-        Some(x) if !x.is_finite() || x <= 0.0 => {
-            Err(format!("{name}: `{what}` must be a positive number, got {x}"))
-        }
+        Some(x) if !x.is_finite() || x <= 0.0 => Err(format!(
+            "{name}: `{what}` must be a positive number, got {x}"
+        )),
         Some(x) => Ok(x),
     }
 }
@@ -349,7 +346,11 @@ impl ProfileSpec {
                 ));
             }
             let outer = ring(n, r, std::f64::consts::FRAC_PI_2);
-            let inner = ring(n, ri, std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / n as f64);
+            let inner = ring(
+                n,
+                ri,
+                std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / n as f64,
+            );
             outer
                 .into_iter()
                 .zip(inner)
@@ -433,7 +434,11 @@ pub fn triangulate(poly: &[[f64; 2]]) -> Result<Vec<[[f64; 2]; 3]>, String> {
         let n = idx.len();
         let mut clipped = false;
         for i in 0..n {
-            let (a, b, c) = (poly[idx[(i + n - 1) % n]], poly[idx[i]], poly[idx[(i + 1) % n]]);
+            let (a, b, c) = (
+                poly[idx[(i + n - 1) % n]],
+                poly[idx[i]],
+                poly[idx[(i + 1) % n]],
+            );
             if cross(a, b, c) <= 1e-15 {
                 continue;
             }
@@ -483,7 +488,12 @@ fn clip(poly: &[[f64; 2]], n: [f64; 2], d: f64) -> Vec<[f64; 2]> {
 /// the rectangle: piece *i* holds the points outside edge *i* but inside every earlier edge.
 pub fn rect_minus_convex(rect: [[f64; 2]; 2], hole: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
     let [lo, hi] = rect;
-    let mut remaining = vec![[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]];
+    let mut remaining = vec![
+        [lo[0], lo[1]],
+        [hi[0], lo[1]],
+        [hi[0], hi[1]],
+        [lo[0], hi[1]],
+    ];
     let mut pieces = Vec::new();
     let n = hole.len();
     for i in 0..n {
@@ -555,9 +565,7 @@ pub fn build_shape(
                 .half_extents
                 .ok_or_else(|| e("box needs `half_extents`".into()))?;
             if he.iter().any(|v| !v.is_finite() || *v <= 0.0) {
-                return Err(e(format!(
-                    "box half_extents must be positive, got {he:?}"
-                )));
+                return Err(e(format!("box half_extents must be positive, got {he:?}")));
             }
             profile = Some(vec![
                 [-he[0], -he[1]],
@@ -686,14 +694,23 @@ pub fn build_shape(
                 .size
                 .ok_or_else(|| e("pierced_wall needs `size = [width, height]`".into()))?;
             if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
-                return Err(e(format!("pierced_wall size must be positive, got {:?}", [w, h])));
+                return Err(e(format!(
+                    "pierced_wall size must be positive, got {:?}",
+                    [w, h]
+                )));
             }
             let t = pos("pierced_wall", spec.thickness, "thickness").map_err(e)?;
             let holes = spec.holes.clone().unwrap_or_default();
             let mut hs: Vec<(Vec<[f64; 2]>, f64, f64, String)> = Vec::new();
             for (k, hole) in holes.iter().enumerate() {
-                let label = hole.name.clone().unwrap_or_else(|| format!("hole {}", k + 1));
-                let poly = hole.profile.polygon().map_err(|m| e(format!("{label}: {m}")))?;
+                let label = hole
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("hole {}", k + 1));
+                let poly = hole
+                    .profile
+                    .polygon()
+                    .map_err(|m| e(format!("{label}: {m}")))?;
                 if !is_convex(&poly) {
                     return Err(e(format!("{label}: hole profiles must be convex")));
                 }
@@ -735,7 +752,10 @@ pub fn build_shape(
                 x_lo = x_hi;
             }
             if hs.is_empty() {
-                parts.push(box_part(Vector3::zeros(), Vector3::new(w / 2.0, h / 2.0, t / 2.0)));
+                parts.push(box_part(
+                    Vector3::zeros(),
+                    Vector3::new(w / 2.0, h / 2.0, t / 2.0),
+                ));
             }
             depth = Some(t);
             parts
@@ -881,20 +901,31 @@ mod tests {
     fn degenerate_shapes_are_rejected_with_reasons() {
         let mut b = spec("box");
         b.half_extents = Some([1.0, 0.0, 1.0]);
-        assert!(matches!(build_shape(&b, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("positive")));
+        assert!(
+            matches!(build_shape(&b, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("positive"))
+        );
         let mut p = spec("prism");
         p.height = Some(1.0);
         p.profile = Some(ProfileSpec {
             points: Some(vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
             ..Default::default()
         });
-        assert!(matches!(build_shape(&p, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("degenerate")));
+        assert!(
+            matches!(build_shape(&p, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("degenerate"))
+        );
         let mut c = spec("convex");
-        c.points = Some(vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]]);
+        c.points = Some(vec![
+            [0.0; 3],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ]);
         assert!(build_shape(&c, &mut no_mesh).is_err());
         assert!(build_shape(&spec("blob"), &mut no_mesh).is_err());
         let mut m = spec("mesh");
         m.file = Some("x.obj".into());
-        assert!(matches!(build_shape(&m, &mut no_mesh), Err(ShapeBuildError::Mesh(f, _)) if f == "x.obj"));
+        assert!(
+            matches!(build_shape(&m, &mut no_mesh), Err(ShapeBuildError::Mesh(f, _)) if f == "x.obj")
+        );
     }
 }

@@ -64,7 +64,11 @@ fn expectation(name: &str, text: &str) -> (String, String, usize) {
         .filter(|(_, l)| l.contains("# <- error"))
         .map(|(i, _)| i + 1)
         .collect();
-    assert_eq!(marked.len(), 1, "{name}: exactly one line must be marked `# <- error`");
+    assert_eq!(
+        marked.len(),
+        1,
+        "{name}: exactly one line must be marked `# <- error`"
+    );
     (k.trim().to_string(), frag.trim().to_string(), marked[0])
 }
 
@@ -80,7 +84,10 @@ fn every_bad_scene_is_rejected_where_and_how_expected() {
     on_disk.sort();
     let mut listed: Vec<String> = CORPUS.iter().map(|s| s.to_string()).collect();
     listed.sort();
-    assert_eq!(on_disk, listed, "corpus list and tests/bad_scenes/*.toml differ");
+    assert_eq!(
+        on_disk, listed,
+        "corpus list and tests/bad_scenes/*.toml differ"
+    );
 
     let mut failures = Vec::new();
     for name in CORPUS {
@@ -93,19 +100,27 @@ fn every_bad_scene_is_rejected_where_and_how_expected() {
             Err(e) => {
                 let msg = e.to_string();
                 if kind(&e) != want_kind {
-                    failures.push(format!("{name}: kind {} (want {want_kind}): {msg}", kind(&e)));
+                    failures.push(format!(
+                        "{name}: kind {} (want {want_kind}): {msg}",
+                        kind(&e)
+                    ));
                 }
                 if !msg.contains(&fragment) {
                     failures.push(format!("{name}: message lacks '{fragment}': {msg}"));
                 }
                 if e.location().line != line {
-                    failures.push(format!("{name}: line {} (want {line}): {msg}", e.location().line));
+                    failures.push(format!(
+                        "{name}: line {} (want {line}): {msg}",
+                        e.location().line
+                    ));
                 }
                 if e.location().file != format!("{name}.toml") {
                     failures.push(format!("{name}: file {}", e.location().file));
                 }
                 if !msg.starts_with(&format!("{name}.toml:{}:", e.location().line)) {
-                    failures.push(format!("{name}: message does not start with file:line: {msg}"));
+                    failures.push(format!(
+                        "{name}: message does not start with file:line: {msg}"
+                    ));
                 }
             }
         }
@@ -119,7 +134,11 @@ fn the_corpus_base_is_good_without_its_fault() {
     // file tests the one thing it claims to.
     let path = dir().join("duplicate_name.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    let fixed = text.replacen("[[obstacles]]  # <- error\nname = \"O1\"", "[[obstacles]]\nname = \"O2\"", 1);
+    let fixed = text.replacen(
+        "[[obstacles]]  # <- error\nname = \"O1\"",
+        "[[obstacles]]\nname = \"O2\"",
+        1,
+    );
     assert_ne!(fixed, text);
     parse_and_build(&path, &fixed).unwrap();
     let path = dir().join("bad_motion_period.toml");
@@ -134,11 +153,15 @@ fn truncated_paper_scenes_never_panic() {
         let text = common::scene_text(name);
         let mut ok = 0usize;
         let mut built = 0usize;
-        let mut offsets: Vec<usize> = (0..=text.len()).filter(|&i| text.is_char_boundary(i)).collect();
+        let mut offsets: Vec<usize> = (0..=text.len())
+            .filter(|&i| text.is_char_boundary(i))
+            .collect();
         offsets.dedup();
         for (k, &i) in offsets.iter().enumerate() {
             let prefix = &text[..i];
-            let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| common::parse_at(&path, prefix)));
+            let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                common::parse_at(&path, prefix)
+            }));
             let Ok(parsed) = parsed else {
                 panic!("{name}: parser panicked on the first {i} bytes");
             };
@@ -146,13 +169,18 @@ fn truncated_paper_scenes_never_panic() {
                 ok += 1;
                 // Building is slower than parsing: build every 50th parsable prefix.
                 if k % 50 == 0 || i == text.len() {
-                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| EnvironmentModel::build(scene, &BuildOptions::default())));
+                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                        EnvironmentModel::build(scene, &BuildOptions::default())
+                    }));
                     assert!(r.is_ok(), "{name}: builder panicked on the first {i} bytes");
                     built += 1;
                 }
             }
         }
-        assert!(ok > 0 && built > 0, "{name}: some prefixes (at least the whole file) parse");
+        assert!(
+            ok > 0 && built > 0,
+            "{name}: some prefixes (at least the whole file) parse"
+        );
     }
 }
 
@@ -171,7 +199,8 @@ fn odd_inputs_never_panic() {
     for bytes in inputs {
         let text = String::from_utf8_lossy(&bytes).to_string();
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            Scene::parse_str("odd.toml", &text).and_then(|s| EnvironmentModel::build(s, &BuildOptions::default()))
+            Scene::parse_str("odd.toml", &text)
+                .and_then(|s| EnvironmentModel::build(s, &BuildOptions::default()))
         }));
         assert!(r.is_ok(), "panicked on {text:?}");
     }

@@ -17,13 +17,18 @@ use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
 use tandem_model::place::Region;
 
 fn matches(i: &Region, d: &Region, cell: f64) -> bool {
-    let inside = (0..3).all(|k| i.min[k] >= d.min[k] - cell - 1e-9 && i.max[k] <= d.max[k] + cell + 1e-9);
+    let inside =
+        (0..3).all(|k| i.min[k] >= d.min[k] - cell - 1e-9 && i.max[k] <= d.max[k] + cell + 1e-9);
     let (ci, cd) = (i.center(), d.center());
     inside && (0..3).all(|k| (ci[k] - cd[k]).abs() <= 2.0 * cell + 1e-9)
 }
 
 /// The name of the declared place each identified place matches (by identified id).
-fn matching(declared: &EnvironmentModel, identified: &EnvironmentModel, scene: &str) -> Vec<String> {
+fn matching(
+    declared: &EnvironmentModel,
+    identified: &EnvironmentModel,
+    scene: &str,
+) -> Vec<String> {
     let cell = declared.free_space.min_cell_size().max();
     let map: Vec<String> = identified
         .places
@@ -35,13 +40,23 @@ fn matching(declared: &EnvironmentModel, identified: &EnvironmentModel, scene: &
                 .filter(|d| matches(&i.region, &d.region, cell))
                 .map(|d| d.name.as_str())
                 .collect();
-            assert_eq!(c.len(), 1, "{scene}: identified {} {:?} matches {c:?}", i.name, i.region);
+            assert_eq!(
+                c.len(),
+                1,
+                "{scene}: identified {} {:?} matches {c:?}",
+                i.name,
+                i.region
+            );
             c[0].to_string()
         })
         .collect();
     let distinct: BTreeSet<&String> = map.iter().collect();
     assert_eq!(distinct.len(), map.len(), "{scene}: one-to-one");
-    assert_eq!(map.len(), declared.places.len(), "{scene}: same number of places");
+    assert_eq!(
+        map.len(),
+        declared.places.len(),
+        "{scene}: same number of places"
+    );
     map
 }
 
@@ -55,7 +70,10 @@ fn borders(m: &EnvironmentModel, name: &dyn Fn(usize) -> String) -> BTreeSet<(St
         .collect()
 }
 
-fn edges(m: &EnvironmentModel, name: &dyn Fn(usize) -> String) -> BTreeSet<(String, (String, String), (String, String))> {
+fn edges(
+    m: &EnvironmentModel,
+    name: &dyn Fn(usize) -> String,
+) -> BTreeSet<(String, (String, String), (String, String))> {
     let bp = |b: tandem_model::BorderId| {
         let (x, y) = m.border(b).places;
         let (x, y) = (name(x.index()), name(y.index()));
@@ -75,16 +93,31 @@ fn agree(declared: &EnvironmentModel, identified: &EnvironmentModel, scene: &str
     let map = matching(declared, identified, scene);
     let dname = |i: usize| declared.places[i].name.clone();
     let iname = |i: usize| map[i].clone();
-    assert_eq!(borders(identified, &iname), borders(declared, &dname), "{scene}: borders");
-    assert_eq!(edges(identified, &iname), edges(declared, &dname), "{scene}: graph edges");
-    assert_eq!(identified.graph.components().len(), declared.graph.components().len());
+    assert_eq!(
+        borders(identified, &iname),
+        borders(declared, &dname),
+        "{scene}: borders"
+    );
+    assert_eq!(
+        edges(identified, &iname),
+        edges(declared, &dname),
+        "{scene}: graph edges"
+    );
+    assert_eq!(
+        identified.graph.components().len(),
+        declared.graph.components().len()
+    );
     for (i, p) in identified.places.iter().enumerate() {
         let d = declared.place_named(&map[i]).unwrap();
         assert_eq!(p.cluttered, d.cluttered, "{scene}: cluttered {}", d.name);
         assert!(!p.declared && d.declared);
         if scene.starts_with("env") {
             // In env1..4 the declared complexities are the clearance rule's own answers.
-            assert_eq!(p.complexity, d.complexity, "{scene}: complexity of {}", d.name);
+            assert_eq!(
+                p.complexity, d.complexity,
+                "{scene}: complexity of {}",
+                d.name
+            );
         }
     }
 }
@@ -93,7 +126,10 @@ fn agree(declared: &EnvironmentModel, identified: &EnvironmentModel, scene: &str
 fn identification_agrees_with_declared_places() {
     for scene in PAPER_SCENES {
         let declared = build(scene, PlaceSource::Auto);
-        assert!(declared.places.iter().all(|p| p.declared), "{scene}: uses its declared places");
+        assert!(
+            declared.places.iter().all(|p| p.declared),
+            "{scene}: uses its declared places"
+        );
         let identified = build(scene, PlaceSource::Identify);
         agree(&declared, &identified, scene);
     }
@@ -121,14 +157,30 @@ fn scenes_without_places_get_the_same_topology() {
 /// The written example of a scene without places (env1's geometry) builds the same topology.
 #[test]
 fn the_unlabelled_env1_file_matches_env1() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/env1_no_places.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/env1_no_places.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let env1 = common::scene_text("env1");
-    let geometry = |t: &str| t[t.find("[workspace]").unwrap()..].split("\n[[places]]").next().unwrap().trim().to_string();
-    assert_eq!(geometry(&text), geometry(&env1), "env1_no_places.toml has env1's geometry");
+    let geometry = |t: &str| {
+        t[t.find("[workspace]").unwrap()..]
+            .split("\n[[places]]")
+            .next()
+            .unwrap()
+            .trim()
+            .to_string()
+    };
+    assert_eq!(
+        geometry(&text),
+        geometry(&env1),
+        "env1_no_places.toml has env1's geometry"
+    );
     let s = common::parse_file(&path).unwrap();
     assert!(s.places.is_empty());
     let m = EnvironmentModel::build(s, &BuildOptions::default()).unwrap();
-    assert!(m.places.iter().all(|p| !p.declared && p.name.starts_with('A')));
+    assert!(
+        m.places
+            .iter()
+            .all(|p| !p.declared && p.name.starts_with('A'))
+    );
     agree(&build("env1", PlaceSource::Auto), &m, "env1");
 }

@@ -37,12 +37,25 @@ fn topology_follows_from_geometry() {
         let m = build(name, PlaceSource::Auto);
         let cell = m.free_space.min_cell_size().max();
         let ws = Region::from_aabb(&m.scene.workspace);
-        let rooms: Vec<PlaceId> = m.places.iter().map(|p| p.id).filter(|&p| is_room(&m, p)).collect();
+        let rooms: Vec<PlaceId> = m
+            .places
+            .iter()
+            .map(|p| p.id)
+            .filter(|&p| is_room(&m, p))
+            .collect();
         assert_eq!(rooms.len(), 3, "{name}: three rooms");
         for &r in &rooms {
             let reg = m.place(r).region;
-            assert!(region_is_free(&m, &reg, 1e-6), "{name}: room {} is not free", m.place(r).name);
-            assert_eq!(m.place(r).complexity, Complexity::Low, "{name}: rooms are low");
+            assert!(
+                region_is_free(&m, &reg, 1e-6),
+                "{name}: room {} is not free",
+                m.place(r).name
+            );
+            assert_eq!(
+                m.place(r).complexity,
+                Complexity::Low,
+                "{name}: rooms are low"
+            );
             for axis in 0..3 {
                 for up in [false, true] {
                     let mut g = reg;
@@ -57,41 +70,71 @@ fn topology_follows_from_geometry() {
                         }
                         g.min[axis] -= cell;
                     }
-                    assert!(!region_is_free(&m, &g, 1e-6), "{name}: room {} could grow along axis {axis}", m.place(r).name);
+                    assert!(
+                        !region_is_free(&m, &g, 1e-6),
+                        "{name}: room {} could grow along axis {axis}",
+                        m.place(r).name
+                    );
                 }
             }
         }
         let mut expected: BTreeSet<(String, String)> = BTreeSet::new();
         for p in m.places.iter().filter(|p| !is_room(&m, p.id)) {
-            let f = hole_frame(&m, p.id).unwrap_or_else(|| panic!("{name}: {} is not a hole through a wall", p.name));
+            let f = hole_frame(&m, p.id)
+                .unwrap_or_else(|| panic!("{name}: {} is not a hole through a wall", p.name));
             let small = box_shape([0.02; 3]);
             let at = |q: nalgebra::Point3<f64>| Isometry3::translation(q.x, q.y, q.z);
-            assert!(!m.collides_fixed(&small, &at(f.center)), "{name}: {} centre is not free", p.name);
+            assert!(
+                !m.collides_fixed(&small, &at(f.center)),
+                "{name}: {} centre is not free",
+                p.name
+            );
             let beyond = 0.5 * f.thickness + 0.5 * cell;
             let sides: Vec<PlaceId> = [-1.0, 1.0]
                 .iter()
                 .map(|s| {
                     let q = f.center + *s * beyond * f.normal;
-                    let inside: Vec<PlaceId> = rooms.iter().copied().filter(|&r| m.place(r).region.contains(&[q.x, q.y, q.z])).collect();
-                    assert_eq!(inside.len(), 1, "{name}: beyond {} lies in one room", p.name);
+                    let inside: Vec<PlaceId> = rooms
+                        .iter()
+                        .copied()
+                        .filter(|&r| m.place(r).region.contains(&[q.x, q.y, q.z]))
+                        .collect();
+                    assert_eq!(
+                        inside.len(),
+                        1,
+                        "{name}: beyond {} lies in one room",
+                        p.name
+                    );
                     inside[0]
                 })
                 .collect();
-            assert_ne!(sides[0], sides[1], "{name}: {} joins two different rooms", p.name);
+            assert_ne!(
+                sides[0], sides[1],
+                "{name}: {} joins two different rooms",
+                p.name
+            );
             for r in sides {
                 expected.insert(pair(&m, p.id, r));
             }
         }
-        let got: BTreeSet<(String, String)> = m.borders.iter().map(|b| pair(&m, b.places.0, b.places.1)).collect();
+        let got: BTreeSet<(String, String)> = m
+            .borders
+            .iter()
+            .map(|b| pair(&m, b.places.0, b.places.1))
+            .collect();
         assert_eq!(got, expected, "{name}: borders");
         assert_eq!(got.len(), m.borders.len(), "{name}: one border per pair");
 
         // Graph: borders are nodes, each place joins every pair of its borders.
         assert_eq!(m.graph.node_count(), m.borders.len());
-        let want_edges: usize = m.places.iter().map(|p| {
-            let k = m.borders_of(p.id).len();
-            k * (k - 1) / 2
-        }).sum();
+        let want_edges: usize = m
+            .places
+            .iter()
+            .map(|p| {
+                let k = m.borders_of(p.id).len();
+                k * (k - 1) / 2
+            })
+            .sum();
         assert_eq!(m.graph.edge_count(), want_edges, "{name}: edges");
         assert_eq!(m.graph.components().len(), 1, "{name}: connected");
     }
@@ -105,26 +148,46 @@ fn cluttered_flags_follow_the_moving_obstacles() {
         let m = build(name, PlaceSource::Auto);
         for p in &m.places {
             let a = p.region.aabb();
-            let expected = m.scene.obstacles.iter().filter(|o| o.motion.is_some()).any(|o| {
-                (0..=400).any(|k| {
-                    let b = o.aabb_at(32.0 * k as f64 / 400.0);
-                    (0..3).all(|i| b.mins[i] < a.maxs[i] && a.mins[i] < b.maxs[i])
-                })
-            });
+            let expected = m
+                .scene
+                .obstacles
+                .iter()
+                .filter(|o| o.motion.is_some())
+                .any(|o| {
+                    (0..=400).any(|k| {
+                        let b = o.aabb_at(32.0 * k as f64 / 400.0);
+                        (0..3).all(|i| b.mins[i] < a.maxs[i] && a.mins[i] < b.maxs[i])
+                    })
+                });
             assert_eq!(p.cluttered, expected, "{name}: {} cluttered", p.name);
         }
-        let cluttered: Vec<&str> = m.places.iter().filter(|p| p.cluttered).map(|p| p.name.as_str()).collect();
+        let cluttered: Vec<&str> = m
+            .places
+            .iter()
+            .filter(|p| p.cluttered)
+            .map(|p| p.name.as_str())
+            .collect();
         let middle = if name == "shapes" { "P2" } else { "P3" };
-        assert_eq!(cluttered, vec![middle], "{name}: only the moving obstacle's room");
+        assert_eq!(
+            cluttered,
+            vec![middle],
+            "{name}: only the moving obstacle's room"
+        );
     }
 }
 
 /// `# EXPECTED least-cost topological path: P1 -> P4 -> ..., cost 1.5` from a scene header.
 fn documented_path(name: &str) -> (Vec<String>, f64) {
     let text = common::scene_text(name);
-    let line = text.lines().find_map(|l| l.strip_prefix("# EXPECTED least-cost topological path: ")).unwrap();
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("# EXPECTED least-cost topological path: "))
+        .unwrap();
     let (path, cost) = line.split_once(", cost ").unwrap();
-    (path.split(" -> ").map(str::to_string).collect(), cost.trim().parse().unwrap())
+    (
+        path.split(" -> ").map(str::to_string).collect(),
+        cost.trim().parse().unwrap(),
+    )
 }
 
 #[test]
@@ -136,13 +199,25 @@ fn documented_least_cost_paths_hold_and_differ() {
         let best = &paths[0];
         let (want, cost) = documented_path(name);
         assert_eq!(best.places, want, "{name}: least-cost path");
-        assert!((best.cost - cost).abs() < 1e-9, "{name}: cost {} vs documented {cost}", best.cost);
+        assert!(
+            (best.cost - cost).abs() < 1e-9,
+            "{name}: cost {} vs documented {cost}",
+            best.cost
+        );
         // Not a tie: the next different route costs clearly more.
         let next = paths.iter().find(|p| p.places != best.places).unwrap();
-        assert!(next.cost > best.cost + 0.1, "{name}: {:?} costs {} too close", next.places, next.cost);
+        assert!(
+            next.cost > best.cost + 0.1,
+            "{name}: {:?} costs {} too close",
+            next.places,
+            next.cost
+        );
         seen.insert(best.places.clone());
     }
-    assert!(seen.len() >= 3, "at least three different least-cost paths over env1..4: {seen:?}");
+    assert!(
+        seen.len() >= 3,
+        "at least three different least-cost paths over env1..4: {seen:?}"
+    );
 }
 
 #[test]
@@ -157,15 +232,31 @@ fn env1_supports_the_fig11_replanning_scenarios() {
         .borders_of(start)
         .iter()
         .filter_map(|b| m.border(*b).other(start))
-        .filter(|p| m.place(*p).complexity == Complexity::VeryHigh && !best.contains(&m.place(*p).name))
+        .filter(|p| {
+            m.place(*p).complexity == Complexity::VeryHigh && !best.contains(&m.place(*p).name)
+        })
         .map(|p| m.place(p).name.clone())
         .collect();
-    assert!(!narrow.is_empty(), "a narrow alternative leaves {}", best[0]);
-    assert!(paths.iter().any(|p| p.places.get(1) == Some(&narrow[0]) && p.places.last() == best.last()), "the narrow passage leads to the goal");
+    assert!(
+        !narrow.is_empty(),
+        "a narrow alternative leaves {}",
+        best[0]
+    );
+    assert!(
+        paths
+            .iter()
+            .any(|p| p.places.get(1) == Some(&narrow[0]) && p.places.last() == best.last()),
+        "the narrow passage leads to the goal"
+    );
     // (b) At least three steps; from the third step's place another route reaches the goal.
-    assert!(best.len() >= 4, "at least three topological steps before the goal place: {best:?}");
+    assert!(
+        best.len() >= 4,
+        "at least three topological steps before the goal place: {best:?}"
+    );
     let third = &best[2];
-    let alternative = paths.iter().find(|p| p.places[..3] == best[..3] && p.places[3] != best[3]);
+    let alternative = paths
+        .iter()
+        .find(|p| p.places[..3] == best[..3] && p.places[3] != best[3]);
     assert!(alternative.is_some(), "an alternative from {third}");
 }
 
@@ -177,7 +268,11 @@ fn shapes_routes_follow_shape_semantics() {
     for o in &m.scene.objects {
         let paths = all_paths(&m, &o.name);
         let best = &paths[0].places;
-        let holes: Vec<&str> = best.iter().filter(|n| m.place_named(n).unwrap().shape.is_some()).map(String::as_str).collect();
+        let holes: Vec<&str> = best
+            .iter()
+            .filter(|n| m.place_named(n).unwrap().shape.is_some())
+            .map(String::as_str)
+            .collect();
         assert_eq!(holes.len(), 1, "{}: one hole in {best:?}", o.name);
         let hole = m.place_named(holes[0]).unwrap();
         if o.name != "star" {
@@ -201,8 +296,18 @@ fn building_twice_gives_the_same_model() {
             assert_eq!(ja, jb, "{name}: summaries differ");
             assert_eq!(a.free_space.counts(), b.free_space.counts());
             assert_eq!(a.free_space.leaves().len(), b.free_space.leaves().len());
-            assert!(a.free_space.leaves().iter().zip(b.free_space.leaves()).all(|(x, y)| x == y), "{name}: leaves differ");
-            assert!(a.free_space.counts().fixed > 0 && a.free_space.counts().moving > 0, "{name}: octree sees both obstacle kinds");
+            assert!(
+                a.free_space
+                    .leaves()
+                    .iter()
+                    .zip(b.free_space.leaves())
+                    .all(|(x, y)| x == y),
+                "{name}: leaves differ"
+            );
+            assert!(
+                a.free_space.counts().fixed > 0 && a.free_space.counts().moving > 0,
+                "{name}: octree sees both obstacle kinds"
+            );
         }
     }
 }

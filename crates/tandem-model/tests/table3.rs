@@ -28,7 +28,11 @@ const TABLE3: [(&str, [bool; 4]); 5] = [
 fn scaled(o: &ManipulatedObject, f: f64) -> ManipulatedObject {
     let mut s: Shape = o.shape.clone();
     for p in &mut s.parts {
-        p.points = p.points.iter().map(|q| Point3::new(q.x * f, q.y * f, q.z)).collect();
+        p.points = p
+            .points
+            .iter()
+            .map(|q| Point3::new(q.x * f, q.y * f, q.z))
+            .collect();
         p.shape = match p.shape.as_cylinder() {
             Some(c) => SharedShape::cylinder(c.half_height, c.radius * f),
             None => SharedShape::convex_hull(&p.points).unwrap(),
@@ -44,7 +48,10 @@ fn scaled(o: &ManipulatedObject, f: f64) -> ManipulatedObject {
             v[1] *= f;
         }
     }
-    ManipulatedObject { shape: s, ..o.clone() }
+    ManipulatedObject {
+        shape: s,
+        ..o.clone()
+    }
 }
 
 fn matrix(m: &tandem_model::EnvironmentModel, scale: f64) -> Vec<(String, [bool; 4])> {
@@ -53,7 +60,11 @@ fn matrix(m: &tandem_model::EnvironmentModel, scale: f64) -> Vec<(String, [bool;
         .map(|(name, _)| {
             let o = scaled(m.object(name).unwrap(), scale);
             let row = HOLES.map(|h| {
-                let p = m.places.iter().find(|p| p.shape.as_deref() == Some(h)).unwrap();
+                let p = m
+                    .places
+                    .iter()
+                    .find(|p| p.shape.as_deref() == Some(h))
+                    .unwrap();
                 passes_through(m, &o, p.id).passes
             });
             (name.to_string(), row)
@@ -71,10 +82,18 @@ fn table3_from_geometry() {
     // compatibility() lists every shape-tagged place, sorted by id, with the same answers.
     let circle = m.object("circle").unwrap();
     let c = compatibility(&m, circle);
-    let tagged: Vec<_> = m.places.iter().filter(|p| p.shape.is_some()).map(|p| p.id).collect();
+    let tagged: Vec<_> = m
+        .places
+        .iter()
+        .filter(|p| p.shape.is_some())
+        .map(|p| p.id)
+        .collect();
     assert_eq!(c.iter().map(|x| x.0).collect::<Vec<_>>(), tagged);
     for (id, ok) in c {
-        let col = HOLES.iter().position(|h| m.place(id).shape.as_deref() == Some(*h)).unwrap();
+        let col = HOLES
+            .iter()
+            .position(|h| m.place(id).shape.as_deref() == Some(*h))
+            .unwrap();
         assert_eq!(ok, TABLE3[0].1[col]);
     }
     eprintln!("Table 3 in {:?}", t.elapsed());
@@ -90,7 +109,11 @@ fn table3_has_clearance_margins() {
     for (k, (name, row)) in TABLE3.iter().enumerate() {
         for c in 0..4 {
             if row[c] {
-                assert!(wider[k].1[c], "{name} 5 % wider no longer passes {}", HOLES[c]);
+                assert!(
+                    wider[k].1[c],
+                    "{name} 5 % wider no longer passes {}",
+                    HOLES[c]
+                );
             } else {
                 assert!(!narrower[k].1[c], "{name} 5 % narrower passes {}", HOLES[c]);
             }

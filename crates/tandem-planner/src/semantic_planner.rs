@@ -28,6 +28,7 @@ use crate::plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, Strategy
 use crate::topological_planner::{TopologicalPlanner, TopologicalQuery};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
+use std::sync::OnceLock;
 use tandem_model::scene::ManipulatedObject;
 use tandem_model::{BorderId, EnvironmentModel, Pose, SeededRng, SemanticInterpreter};
 
@@ -77,11 +78,17 @@ fn pos(iso: &Isometry3<f64>) -> [f64; 3] {
 }
 
 /// The semantic planner (coordinator of the multilayer planning).
+///
+/// Fit results (hole crossings and, in fit-aware mode, the excluded places) depend only on
+/// the static geometry and the object, so they are computed once per scene object and place
+/// and cached (`OnceLock` slots indexed by object and place id: deterministic, no hash map).
 #[derive(Clone, Debug)]
 pub struct SemanticPlanner<'m> {
     model: &'m EnvironmentModel,
     config: PlannerConfig,
     topological: TopologicalPlanner<'m>,
+    crossing_cache: Vec<OnceLock<Option<fit_adapter::HoleCrossing>>>,
+    excluded_cache: Vec<OnceLock<Vec<tandem_model::PlaceId>>>,
 }
 
 impl<'m> SemanticPlanner<'m> {
@@ -90,10 +97,15 @@ impl<'m> SemanticPlanner<'m> {
         config.validate()?;
         let topological =
             TopologicalPlanner::new(model, SemanticInterpreter::new(config.cost_model.clone()));
+        let n_obj = model.scene.objects.len();
         Ok(Self {
             model,
             config,
             topological,
+            crossing_cache: (0..n_obj * model.places.len())
+                .map(|_| OnceLock::new())
+                .collect(),
+            excluded_cache: (0..n_obj).map(|_| OnceLock::new()).collect(),
         })
     }
 
@@ -116,12 +128,41 @@ impl<'m> SemanticPlanner<'m> {
         self.plan(&PlanRequest::new(object), rng)
     }
 
+    /// The cache slot index of a scene object (`None` for an object not of this scene).
+    fn object_slot(&self, object: &ManipulatedObject) -> Option<usize> {
+        let i = object.id.index();
+        self.model
+            .scene
+            .objects
+            .get(i)
+            .filter(|o| o.name == object.name)
+            .map(|_| i)
+    }
+
     /// Places excluded for `object` in fit-aware mode (empty otherwise).
     pub fn excluded_places(&self, object: &ManipulatedObject) -> Vec<tandem_model::PlaceId> {
-        if self.config.fit_aware {
-            fit_adapter::incompatible_places(self.model, object)
-        } else {
-            Vec::new()
+        if !self.config.fit_aware {
+            return Vec::new();
+        }
+        match self.object_slot(object) {
+            Some(i) => self.excluded_cache[i]
+                .get_or_init(|| fit_adapter::incompatible_places(self.model, object))
+                .clone(),
+            None => fit_adapter::incompatible_places(self.model, object),
+        }
+    }
+
+    /// The way `object` crosses the hole `place` (fit test), cached.
+    fn crossing(
+        &self,
+        object: &ManipulatedObject,
+        place: tandem_model::PlaceId,
+    ) -> Option<fit_adapter::HoleCrossing> {
+        self.model.place(place).shape.as_ref()?;
+        match self.object_slot(object) {
+            Some(i) => *self.crossing_cache[i * self.model.places.len() + place.index()]
+                .get_or_init(|| fit_adapter::crossing(self.model, object, place)),
+            None => fit_adapter::crossing(self.model, object, place),
         }
     }
 
@@ -189,12 +230,7 @@ impl<'m> SemanticPlanner<'m> {
         let crossings: Vec<Option<fit_adapter::HoleCrossing>> = topo
             .steps
             .iter()
-            .map(|ts| {
-                m.place(ts.place)
-                    .shape
-                    .as_ref()
-                    .and_then(|_| fit_adapter::crossing(m, req.object, ts.place))
-            })
+            .map(|ts| self.crossing(req.object, ts.place))
             .collect();
         for (i, ts) in topo.steps.iter().enumerate() {
             let place = m.place(ts.place);

@@ -1,4 +1,4 @@
-//! Writes a sample recording for the official Python reader (`tests/py/check_mcap.py`) and, if
+//! Writes a sample recording for the official Python reader (`tests/checks/check_mcap.py` at the repository root) and, if
 //! `python3` with the `mcap` package is available, runs the checker on it.
 #![allow(clippy::unwrap_used, missing_docs)]
 
@@ -12,7 +12,7 @@ use tandem_recording::{Compression, RecorderOptions};
 #[test]
 fn sample_file_passes_python_reader() {
     let dir = tmp_dir("sample");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/py/check_mcap.py");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/checks/check_mcap.py");
     for (name, c) in [
         ("sample_zstd.mcap", Some(Compression::Zstd)),
         ("sample_lz4.mcap", Some(Compression::Lz4)),

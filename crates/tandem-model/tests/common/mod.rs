@@ -38,7 +38,8 @@ pub fn scene_text(name: &str) -> String {
 pub fn build(name: &str, places: PlaceSource) -> EnvironmentModel {
     let path = scenes_dir().join(format!("{name}.toml"));
     let scene = parse_file(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
-    EnvironmentModel::build(scene, &BuildOptions { places }).unwrap_or_else(|e| panic!("{name}: {e}"))
+    EnvironmentModel::build(scene, &BuildOptions { places })
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
 /// Intersection over union of two regions.
@@ -98,7 +99,9 @@ pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
     let (s, g) = (pos(&obj.start), pos(&obj.goal));
     let ps = model.place_at(&s).unwrap();
     let pg = model.place_at(&g).unwrap();
-    let d = |a: &[f64; 3], b: &[f64; 3]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    let d = |a: &[f64; 3], b: &[f64; 3]| {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
     let node_cost = |b: usize| {
         let (x, y) = model.borders[b].places;
         si.node_cost(model.place(x), model.place(y), tag)
@@ -112,7 +115,14 @@ pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
         places: &mut Vec<tandem_model::PlaceId>,
         cost: f64,
         dist: f64,
-        ctx: &dyn Fn(usize, &[usize], &[tandem_model::PlaceId], f64, f64, &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>),
+        ctx: &dyn Fn(
+            usize,
+            &[usize],
+            &[tandem_model::PlaceId],
+            f64,
+            f64,
+            &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>,
+        ),
         nexts: &dyn Fn(usize) -> Vec<(usize, tandem_model::PlaceId, f64)>,
         acc: &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>,
         step: &dyn Fn(tandem_model::PlaceId, f64, usize) -> f64,
@@ -124,7 +134,17 @@ pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
             }
             visited.push(nb);
             places.push(place);
-            dfs(nb, visited, places, cost + step(place, len, nb), dist + len, ctx, nexts, acc, step);
+            dfs(
+                nb,
+                visited,
+                places,
+                cost + step(place, len, nb),
+                dist + len,
+                ctx,
+                nexts,
+                acc,
+                step,
+            );
             places.pop();
             visited.pop();
         }
@@ -143,14 +163,25 @@ pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
             })
             .collect()
     };
-    let step = |place: tandem_model::PlaceId, len: f64, nb: usize| si.edge_cost(model.place(place), len, tag) + node_cost(nb);
-    let finish = |at: usize, _v: &[usize], places: &[tandem_model::PlaceId], cost: f64, dist: f64, acc: &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>| {
+    let step = |place: tandem_model::PlaceId, len: f64, nb: usize| {
+        si.edge_cost(model.place(place), len, tag) + node_cost(nb)
+    };
+    let finish = |at: usize,
+                  _v: &[usize],
+                  places: &[tandem_model::PlaceId],
+                  cost: f64,
+                  dist: f64,
+                  acc: &mut Vec<(Vec<tandem_model::PlaceId>, f64, f64)>| {
         let b = &model.borders[at];
         if b.touches(pg) {
             let len = d(&b.center, &g);
             let mut p = places.to_vec();
             p.push(pg);
-            acc.push((p, cost + si.edge_cost(model.place(pg), len, tag), dist + len));
+            acc.push((
+                p,
+                cost + si.edge_cost(model.place(pg), len, tag),
+                dist + len,
+            ));
         }
     };
     let mut acc = Vec::new();
@@ -171,13 +202,25 @@ pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
         );
     }
     for (places, cost, distance) in acc {
-        let mut names: Vec<String> = places.iter().map(|p| model.place(*p).name.clone()).collect();
+        let mut names: Vec<String> = places
+            .iter()
+            .map(|p| model.place(*p).name.clone())
+            .collect();
         names.dedup();
-        out.push(BrutePath { places: names, cost, distance });
+        out.push(BrutePath {
+            places: names,
+            cost,
+            distance,
+        });
     }
     out.sort_by(|a, b| {
-        let c = if (a.cost - b.cost).abs() < 1e-9 { std::cmp::Ordering::Equal } else { a.cost.total_cmp(&b.cost) };
-        c.then(a.distance.total_cmp(&b.distance)).then(a.places.cmp(&b.places))
+        let c = if (a.cost - b.cost).abs() < 1e-9 {
+            std::cmp::Ordering::Equal
+        } else {
+            a.cost.total_cmp(&b.cost)
+        };
+        c.then(a.distance.total_cmp(&b.distance))
+            .then(a.places.cmp(&b.places))
     });
     out
 }
