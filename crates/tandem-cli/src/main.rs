@@ -8,6 +8,8 @@ mod replay_cmd;
 mod run;
 mod scene_check;
 mod scene_io;
+mod study_cmd;
+mod view_cmd;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -124,6 +126,29 @@ enum Command {
         #[arg(long)]
         require_identical: bool,
     },
+    /// Show recordings in Rerun: save an .rrd, spawn a viewer, or stream to one.
+    View {
+        /// One recording, or several to compare on one timeline under separate roots.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Save to this .rrd file.
+        #[arg(long)]
+        save: Option<PathBuf>,
+        /// Spawn a Rerun viewer (`rerun` on the PATH).
+        #[arg(long)]
+        spawn: bool,
+        /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+        #[arg(long)]
+        connect: Option<String>,
+        /// Rate of per-tick data in the viewer, Hz (the recording keeps every tick).
+        #[arg(long, default_value_t = 50.0)]
+        view_rate: f64,
+    },
+    /// Studies: trial sequences per participant, and their reports.
+    Study {
+        #[command(subcommand)]
+        command: StudyCommand,
+    },
     /// Reports.
     Report {
         #[command(subcommand)]
@@ -140,6 +165,44 @@ enum SceneCommand {
         /// Print one JSON object with keys places, borders, edges, octree.
         #[arg(long)]
         json: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyCommand {
+    /// Run a participant's trial sequence (resumes at the first unfinished trial).
+    Run {
+        /// The study file (experiments/studies/*.toml).
+        study: PathBuf,
+        /// Participant id, e.g. P07.
+        #[arg(long)]
+        participant: String,
+        /// Device: the simulated operator or a UDP device.
+        #[arg(long, value_enum, default_value = "sim")]
+        device: run::Device,
+        /// Do not pause between trials.
+        #[arg(long)]
+        unattended: bool,
+        /// Overwrite a participant that already finished.
+        #[arg(long)]
+        force: bool,
+        /// Root folder of the recordings.
+        #[arg(long, default_value = "recordings")]
+        recordings: PathBuf,
+    },
+    /// Gather a study's recordings into tables and plots.
+    Report {
+        /// The study file.
+        study: PathBuf,
+        /// Replay every recording with this configuration variant first.
+        #[arg(long)]
+        replay_config: Option<PathBuf>,
+        /// Root folder of the recordings.
+        #[arg(long, default_value = "recordings")]
+        recordings: PathBuf,
+        /// Folder for the report (default: recordings/<study>/report).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -281,6 +344,69 @@ fn run_cli(cli: Cli) -> Result<u8> {
             })?;
             print!("{text}");
             Ok(if require_identical && !identical { 3 } else { 0 })
+        }
+        Some(Command::View {
+            inputs,
+            save,
+            spawn,
+            connect,
+            view_rate,
+        }) => {
+            print!(
+                "{}",
+                view_cmd::view_cmd(&view_cmd::ViewArgs {
+                    inputs,
+                    save,
+                    spawn,
+                    connect,
+                    view_rate,
+                })?
+            );
+            Ok(0)
+        }
+        Some(Command::Study {
+            command:
+                StudyCommand::Run {
+                    study,
+                    participant,
+                    device,
+                    unattended,
+                    force,
+                    recordings,
+                },
+        }) => {
+            print!(
+                "{}",
+                study_cmd::study_run(&study_cmd::StudyRunArgs {
+                    study,
+                    participant,
+                    device,
+                    unattended,
+                    force,
+                    recordings,
+                })?
+            );
+            Ok(0)
+        }
+        Some(Command::Study {
+            command:
+                StudyCommand::Report {
+                    study,
+                    replay_config,
+                    recordings,
+                    out,
+                },
+        }) => {
+            print!(
+                "{}",
+                study_cmd::study_report(&study_cmd::StudyReportArgs {
+                    study,
+                    replay_config,
+                    recordings,
+                    out,
+                })?
+            );
+            Ok(0)
         }
         Some(Command::Report {
             command: ReportCommand::Merge { dir, out },

@@ -236,7 +236,7 @@ fn symmetry_order(shape: &Shape) -> u32 {
         .fold(0.0, f64::max)
         .max(1e-12);
     for k in (2..=n).rev() {
-        if n % k != 0 {
+        if !n.is_multiple_of(k) {
             continue;
         }
         let a = std::f64::consts::TAU / f64::from(k);
