@@ -53,6 +53,9 @@ pub struct FitResult {
     pub offset: Option<[f64; 2]>,
     /// The hole axis used, world frame (`None` when the place is not a hole in a wall).
     pub axis: Option<[f64; 3]>,
+    /// The pose that works, centred in the wall slab (when it passes): moving it along
+    /// `axis` through the wall is collision-free.
+    pub pose: Option<Isometry3<f64>>,
 }
 
 impl FitResult {
@@ -62,6 +65,7 @@ impl FitResult {
             rotation_deg: None,
             offset: None,
             axis,
+            pose: None,
         }
     }
 }
@@ -384,6 +388,7 @@ pub fn passes_through_with(
                     rotation_deg: Some(theta),
                     offset: Some(*off),
                     axis,
+                    pose: Some(at(0.0)),
                 };
             }
         }

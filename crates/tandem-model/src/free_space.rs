@@ -5,6 +5,10 @@
 //! A cell is split while it is mixed (touches an obstacle or a sweep without being wholly
 //! inside one convex part) and larger than the minimum cell; a minimum-size cell that touches
 //! an obstacle is occupied. Cells wholly inside a fixed obstacle's convex part stop early.
+//!
+//! Obstacles are split once into world-placed convex parts with their bounds; a cell tests
+//! only the parts that touched its parent, bounds first, and parts that are axis-aligned
+//! boxes (walls, sweeps of boxes) are tested box against box without parry.
 
 use crate::obstacle::Obstacle;
 use crate::shape::{Shape, aabb_overlap, aabb_overlap_strict};

@@ -89,6 +89,18 @@ fn table3_from_geometry() {
         .map(|p| p.id)
         .collect();
     assert_eq!(c.iter().map(|x| x.0).collect::<Vec<_>>(), tagged);
+    // The reported pose really is free in the middle of the wall, and turned as reported.
+    let r = passes_through(
+        &m,
+        m.object("triangle").unwrap(),
+        m.place_named("P6").unwrap().id,
+    );
+    let pose = r.pose.unwrap();
+    assert!(!m.collides_fixed(&m.object("triangle").unwrap().shape, &pose));
+    assert!(
+        r.rotation_deg.unwrap() > 0.0,
+        "the triangle must turn to match the hole"
+    );
     for (id, ok) in c {
         let col = HOLES
             .iter()

@@ -4,7 +4,7 @@
 //!   angular threshold in orientation;
 //! * a border milestone is reached as soon as the object's position enters the border region
 //!   (even if it is not at the milestone configuration itself); the next topological step
-//!   then starts;
+//!   then starts (geometric milestones of the step not yet reached are skipped);
 //! * the goal is reached within θ_d of the goal position.
 //!
 //! [`ProcessMonitor::update`] allocates nothing: it returns its events in a fixed-capacity
