@@ -3,6 +3,7 @@
 //! Run without arguments it runs the demo on the built-in default scene. See `tandem --help`.
 
 mod demo;
+mod plan_cmd;
 mod record_tools;
 mod replay_cmd;
 mod run;
@@ -44,6 +45,38 @@ enum Command {
     Scene {
         #[command(subcommand)]
         command: SceneCommand,
+    },
+    /// Plan once and print the plan.
+    Plan {
+        /// Scene file (default: the built-in environment 1).
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Manipulated object.
+        #[arg(long, default_value = "cube")]
+        object: String,
+        /// Seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Planner.
+        #[arg(long, value_enum, default_value = "multilayer")]
+        planner: PlannerArg,
+        /// Fit-aware shape semantics (geometric compatibility of holes).
+        #[arg(long)]
+        fit_aware: bool,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run a planning experiment (e.g. experiments/fig10.toml) and write its tables and chart.
+    Experiment {
+        /// The experiment file.
+        file: PathBuf,
+        /// Override the number of runs per case.
+        #[arg(long)]
+        runs: Option<u32>,
+        /// Output folder (default: the file's `output`).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Run a session and record it to MCAP.
     Run {
@@ -116,7 +149,8 @@ enum Command {
         /// Report: `.json` or `.md` for one recording, the summary `.csv` for a batch.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Take the K-th of N deterministic slices (`K/N`), or `slurm` for the job array task.
+        /// Take the K-th of N deterministic slices (`K/N`); `slurm` for the task of a whole job
+        /// array; `slurm/N` for task K of `--array=1-N` (also right when re-running some tasks).
         #[arg(long)]
         shard: Option<String>,
         /// Worker threads for a batch.
@@ -154,6 +188,14 @@ enum Command {
         #[command(subcommand)]
         command: ReportCommand,
     },
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PlannerArg {
+    /// Semantic + topological + geometric (the paper's planner).
+    Multilayer,
+    /// RRT over the whole workspace (the baseline).
+    Rrt,
 }
 
 #[derive(Subcommand)]
@@ -262,6 +304,28 @@ fn run_cli(cli: Cli) -> Result<u8> {
             } else {
                 print!("{}", scene_check::render_text(&model));
             }
+            Ok(0)
+        }
+        Some(Command::Plan {
+            scene,
+            object,
+            seed,
+            planner,
+            fit_aware,
+            json,
+        }) => {
+            let kind = match planner {
+                PlannerArg::Multilayer => tandem_planner::experiment::PlannerKind::Multilayer,
+                PlannerArg::Rrt => tandem_planner::experiment::PlannerKind::Rrt,
+            };
+            print!(
+                "{}",
+                plan_cmd::plan_cmd(scene.as_deref(), &object, seed, kind, fit_aware, json)?
+            );
+            Ok(0)
+        }
+        Some(Command::Experiment { file, runs, out }) => {
+            print!("{}", plan_cmd::experiment_cmd(&file, runs, out.as_deref())?);
             Ok(0)
         }
         Some(Command::Run {

@@ -110,25 +110,14 @@ fn paper_shapes_scene() {
         assert_eq!(first_collision(&m, &plan, obj), None, "{obj}");
     }
     // The star matches no hole: every hole costs 16.5 (total 18). The tie is broken by
-    // distance: from the scene's own start (y = 3.6) the nearest hole is the pentagonal one
-    // (y 3.25). From in front of the triangular hole (y = 2.3, the paper's Fig. 13 query) the
-    // triangular hole wins the tie — and the star cannot pass it (§5.2.2): the plan fails.
+    // distance: the star starts in front of the triangular hole (y = 2.3, the paper's Fig. 13
+    // query), so the triangular hole wins — and the star cannot pass it (§5.2.2): the plan
+    // fails, as the paper's did.
     let star = m.object("star").unwrap();
-    let own = default.plan_object("star", &mut SeededRng::new(3)).unwrap();
-    assert_eq!(hole_of(&m, &own), ["pentagonal"]);
-    assert!((own.topological_path.cost - 18.0).abs() < 1e-9);
-    let shifted = |iso: &nalgebra::Isometry3<f64>| {
-        let mut q = *iso;
-        q.translation.vector.y = 2.3;
-        q
-    };
-    let req = tandem_planner::PlanRequest {
-        from: shifted(&star.start),
-        goal: shifted(&star.goal),
-        ..tandem_planner::PlanRequest::new(star)
-    };
+    let req = tandem_planner::PlanRequest::new(star);
     let plan = default.plan(&req, &mut SeededRng::new(3)).unwrap();
     assert_eq!(hole_of(&m, &plan), ["triangular"]);
+    assert!((plan.topological_path.cost - 18.0).abs() < 1e-9);
     assert!(!plan.success);
     // Fit-aware: only the pentagonal hole is compatible (Table 3), whatever the start.
     let plan = fit_aware.plan(&req, &mut SeededRng::new(3)).unwrap();

@@ -93,6 +93,29 @@ impl Shard {
         Shard::new(id - min.min(id) + 1, count)
     }
 
+    /// The shard of a Slurm job array task when the shard count is given: `K` is
+    /// `SLURM_ARRAY_TASK_ID` itself (submit with `--array=1-N`), `N` is `n`. Unlike
+    /// [`Shard::from_slurm_env`] this stays right when only some tasks are re-submitted
+    /// (`sbatch --array=3 ...`), where Slurm's task count and minimum describe the re-run,
+    /// not the original array.
+    pub fn from_slurm_array_id(
+        get: &dyn Fn(&str) -> Option<String>,
+        n: u32,
+    ) -> Result<Shard, String> {
+        let raw = get("SLURM_ARRAY_TASK_ID")
+            .ok_or("SLURM_ARRAY_TASK_ID is not set (is this a Slurm job array task?)")?;
+        let id: u32 = raw
+            .trim()
+            .parse()
+            .map_err(|_| format!("SLURM_ARRAY_TASK_ID '{raw}' is not a number"))?;
+        if id == 0 || id > n {
+            return Err(format!(
+                "SLURM_ARRAY_TASK_ID {id} is not a shard of 1..{n}: with --shard slurm/{n} submit the array as --array=1-{n} (or a subset of it)"
+            ));
+        }
+        Shard::new(id, n)
+    }
+
     /// Selects this shard's items (round robin over the sorted list).
     pub fn select<T: Clone>(&self, items: &[T]) -> Vec<(usize, T)> {
         items

@@ -87,3 +87,33 @@ fn same_trial_twice_gives_identical_output_streams() {
     let (c, _) = run(&m, "cube", script("env1-fig11a-narrow-passage.toml"), 10, 30.0);
     assert_ne!(a.digest, c.digest, "the seed must matter (operator noise, RRT)");
 }
+
+#[test]
+fn fig15a_triangle_user_heads_for_the_pentagonal_hole() {
+    let m = model("shapes");
+    let (s, trace) = run(&m, "triangle", script("shapes-fig15a-pentagonal-hole.toml"), 2, 60.0);
+    assert_eq!(s.topological_paths[0], names(&["P1", "P6", "P2", "P8", "P3"]));
+    let (_, reason) = first_replan(&trace).expect("a re-plan");
+    let b17 = m.borders.iter().find(|b| b.label == "B1-7").unwrap().id.0;
+    assert!(matches!(reason, PlanReason::Intent { border, .. } if border == b17), "{reason:?}");
+    assert_eq!(s.topological_paths[1][..2], names(&["P1", "P7"]), "{:?}", s.topological_paths);
+    assert!(s.goal_reached, "{s:?}");
+    assert!(s.min_alpha < 0.6, "authority never moved to the user: {}", s.min_alpha);
+    assert!(trace.outputs.last().unwrap().authority.alpha > 0.9);
+}
+
+#[test]
+fn fig15b_triangle_user_heads_for_the_narrow_passage_in_the_middle_place() {
+    let m = model("shapes");
+    let (s, trace) = run(&m, "triangle", script("shapes-fig15b-narrow-passage.toml"), 2, 60.0);
+    assert_eq!(s.topological_paths[0], names(&["P1", "P6", "P2", "P8", "P3"]));
+    let (_, reason) = first_replan(&trace).expect("a re-plan");
+    assert!(
+        matches!(reason, PlanReason::Intent { .. } | PlanReason::LeftPlannedPlace { .. }),
+        "{reason:?}"
+    );
+    assert_eq!(s.topological_paths[1], names(&["P2", "P9", "P3"]), "{:?}", s.topological_paths);
+    assert!(s.goal_reached, "{s:?}");
+    assert!(s.min_alpha < 0.6);
+    assert!(trace.outputs.last().unwrap().authority.alpha > 0.9);
+}

@@ -1,0 +1,262 @@
+//! `tandem plan` and `tandem experiment`.
+
+use crate::scene_io;
+use anyhow::{Context, Result, bail};
+use serde::Deserialize;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use tandem_model::SeededRng;
+use tandem_planner::experiment::{self, ExperimentCase, PlannerKind};
+use tandem_planner::{Plan, PlanRequest, PlannerConfig, SemanticPlanner};
+
+/// What `tandem plan --json` prints.
+#[derive(serde::Serialize)]
+pub struct PlanOut<'a> {
+    /// Planner used.
+    pub planner: &'a str,
+    /// Topological path: alternating place and border names.
+    pub topological_path: Vec<String>,
+    /// Steps with strategies and reasons.
+    pub steps: &'a [tandem_planner::PlannedStep],
+    /// Milestones.
+    pub milestones: &'a [tandem_planner::Milestone],
+    /// Random configurations drawn.
+    pub random_configurations: u64,
+    /// Wall-clock planning time, ms.
+    pub planning_time_ms: f64,
+    /// Complete and collision-free.
+    pub success: bool,
+    /// Path cost (eq. 2).
+    pub cost: f64,
+    /// Geometric path length, m.
+    pub path_length_m: f64,
+}
+
+/// `tandem plan`.
+pub fn plan_cmd(
+    scene: Option<&Path>,
+    object: &str,
+    seed: u64,
+    planner: PlannerKind,
+    fit_aware: bool,
+    json: bool,
+) -> Result<String> {
+    let scene = match scene {
+        Some(p) => scene_io::load_scene(p)?,
+        None => scene_io::default_scene()?,
+    };
+    let model = scene_io::build_model(scene)?;
+    let obj = model.object(object).ok_or_else(|| {
+        anyhow::anyhow!(
+            "scene '{}' has no object '{object}' (objects: {})",
+            model.scene.name,
+            model.scene.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>().join(", ")
+        )
+    })?;
+    let cfg = PlannerConfig {
+        fit_aware,
+        ..PlannerConfig::default()
+    };
+    let mut rng = SeededRng::new(seed);
+    let t0 = Instant::now();
+    let plan: Plan = match planner {
+        PlannerKind::Multilayer => SemanticPlanner::new(&model, cfg.clone())?.plan(&PlanRequest::new(obj), &mut rng)?,
+        PlannerKind::Rrt => tandem_planner::rrt_only::plan(&model, &cfg, &PlanRequest::new(obj), &mut rng)?,
+    };
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut path = Vec::new();
+    for s in &plan.steps {
+        path.push(s.place_name.clone());
+        if let Some(b) = &s.border_label {
+            path.push(b.clone());
+        }
+    }
+    if json {
+        return Ok(serde_json::to_string_pretty(&PlanOut {
+            planner: planner.name(),
+            topological_path: path,
+            steps: &plan.steps,
+            milestones: &plan.milestones,
+            random_configurations: plan.random_configurations,
+            planning_time_ms: ms,
+            success: plan.success,
+            cost: plan.topological_path.cost,
+            path_length_m: plan.path_length(),
+        })? + "\n");
+    }
+    let mut s = format!(
+        "{} plan for '{object}' in scene '{}' (seed {seed}{})\ntopological path: {}  (cost {:.3})\n",
+        planner.name(),
+        model.scene.name,
+        if fit_aware { ", fit-aware" } else { "" },
+        path.join(" -> "),
+        plan.topological_path.cost
+    );
+    for st in &plan.steps {
+        s.push_str(&format!(
+            "  step {}: cross {:<4} to {:<8} {:?}: {}\n",
+            st.index + 1,
+            st.place_name,
+            st.border_label.clone().unwrap_or_else(|| "goal".into()),
+            st.choice.strategy,
+            st.choice.reason
+        ));
+    }
+    s.push_str(&format!("milestones ({}):\n", plan.milestones.len()));
+    for m in &plan.milestones {
+        let p = m.pose.position;
+        s.push_str(&format!(
+            "  step {} {:?} [{:.3}, {:.3}, {:.3}]{}\n",
+            m.step + 1,
+            m.kind,
+            p[0],
+            p[1],
+            p[2],
+            if m.colliding { "  (relaxed: in collision)" } else { "" }
+        ));
+    }
+    s.push_str(&format!(
+        "random configurations: {}\nplanning time: {ms:.3} ms\npath length: {:.3} m\nsuccess: {}\n",
+        plan.random_configurations,
+        plan.path_length(),
+        plan.success
+    ));
+    Ok(s)
+}
+
+/// An experiment file (`experiments/*.toml`).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentFile {
+    /// Name (output files are `<output>/<name>.{csv,md,svg,json}`).
+    pub name: String,
+    /// Chart title.
+    pub title: String,
+    /// Runs per case and planner.
+    pub runs: u32,
+    /// Seed of run 0 (run i uses base_seed + i).
+    #[serde(default = "one")]
+    pub base_seed: u64,
+    /// Planners to compare.
+    pub planners: Vec<PlannerKind>,
+    /// Output folder, relative to the experiment file.
+    #[serde(default = "results")]
+    pub output: String,
+    /// Planner configuration override (same shape as `PlannerConfig`).
+    #[serde(default)]
+    pub planner: Option<toml::Value>,
+    /// Runs of the RRT-only planner when different (it is slow when it fails).
+    #[serde(default)]
+    pub rrt_runs: Option<u32>,
+    /// Cases.
+    pub case: Vec<CaseSpec>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+fn results() -> String {
+    "results".into()
+}
+
+/// One case.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseSpec {
+    /// Bar group label.
+    pub label: String,
+    /// Scene file, relative to the experiment file.
+    pub scene: String,
+    /// Object.
+    pub object: String,
+}
+
+/// `tandem experiment FILE`.
+pub fn experiment_cmd(file: &Path, runs_override: Option<u32>, out_override: Option<&Path>) -> Result<String> {
+    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let spec: ExperimentFile = toml::from_str(&text).map_err(|e| {
+        let off = e.span().map(|s| s.start).unwrap_or(0);
+        let loc = tandem_model::Location::from_offset(&file.display().to_string(), &text, off);
+        anyhow::anyhow!("{loc}: {}", e.message().trim())
+    })?;
+    if spec.case.is_empty() || spec.planners.is_empty() {
+        bail!("{}: an experiment needs at least one [[case]] and one planner", file.display());
+    }
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let cfg: PlannerConfig = match &spec.planner {
+        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| anyhow::anyhow!("{}: [planner]: {}", file.display(), e.message()))?,
+        None => PlannerConfig::default(),
+    };
+    cfg.validate()?;
+    let mut models = Vec::new();
+    for c in &spec.case {
+        let m = scene_io::build_model(scene_io::load_scene(&dir.join(&c.scene))?)?;
+        if m.object(&c.object).is_none() {
+            bail!("{}: case '{}': scene {} has no object '{}'", file.display(), c.label, c.scene, c.object);
+        }
+        models.push(m);
+    }
+    let mut results = Vec::new();
+    let total = spec.case.len() * spec.planners.len();
+    let mut k = 0;
+    for kind in &spec.planners {
+        for (c, m) in spec.case.iter().zip(&models) {
+            k += 1;
+            let runs = runs_override.unwrap_or(match kind {
+                PlannerKind::Rrt => spec.rrt_runs.unwrap_or(spec.runs),
+                PlannerKind::Multilayer => spec.runs,
+            });
+            let case = ExperimentCase {
+                label: c.label.clone(),
+                model: m,
+                object: c.object.clone(),
+                kind: *kind,
+                runs,
+                base_seed: spec.base_seed,
+            };
+            let mut done = 0u32;
+            let t_case = Instant::now();
+            let mut timer = |f: &mut dyn FnMut()| {
+                let t = Instant::now();
+                f();
+                let d = t.elapsed();
+                done += 1;
+                let mut e = std::io::stderr();
+                let _ = write!(
+                    e,
+                    "\r[{k}/{total}] {:<10} {:<10} {:<10} run {done}/{runs}  ({:.1} s)",
+                    kind.name(),
+                    c.label,
+                    c.object,
+                    t_case.elapsed().as_secs_f64()
+                );
+                d
+            };
+            let r = experiment::run_case_timed(&case, &cfg, &mut timer)?;
+            eprintln!();
+            results.push(r);
+        }
+    }
+    let out: PathBuf = match out_override {
+        Some(o) => o.to_path_buf(),
+        None => dir.join(&spec.output),
+    };
+    std::fs::create_dir_all(&out)?;
+    let csv = experiment::to_csv(&results);
+    let md = experiment::to_markdown(&results);
+    let svg = experiment::to_svg(&results, &spec.title);
+    let paths = [
+        (out.join(format!("{}.csv", spec.name)), csv.clone()),
+        (out.join(format!("{}.md", spec.name)), md.clone()),
+        (out.join(format!("{}.svg", spec.name)), svg),
+    ];
+    for (p, body) in &paths {
+        std::fs::write(p, body).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    Ok(format!(
+        "{md}\nwritten: {}\n",
+        paths.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    ))
+}

@@ -1,0 +1,147 @@
+//! Recording and replay benchmarks (a bench command printing figures):
+//! `cargo bench -p tandem-replay --bench pipeline [-- --minutes M]`.
+//!
+//! * recording overhead per tick (median, p99) and write throughput (messages/s);
+//! * size of an M-minute 1 kHz session (default 10);
+//! * replay speed as a multiple of real time, and peak memory (VmHWM of a child process)
+//!   replaying a short recording and one 10× longer.
+#![allow(clippy::unwrap_used, missing_docs, clippy::print_stdout)]
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+use tandem_model::{BuildOptions, EnvironmentModel, Scene};
+use tandem_recording::RecorderOptions;
+use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
+use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
+
+fn model() -> (Arc<EnvironmentModel>, Scene) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scenes/env1.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scene = Scene::parse_str("env1.toml", &text).unwrap();
+    (Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap()), scene)
+}
+
+fn pct(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() as f64 - 1.0) * p).round() as usize]
+}
+
+/// Records `ticks` ticks of a wandering operator (it never settles: compliance 0.3 and noise)
+/// to `path`; returns per-tick record times (µs) and messages written.
+fn record(path: &Path, ticks: u64) -> (Vec<f64>, u64) {
+    let (m, scene) = model();
+    let cfg = SessionConfig::default();
+    let script = OperatorScript::parse(
+        "wander",
+        "[operator]\ncompliance = 0.3\nnoise = 0.05\nspeed = 0.4\n",
+    )
+    .unwrap();
+    let info = SessionInfo {
+        schema_version: SCHEMA_VERSION,
+        tandem_version: env!("CARGO_PKG_VERSION").into(),
+        git_revision: "bench".into(),
+        scene_name: scene.name.clone(),
+        scene_attachment: "scene/env1.toml".into(),
+        scene_digest: scene.digest.clone(),
+        object: "cube".into(),
+        seed: 1,
+        rate_hz: cfg.rate_hz,
+        device: "sim".into(),
+        config: serde_json::to_value(&cfg).unwrap(),
+        script: Some(serde_json::to_value(&script).unwrap()),
+        labels: Default::default(),
+    };
+    let mut rec = SessionRecorder::create(
+        path,
+        RecorderOptions::new(),
+        &info,
+        &[("scene/env1.toml".to_string(), scene.source.as_bytes().to_vec())],
+    )
+    .unwrap();
+    let mut stack = SessionStack::new(Arc::clone(&m), "cube", cfg.clone(), 1).unwrap();
+    let mut op = SimulatedOperator::new(&m, "cube", &script, 1, cfg.rate_hz, cfg.planner.force_limit).unwrap();
+    let mut out = TickOutput::default();
+    let mut input = op.first_input();
+    let mut times = Vec::with_capacity(ticks as usize);
+    let mut messages = 0u64;
+    for _ in 0..ticks {
+        stack.tick(&input, &mut out);
+        let t = Instant::now();
+        rec.record_tick(&input, &out).unwrap();
+        times.push(t.elapsed().as_secs_f64() * 1e6);
+        messages += 5 + out.events.len() as u64 + u64::from(out.topological_plan.is_some()) * 2;
+        input = op.next_input(&out);
+    }
+    rec.finish(Default::default()).unwrap();
+    (times, messages)
+}
+
+fn vm_hwm_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
+        })
+        .unwrap_or(0)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--list") {
+        println!("pipeline: bench");
+        return;
+    }
+    // Child mode: replay one file and print the peak memory.
+    if let Some(i) = args.iter().position(|a| a == "--replay-child") {
+        let path = PathBuf::from(&args[i + 1]);
+        let t = Instant::now();
+        let rep = tandem_replay::replay_file(&path, &Default::default()).unwrap();
+        let s = t.elapsed().as_secs_f64();
+        assert!(rep.bit_identical);
+        println!("{} {} {}", rep.ticks, s, vm_hwm_kib());
+        return;
+    }
+    let minutes: f64 = args
+        .iter()
+        .position(|a| a == "--minutes")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(10.0);
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pipeline-bench");
+    std::fs::create_dir_all(&dir).unwrap();
+
+    let long = dir.join("long.mcap");
+    let ticks = (minutes * 60_000.0) as u64;
+    let t0 = Instant::now();
+    let (mut times, messages) = record(&long, ticks);
+    let wall = t0.elapsed().as_secs_f64();
+    let size = std::fs::metadata(&long).unwrap().len();
+    let rec_total: f64 = times.iter().sum::<f64>() * 1e-6;
+    println!("recording, {minutes} min at 1 kHz ({ticks} ticks, {messages} messages, zstd chunks of 250 ms):");
+    println!("  overhead per tick: p50 {:.2} µs, p99 {:.2} µs", pct(&mut times, 0.5), pct(&mut times, 0.99));
+    println!("  write throughput: {:.0} messages/s (record time only); session simulated + recorded in {wall:.1} s", messages as f64 / rec_total);
+    println!("  file size: {:.1} MB ({:.0} bytes per tick)", size as f64 / 1e6, size as f64 / ticks as f64);
+
+    let short = dir.join("short.mcap");
+    let short_ticks = ticks / 10;
+    record(&short, short_ticks);
+    let exe = std::env::current_exe().unwrap();
+    println!("replay (child process each):");
+    for (name, path, n) in [("short", &short, short_ticks), ("10x longer", &long, ticks)] {
+        let o = std::process::Command::new(&exe).arg("--replay-child").arg(path).output().unwrap();
+        let s = String::from_utf8_lossy(&o.stdout);
+        let v: Vec<&str> = s.split_whitespace().collect();
+        assert!(o.status.success() && v.len() == 3, "{s}{}", String::from_utf8_lossy(&o.stderr));
+        let secs: f64 = v[1].parse().unwrap();
+        let kib: f64 = v[2].parse().unwrap();
+        println!(
+            "  {name:<11} {n:>7} ticks ({:.0} s of session): {secs:.2} s = {:.0}x real time, peak memory {:.1} MiB",
+            n as f64 / 1000.0,
+            n as f64 / 1000.0 / secs,
+            kib / 1024.0
+        );
+    }
+}
