@@ -27,7 +27,10 @@ pub struct ReplayArgs {
 
 fn read_override(p: &Option<PathBuf>) -> Result<Option<String>> {
     p.as_ref()
-        .map(|p| std::fs::read_to_string(p).with_context(|| format!("cannot read config {}", p.display())))
+        .map(|p| {
+            std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read config {}", p.display()))
+        })
         .transpose()
 }
 
@@ -63,7 +66,16 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     }
     let shard = match a.shard.as_deref() {
         None => Shard::ALL,
-        Some("slurm") => Shard::from_slurm_env(&|k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?,
+        Some("slurm") => {
+            Shard::from_slurm_env(&|k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?
+        }
+        Some(s) if s.starts_with("slurm/") => {
+            let n: u32 = s["slurm/".len()..]
+                .trim()
+                .parse()
+                .map_err(|_| anyhow::anyhow!("shard '{s}': N is not a number"))?;
+            Shard::from_slurm_array_id(&|k| std::env::var(k).ok(), n).map_err(anyhow::Error::msg)?
+        }
         Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
     };
     let list = list_recordings(&a.inputs)?;
@@ -80,9 +92,14 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     );
     let progress = |done: usize, total: usize| {
         let w = 30;
-        let filled = if total == 0 { w } else { done * w / total };
+        let filled = (done * w).checked_div(total).unwrap_or(w);
         let mut e = std::io::stderr();
-        let _ = write!(e, "\r[{}{}] {done}/{total}", "#".repeat(filled), ".".repeat(w - filled));
+        let _ = write!(
+            e,
+            "\r[{}{}] {done}/{total}",
+            "#".repeat(filled),
+            ".".repeat(w - filled)
+        );
         if done == total {
             let _ = writeln!(e);
         }
@@ -95,11 +112,18 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
             let name = shard_file_name(r, shard);
             write_atomic(&name, &serde_json::to_vec_pretty(&report)?)
                 .with_context(|| format!("cannot write {}", name.display()))?;
-            Ok((format!("{csv}shard report written to {}\n", name.display()), identical))
+            Ok((
+                format!("{csv}shard report written to {}\n", name.display()),
+                identical,
+            ))
         }
         (Some(r), false) => {
-            write_atomic(r, csv.as_bytes()).with_context(|| format!("cannot write {}", r.display()))?;
-            Ok((format!("{csv}summary written to {}\n", r.display()), identical))
+            write_atomic(r, csv.as_bytes())
+                .with_context(|| format!("cannot write {}", r.display()))?;
+            Ok((
+                format!("{csv}summary written to {}\n", r.display()),
+                identical,
+            ))
         }
         (None, _) => Ok((csv, identical)),
     }
@@ -111,8 +135,9 @@ pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
         .with_context(|| format!("cannot read {}", dir.display()))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().contains(".shard-") && n.to_string_lossy().ends_with(".json"))
+            p.file_name().is_some_and(|n| {
+                n.to_string_lossy().contains(".shard-") && n.to_string_lossy().ends_with(".json")
+            })
         })
         .collect();
     files.sort();
@@ -132,7 +157,11 @@ pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
     let csv = summary_csv(&rows);
     if let Some(o) = out {
         write_atomic(o, csv.as_bytes()).with_context(|| format!("cannot write {}", o.display()))?;
-        return Ok(format!("merged {} shard reports into {}\n", files.len(), o.display()));
+        return Ok(format!(
+            "merged {} shard reports into {}\n",
+            files.len(),
+            o.display()
+        ));
     }
     Ok(csv)
 }

@@ -179,7 +179,10 @@ impl PosePacket {
             get_f64(buf, 60),
             get_f64(buf, 68),
         ];
-        if position.iter().chain(orientation.iter()).any(|v| !v.is_finite())
+        if position
+            .iter()
+            .chain(orientation.iter())
+            .any(|v| !v.is_finite())
             || orientation.iter().map(|v| v * v).sum::<f64>() < 1e-12
         {
             return Err(ProtocolError::NonFinite);
@@ -275,15 +278,27 @@ mod tests {
         ));
         let mut long = bytes.to_vec();
         long.push(0);
-        assert!(matches!(PosePacket::decode(&long), Err(ProtocolError::Length { .. })));
-        assert!(matches!(PosePacket::decode(&[]), Err(ProtocolError::Length { .. })));
+        assert!(matches!(
+            PosePacket::decode(&long),
+            Err(ProtocolError::Length { .. })
+        ));
+        assert!(matches!(
+            PosePacket::decode(&[]),
+            Err(ProtocolError::Length { .. })
+        ));
         let mut nan = sample();
         nan.position[0] = f64::NAN;
-        assert_eq!(PosePacket::decode(&nan.encode()), Err(ProtocolError::NonFinite));
+        assert_eq!(
+            PosePacket::decode(&nan.encode()),
+            Err(ProtocolError::NonFinite)
+        );
         let mut zero_q = sample();
         zero_q.orientation = [0.0; 4];
-        assert_eq!(PosePacket::decode(&zero_q.encode()), Err(ProtocolError::NonFinite));
-        let g = GuidancePacket::decode(&bytes[..]).unwrap_err();
+        assert_eq!(
+            PosePacket::decode(&zero_q.encode()),
+            Err(ProtocolError::NonFinite)
+        );
+        let g = GuidancePacket::decode(&bytes[..]).expect_err("a pose is no guidance packet");
         assert!(matches!(g, ProtocolError::Length { .. }));
     }
 }

@@ -117,7 +117,12 @@ impl UdpBridge {
             .set_read_timeout(Some(timeout.max(Duration::from_micros(1))))?;
         let (n, from) = match self.socket.recv_from(&mut self.buf) {
             Ok(v) => v,
-            Err(e) if matches!(e.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
                 return Ok(Received::Timeout);
             }
             Err(e) => return Err(e),
@@ -154,10 +159,7 @@ impl UdpBridge {
             }
             if pkt.seq < last {
                 self.stats.out_of_order += 1;
-                return Received::Dropped(DropReason::OutOfOrder {
-                    seq: pkt.seq,
-                    last,
-                });
+                return Received::Dropped(DropReason::OutOfOrder { seq: pkt.seq, last });
             }
         }
         if let Some(t) = self.last_time

@@ -55,11 +55,17 @@ fn bad_packets_are_dropped_and_counted_and_the_bridge_keeps_serving() {
     dev.send_to(b"hello, this is not a pose", addr).unwrap();
     assert_eq!(next(&mut bridge), Received::Dropped(DropReason::Malformed));
     dev.send_to(&[0u8; 1400], addr).unwrap();
-    assert!(matches!(next(&mut bridge), Received::Dropped(DropReason::Oversized(1400))));
+    assert!(matches!(
+        next(&mut bridge),
+        Received::Dropped(DropReason::Oversized(1400))
+    ));
     dev.send_to(&pose(2, 2_000).encode()[..40], addr).unwrap();
     assert_eq!(next(&mut bridge), Received::Dropped(DropReason::Malformed));
     dev.send_to(&pose(1, 3_000).encode(), addr).unwrap();
-    assert_eq!(next(&mut bridge), Received::Dropped(DropReason::Duplicate(1)));
+    assert_eq!(
+        next(&mut bridge),
+        Received::Dropped(DropReason::Duplicate(1))
+    );
     dev.send_to(&pose(5, 5_000).encode(), addr).unwrap();
     assert!(matches!(next(&mut bridge), Received::Pose(p) if p.seq == 5));
     dev.send_to(&pose(4, 6_000).encode(), addr).unwrap();
@@ -72,14 +78,24 @@ fn bad_packets_are_dropped_and_counted_and_the_bridge_keeps_serving() {
     // A second device is refused while the first is served.
     let other = UdpSocket::bind("127.0.0.1:0").unwrap();
     other.send_to(&pose(9, 9_000).encode(), addr).unwrap();
-    assert_eq!(next(&mut bridge), Received::Dropped(DropReason::ForeignPeer));
+    assert_eq!(
+        next(&mut bridge),
+        Received::Dropped(DropReason::ForeignPeer)
+    );
     dev.send_to(&pose(7, 7_000).encode(), addr).unwrap();
     assert!(matches!(next(&mut bridge), Received::Pose(p) if p.seq == 7));
 
     let s = bridge.stats();
     assert_eq!(s.accepted, 3);
     assert_eq!(
-        (s.malformed, s.oversized, s.duplicate, s.out_of_order, s.stale_time, s.foreign_peer),
+        (
+            s.malformed,
+            s.oversized,
+            s.duplicate,
+            s.out_of_order,
+            s.stale_time,
+            s.foreign_peer
+        ),
         (2, 1, 1, 1, 1, 1)
     );
     assert_eq!(s.dropped(), 7);

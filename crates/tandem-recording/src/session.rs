@@ -146,7 +146,8 @@ impl<W: Write + Seek> SessionRecorder<W> {
         info: &SessionInfo,
         attachments: &[(String, Vec<u8>)],
     ) -> Result<Self, RecordingError> {
-        let info_topic = rec.register_topic::<SessionInfo>(topics::SESSION_INFO, "tandem.SessionInfo.v1")?;
+        let info_topic =
+            rec.register_topic::<SessionInfo>(topics::SESSION_INFO, "tandem.SessionInfo.v1")?;
         let pose = rec.register_topic(topics::DEVICE_POSE, "tandem.DevicePose.v1")?;
         let topo = rec.register_topic(topics::PLAN_TOPOLOGICAL, "tandem.TopologicalPlan.v1")?;
         let geo = rec.register_topic(topics::PLAN_GEOMETRIC, "tandem.GeometricPlan.v1")?;
@@ -199,7 +200,11 @@ impl<W: Write + Seek> SessionRecorder<W> {
     }
 
     /// Records one tick: the input, then every output.
-    pub fn record_tick(&mut self, input: &TickInput, out: &TickOutput) -> Result<(), RecordingError> {
+    pub fn record_tick(
+        &mut self,
+        input: &TickInput,
+        out: &TickOutput,
+    ) -> Result<(), RecordingError> {
         // Log times never go backwards, even for a rejected input with a wild timestamp.
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
@@ -272,36 +277,31 @@ impl SessionReader {
     pub fn open(path: impl AsRef<Path>) -> Result<Self, RecordingError> {
         let path = path.as_ref();
         let mut reader = RecordingReader::open(path)?;
-        let mut info = None;
-        let mut pending = None;
-        for m in reader.by_ref() {
-            let m = m?;
-            if &*m.topic == topics::SESSION_INFO {
-                let v: serde_json::Value = m.decode()?;
-                let version = v.get("schema_version").and_then(|x| x.as_u64());
-                if version != Some(u64::from(SCHEMA_VERSION)) {
-                    return Err(RecordingError::Schema {
-                        path: path.to_path_buf(),
-                        detail: format!(
-                            "recording has session schema version {}, this Tandem reads version {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)",
-                            version.map_or("?".to_string(), |v| v.to_string())
-                        ),
-                    });
-                }
-                info = Some(m.decode::<SessionInfo>()?);
-                break;
-            } else {
-                pending = Some(m);
-                break;
-            }
+        let not_session = || RecordingError::Schema {
+            path: path.to_path_buf(),
+            detail: "not a Tandem session recording: its first message is not /session/info"
+                .to_string(),
+        };
+        let m = match reader.next() {
+            Some(m) => m?,
+            None => return Err(not_session()),
+        };
+        if &*m.topic != topics::SESSION_INFO {
+            return Err(not_session());
         }
-        let Some(info) = info else {
+        let v: serde_json::Value = m.decode()?;
+        let version = v.get("schema_version").and_then(|x| x.as_u64());
+        if version != Some(u64::from(SCHEMA_VERSION)) {
             return Err(RecordingError::Schema {
                 path: path.to_path_buf(),
-                detail: "not a Tandem session recording: its first message is not /session/info"
-                    .to_string(),
+                detail: format!(
+                    "recording has session schema version {}, this Tandem reads version {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)",
+                    version.map_or("?".to_string(), |v| v.to_string())
+                ),
             });
-        };
+        }
+        let info = m.decode::<SessionInfo>()?;
+        let pending = None;
         Ok(SessionReader {
             reader,
             info,

@@ -12,7 +12,10 @@ use tandem_recording::{Compression, RecorderOptions};
 #[test]
 fn sample_file_passes_python_reader() {
     let dir = tmp_dir("sample");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/checks/check_mcap.py");
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/checks/check_mcap.py"
+    );
     for (name, c) in [
         ("sample_zstd.mcap", Some(Compression::Zstd)),
         ("sample_lz4.mcap", Some(Compression::Lz4)),

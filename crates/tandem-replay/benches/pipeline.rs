@@ -19,7 +19,10 @@ fn model() -> (Arc<EnvironmentModel>, Scene) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scenes/env1.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = Scene::parse_str("env1.toml", &text).unwrap();
-    (Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap()), scene)
+    (
+        Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap()),
+        scene,
+    )
 }
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
@@ -56,11 +59,16 @@ fn record(path: &Path, ticks: u64) -> (Vec<f64>, u64) {
         path,
         RecorderOptions::new(),
         &info,
-        &[("scene/env1.toml".to_string(), scene.source.as_bytes().to_vec())],
+        &[(
+            "scene/env1.toml".to_string(),
+            scene.source.as_bytes().to_vec(),
+        )],
     )
     .unwrap();
     let mut stack = SessionStack::new(Arc::clone(&m), "cube", cfg.clone(), 1).unwrap();
-    let mut op = SimulatedOperator::new(&m, "cube", &script, 1, cfg.rate_hz, cfg.planner.force_limit).unwrap();
+    let mut op =
+        SimulatedOperator::new(&m, "cube", &script, 1, cfg.rate_hz, cfg.planner.force_limit)
+            .unwrap();
     let mut out = TickOutput::default();
     let mut input = op.first_input();
     let mut times = Vec::with_capacity(ticks as usize);
@@ -120,10 +128,23 @@ fn main() {
     let wall = t0.elapsed().as_secs_f64();
     let size = std::fs::metadata(&long).unwrap().len();
     let rec_total: f64 = times.iter().sum::<f64>() * 1e-6;
-    println!("recording, {minutes} min at 1 kHz ({ticks} ticks, {messages} messages, zstd chunks of 250 ms):");
-    println!("  overhead per tick: p50 {:.2} µs, p99 {:.2} µs", pct(&mut times, 0.5), pct(&mut times, 0.99));
-    println!("  write throughput: {:.0} messages/s (record time only); session simulated + recorded in {wall:.1} s", messages as f64 / rec_total);
-    println!("  file size: {:.1} MB ({:.0} bytes per tick)", size as f64 / 1e6, size as f64 / ticks as f64);
+    println!(
+        "recording, {minutes} min at 1 kHz ({ticks} ticks, {messages} messages, zstd chunks of 250 ms):"
+    );
+    println!(
+        "  overhead per tick: p50 {:.2} µs, p99 {:.2} µs",
+        pct(&mut times, 0.5),
+        pct(&mut times, 0.99)
+    );
+    println!(
+        "  write throughput: {:.0} messages/s (record time only); session simulated + recorded in {wall:.1} s",
+        messages as f64 / rec_total
+    );
+    println!(
+        "  file size: {:.1} MB ({:.0} bytes per tick)",
+        size as f64 / 1e6,
+        size as f64 / ticks as f64
+    );
 
     let short = dir.join("short.mcap");
     let short_ticks = ticks / 10;
@@ -131,10 +152,18 @@ fn main() {
     let exe = std::env::current_exe().unwrap();
     println!("replay (child process each):");
     for (name, path, n) in [("short", &short, short_ticks), ("10x longer", &long, ticks)] {
-        let o = std::process::Command::new(&exe).arg("--replay-child").arg(path).output().unwrap();
+        let o = std::process::Command::new(&exe)
+            .arg("--replay-child")
+            .arg(path)
+            .output()
+            .unwrap();
         let s = String::from_utf8_lossy(&o.stdout);
         let v: Vec<&str> = s.split_whitespace().collect();
-        assert!(o.status.success() && v.len() == 3, "{s}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success() && v.len() == 3,
+            "{s}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let secs: f64 = v[1].parse().unwrap();
         let kib: f64 = v[2].parse().unwrap();
         println!(

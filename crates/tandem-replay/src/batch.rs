@@ -63,8 +63,14 @@ impl Shard {
         let (k, n) = s
             .split_once('/')
             .ok_or_else(|| format!("shard '{s}' is not K/N"))?;
-        let k: u32 = k.trim().parse().map_err(|_| format!("shard '{s}': K is not a number"))?;
-        let n: u32 = n.trim().parse().map_err(|_| format!("shard '{s}': N is not a number"))?;
+        let k: u32 = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard '{s}': K is not a number"))?;
+        let n: u32 = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("shard '{s}': N is not a number"))?;
         Shard::new(k, n)
     }
 
@@ -342,7 +348,8 @@ pub fn summary_csv(rows: &[SummaryRow]) -> String {
             r.status,
             r.ticks,
             r.bit_identical,
-            r.first_divergence_tick.map_or(String::new(), |t| t.to_string()),
+            r.first_divergence_tick
+                .map_or(String::new(), |t| t.to_string()),
             r.goal_recorded,
             r.goal_replayed,
             opt_f(r.time_to_goal_recorded_s),
@@ -368,9 +375,15 @@ pub fn summary_csv(rows: &[SummaryRow]) -> String {
         rows.iter().filter(|r| r.goal_replayed).count(),
         rows.iter().map(|r| r.replans_recorded).sum::<u64>(),
         rows.iter().map(|r| r.replans_replayed).sum::<u64>(),
-        rows.iter().map(|r| r.random_configurations_recorded).sum::<u64>(),
-        rows.iter().map(|r| r.random_configurations_replayed).sum::<u64>(),
-        rows.iter().map(|r| r.max_force_difference_n).fold(0.0, f64::max),
+        rows.iter()
+            .map(|r| r.random_configurations_recorded)
+            .sum::<u64>(),
+        rows.iter()
+            .map(|r| r.random_configurations_replayed)
+            .sum::<u64>(),
+        rows.iter()
+            .map(|r| r.max_force_difference_n)
+            .fold(0.0, f64::max),
     );
     s
 }
@@ -439,7 +452,9 @@ pub enum MergeError {
 
 /// Merges shard reports (file name, report) into the rows a single machine would have
 /// produced, refusing incomplete or inconsistent sets.
-pub fn merge_reports(mut reports: Vec<(String, ShardReport)>) -> Result<Vec<SummaryRow>, MergeError> {
+pub fn merge_reports(
+    mut reports: Vec<(String, ShardReport)>,
+) -> Result<Vec<SummaryRow>, MergeError> {
     reports.sort_by(|a, b| (a.1.shard.k, &a.0).cmp(&(b.1.shard.k, &b.0)));
     let Some((ref_name, reference)) = reports.first().cloned() else {
         return Err(MergeError::Empty(String::new()));
@@ -456,7 +471,11 @@ pub fn merge_reports(mut reports: Vec<(String, ShardReport)>) -> Result<Vec<Summ
         for (what, a, b) in [
             ("recording list", &reference.list_digest, &r.list_digest),
             ("config", &reference.config_digest, &r.config_digest),
-            ("Tandem version", &reference.tandem_version, &r.tandem_version),
+            (
+                "Tandem version",
+                &reference.tandem_version,
+                &r.tandem_version,
+            ),
         ] {
             if a != b {
                 return Err(MergeError::Mismatch {
@@ -485,7 +504,11 @@ pub fn merge_reports(mut reports: Vec<(String, ShardReport)>) -> Result<Vec<Summ
             return Err(MergeError::Missing {
                 k,
                 n,
-                have: have.iter().map(|k| format!("{k}/{n}")).collect::<Vec<_>>().join(", "),
+                have: have
+                    .iter()
+                    .map(|k| format!("{k}/{n}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
             });
         }
     }
@@ -505,11 +528,16 @@ pub fn shard_file_name(summary: &Path, shard: Shard) -> PathBuf {
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let tmp = dir.join(format!(
         ".{}.tmp-{}",
-        path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default(),
+        path.file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_default(),
         std::process::id()
     ));
     {

@@ -6,8 +6,10 @@ use std::path::Path;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{RecordedTick, SessionInfo, SessionReader, SessionRecorder, digest_outputs, topics};
 use tandem_recording::RecordingError;
+use tandem_recording::session::{
+    RecordedTick, SessionInfo, SessionReader, SessionRecorder, digest_outputs, topics,
+};
 use tandem_session::digest::{OUTPUT_TOPICS, OutputDigest};
 use tandem_session::io::{
     AuthorityMsg, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
@@ -73,12 +75,13 @@ pub struct ReplayOptions {
 /// Rebuilds the scene of a recording from its attachments.
 pub fn rebuild_scene(reader: &SessionReader, path: &str) -> Result<Scene, ReplayError> {
     let info = reader.info();
-    let text = reader
-        .attachment(&info.scene_attachment)
-        .ok_or_else(|| ReplayError::Incomplete {
-            path: path.to_string(),
-            detail: format!("scene attachment '{}' is missing", info.scene_attachment),
-        })?;
+    let text =
+        reader
+            .attachment(&info.scene_attachment)
+            .ok_or_else(|| ReplayError::Incomplete {
+                path: path.to_string(),
+                detail: format!("scene attachment '{}' is missing", info.scene_attachment),
+            })?;
     let text = std::str::from_utf8(text).map_err(|e| ReplayError::Incomplete {
         path: path.to_string(),
         detail: format!("scene attachment is not UTF-8: {e}"),
@@ -107,7 +110,11 @@ pub fn rebuild_scene(reader: &SessionReader, path: &str) -> Result<Scene, Replay
 }
 
 /// The configuration a replay runs with.
-pub fn replay_config(info: &SessionInfo, over: Option<&str>, path: &str) -> Result<SessionConfig, ReplayError> {
+pub fn replay_config(
+    info: &SessionInfo,
+    over: Option<&str>,
+    path: &str,
+) -> Result<SessionConfig, ReplayError> {
     let base: SessionConfig =
         serde_json::from_value(info.config.clone()).map_err(|e| ReplayError::Config {
             path: path.to_string(),
@@ -115,14 +122,21 @@ pub fn replay_config(info: &SessionInfo, over: Option<&str>, path: &str) -> Resu
         })?;
     match over {
         None => Ok(base),
-        Some(text) => base.with_override(text).map_err(|detail| ReplayError::Config {
-            path: path.to_string(),
-            detail,
-        }),
+        Some(text) => base
+            .with_override(text)
+            .map_err(|detail| ReplayError::Config {
+                path: path.to_string(),
+                detail,
+            }),
     }
 }
 
-fn decode<T: serde::de::DeserializeOwned>(bytes: &[u8], path: &str, tick: u64, topic: &str) -> Result<T, ReplayError> {
+fn decode<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    path: &str,
+    tick: u64,
+    topic: &str,
+) -> Result<T, ReplayError> {
     serde_json::from_slice(bytes).map_err(|e| ReplayError::Decode {
         path: path.to_string(),
         tick,
@@ -142,8 +156,12 @@ pub fn recorded_output(rt: &RecordedTick, path: &str) -> Result<TickOutput, Repl
     for (topic, bytes) in &rt.outputs {
         let t = rt.tick;
         match topic.as_str() {
-            topics::PLAN_TOPOLOGICAL => out.topological_plan = Some(decode::<TopologicalPlanMsg>(bytes, path, t, topic)?),
-            topics::PLAN_GEOMETRIC => out.geometric_plan = Some(decode::<GeometricPlanMsg>(bytes, path, t, topic)?),
+            topics::PLAN_TOPOLOGICAL => {
+                out.topological_plan = Some(decode::<TopologicalPlanMsg>(bytes, path, t, topic)?)
+            }
+            topics::PLAN_GEOMETRIC => {
+                out.geometric_plan = Some(decode::<GeometricPlanMsg>(bytes, path, t, topic)?)
+            }
             topics::GUIDANCE => {
                 let g: GuidanceMsg = decode(bytes, path, t, topic)?;
                 out.time = g.time;
@@ -233,7 +251,12 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
                 .map(|a| (a.name.clone(), a.data.clone()))
                 .collect();
             atts.sort();
-            Some(SessionRecorder::create(p, RecorderOptions::new(), &out_info, &atts)?)
+            Some(SessionRecorder::create(
+                p,
+                RecorderOptions::new(),
+                &out_info,
+                &atts,
+            )?)
         }
         None => None,
     };
@@ -281,8 +304,14 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         let replayed = output_messages(&out);
         for topic in OUTPUT_TOPICS {
             let a: Vec<&[u8]> = rt.topic(topic).collect();
-            let b: Vec<&[u8]> = replayed.iter().filter(|(t, _)| *t == topic).map(|(_, b)| b.as_slice()).collect();
-            let Some(ac) = acc.get_mut(topic) else { continue };
+            let b: Vec<&[u8]> = replayed
+                .iter()
+                .filter(|(t, _)| *t == topic)
+                .map(|(_, b)| b.as_slice())
+                .collect();
+            let Some(ac) = acc.get_mut(topic) else {
+                continue;
+            };
             ac.diff.recorded += a.len() as u64;
             ac.diff.replayed += b.len() as u64;
             let n = a.len().max(b.len());
@@ -307,7 +336,9 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
                         .sum::<f64>()
                         .sqrt(),
                 ),
-                t if t == topics::AUTHORITY => Some((recorded.authority.alpha - out.authority.alpha).abs()),
+                t if t == topics::AUTHORITY => {
+                    Some((recorded.authority.alpha - out.authority.alpha).abs())
+                }
                 _ => None,
             };
             if let Some(d) = d.filter(|d| d.is_finite()) {
@@ -339,7 +370,8 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         })
         .collect();
     channels.sort_by(|a, b| a.topic.cmp(&b.topic));
-    let bit_identical = channels.iter().all(|c| c.differing == 0) && rec_digest.hex() == rep_digest.hex();
+    let bit_identical =
+        channels.iter().all(|c| c.differing == 0) && rec_digest.hex() == rep_digest.hex();
     Ok(ReplayReport {
         recording: pstr,
         scene: info.scene_name.clone(),

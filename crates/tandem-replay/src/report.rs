@@ -70,8 +70,13 @@ impl ReplayReport {
         self.channels
             .iter()
             .filter_map(|c| {
-                c.first_divergence_tick
-                    .map(|t| (t, c.first_divergence_time_s.unwrap_or(0.0), c.topic.as_str()))
+                c.first_divergence_tick.map(|t| {
+                    (
+                        t,
+                        c.first_divergence_time_s.unwrap_or(0.0),
+                        c.topic.as_str(),
+                    )
+                })
             })
             .min_by(|a, b| a.0.cmp(&b.0).then(a.2.cmp(b.2)))
     }
@@ -88,7 +93,11 @@ impl ReplayReport {
             self.seed,
             self.recorded_with,
             self.replayed_with,
-            if self.config_overridden { " and a configuration override" } else { "" }
+            if self.config_overridden {
+                " and a configuration override"
+            } else {
+                ""
+            }
         );
         if self.bit_identical {
             let _ = writeln!(
@@ -99,7 +108,10 @@ impl ReplayReport {
         } else {
             let _ = writeln!(s, "**Diverges** over {} ticks.", self.ticks);
             if let Some((t, time, topic)) = self.first_divergence() {
-                let _ = writeln!(s, "First divergence: tick {t} (t = {time:.3} s) on `{topic}`.\n");
+                let _ = writeln!(
+                    s,
+                    "First divergence: tick {t} (t = {time:.3} s) on `{topic}`.\n"
+                );
             }
             let _ = writeln!(
                 s,
@@ -108,9 +120,15 @@ impl ReplayReport {
             );
         }
         if let Some(d) = &self.damage {
-            let _ = writeln!(s, "**Damaged recording**: {d} (the report covers what was readable).\n");
+            let _ = writeln!(
+                s,
+                "**Damaged recording**: {d} (the report covers what was readable).\n"
+            );
         }
-        let _ = writeln!(s, "| channel | recorded | replayed | differing | first divergence (tick, s) | max diff | RMS diff |");
+        let _ = writeln!(
+            s,
+            "| channel | recorded | replayed | differing | first divergence (tick, s) | max diff | RMS diff |"
+        );
         let _ = writeln!(s, "|---|---:|---:|---:|---|---:|---:|");
         for c in &self.channels {
             let first = match (c.first_divergence_tick, c.first_divergence_time_s) {
@@ -145,11 +163,26 @@ impl ReplayReport {
             "| random configurations | {} | {} |",
             a.random_configurations, b.random_configurations
         );
-        let t = |m: &TrialSummary| m.time_to_goal_s.map_or("not reached".into(), |x| format!("{x:.3} s"));
+        let t = |m: &TrialSummary| {
+            m.time_to_goal_s
+                .map_or("not reached".into(), |x| format!("{x:.3} s"))
+        };
         let _ = writeln!(s, "| time to goal | {} | {} |", t(a), t(b));
-        let _ = writeln!(s, "| path length | {:.3} m | {:.3} m |", a.path_length_m, b.path_length_m);
-        let _ = writeln!(s, "| mean authority | {:.3} | {:.3} |", a.mean_alpha, b.mean_alpha);
-        let _ = writeln!(s, "| time exploring | {:.3} s | {:.3} s |", a.time_exploring_s, b.time_exploring_s);
+        let _ = writeln!(
+            s,
+            "| path length | {:.3} m | {:.3} m |",
+            a.path_length_m, b.path_length_m
+        );
+        let _ = writeln!(
+            s,
+            "| mean authority | {:.3} | {:.3} |",
+            a.mean_alpha, b.mean_alpha
+        );
+        let _ = writeln!(
+            s,
+            "| time exploring | {:.3} s | {:.3} s |",
+            a.time_exploring_s, b.time_exploring_s
+        );
         s
     }
 }

@@ -14,10 +14,19 @@ fn every_golden_recording_replays_bit_identical() {
     assert!(list.len() >= 5, "golden recordings missing: {list:?}");
     let mut scenes = Vec::new();
     for path in &list {
-        assert!(std::fs::metadata(path).unwrap().len() < 1_000_000, "{} is over 1 MB", path.display());
+        assert!(
+            std::fs::metadata(path).unwrap().len() < 1_000_000,
+            "{} is over 1 MB",
+            path.display()
+        );
         let rep = replay_file(path, &ReplayOptions::default()).unwrap();
         assert!(rep.damage.is_none(), "{}: {:?}", path.display(), rep.damage);
-        assert!(rep.ticks > 1000, "{}: only {} ticks", path.display(), rep.ticks);
+        assert!(
+            rep.ticks > 1000,
+            "{}: only {} ticks",
+            path.display(),
+            rep.ticks
+        );
         assert!(
             rep.bit_identical,
             "{} no longer replays bit-identical:\n{}",
