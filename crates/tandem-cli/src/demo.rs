@@ -10,7 +10,8 @@ use std::sync::atomic::AtomicBool;
 use tandem_replay::{ReplayOptions, replay_file};
 
 /// The built-in operator script of the demo (Fig. 11 a: the user prefers the narrow passage).
-pub const DEMO_SCRIPT: &str = include_str!("../../../experiments/scripts/env1-fig11a-narrow-passage.toml");
+pub const DEMO_SCRIPT: &str =
+    include_str!("../../../experiments/scripts/env1-fig11a-narrow-passage.toml");
 
 /// Runs the demo, writing into `dir`.
 pub fn demo(dir: &Path) -> Result<()> {
@@ -19,7 +20,9 @@ pub fn demo(dir: &Path) -> Result<()> {
     std::fs::write(&script, DEMO_SCRIPT)?;
     let rec = dir.join("demo.mcap");
     let stop = AtomicBool::new(false);
-    println!("1/3 simulating a trial in the paper's environment 1 (operator heads for the narrow passage) …");
+    println!(
+        "1/3 simulating a trial in the paper's environment 1 (operator heads for the narrow passage) …"
+    );
     let r = run::run(
         &RunArgs {
             scene: None,
@@ -42,7 +45,11 @@ pub fn demo(dir: &Path) -> Result<()> {
         "    recorded {} ticks, {:.2} s of session time, goal {}, {} plans -> {}",
         r.ticks,
         r.duration_s,
-        if r.goal_reached { "reached" } else { "NOT reached" },
+        if r.goal_reached {
+            "reached"
+        } else {
+            "NOT reached"
+        },
         r.plans,
         rec.display()
     );
@@ -58,7 +65,10 @@ pub fn demo(dir: &Path) -> Result<()> {
     let md = dir.join("demo-replay-report.md");
     std::fs::write(&md, report.to_markdown())?;
     if !report.bit_identical {
-        bail!("the replay diverged from the recording: see {}", md.display());
+        bail!(
+            "the replay diverged from the recording: see {}",
+            md.display()
+        );
     }
     println!(
         "    bit-identical over {} ticks (digest {}) -> {}, report {}",
@@ -68,6 +78,15 @@ pub fn demo(dir: &Path) -> Result<()> {
         md.display()
     );
     println!("3/3 converting to a Rerun file …");
-    println!("    (the Rerun viewer converter is not built into this binary yet)");
+    let rrd = dir.join("demo.rrd");
+    let stats = tandem_viewer::convert_to_rrd(&rec, &rrd, &tandem_viewer::ViewOptions::default())?;
+    println!(
+        "    {} ticks, {} logged at {} Hz -> {} (open it with `rerun {}`; install: pip install rerun-sdk==0.36.3)",
+        stats.sessions.iter().map(|s| s.ticks_read).sum::<u64>(),
+        stats.sessions.iter().map(|s| s.ticks_logged).sum::<u64>(),
+        tandem_viewer::DEFAULT_VIEW_RATE_HZ,
+        rrd.display(),
+        rrd.display()
+    );
     Ok(())
 }

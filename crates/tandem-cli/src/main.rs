@@ -369,7 +369,11 @@ fn run_cli(cli: Cli) -> Result<u8> {
                 rep.duration_s,
                 rep.recording.display(),
                 rep.ended_by,
-                if rep.goal_reached { "reached" } else { "not reached" },
+                if rep.goal_reached {
+                    "reached"
+                } else {
+                    "not reached"
+                },
                 rep.plans,
                 rep.rejected
             );
@@ -407,7 +411,11 @@ fn run_cli(cli: Cli) -> Result<u8> {
                 threads,
             })?;
             print!("{text}");
-            Ok(if require_identical && !identical { 3 } else { 0 })
+            Ok(if require_identical && !identical {
+                3
+            } else {
+                0
+            })
         }
         Some(Command::View {
             inputs,

@@ -51,7 +51,13 @@ pub fn plan_cmd(
         anyhow::anyhow!(
             "scene '{}' has no object '{object}' (objects: {})",
             model.scene.name,
-            model.scene.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>().join(", ")
+            model
+                .scene
+                .objects
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         )
     })?;
     let cfg = PlannerConfig {
@@ -61,8 +67,12 @@ pub fn plan_cmd(
     let mut rng = SeededRng::new(seed);
     let t0 = Instant::now();
     let plan: Plan = match planner {
-        PlannerKind::Multilayer => SemanticPlanner::new(&model, cfg.clone())?.plan(&PlanRequest::new(obj), &mut rng)?,
-        PlannerKind::Rrt => tandem_planner::rrt_only::plan(&model, &cfg, &PlanRequest::new(obj), &mut rng)?,
+        PlannerKind::Multilayer => {
+            SemanticPlanner::new(&model, cfg.clone())?.plan(&PlanRequest::new(obj), &mut rng)?
+        }
+        PlannerKind::Rrt => {
+            tandem_planner::rrt_only::plan(&model, &cfg, &PlanRequest::new(obj), &mut rng)?
+        }
     };
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut path = Vec::new();
@@ -113,7 +123,11 @@ pub fn plan_cmd(
             p[0],
             p[1],
             p[2],
-            if m.colliding { "  (relaxed: in collision)" } else { "" }
+            if m.colliding {
+                "  (relaxed: in collision)"
+            } else {
+                ""
+            }
         ));
     }
     s.push_str(&format!(
@@ -174,19 +188,29 @@ pub struct CaseSpec {
 }
 
 /// `tandem experiment FILE`.
-pub fn experiment_cmd(file: &Path, runs_override: Option<u32>, out_override: Option<&Path>) -> Result<String> {
-    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+pub fn experiment_cmd(
+    file: &Path,
+    runs_override: Option<u32>,
+    out_override: Option<&Path>,
+) -> Result<String> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let spec: ExperimentFile = toml::from_str(&text).map_err(|e| {
         let off = e.span().map(|s| s.start).unwrap_or(0);
         let loc = tandem_model::Location::from_offset(&file.display().to_string(), &text, off);
         anyhow::anyhow!("{loc}: {}", e.message().trim())
     })?;
     if spec.case.is_empty() || spec.planners.is_empty() {
-        bail!("{}: an experiment needs at least one [[case]] and one planner", file.display());
+        bail!(
+            "{}: an experiment needs at least one [[case]] and one planner",
+            file.display()
+        );
     }
     let dir = file.parent().unwrap_or(Path::new("."));
     let cfg: PlannerConfig = match &spec.planner {
-        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| anyhow::anyhow!("{}: [planner]: {}", file.display(), e.message()))?,
+        Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| {
+            anyhow::anyhow!("{}: [planner]: {}", file.display(), e.message())
+        })?,
         None => PlannerConfig::default(),
     };
     cfg.validate()?;
@@ -194,7 +218,13 @@ pub fn experiment_cmd(file: &Path, runs_override: Option<u32>, out_override: Opt
     for c in &spec.case {
         let m = scene_io::build_model(scene_io::load_scene(&dir.join(&c.scene))?)?;
         if m.object(&c.object).is_none() {
-            bail!("{}: case '{}': scene {} has no object '{}'", file.display(), c.label, c.scene, c.object);
+            bail!(
+                "{}: case '{}': scene {} has no object '{}'",
+                file.display(),
+                c.label,
+                c.scene,
+                c.object
+            );
         }
         models.push(m);
     }
@@ -257,6 +287,10 @@ pub fn experiment_cmd(file: &Path, runs_override: Option<u32>, out_override: Opt
     }
     Ok(format!(
         "{md}\nwritten: {}\n",
-        paths.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        paths
+            .iter()
+            .map(|(p, _)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     ))
 }

@@ -15,7 +15,9 @@ use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
 use tandem_session::io::PoseMsg;
-use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickInput, TickOutput};
+use tandem_session::{
+    OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickInput, TickOutput,
+};
 
 /// Which device drives the session.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -91,7 +93,12 @@ pub struct Setup {
 }
 
 /// Loads scene, config and script.
-pub fn setup(scene: Option<&Path>, config: Option<&Path>, script: Option<&Path>, rate: Option<f64>) -> Result<Setup> {
+pub fn setup(
+    scene: Option<&Path>,
+    config: Option<&Path>,
+    script: Option<&Path>,
+    rate: Option<f64>,
+) -> Result<Setup> {
     let scene = match scene {
         Some(p) => scene_io::load_scene(p)?,
         None => scene_io::default_scene()?,
@@ -99,7 +106,8 @@ pub fn setup(scene: Option<&Path>, config: Option<&Path>, script: Option<&Path>,
     let model = Arc::new(scene_io::build_model(scene.clone())?);
     let mut cfg = SessionConfig::default();
     if let Some(p) = config {
-        let text = std::fs::read_to_string(p).with_context(|| format!("cannot read config {}", p.display()))?;
+        let text = std::fs::read_to_string(p)
+            .with_context(|| format!("cannot read config {}", p.display()))?;
         cfg = cfg
             .with_override(&text)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
@@ -107,19 +115,32 @@ pub fn setup(scene: Option<&Path>, config: Option<&Path>, script: Option<&Path>,
     if let Some(r) = rate {
         cfg.rate_hz = r;
     }
-    cfg.validate().map_err(|e| anyhow::anyhow!("invalid configuration: {e}"))?;
+    cfg.validate()
+        .map_err(|e| anyhow::anyhow!("invalid configuration: {e}"))?;
     let script = match script {
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("cannot read script {}", p.display()))?;
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read script {}", p.display()))?;
             OperatorScript::parse(&p.display().to_string(), &text)?
         }
         None => OperatorScript::default(),
     };
-    Ok(Setup { model, scene, config: cfg, script })
+    Ok(Setup {
+        model,
+        scene,
+        config: cfg,
+        script,
+    })
 }
 
 /// The session header of a recording.
-pub fn session_info(setup: &Setup, object: &str, seed: u64, device: &str, labels: &BTreeMap<String, String>) -> Result<(SessionInfo, Vec<(String, Vec<u8>)>)> {
+pub fn session_info(
+    setup: &Setup,
+    object: &str,
+    seed: u64,
+    device: &str,
+    labels: &BTreeMap<String, String>,
+) -> Result<(SessionInfo, Vec<(String, Vec<u8>)>)> {
     let scene_file = if setup.scene.file.starts_with("<built-in") {
         scene_io::DEFAULT_SCENE_NAME.to_string()
     } else {
@@ -129,7 +150,10 @@ pub fn session_info(setup: &Setup, object: &str, seed: u64, device: &str, labels
             .unwrap_or_else(|| "scene.toml".to_string())
     };
     let scene_attachment = format!("scene/{scene_file}");
-    let mut attachments = vec![(scene_attachment.clone(), setup.scene.source.as_bytes().to_vec())];
+    let mut attachments = vec![(
+        scene_attachment.clone(),
+        setup.scene.source.as_bytes().to_vec(),
+    )];
     for (name, bytes) in &setup.scene.meshes {
         attachments.push((format!("scene/{name}"), bytes.clone()));
     }
@@ -145,7 +169,11 @@ pub fn session_info(setup: &Setup, object: &str, seed: u64, device: &str, labels
         rate_hz: setup.config.rate_hz,
         device: device.to_string(),
         config: serde_json::to_value(&setup.config)?,
-        script: if device == "sim" { Some(serde_json::to_value(&setup.script)?) } else { None },
+        script: if device == "sim" {
+            Some(serde_json::to_value(&setup.script)?)
+        } else {
+            None
+        },
         labels: labels.clone(),
     };
     Ok((info, attachments))
@@ -169,13 +197,24 @@ fn status_line(out: &TickOutput, model: &EnvironmentModel, plans: u64) -> String
 
 /// Runs a session; `stop` is raised by Ctrl-C.
 pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
-    let setup = setup(args.scene.as_deref(), args.config.as_deref(), args.script.as_deref(), args.rate)?;
+    let setup = setup(
+        args.scene.as_deref(),
+        args.config.as_deref(),
+        args.script.as_deref(),
+        args.rate,
+    )?;
     if setup.model.object(&args.object).is_none() {
         bail!(
             "scene '{}' has no object '{}' (objects: {})",
             setup.scene.name,
             args.object,
-            setup.scene.objects.iter().map(|o| o.name.as_str()).collect::<Vec<_>>().join(", ")
+            setup
+                .scene
+                .objects
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let device = match args.device {
@@ -186,8 +225,14 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
     if let Some(dir) = args.record.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let mut rec = SessionRecorder::create(&args.record, RecorderOptions::new(), &info, &attachments)?;
-    let mut stack = SessionStack::new(Arc::clone(&setup.model), &args.object, setup.config.clone(), args.seed)?;
+    let mut rec =
+        SessionRecorder::create(&args.record, RecorderOptions::new(), &info, &attachments)?;
+    let mut stack = SessionStack::new(
+        Arc::clone(&setup.model),
+        &args.object,
+        setup.config.clone(),
+        args.seed,
+    )?;
     let mut out = TickOutput::default();
     let mut ended_by = "duration".to_string();
     let mut bridge_stats = None;
@@ -211,7 +256,11 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
                 rec.record_tick(&input, &out)?;
                 if args.status && out.time - last_status >= 0.1 {
                     last_status = out.time;
-                    let _ = write!(err, "{}", status_line(&out, &setup.model, stack.counters().plans));
+                    let _ = write!(
+                        err,
+                        "{}",
+                        status_line(&out, &setup.model, stack.counters().plans)
+                    );
                 }
                 if out.goal_reached {
                     ended_by = "goal".into();
@@ -283,7 +332,11 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
                         rec.record_tick(&input, &out)?;
                         if args.status && out.time - last_status >= 0.1 {
                             last_status = out.time;
-                            let _ = write!(err, "{}", status_line(&out, &setup.model, stack.counters().plans));
+                            let _ = write!(
+                                err,
+                                "{}",
+                                status_line(&out, &setup.model, stack.counters().plans)
+                            );
                         }
                         if out.goal_reached {
                             ended_by = "goal".into();
@@ -309,7 +362,11 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
         }
     }
     if args.status {
-        let _ = writeln!(err, "{}", status_line(&out, &setup.model, stack.counters().plans));
+        let _ = writeln!(
+            err,
+            "{}",
+            status_line(&out, &setup.model, stack.counters().plans)
+        );
     }
     let c = stack.counters();
     let ticks = rec.ticks();
@@ -337,4 +394,3 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
         bridge: bridge_stats,
     })
 }
-

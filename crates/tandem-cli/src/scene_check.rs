@@ -18,7 +18,11 @@ pub fn render_text(model: &EnvironmentModel) -> String {
             p.complexity.to_string(),
             p.shape.clone().unwrap_or_else(|| "-".into()),
             p.cluttered,
-            if p.declared { "declared  " } else { "identified" },
+            if p.declared {
+                "declared  "
+            } else {
+                "identified"
+            },
             p.region.min,
             p.region.max
         );

@@ -32,7 +32,9 @@ pub fn load_scene(path: &Path) -> Result<Scene> {
         .with_context(|| format!("cannot read scene file {}", path.display()))?;
     let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let file = path.display().to_string();
-    Ok(Scene::parse(&file, &text, &mut |name| read_mesh(&dir, name))?)
+    Ok(Scene::parse(&file, &text, &mut |name| {
+        read_mesh(&dir, name)
+    })?)
 }
 
 /// Parses the built-in default scene.

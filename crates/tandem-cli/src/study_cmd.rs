@@ -1,7 +1,20 @@
-//! `tandem study run|report` (owned by the studies work; wired here).
+//! `tandem study run|report`: a participant's trial sequence, and the study's report.
+//!
+//! The protocol, the sequence, the manifest and the report live in `tandem-study`; this
+//! module runs the trials (each one a `tandem run` session, see [`crate::run`]) and talks to
+//! the operator. Format and behaviour: `docs/studies.md`.
 
-use anyhow::{Result, bail};
-use std::path::PathBuf;
+use crate::run::{self, Device, RunArgs};
+use anyhow::{Context, Result, bail};
+use std::collections::BTreeMap;
+use std::io::{BufRead as _, IsTerminal as _};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use tandem_study::manifest::{
+    self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name, now_unix_s,
+};
+use tandem_study::{PlannedTrial, Study};
 
 /// Arguments of `tandem study run`.
 pub struct StudyRunArgs {
@@ -31,14 +44,448 @@ pub struct StudyReportArgs {
     pub out: Option<PathBuf>,
 }
 
+/// The operator's answer at a pause.
+enum Answer {
+    Start,
+    Redo,
+    Stop,
+}
+
+fn device_name(d: Device) -> &'static str {
+    match d {
+        Device::Sim => "sim",
+        Device::Udp => "udp",
+    }
+}
+
+/// Moves an existing participant folder aside as `<participant>.replaced-N`.
+fn set_aside(dir: &Path) -> Result<PathBuf> {
+    let name = dir
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let parent = dir.parent().unwrap_or(Path::new("."));
+    let to = (1..)
+        .map(|n| parent.join(format!("{name}.replaced-{n}")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| parent.join(format!("{name}.replaced")));
+    std::fs::rename(dir, &to).with_context(|| format!("cannot move {} aside", dir.display()))?;
+    Ok(to)
+}
+
+/// Loads the participant's manifest, or starts a new one; applies `--force`.
+fn open_manifest(
+    a: &StudyRunArgs,
+    study: &Study,
+    sequence: &[PlannedTrial],
+    dir: &Path,
+) -> Result<Manifest> {
+    let mpath = dir.join(manifest::FILE_NAME);
+    let device = device_name(a.device);
+    if !mpath.exists() {
+        return Ok(Manifest::new(
+            study,
+            &a.participant,
+            device,
+            sequence.to_vec(),
+        ));
+    }
+    let refusal = match Manifest::load(&mpath) {
+        Err(e) => Err(format!("{e}")),
+        Ok(m) => {
+            if m.study != study.id || m.participant != a.participant {
+                Err(format!(
+                    "{} belongs to study '{}', participant '{}'",
+                    mpath.display(),
+                    m.study,
+                    m.participant
+                ))
+            } else if m.study_digest != study.digest {
+                Err(format!(
+                    "the study file {} changed since participant {} started (manifest {}); the recorded \
+                     trials followed the old protocol",
+                    study.file.display(),
+                    a.participant,
+                    mpath.display()
+                ))
+            } else if m.sequence != sequence {
+                Err(format!(
+                    "the planned sequence of participant {} differs from the one in {} (a different Tandem version?)",
+                    a.participant,
+                    mpath.display()
+                ))
+            } else if m.complete {
+                Err(format!(
+                    "participant {} already finished study '{}' ({} trials in {})",
+                    a.participant,
+                    study.id,
+                    m.sequence.len(),
+                    dir.display()
+                ))
+            } else {
+                Ok(m)
+            }
+        }
+    };
+    match refusal {
+        Ok(mut m) => {
+            m.device = device.to_string();
+            Ok(m)
+        }
+        Err(why) if a.force => {
+            let to = set_aside(dir)?;
+            println!("{why}: --force, previous folder moved to {}", to.display());
+            Ok(Manifest::new(
+                study,
+                &a.participant,
+                device,
+                sequence.to_vec(),
+            ))
+        }
+        Err(why) => bail!(
+            "{why}. Nothing was changed; --force starts the participant over (the old folder is kept, renamed)"
+        ),
+    }
+}
+
+/// Moves `file` (in `dir`) aside as `<stem>.<tag>-N.mcap` if it exists; returns the new name.
+fn move_aside(dir: &Path, file: &str, tag: &str) -> Result<Option<String>> {
+    let p = dir.join(file);
+    if !p.exists() {
+        return Ok(None);
+    }
+    let to = aside_name(dir, file, tag);
+    std::fs::rename(&p, &to).with_context(|| format!("cannot move {} aside", p.display()))?;
+    manifest::sync_dir(dir)?;
+    Ok(to.file_name().map(|s| s.to_string_lossy().to_string()))
+}
+
+fn ask(m: &Manifest, next: &PlannedTrial) -> Result<Answer> {
+    let total = m.sequence.len();
+    let last = m.last_finished();
+    loop {
+        let redo = last.map_or(String::new(), |l| {
+            format!(", r = redo trial {} ({})", l.index, l.condition)
+        });
+        eprint!(
+            "next: trial {}/{total} '{}'{} — Enter = start{redo}, q = stop > ",
+            next.index,
+            next.condition,
+            if next.practice { " (practice)" } else { "" }
+        );
+        let mut line = String::new();
+        let n = std::io::stdin()
+            .lock()
+            .read_line(&mut line)
+            .context("cannot read standard input")?;
+        if n == 0 {
+            eprintln!(
+                "\nstandard input is closed: stopping here (use --unattended to run without pauses)"
+            );
+            return Ok(Answer::Stop);
+        }
+        match line.trim() {
+            "" => return Ok(Answer::Start),
+            "q" | "Q" => return Ok(Answer::Stop),
+            "r" | "R" if last.is_some() => return Ok(Answer::Redo),
+            "r" | "R" => eprintln!("no finished trial to redo"),
+            other => eprintln!("unknown answer '{other}' (Enter, r or q)"),
+        }
+    }
+}
+
 /// Runs `tandem study run`.
 pub fn study_run(a: &StudyRunArgs) -> Result<String> {
-    let _ = (&a.study, &a.participant, a.device, a.unattended, a.force, &a.recordings);
-    bail!("tandem study run: being written")
+    let study = Study::load(&a.study)?;
+    study.check_participant(&a.participant)?;
+    let sequence = study.sequence(&a.participant)?;
+    let dir = a.recordings.join(&study.id).join(&a.participant);
+    let mpath = dir.join(manifest::FILE_NAME);
+    let mut out = String::new();
+    let mut m = open_manifest(a, &study, &sequence, &dir)?;
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+
+    // Trials left `running` (the runner died) or `interrupted` (Ctrl-C) are run again from
+    // scratch; their recordings are kept as `<nn>-<condition>.partial-N.mcap`.
+    let stale: Vec<u32> = m
+        .trials
+        .iter()
+        .filter(|t| t.status != TrialStatus::Finished)
+        .map(|t| t.index)
+        .collect();
+    for index in stale {
+        let Some(rec) = m.take_record(index) else {
+            continue;
+        };
+        let (reason, how) = if rec.status == TrialStatus::Running {
+            ("crashed", "did not finish (the runner died)")
+        } else {
+            ("interrupted", "was interrupted")
+        };
+        println!("trial {index} {how}: it is run again from the start");
+        if let Some(file) = move_aside(&dir, &rec.file, "partial")? {
+            println!("  its partial recording is kept as {file}");
+            m.discarded.push(Discarded {
+                index,
+                file,
+                reason: reason.to_string(),
+                record: Some(rec),
+            });
+        }
+    }
+    m.save(&mpath)?;
+
+    // The conditions' configuration overrides, as files for `tandem run`'s machinery.
+    let cfg_dir = dir.join(".conditions");
+    std::fs::create_dir_all(&cfg_dir)
+        .with_context(|| format!("cannot create {}", cfg_dir.display()))?;
+    let mut cfg_files = BTreeMap::new();
+    for c in &study.conditions {
+        let p = cfg_dir.join(format!("{}.toml", c.name));
+        manifest::write_atomic(&p, c.config_toml.as_bytes())
+            .with_context(|| format!("cannot write {}", p.display()))?;
+        cfg_files.insert(c.name.clone(), p);
+    }
+
+    // Ctrl-C: during a trial it ends the trial (closed recording, re-run on resume); between
+    // trials it exits at once (the manifest is always consistent there).
+    let stop = Arc::new(AtomicBool::new(false));
+    let in_trial = Arc::new(AtomicBool::new(false));
+    {
+        let (stop, in_trial) = (Arc::clone(&stop), Arc::clone(&in_trial));
+        ctrlc::set_handler(move || {
+            if in_trial.load(Ordering::SeqCst) {
+                stop.store(true, Ordering::SeqCst);
+            } else {
+                eprintln!(
+                    "\ninterrupted between trials; nothing is lost, run the same command to resume"
+                );
+                std::process::exit(130);
+            }
+        })
+        .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
+    }
+
+    let total = m.sequence.len();
+    let width = total.to_string().len().max(2);
+    let mut stopped: Option<&str> = None;
+    let status_line = !a.unattended && std::io::stderr().is_terminal();
+    while let Some(next) = m.next_unfinished().cloned() {
+        if !a.unattended {
+            match ask(&m, &next)? {
+                Answer::Start => {}
+                Answer::Stop => {
+                    stopped = Some("by the operator");
+                    break;
+                }
+                Answer::Redo => {
+                    let Some(last) = m.last_finished().map(|l| l.index) else {
+                        continue;
+                    };
+                    let Some(rec) = m.take_record(last) else {
+                        continue;
+                    };
+                    let file = move_aside(&dir, &rec.file, "redo")?.unwrap_or_default();
+                    println!("trial {last} will be run again; its recording is kept as {file}");
+                    m.discarded.push(Discarded {
+                        index: last,
+                        file,
+                        reason: "redo".into(),
+                        record: Some(rec),
+                    });
+                    m.save(&mpath)?;
+                    continue;
+                }
+            }
+        }
+        let Some(cond) = study.condition(&next.condition) else {
+            bail!(
+                "condition '{}' of the manifest is not in the study",
+                next.condition
+            )
+        };
+        // A recording without a finished record (e.g. left by hand) is never overwritten.
+        if let Some(file) = move_aside(&dir, &next.file, "partial")? {
+            m.discarded.push(Discarded {
+                index: next.index,
+                file,
+                reason: "stale".into(),
+                record: None,
+            });
+        }
+        let record = dir.join(&next.file);
+        let started = now_unix_s();
+        let mut rec = TrialRecord {
+            index: next.index,
+            file: next.file.clone(),
+            seed: next.seed,
+            condition: next.condition.clone(),
+            practice: next.practice,
+            status: TrialStatus::Running,
+            ended_by: None,
+            goal_reached: false,
+            ticks: 0,
+            duration_s: 0.0,
+            sha256: None,
+            started_unix_s: started,
+            ended_unix_s: None,
+        };
+        m.set_record(rec.clone());
+        m.save(&mpath)?;
+
+        let labels = BTreeMap::from([
+            ("study".to_string(), study.id.clone()),
+            ("study_digest".to_string(), study.digest.clone()),
+            ("participant".to_string(), a.participant.clone()),
+            ("condition".to_string(), next.condition.clone()),
+            ("trial".to_string(), next.index.to_string()),
+            ("repetition".to_string(), next.repetition.to_string()),
+            ("practice".to_string(), next.practice.to_string()),
+        ]);
+        let args = RunArgs {
+            scene: Some(cond.scene.clone()),
+            object: cond.object.clone(),
+            device: a.device,
+            script: cond.script.clone(),
+            duration: cond.duration_s,
+            seed: next.seed,
+            rate: None,
+            config: cfg_files.get(&cond.name).cloned(),
+            record: record.clone(),
+            realtime: cond.realtime,
+            bind: "127.0.0.1:47800".parse().context("bind address")?,
+            status: status_line,
+            labels,
+        };
+        in_trial.store(true, Ordering::SeqCst);
+        let result = run::run(&args, &stop);
+        in_trial.store(false, Ordering::SeqCst);
+        rec.ended_unix_s = Some(now_unix_s());
+        let rep = match result {
+            Ok(rep) => rep,
+            Err(e) => {
+                rec.status = TrialStatus::Interrupted;
+                rec.ended_by = Some(format!("error: {e:#}"));
+                m.set_record(rec);
+                m.save(&mpath)?;
+                return Err(e.context(format!("trial {} ({}) failed", next.index, next.condition)));
+            }
+        };
+        // The recording must be on disk before the manifest says it is finished.
+        let bytes = std::fs::read(&record)
+            .with_context(|| format!("cannot read back {}", record.display()))?;
+        std::fs::File::open(&record)
+            .and_then(|f| f.sync_all())
+            .with_context(|| format!("cannot sync {}", record.display()))?;
+        manifest::sync_dir(&dir)?;
+        rec.ticks = rep.ticks;
+        rec.duration_s = rep.duration_s;
+        rec.goal_reached = rep.goal_reached;
+        rec.ended_by = Some(rep.ended_by.clone());
+        rec.sha256 = Some(manifest::sha256_hex(&bytes));
+        let interrupted = rep.ended_by == "interrupted";
+        rec.status = if interrupted {
+            TrialStatus::Interrupted
+        } else {
+            TrialStatus::Finished
+        };
+        m.set_record(rec);
+        m.save(&mpath)?;
+        println!(
+            "trial {:0width$}/{total} {}{}: {} after {:.3} s, {} ticks, {} re-plans -> {}",
+            next.index,
+            next.condition,
+            if next.practice { " (practice)" } else { "" },
+            if rep.goal_reached {
+                "goal".to_string()
+            } else {
+                format!("ended by {}", rep.ended_by)
+            },
+            rep.duration_s,
+            rep.ticks,
+            rep.plans.saturating_sub(1),
+            record.display()
+        );
+        if interrupted {
+            stopped = Some("by Ctrl-C (the interrupted trial will be run again)");
+            break;
+        }
+    }
+    let done = m.finished();
+    match stopped {
+        None => out.push_str(&format!(
+            "participant {} finished study '{}': {done}/{total} trials in {}\n",
+            a.participant,
+            study.id,
+            dir.display()
+        )),
+        Some(how) => out.push_str(&format!(
+            "stopped {how}: {done}/{total} trials finished in {}; run the same command to resume\n",
+            dir.display()
+        )),
+    }
+    Ok(out)
 }
 
 /// Runs `tandem study report`.
 pub fn study_report(a: &StudyReportArgs) -> Result<String> {
-    let _ = (&a.study, &a.replay_config, &a.recordings, &a.out);
-    bail!("tandem study report: being written")
+    let study = Study::load(&a.study)?;
+    let variant = match &a.replay_config {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            tandem_session::SessionConfig::default()
+                .with_override(&text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+            Some((text, p.display().to_string()))
+        }
+        None => None,
+    };
+    let out = a.out.clone().unwrap_or_else(|| {
+        let name = match &a.replay_config {
+            Some(p) => format!(
+                "report-{}",
+                p.file_stem()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default()
+            ),
+            None => "report".to_string(),
+        };
+        a.recordings.join(&study.id).join(name)
+    });
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let report = tandem_study::report::build(
+        &study,
+        &a.recordings,
+        variant.as_ref().map(|(t, n)| (t.as_str(), n.as_str())),
+        threads,
+    )?;
+    let files = report.write(&out)?;
+    let md = report.markdown();
+    let by_condition: String = md
+        .split("## ")
+        .find(|s| s.starts_with("By condition"))
+        .map(|s| format!("## {s}"))
+        .unwrap_or_default();
+    let mut text = format!(
+        "study '{}': {} trials of {} participants{}\n",
+        study.id,
+        report.trials.len(),
+        report.participants.len(),
+        report
+            .variant
+            .as_ref()
+            .map_or(String::new(), |v| format!(", replayed with {v}"))
+    );
+    for n in &report.notes {
+        text.push_str(&format!("note: {n}\n"));
+    }
+    text.push('\n');
+    text.push_str(&by_condition);
+    text.push_str(&format!(
+        "\nwrote {} files to {}\n",
+        files.len(),
+        out.display()
+    ));
+    Ok(text)
 }

@@ -1,7 +1,8 @@
-//! `tandem view`: recordings to Rerun (owned by the viewer work; wired here).
+//! `tandem view`: recordings to Rerun (the converter is the `tandem-viewer` crate).
 
 use anyhow::{Result, bail};
 use std::path::PathBuf;
+use tandem_viewer::{Sink, ViewOptions};
 
 /// Arguments of `tandem view`.
 pub struct ViewArgs {
@@ -17,8 +18,33 @@ pub struct ViewArgs {
     pub view_rate: f64,
 }
 
-/// Runs `tandem view`.
+/// Runs `tandem view`; returns the report to print. Without `--save` or `--connect` a viewer
+/// is spawned.
 pub fn view_cmd(a: &ViewArgs) -> Result<String> {
-    let _ = (&a.inputs, &a.save, a.spawn, &a.connect, a.view_rate);
-    bail!("tandem view: the Rerun converter is being written")
+    let chosen =
+        usize::from(a.save.is_some()) + usize::from(a.spawn) + usize::from(a.connect.is_some());
+    if chosen > 1 {
+        bail!("tandem view: give only one of --save, --spawn and --connect");
+    }
+    let sink = match (&a.save, &a.connect) {
+        (Some(p), _) => Sink::Save(p.clone()),
+        (None, Some(url)) => Sink::Connect(url.clone()),
+        (None, None) => Sink::Spawn,
+    };
+    let opts = ViewOptions {
+        view_rate_hz: a.view_rate,
+        ..Default::default()
+    };
+    let stats = tandem_viewer::convert(&a.inputs, &sink, &opts)?;
+    let mut s = stats.summary();
+    s.push_str(&match &sink {
+        Sink::Save(p) => format!(
+            "saved {} (open it with `rerun {}`)\n",
+            p.display(),
+            p.display()
+        ),
+        Sink::Spawn => "sent to a spawned Rerun viewer\n".to_string(),
+        Sink::Connect(url) => format!("sent to the Rerun viewer at {url}\n"),
+    });
+    Ok(s)
 }

@@ -11,11 +11,16 @@ pub fn tandem() -> Command {
 }
 
 pub fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().unwrap()
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
 }
 
 pub fn tmp(name: &str) -> PathBuf {
-    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("e2e").join(name);
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("e2e")
+        .join(name);
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -24,7 +29,11 @@ pub fn tmp(name: &str) -> PathBuf {
 pub fn ok(out: &Output) -> String {
     let so = String::from_utf8_lossy(&out.stdout).to_string();
     let se = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(out.status.success(), "tandem failed ({:?})\nstdout:\n{so}\nstderr:\n{se}", out.status);
+    assert!(
+        out.status.success(),
+        "tandem failed ({:?})\nstdout:\n{so}\nstderr:\n{se}",
+        out.status
+    );
     so
 }
 

@@ -26,7 +26,10 @@ fn start(rec: &std::path::Path, until: f64) -> (std::process::Child, f64) {
     let t0 = Instant::now();
     let mut byte = [0u8; 1];
     while seen < until {
-        assert!(t0.elapsed() < Duration::from_secs(60), "no status line progress");
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "no status line progress"
+        );
         if err.read(&mut byte).unwrap() == 0 {
             panic!("child ended early: {}", String::from_utf8_lossy(&buf));
         }
@@ -65,7 +68,12 @@ fn sigkill_mid_session_loses_at_most_one_chunk_interval_and_recover_rebuilds_the
     assert!(err.contains("tandem recover"), "{err}");
 
     let fixed = d.join("recovered.mcap");
-    let out = ok(&tandem().arg("recover").arg(&rec).arg(&fixed).output().unwrap());
+    let out = ok(&tandem()
+        .arg("recover")
+        .arg(&rec)
+        .arg(&fixed)
+        .output()
+        .unwrap());
     assert!(out.contains("recovered"), "{out}");
     let i = info(&fixed).unwrap();
     assert!(i.closed_cleanly);
@@ -121,5 +129,8 @@ fn ctrl_c_closes_the_file_properly() {
         .find(|m| m.name == "session_end")
         .expect("session_end metadata")
         .clone();
-    assert_eq!(end.metadata.get("ended_by").map(String::as_str), Some("interrupted"));
+    assert_eq!(
+        end.metadata.get("ended_by").map(String::as_str),
+        Some("interrupted")
+    );
 }

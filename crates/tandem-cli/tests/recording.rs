@@ -33,7 +33,11 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
     let mut pose_ticks = Vec::new();
     for m in reader.by_ref() {
         let m = m.unwrap();
-        assert!(m.log_time_ns >= last_time, "log time went back at {}", m.topic);
+        assert!(
+            m.log_time_ns >= last_time,
+            "log time went back at {}",
+            m.topic
+        );
         last_time = m.log_time_ns;
         *counts.entry(m.topic.to_string()).or_default() += 1;
         if &*m.topic == topics::DEVICE_POSE {
@@ -42,20 +46,38 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
     }
     assert!(reader.closed_cleanly());
     for t in topics::ALL {
-        assert!(counts.get(t).copied().unwrap_or(0) > 0, "topic {t} missing: {counts:?}");
+        assert!(
+            counts.get(t).copied().unwrap_or(0) > 0,
+            "topic {t} missing: {counts:?}"
+        );
     }
     let n = pose_ticks.len() as u64;
-    assert_eq!(pose_ticks, (0..n).collect::<Vec<_>>(), "one /device/pose per tick");
-    for t in [topics::GUIDANCE, topics::AUTHORITY, topics::INTENT, topics::OBSTACLES] {
+    assert_eq!(
+        pose_ticks,
+        (0..n).collect::<Vec<_>>(),
+        "one /device/pose per tick"
+    );
+    for t in [
+        topics::GUIDANCE,
+        topics::AUTHORITY,
+        topics::INTENT,
+        topics::OBSTACLES,
+    ] {
         assert_eq!(counts[t], n, "{t}: one message per tick");
     }
     assert_eq!(counts[topics::SESSION_INFO], 1);
-    assert!(counts[topics::PLAN_TOPOLOGICAL] >= 2, "initial plan + the re-plan");
+    assert!(
+        counts[topics::PLAN_TOPOLOGICAL] >= 2,
+        "initial plan + the re-plan"
+    );
 
     // The recording alone rebuilds the session: info + scene attachment.
     let sr = SessionReader::open(&rec).unwrap();
     let info = sr.info().clone();
-    assert_eq!((info.object.as_str(), info.seed, info.scene_name.as_str()), ("cube", 5, "env1"));
+    assert_eq!(
+        (info.object.as_str(), info.seed, info.scene_name.as_str()),
+        ("cube", 5, "env1")
+    );
     let cfg: SessionConfig = serde_json::from_value(info.config.clone()).unwrap();
     assert_eq!(cfg, SessionConfig::default());
     let scene = tandem_replay::replay::rebuild_scene(&sr, "trial").unwrap();
@@ -65,31 +87,59 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
 
     // tandem info, human and JSON.
     let text = ok(&tandem().arg("info").arg(&rec).output().unwrap());
-    assert!(text.contains("Closed cleanly: yes") && text.contains("/device/pose") && text.contains("seed 5"), "{text}");
-    let json: serde_json::Value =
-        serde_json::from_str(&ok(&tandem().args(["info", "--json"]).arg(&rec).output().unwrap())).unwrap();
+    assert!(
+        text.contains("Closed cleanly: yes")
+            && text.contains("/device/pose")
+            && text.contains("seed 5"),
+        "{text}"
+    );
+    let json: serde_json::Value = serde_json::from_str(&ok(&tandem()
+        .args(["info", "--json"])
+        .arg(&rec)
+        .output()
+        .unwrap()))
+    .unwrap();
     assert_eq!(json["session"]["object"], "cube");
 
     // Independent checkers.
-    if have("python3 with the mcap package", Command::new("python3").args(["-c", "import mcap, jsonschema"])) {
+    if have(
+        "python3 with the mcap package",
+        Command::new("python3").args(["-c", "import mcap, jsonschema"]),
+    ) {
         let o = Command::new("python3")
             .arg(repo().join("tests/checks/check_mcap.py"))
             .arg(&rec)
             .output()
             .unwrap();
-        assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     if have("the Rerun CLI 0.36", Command::new("rerun").arg("--version")) {
-        let o = Command::new("rerun").args(["mcap", "check"]).arg(&rec).output().unwrap();
+        let o = Command::new("rerun")
+            .args(["mcap", "check"])
+            .arg(&rec)
+            .output()
+            .unwrap();
         let so = String::from_utf8_lossy(&o.stdout);
-        assert!(o.status.success(), "rerun mcap check failed:\n{so}{}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "rerun mcap check failed:\n{so}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         assert!(!so.contains("error") && !so.contains("warn"), "{so}");
     }
 }
 
 #[test]
 fn scene_check_prints_json_and_fails_on_bad_scenes() {
-    let out = ok(&tandem().args(["scene", "check", "--json", "experiments/scenes/env1.toml"]).output().unwrap());
+    let out = ok(&tandem()
+        .args(["scene", "check", "--json", "experiments/scenes/env1.toml"])
+        .output()
+        .unwrap());
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     for k in ["places", "borders", "edges", "octree"] {
         assert!(v.get(k).is_some(), "missing key {k}");
@@ -97,8 +147,16 @@ fn scene_check_prints_json_and_fails_on_bad_scenes() {
     assert_eq!(v["places"].as_array().unwrap().len(), 8);
     let d = tmp("badscene");
     let bad = d.join("bad.toml");
-    std::fs::write(&bad, "name = \"x\"\n[workspace]\nmin = [0,0,0]\nmax = [1,1,1]\nbogus = 3\n").unwrap();
-    let o = tandem().args(["scene", "check"]).arg(&bad).output().unwrap();
+    std::fs::write(
+        &bad,
+        "name = \"x\"\n[workspace]\nmin = [0,0,0]\nmax = [1,1,1]\nbogus = 3\n",
+    )
+    .unwrap();
+    let o = tandem()
+        .args(["scene", "check"])
+        .arg(&bad)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bad.toml:5") && err.contains("bogus"), "{err}");

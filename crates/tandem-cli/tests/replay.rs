@@ -20,7 +20,10 @@ fn same_code_and_config_replays_bit_identical_and_record_twice_is_identical() {
     let rb = replay_file(&b, &ReplayOptions::default()).unwrap();
     assert!(ra.bit_identical, "{}", ra.to_markdown());
     assert_eq!(ra.recorded_digest, ra.replayed_digest);
-    assert_eq!(ra.recorded_digest, rb.recorded_digest, "record A == record B (same seed)");
+    assert_eq!(
+        ra.recorded_digest, rb.recorded_digest,
+        "record A == record B (same seed)"
+    );
     // replay(A) written out replays identically too.
     let out = d.join("a-replayed.mcap");
     let text = ok(&tandem()
@@ -34,7 +37,8 @@ fn same_code_and_config_replays_bit_identical_and_record_twice_is_identical() {
     assert!(text.contains("Bit-identical"), "{text}");
     let rr = replay_file(&out, &ReplayOptions::default()).unwrap();
     assert_eq!(rr.recorded_digest, ra.recorded_digest);
-    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(d.join("r.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("r.json")).unwrap()).unwrap();
     assert_eq!(json["bit_identical"], true);
 }
 
@@ -54,15 +58,37 @@ fn a_changed_cost_model_diverges_at_the_first_plan_with_another_topological_path
     .unwrap();
     assert!(!rep.bit_identical);
     let (tick, _, topic) = rep.first_divergence().unwrap();
-    assert_eq!((tick, topic), (0, "/guidance/torsor"), "{}", rep.to_markdown());
-    let topo = rep.channels.iter().find(|c| c.topic == "/plan/topological").unwrap();
+    assert_eq!(
+        (tick, topic),
+        (0, "/guidance/torsor"),
+        "{}",
+        rep.to_markdown()
+    );
+    let topo = rep
+        .channels
+        .iter()
+        .find(|c| c.topic == "/plan/topological")
+        .unwrap();
     assert_eq!(topo.first_divergence_tick, Some(0));
-    assert_eq!(rep.recorded_metrics.topological_paths[0], ["P1", "P4", "P3", "P7", "P2"]);
-    assert_eq!(rep.replayed_metrics.topological_paths[0], ["P1", "P5", "P3", "P8", "P2"]);
-    let g = rep.channels.iter().find(|c| c.topic == "/guidance/torsor").unwrap();
+    assert_eq!(
+        rep.recorded_metrics.topological_paths[0],
+        ["P1", "P4", "P3", "P7", "P2"]
+    );
+    assert_eq!(
+        rep.replayed_metrics.topological_paths[0],
+        ["P1", "P5", "P3", "P8", "P2"]
+    );
+    let g = rep
+        .channels
+        .iter()
+        .find(|c| c.topic == "/guidance/torsor")
+        .unwrap();
     assert!(g.max_difference.unwrap() > 0.0 && g.rms_difference.unwrap() > 0.0);
     let md = rep.to_markdown();
-    assert!(md.contains("Diverges") && md.contains("P1→P5→P3→P8→P2"), "{md}");
+    assert!(
+        md.contains("Diverges") && md.contains("P1→P5→P3→P8→P2"),
+        "{md}"
+    );
 }
 
 #[test]
@@ -73,13 +99,37 @@ fn batch_replay_is_the_same_with_one_or_many_threads_and_shards_merge_back() {
     record(&recs, "r1.mcap", "1");
     record(&recs, "r2.mcap", "2");
     record(&recs.join("sub"), "r3.mcap", "3");
-    let one = ok(&tandem().args(["replay", "--threads", "1"]).arg(&recs).output().unwrap());
-    let many = ok(&tandem().args(["replay", "--threads", "3"]).arg(&recs).output().unwrap());
+    let one = ok(&tandem()
+        .args(["replay", "--threads", "1"])
+        .arg(&recs)
+        .output()
+        .unwrap());
+    let many = ok(&tandem()
+        .args(["replay", "--threads", "3"])
+        .arg(&recs)
+        .output()
+        .unwrap());
     assert_eq!(one, many);
-    assert_eq!(one.lines().count(), 1 + 3 + 1, "header, 3 rows, totals:\n{one}");
-    assert!(one.lines().last().unwrap().starts_with("TOTAL (3 recordings),3 identical"), "{one}");
+    assert_eq!(
+        one.lines().count(),
+        1 + 3 + 1,
+        "header, 3 rows, totals:\n{one}"
+    );
+    assert!(
+        one.lines()
+            .last()
+            .unwrap()
+            .starts_with("TOTAL (3 recordings),3 identical"),
+        "{one}"
+    );
     let single = d.join("single.csv");
-    ok(&tandem().args(["replay"]).arg(&recs).arg("--report").arg(&single).output().unwrap());
+    ok(&tandem()
+        .args(["replay"])
+        .arg(&recs)
+        .arg("--report")
+        .arg(&single)
+        .output()
+        .unwrap());
     let shards = d.join("shards");
     for k in 1..=2 {
         ok(&tandem()
@@ -91,13 +141,30 @@ fn batch_replay_is_the_same_with_one_or_many_threads_and_shards_merge_back() {
             .unwrap());
     }
     let merged = d.join("merged.csv");
-    ok(&tandem().args(["report", "merge"]).arg(&shards).arg("--out").arg(&merged).output().unwrap());
-    assert_eq!(std::fs::read(&single).unwrap(), std::fs::read(&merged).unwrap());
+    ok(&tandem()
+        .args(["report", "merge"])
+        .arg(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap());
+    assert_eq!(
+        std::fs::read(&single).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
     // A missing shard, and a shard from another config, are refused by name.
     std::fs::remove_file(shards.join("summary.shard-2-of-2.json")).unwrap();
-    let o = tandem().args(["report", "merge"]).arg(&shards).output().unwrap();
+    let o = tandem()
+        .args(["report", "merge"])
+        .arg(&shards)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("shard 2/2 is missing"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("shard 2/2 is missing"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let cfg = d.join("variant.toml");
     std::fs::write(&cfg, "[planner]\ntheta_d = 0.06\n").unwrap();
     ok(&tandem()
@@ -108,10 +175,17 @@ fn batch_replay_is_the_same_with_one_or_many_threads_and_shards_merge_back() {
         .arg(shards.join("summary.csv"))
         .output()
         .unwrap());
-    let o = tandem().args(["report", "merge"]).arg(&shards).output().unwrap();
+    let o = tandem()
+        .args(["report", "merge"])
+        .arg(&shards)
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("summary.shard-2-of-2.json") && e.contains("config"), "{e}");
+    assert!(
+        e.contains("summary.shard-2-of-2.json") && e.contains("config"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -123,8 +197,15 @@ fn truncated_bit_flipped_and_foreign_files_get_clear_errors_and_readable_parts_r
     let t = d.join("truncated.mcap");
     std::fs::write(&t, &bytes[..bytes.len() * 2 / 3]).unwrap();
     let rep = replay_file(&t, &ReplayOptions::default()).unwrap();
-    assert!(rep.damage.is_some() && rep.ticks > 0, "{}", rep.to_markdown());
-    assert!(rep.bit_identical, "what was readable must still replay identically");
+    assert!(
+        rep.damage.is_some() && rep.ticks > 0,
+        "{}",
+        rep.to_markdown()
+    );
+    assert!(
+        rep.bit_identical,
+        "what was readable must still replay identically"
+    );
     // Bit flips at many places: never a panic; either an error or a report.
     for k in 1..40 {
         let mut b = bytes.clone();
@@ -142,7 +223,11 @@ fn truncated_bit_flipped_and_foreign_files_get_clear_errors_and_readable_parts_r
     std::fs::write(&png, b"\x89PNG\r\n\x1a\n0000000000000000").unwrap();
     let o = tandem().arg("replay").arg(&png).output().unwrap();
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("PNG"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("PNG"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let empty = d.join("empty.mcap");
     std::fs::write(&empty, b"").unwrap();
     let o = tandem().arg("replay").arg(&empty).output().unwrap();

@@ -1,0 +1,288 @@
+//! `study.json`: a participant's planned sequence and the state of every trial.
+//!
+//! The manifest is rewritten atomically (temporary file, `fsync`, rename, `fsync` of the
+//! folder) before a trial starts (status `running`) and after it ends (`finished` or
+//! `interrupted`), so after a crash or power loss it describes either the old or the new
+//! state, never a torn one, and a trial is `finished` only once its recording is on disk.
+
+use crate::sequence::PlannedTrial;
+use serde::{Deserialize, Serialize};
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The manifest format tag.
+pub const FORMAT: &str = "tandem-study-manifest/1";
+/// The manifest's file name in the participant folder.
+pub const FILE_NAME: &str = "study.json";
+
+/// State of a trial.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrialStatus {
+    /// Started; if found on resume, the runner died during it.
+    Running,
+    /// Ended (goal, duration or device silence) and the recording is closed and synced.
+    Finished,
+    /// Stopped by Ctrl-C; the recording is closed but the trial will be run again.
+    Interrupted,
+}
+
+/// What happened to one trial of the sequence.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrialRecord {
+    /// Index in the sequence (1-based).
+    pub index: u32,
+    /// Recording file name (in the participant folder).
+    pub file: String,
+    /// Seed.
+    pub seed: u64,
+    /// Condition.
+    pub condition: String,
+    /// Practice trial.
+    pub practice: bool,
+    /// State.
+    pub status: TrialStatus,
+    /// How the session ended (`goal`, `duration`, `interrupted`, `device-silent`), once ended.
+    #[serde(default)]
+    pub ended_by: Option<String>,
+    /// Goal reached.
+    #[serde(default)]
+    pub goal_reached: bool,
+    /// Ticks recorded.
+    #[serde(default)]
+    pub ticks: u64,
+    /// Session time at the end, s.
+    #[serde(default)]
+    pub duration_s: f64,
+    /// SHA-256 of the finished recording, hex.
+    #[serde(default)]
+    pub sha256: Option<String>,
+    /// Wall-clock start, seconds since the Unix epoch.
+    pub started_unix_s: u64,
+    /// Wall-clock end, seconds since the Unix epoch.
+    #[serde(default)]
+    pub ended_unix_s: Option<u64>,
+}
+
+/// A recording set aside (an interrupted attempt, or a trial the operator chose to redo).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Discarded {
+    /// Index of the trial in the sequence.
+    pub index: u32,
+    /// The file it was moved to (in the participant folder).
+    pub file: String,
+    /// `crashed`, `interrupted` or `redo`.
+    pub reason: String,
+    /// The trial record at the time, if there was one.
+    #[serde(default)]
+    pub record: Option<TrialRecord>,
+}
+
+/// A participant's `study.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`FORMAT`].
+    pub format: String,
+    /// Study id.
+    pub study: String,
+    /// The study file as given to `tandem study run`.
+    pub study_file: String,
+    /// SHA-256 of the study file when the participant started.
+    pub study_digest: String,
+    /// Participant id.
+    pub participant: String,
+    /// Device (`sim` or `udp`) of the last run.
+    pub device: String,
+    /// The planned sequence.
+    pub sequence: Vec<PlannedTrial>,
+    /// Trials started so far, by index (at most one record per index).
+    pub trials: Vec<TrialRecord>,
+    /// Recordings set aside.
+    #[serde(default)]
+    pub discarded: Vec<Discarded>,
+    /// Every planned trial is finished.
+    pub complete: bool,
+    /// Wall-clock creation, seconds since the Unix epoch.
+    pub created_unix_s: u64,
+    /// Wall-clock last update, seconds since the Unix epoch.
+    pub updated_unix_s: u64,
+}
+
+/// Seconds since the Unix epoch, now.
+pub fn now_unix_s() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
+}
+
+/// Why a manifest could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    /// IO.
+    #[error("{path}: {source}")]
+    Io {
+        /// File.
+        path: String,
+        /// Error.
+        source: std::io::Error,
+    },
+    /// Not a valid manifest.
+    #[error("{path}: not a valid study manifest: {detail}")]
+    Invalid {
+        /// File.
+        path: String,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+impl Manifest {
+    /// A new manifest with nothing run yet.
+    pub fn new(
+        study: &crate::Study,
+        participant: &str,
+        device: &str,
+        sequence: Vec<PlannedTrial>,
+    ) -> Self {
+        let now = now_unix_s();
+        Manifest {
+            format: FORMAT.to_string(),
+            study: study.id.clone(),
+            study_file: study.file.display().to_string(),
+            study_digest: study.digest.clone(),
+            participant: participant.to_string(),
+            device: device.to_string(),
+            sequence,
+            trials: Vec::new(),
+            discarded: Vec::new(),
+            complete: false,
+            created_unix_s: now,
+            updated_unix_s: now,
+        }
+    }
+
+    /// Reads a manifest.
+    pub fn load(path: &Path) -> Result<Manifest, ManifestError> {
+        let bytes = std::fs::read(path).map_err(|source| ManifestError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let m: Manifest = serde_json::from_slice(&bytes).map_err(|e| ManifestError::Invalid {
+            path: path.display().to_string(),
+            detail: e.to_string(),
+        })?;
+        if m.format != FORMAT {
+            return Err(ManifestError::Invalid {
+                path: path.display().to_string(),
+                detail: format!("format '{}', expected '{FORMAT}'", m.format),
+            });
+        }
+        Ok(m)
+    }
+
+    /// Writes the manifest atomically to `path`.
+    pub fn save(&mut self, path: &Path) -> Result<(), ManifestError> {
+        self.updated_unix_s = now_unix_s();
+        self.complete = self.next_unfinished().is_none();
+        let mut bytes = serde_json::to_vec_pretty(self).map_err(|e| ManifestError::Invalid {
+            path: path.display().to_string(),
+            detail: e.to_string(),
+        })?;
+        bytes.push(b'\n');
+        write_atomic(path, &bytes).map_err(|source| ManifestError::Io {
+            path: path.display().to_string(),
+            source,
+        })
+    }
+
+    /// The record of trial `index`.
+    pub fn record(&self, index: u32) -> Option<&TrialRecord> {
+        self.trials.iter().find(|t| t.index == index)
+    }
+
+    /// Sets (replaces) the record of a trial.
+    pub fn set_record(&mut self, r: TrialRecord) {
+        self.trials.retain(|t| t.index != r.index);
+        self.trials.push(r);
+        self.trials.sort_by_key(|t| t.index);
+    }
+
+    /// Removes and returns the record of trial `index`.
+    pub fn take_record(&mut self, index: u32) -> Option<TrialRecord> {
+        let i = self.trials.iter().position(|t| t.index == index)?;
+        Some(self.trials.remove(i))
+    }
+
+    /// The first planned trial that is not finished.
+    pub fn next_unfinished(&self) -> Option<&PlannedTrial> {
+        self.sequence.iter().find(|p| {
+            self.record(p.index)
+                .is_none_or(|r| r.status != TrialStatus::Finished)
+        })
+    }
+
+    /// The finished trial with the highest index.
+    pub fn last_finished(&self) -> Option<&TrialRecord> {
+        self.trials
+            .iter()
+            .rev()
+            .find(|t| t.status == TrialStatus::Finished)
+    }
+
+    /// Number of finished trials.
+    pub fn finished(&self) -> usize {
+        self.trials
+            .iter()
+            .filter(|t| t.status == TrialStatus::Finished)
+            .count()
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder, `fsync`, rename
+/// over `path`, then `fsync` of the folder so the rename itself is durable.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)?;
+    sync_dir(dir)
+}
+
+/// `fsync` of a folder (makes renames and creations in it durable; a no-op where folders
+/// cannot be opened).
+pub fn sync_dir(dir: &Path) -> std::io::Result<()> {
+    match std::fs::File::open(dir) {
+        Ok(f) => f.sync_all().or(Ok(())),
+        Err(_) => Ok(()),
+    }
+}
+
+/// Hex SHA-256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// A free name `<stem>.<tag>-N.mcap` next to `file` (N = 1, 2, …).
+pub fn aside_name(dir: &Path, file: &str, tag: &str) -> PathBuf {
+    let stem = file.strip_suffix(".mcap").unwrap_or(file);
+    (1..)
+        .map(|n| dir.join(format!("{stem}.{tag}-{n}.mcap")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| dir.join(format!("{stem}.{tag}.mcap")))
+}
