@@ -15,7 +15,7 @@ use tandem_session::io::{
     AuthorityMsg, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
     TopologicalPlanMsg,
 };
-use tandem_session::trial::SummaryBuilder;
+use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{SessionConfig, SessionStack, TickInput, TickOutput};
 use thiserror::Error;
 
@@ -276,8 +276,8 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     }
     let mut rec_digest = OutputDigest::new();
     let mut rep_digest = OutputDigest::new();
-    let mut rec_summary = SummaryBuilder::new(info.rate_hz);
-    let mut rep_summary = SummaryBuilder::new(config.rate_hz);
+    let mut rec_summary = SummaryBuilder::without_digest(info.rate_hz);
+    let mut rep_summary = SummaryBuilder::without_digest(config.rate_hz);
     let mut out = TickOutput::default();
     let mut ticks = 0u64;
     let mut damage = None;
@@ -297,11 +297,24 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         stack.tick(&input, &mut out);
         ticks += 1;
         digest_outputs(&rt, &mut rec_digest);
-        rep_digest.add_tick(&out);
-        let recorded = recorded_output(&rt, &pstr)?;
-        rec_summary.add(&input, &recorded);
-        rep_summary.add(&input, &out);
         let replayed = output_messages(&out);
+        for (topic, bytes) in &replayed {
+            rep_digest.add_json(topic, bytes);
+        }
+        // When every message of the tick is byte-identical the recorded outputs are the
+        // replayed ones: decode the recording only for ticks that differ.
+        let same_tick = rt.outputs.len() == replayed.len()
+            && OUTPUT_TOPICS.iter().all(|topic| {
+                rt.topic(topic)
+                    .eq(replayed.iter().filter(|(t, _)| t == topic).map(|(_, b)| b.as_slice()))
+            });
+        let recorded = if same_tick {
+            None
+        } else {
+            Some(recorded_output(&rt, &pstr)?)
+        };
+        rec_summary.add(&input, recorded.as_ref().unwrap_or(&out));
+        rep_summary.add(&input, &out);
         for topic in OUTPUT_TOPICS {
             let a: Vec<&[u8]> = rt.topic(topic).collect();
             let b: Vec<&[u8]> = replayed
@@ -329,6 +342,7 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
                 }
             }
             // Numeric differences of the torsor and the authority weight.
+            let recorded = recorded.as_ref().unwrap_or(&out);
             let d = match topic {
                 t if t == topics::GUIDANCE => Some(
                     (0..3)
@@ -385,8 +399,14 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         recorded_digest: rec_digest.hex(),
         replayed_digest: rep_digest.hex(),
         channels,
-        recorded_metrics: rec_summary.finish(),
-        replayed_metrics: rep_summary.finish(),
+        recorded_metrics: TrialSummary {
+            digest: rec_digest.hex(),
+            ..rec_summary.finish()
+        },
+        replayed_metrics: TrialSummary {
+            digest: rep_digest.hex(),
+            ..rep_summary.finish()
+        },
         damage,
     })
 }

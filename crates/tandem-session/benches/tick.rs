@@ -13,14 +13,16 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 
 fn model(name: &str) -> Arc<EnvironmentModel> {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/scenes/{name}.toml"));
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("../../experiments/scenes/{name}.toml"));
     let text = std::fs::read_to_string(&path).unwrap();
     let scene = Scene::parse_str(name, &text).unwrap();
     Arc::new(EnvironmentModel::build(scene, &BuildOptions::default()).unwrap())
 }
 
 fn script(name: &str) -> OperatorScript {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/scripts/{name}"));
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../experiments/scripts/{name}"));
     OperatorScript::parse(name, &std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
@@ -31,10 +33,16 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
 }
 
 /// Runs a trial, timing every tick; returns (steady tick times, plan tick times) in µs.
-fn trial(m: &Arc<EnvironmentModel>, object: &str, sc: &OperatorScript, seed: u64) -> (Vec<f64>, Vec<f64>) {
+fn trial(
+    m: &Arc<EnvironmentModel>,
+    object: &str,
+    sc: &OperatorScript,
+    seed: u64,
+) -> (Vec<f64>, Vec<f64>) {
     let cfg = SessionConfig::default();
     let mut stack = SessionStack::new(Arc::clone(m), object, cfg.clone(), seed).unwrap();
-    let mut op = SimulatedOperator::new(m, object, sc, seed, cfg.rate_hz, cfg.planner.force_limit).unwrap();
+    let mut op =
+        SimulatedOperator::new(m, object, sc, seed, cfg.rate_hz, cfg.planner.force_limit).unwrap();
     let mut out = TickOutput::default();
     let mut input = op.first_input();
     let (mut steady, mut plans) = (Vec::new(), Vec::new());
@@ -61,9 +69,18 @@ fn main() {
         return;
     }
     println!("tick benchmark (release build; µs per tick)");
-    println!("{:<10} {:<9} {:>8} {:>9} {:>9} {:>9}", "scene", "object", "ticks", "p50", "p99", "max");
+    println!(
+        "{:<10} {:<9} {:>8} {:>9} {:>9} {:>9}",
+        "scene", "object", "ticks", "p50", "p99", "max"
+    );
     let mut all = Vec::new();
-    for (scene, object) in [("env1", "cube"), ("env2", "cube"), ("env3", "cube"), ("env4", "cube"), ("shapes", "triangle")] {
+    for (scene, object) in [
+        ("env1", "cube"),
+        ("env2", "cube"),
+        ("env3", "cube"),
+        ("env4", "cube"),
+        ("shapes", "triangle"),
+    ] {
         let m = model(scene);
         let (mut steady, _) = trial(&m, object, &OperatorScript::default(), 1);
         all.extend_from_slice(&steady);
@@ -73,7 +90,12 @@ fn main() {
         println!("{scene:<10} {object:<9} {n:>8} {p50:>9.2} {p99:>9.2} {max:>9.1}");
     }
     let n = all.len();
-    println!("{:<20} {n:>8} {:>9.2} {:>9.2}   (tick without re-plan)", "all", pct(&mut all, 0.5), pct(&mut all, 0.99));
+    println!(
+        "{:<20} {n:>8} {:>9.2} {:>9.2}   (tick without re-plan)",
+        "all",
+        pct(&mut all, 0.5),
+        pct(&mut all, 0.99)
+    );
     let mut plans = Vec::new();
     for (scene, object, sc) in [
         ("env1", "cube", "env1-fig11a-narrow-passage.toml"),

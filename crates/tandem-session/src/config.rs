@@ -55,7 +55,10 @@ impl SessionConfig {
     /// Checks every part, naming the offending value.
     pub fn validate(&self) -> Result<(), String> {
         if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 100_000.0) {
-            return Err(format!("rate_hz must be in (0, 100000], got {}", self.rate_hz));
+            return Err(format!(
+                "rate_hz must be in (0, 100000], got {}",
+                self.rate_hz
+            ));
         }
         if !(self.max_time_jump_s.is_finite() && self.max_time_jump_s > 0.0) {
             return Err(format!(
@@ -69,7 +72,9 @@ impl SessionConfig {
                 self.replan_cooldown_s
             ));
         }
-        self.planner.validate().map_err(|e| format!("planner: {e}"))?;
+        self.planner
+            .validate()
+            .map_err(|e| format!("planner: {e}"))?;
         self.authority
             .validate()
             .map_err(|e| format!("authority: {e}"))?;
@@ -85,7 +90,9 @@ impl SessionConfig {
         let base = toml::Value::try_from(self).map_err(|e| e.to_string())?;
         let over: toml::Value = toml::from_str(toml_text).map_err(|e| e.to_string())?;
         let merged = merge(base, over);
-        let cfg: SessionConfig = merged.try_into().map_err(|e: toml::de::Error| e.to_string())?;
+        let cfg: SessionConfig = merged
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string())?;
         cfg.validate()?;
         Ok(cfg)
     }

@@ -157,7 +157,10 @@ pub mod opt_array3 {
         match v {
             None => Ok(None),
             Some(v) if v.len() == 3 => Ok(Some([v[0].0, v[1].0, v[2].0])),
-            Some(v) => Err(de::Error::custom(format!("expected 3 numbers, got {}", v.len()))),
+            Some(v) => Err(de::Error::custom(format!(
+                "expected 3 numbers, got {}",
+                v.len()
+            ))),
         }
     }
 }
@@ -184,7 +187,10 @@ pub mod opt_array6 {
                 }
                 Ok(Some(a))
             }
-            Some(v) => Err(de::Error::custom(format!("expected 6 numbers, got {}", v.len()))),
+            Some(v) => Err(de::Error::custom(format!(
+                "expected 6 numbers, got {}",
+                v.len()
+            ))),
         }
     }
 }
@@ -207,7 +213,10 @@ mod tests {
             buttons: 2,
         };
         let json = serde_json::to_string(&input).expect("serialises");
-        assert!(json.contains("\"NaN\"") && json.contains("\"-Infinity\""), "{json}");
+        assert!(
+            json.contains("\"NaN\"") && json.contains("\"-Infinity\""),
+            "{json}"
+        );
         let back: TickInput = serde_json::from_str(&json).expect("parses");
         assert_eq!(back.time, f64::INFINITY);
         assert!(back.pose.position[0].is_nan());

@@ -171,7 +171,12 @@ impl SimulatedOperator {
         let g = &last.guidance;
         let n = self.felt.len();
         self.felt[self.felt_head] = [
-            g.force[0], g.force[1], g.force[2], g.torque[0], g.torque[1], g.torque[2],
+            g.force[0],
+            g.force[1],
+            g.force[2],
+            g.torque[0],
+            g.torque[1],
+            g.torque[2],
         ];
         self.felt_head = (self.felt_head + 1) % n;
         // The oldest entry is the one felt now (delay_ticks old).

@@ -137,7 +137,10 @@ impl OperatorScript {
         };
         let p = &s.operator;
         if !(0.0..=1.0).contains(&p.compliance) {
-            return Err(err(format!("operator.compliance must be in [0, 1], got {}", p.compliance)));
+            return Err(err(format!(
+                "operator.compliance must be in [0, 1], got {}",
+                p.compliance
+            )));
         }
         if !(p.reaction_delay.is_finite() && (0.0..=2.0).contains(&p.reaction_delay)) {
             return Err(err(format!(
@@ -146,7 +149,10 @@ impl OperatorScript {
             )));
         }
         if !(p.speed.is_finite() && p.speed > 0.0) {
-            return Err(err(format!("operator.speed must be positive, got {}", p.speed)));
+            return Err(err(format!(
+                "operator.speed must be positive, got {}",
+                p.speed
+            )));
         }
         if !(p.noise.is_finite() && p.noise >= 0.0) {
             return Err(err(format!("operator.noise must be >= 0, got {}", p.noise)));

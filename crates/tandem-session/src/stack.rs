@@ -201,7 +201,11 @@ impl SessionStack {
                 count: self.counters.rejected,
             },
         });
-        for m in [&mut out.guidance.tick, &mut out.authority.tick, &mut out.intent.tick] {
+        for m in [
+            &mut out.guidance.tick,
+            &mut out.authority.tick,
+            &mut out.intent.tick,
+        ] {
             *m = input.tick;
         }
         out.obstacles.tick = input.tick;
@@ -209,7 +213,9 @@ impl SessionStack {
 
     fn validate(&self, input: &TickInput) -> Result<nalgebra::Isometry3<f64>, RejectReason> {
         let pose: Pose = input.pose.into();
-        let finite_extra = input.velocity.is_none_or(|v| v.iter().all(|x| x.is_finite()))
+        let finite_extra = input
+            .velocity
+            .is_none_or(|v| v.iter().all(|x| x.is_finite()))
             && input
                 .user_force
                 .is_none_or(|v| v.iter().all(|x| x.is_finite()));
@@ -373,9 +379,11 @@ impl SessionStack {
         out.intent.place = self.current_step_place().map(|p| p.0);
 
         // Guidance and authority.
-        let (raw, milestone) = match self.monitor.as_ref().and_then(|m| {
-            m.current_target().map(|tg| (*tg, m.next_milestone()))
-        }) {
+        let (raw, milestone) = match self
+            .monitor
+            .as_ref()
+            .and_then(|m| m.current_target().map(|tg| (*tg, m.next_milestone())))
+        {
             Some((target, k)) if !self.goal_reached => {
                 (self.local.torsor(&iso, &target, None), Some(k as u32))
             }

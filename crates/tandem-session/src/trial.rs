@@ -64,7 +64,7 @@ pub struct SummaryBuilder {
     last_most_likely: Option<Option<u32>>,
     last_place: Option<u32>,
     dt: f64,
-    digest: OutputDigest,
+    digest: Option<OutputDigest>,
 }
 
 impl SummaryBuilder {
@@ -76,13 +76,25 @@ impl SummaryBuilder {
                 min_alpha: 1.0,
                 ..Default::default()
             },
+            digest: Some(OutputDigest::new()),
             ..Default::default()
+        }
+    }
+
+    /// A builder that does not digest the outputs (the caller digests them itself; the
+    /// summary's `digest` stays empty).
+    pub fn without_digest(rate_hz: f64) -> Self {
+        SummaryBuilder {
+            digest: None,
+            ..Self::new(rate_hz)
         }
     }
 
     /// Adds one tick.
     pub fn add(&mut self, input: &TickInput, out: &TickOutput) {
-        self.digest.add_tick(out);
+        if let Some(d) = self.digest.as_mut() {
+            d.add_tick(out);
+        }
         self.s.ticks += 1;
         self.s.duration_s = out.time;
         if !out.accepted {
@@ -139,7 +151,7 @@ impl SummaryBuilder {
         } else {
             0.0
         };
-        s.digest = self.digest.hex();
+        s.digest = self.digest.as_ref().map(OutputDigest::hex).unwrap_or_default();
         s
     }
 }

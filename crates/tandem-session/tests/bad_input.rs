@@ -71,7 +71,10 @@ fn nan_outside_backwards_and_jumping_inputs_are_rejected_and_the_trial_goes_on()
         ]
     );
     assert_eq!(stack.counters().rejected, 7);
-    assert!(goal, "the trial did not reach the goal after the bad inputs");
+    assert!(
+        goal,
+        "the trial did not reach the goal after the bad inputs"
+    );
 }
 
 #[test]
@@ -80,7 +83,10 @@ fn unknown_object_and_bad_config_are_clear_errors() {
     let e = SessionStack::new(Arc::clone(&m), "teapot", SessionConfig::default(), 0)
         .err()
         .unwrap();
-    assert!(e.to_string().contains("teapot") && e.to_string().contains("cube"), "{e}");
+    assert!(
+        e.to_string().contains("teapot") && e.to_string().contains("cube"),
+        "{e}"
+    );
     let cfg = SessionConfig {
         rate_hz: -1.0,
         ..SessionConfig::default()

@@ -13,7 +13,9 @@ pub fn repo() -> PathBuf {
 }
 
 pub fn model(name: &str) -> Arc<EnvironmentModel> {
-    let path = repo().join("experiments/scenes").join(format!("{name}.toml"));
+    let path = repo()
+        .join("experiments/scenes")
+        .join(format!("{name}.toml"));
     let text = std::fs::read_to_string(&path).unwrap();
     let dir = path.parent().unwrap().to_path_buf();
     let scene = Scene::parse(&path.display().to_string(), &text, &mut |m| {
@@ -25,8 +27,11 @@ pub fn model(name: &str) -> Arc<EnvironmentModel> {
 
 pub fn script(name: &str) -> OperatorScript {
     let path = repo().join("experiments/scripts").join(name);
-    OperatorScript::parse(&path.display().to_string(), &std::fs::read_to_string(&path).unwrap())
-        .unwrap()
+    OperatorScript::parse(
+        &path.display().to_string(),
+        &std::fs::read_to_string(&path).unwrap(),
+    )
+    .unwrap()
 }
 
 /// Everything a trial produced, kept for assertions.
@@ -38,7 +43,10 @@ pub struct Trace {
 
 impl Trace {
     pub fn alphas(&self) -> Vec<(f64, f64)> {
-        self.outputs.iter().map(|o| (o.time, o.authority.alpha)).collect()
+        self.outputs
+            .iter()
+            .map(|o| (o.time, o.authority.alpha))
+            .collect()
     }
 }
 

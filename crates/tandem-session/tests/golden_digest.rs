@@ -10,7 +10,13 @@ use common::*;
 #[test]
 fn pinned_digest_of_a_fig11a_trial() {
     let m = model("env1");
-    let (s, _) = run(&m, "cube", script("env1-fig11a-narrow-passage.toml"), 42, 30.0);
+    let (s, _) = run(
+        &m,
+        "cube",
+        script("env1-fig11a-narrow-passage.toml"),
+        42,
+        30.0,
+    );
     let path = repo().join("crates/tandem-session/tests/golden/env1-fig11a-seed42.digest");
     if std::env::var_os("TANDEM_BLESS").is_some() {
         std::fs::create_dir_all(path.parent().unwrap()).unwrap();
