@@ -305,8 +305,10 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         // replayed ones: decode the recording only for ticks that differ.
         let same_tick = rt.outputs.len() == replayed.len()
             && OUTPUT_TOPICS.iter().all(|topic| {
-                rt.topic(topic)
-                    .eq(replayed.iter().filter(|(t, _)| t == topic).map(|(_, b)| b.as_slice()))
+                rt.topic(topic).eq(replayed
+                    .iter()
+                    .filter(|(t, _)| t == topic)
+                    .map(|(_, b)| b.as_slice()))
             });
         let recorded = if same_tick {
             None

@@ -151,7 +151,11 @@ impl SummaryBuilder {
         } else {
             0.0
         };
-        s.digest = self.digest.as_ref().map(OutputDigest::hex).unwrap_or_default();
+        s.digest = self
+            .digest
+            .as_ref()
+            .map(OutputDigest::hex)
+            .unwrap_or_default();
         s
     }
 }

@@ -1,0 +1,111 @@
+//! A session streamed to a viewer while it runs (`tandem run ... --view`).
+
+use crate::logger::{Out, SessionLogger};
+use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
+use rerun::RecordingStream;
+use tandem_model::EnvironmentModel;
+use tandem_session::{TickInput, TickOutput};
+
+/// Streams a running session to Rerun: the scene model once, then every tick through
+/// [`LiveView::on_tick`] (per-tick data decimated to the view rate; plans and events always).
+/// Logging never fails the session: refused calls are counted in the final stats.
+pub struct LiveView {
+    out: Out,
+    logger: SessionLogger,
+}
+
+impl LiveView {
+    /// Opens `sink` (usually [`Sink::Spawn`] or [`Sink::Connect`]) and logs the layout and
+    /// the static scene model of `object`'s session.
+    pub fn new(
+        sink: &Sink,
+        model: &EnvironmentModel,
+        object: &str,
+        opts: &ViewOptions,
+    ) -> Result<Self, ViewerError> {
+        opts.validate()?;
+        let rec = open_stream(sink, &format!("{} (live)", model.scene.name))?;
+        Self::from_stream(rec, model, object, opts)
+    }
+
+    /// Same on an existing stream.
+    pub fn from_stream(
+        rec: RecordingStream,
+        model: &EnvironmentModel,
+        object: &str,
+        opts: &ViewOptions,
+    ) -> Result<Self, ViewerError> {
+        opts.validate()?;
+        let ws = &model.scene.workspace;
+        crate::blueprint::send(
+            &rec,
+            &[String::new()],
+            Some((
+                [ws.mins.x, ws.mins.y, ws.mins.z],
+                [ws.maxs.x, ws.maxs.y, ws.maxs.z],
+            )),
+        )?;
+        let mut out = Out::new(rec);
+        let mut logger = SessionLogger::new("", opts);
+        logger.stats.source = String::new();
+        logger.log_model(&mut out, model, object);
+        Ok(LiveView { out, logger })
+    }
+
+    /// Logs one tick (call it after the stack produced `out` for `input`).
+    pub fn on_tick(&mut self, input: &TickInput, out: &TickOutput) {
+        let lg = &mut self.logger;
+        let o = &mut self.out;
+        let time = out.time;
+        lg.count_tick(time, Some(&input.pose.position));
+        let view = lg.is_view_tick(time);
+        let has_discrete = out.topological_plan.is_some()
+            || out.geometric_plan.is_some()
+            || !out.events.is_empty();
+        if !(view || has_discrete) {
+            return;
+        }
+        o.set_time(out.tick, time);
+        if let Some(p) = &out.topological_plan {
+            lg.topological(o, p);
+        }
+        if let Some(p) = &out.geometric_plan {
+            lg.geometric(o, p);
+        }
+        for e in &out.events {
+            lg.event(o, e);
+        }
+        if view {
+            lg.frame(
+                o,
+                time,
+                Some(&input.pose),
+                Some(&out.guidance),
+                Some(&out.authority),
+                Some(&out.intent),
+                Some(&out.obstacles),
+            );
+        }
+    }
+
+    /// The underlying stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.out.rec
+    }
+
+    /// Flushes the stream and returns what was logged.
+    pub fn finish(mut self) -> Result<ConversionStats, ViewerError> {
+        self.logger.finish(&mut self.out);
+        self.out
+            .rec
+            .flush_with_timeout(std::time::Duration::from_secs(10))
+            .map_err(|e| ViewerError::Flush(e.to_string()))?;
+        Ok(ConversionStats {
+            sessions: vec![self.logger.stats.clone()],
+            entity_paths: std::mem::take(&mut self.out.paths),
+            timelines: std::mem::take(&mut self.out.timelines),
+            log_error_count: self.out.error_count,
+            log_errors: std::mem::take(&mut self.out.errors),
+        })
+    }
+}

@@ -1,0 +1,866 @@
+//! One session's layers logged to a Rerun stream: the static scene model, then tick data.
+
+use crate::{SessionStats, TIMELINE_TICK, TIMELINE_TIME, ViewOptions};
+use rerun::{AsComponents, RecordingStream};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use tandem_model::{Complexity, EnvironmentModel, Pose};
+use tandem_session::io::{
+    AuthorityMsg, EventKind, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
+    PlanReason, PoseMsg, RejectReason, TopologicalPlanMsg,
+};
+
+/// How many log errors are kept as text.
+const MAX_LOG_ERRORS: usize = 8;
+
+/// The stream plus what was logged to it (entity paths, timelines, refused calls).
+pub(crate) struct Out {
+    pub(crate) rec: RecordingStream,
+    pub(crate) paths: BTreeSet<String>,
+    pub(crate) timelines: BTreeSet<String>,
+    pub(crate) error_count: u64,
+    pub(crate) errors: Vec<String>,
+}
+
+impl Out {
+    pub(crate) fn new(rec: RecordingStream) -> Self {
+        Out {
+            rec,
+            paths: BTreeSet::new(),
+            timelines: BTreeSet::new(),
+            error_count: 0,
+            errors: Vec::new(),
+        }
+    }
+
+    fn note(&mut self, path: &str) {
+        if !self.paths.contains(path) {
+            self.paths.insert(path.to_string());
+        }
+    }
+
+    fn result(&mut self, r: rerun::RecordingStreamResult<()>) {
+        if let Err(e) = r {
+            self.error_count += 1;
+            if self.errors.len() < MAX_LOG_ERRORS {
+                self.errors.push(e.to_string());
+            }
+        }
+    }
+
+    pub(crate) fn log(&mut self, path: &str, a: &impl AsComponents) {
+        self.note(path);
+        let r = self.rec.log(path, a);
+        self.result(r);
+    }
+
+    pub(crate) fn log_static(&mut self, path: &str, a: &impl AsComponents) {
+        self.note(path);
+        let r = self.rec.log_static(path, a);
+        self.result(r);
+    }
+
+    pub(crate) fn set_time(&mut self, tick: u64, time: f64) {
+        if self.timelines.is_empty() {
+            self.timelines.insert(TIMELINE_TIME.to_string());
+            self.timelines.insert(TIMELINE_TICK.to_string());
+        }
+        let t = if time.is_finite() { time.max(0.0) } else { 0.0 };
+        self.rec.set_duration_secs(TIMELINE_TIME, t);
+        self.rec
+            .set_time_sequence(TIMELINE_TICK, i64::try_from(tick).unwrap_or(i64::MAX));
+    }
+}
+
+/// An entity-path part: anything but letters, digits, `-`, `_` and `.` becomes `_`.
+pub(crate) fn sanitize(part: &str) -> String {
+    let s: String = part
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() { "_".to_string() } else { s }
+}
+
+fn f3(p: &[f64; 3]) -> [f32; 3] {
+    [p[0] as f32, p[1] as f32, p[2] as f32]
+}
+
+fn finite3(p: &[f64; 3]) -> bool {
+    p.iter().all(|x| x.is_finite())
+}
+
+fn norm(v: &[f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// Colour of a complexity level, green (low) to red (very high), with alpha.
+pub(crate) fn complexity_color(c: Complexity, alpha: u8) -> rerun::Color {
+    let (r, g, b) = match c {
+        Complexity::Low => (40, 190, 60),
+        Complexity::Average => (220, 210, 40),
+        Complexity::High => (245, 130, 30),
+        Complexity::VeryHigh => (220, 30, 30),
+    };
+    rerun::Color::from_unmultiplied_rgba(r, g, b, alpha)
+}
+
+fn transform_of(p: &PoseMsg) -> Option<rerun::Transform3D> {
+    let q = p.orientation;
+    let qn = (q.iter().map(|x| x * x).sum::<f64>()).sqrt();
+    if !(finite3(&p.position) && qn.is_finite() && qn > 1e-12) {
+        return None;
+    }
+    Some(rerun::Transform3D::from_translation_rotation(
+        f3(&p.position),
+        rerun::Quaternion::from_xyzw([
+            (q[0] / qn) as f32,
+            (q[1] / qn) as f32,
+            (q[2] / qn) as f32,
+            (q[3] / qn) as f32,
+        ]),
+    ))
+}
+
+fn mesh_of(m: &tandem_model::mesh::TriangleMesh, color: rerun::Color) -> rerun::Mesh3D {
+    rerun::Mesh3D::new(m.vertices.iter().map(f3))
+        .with_triangle_indices(m.triangles.iter().map(|t| rerun::TriangleIndices::from(*t)))
+        .with_albedo_factor(color.0)
+}
+
+/// State of one session in the viewer.
+pub(crate) struct SessionLogger {
+    /// `""` or `"<root>/"`.
+    prefix: String,
+    opts: ViewOptions,
+    border_centres: BTreeMap<u32, [f64; 3]>,
+    border_labels: BTreeMap<u32, String>,
+    place_names: BTreeMap<u32, String>,
+    obstacle_paths: BTreeMap<u32, String>,
+    goal: Option<[f64; 3]>,
+    next_view_t: f64,
+    next_trail_t: f64,
+    trail: VecDeque<(f64, [f32; 3])>,
+    path: Vec<[f32; 3]>,
+    last_position: Option<[f64; 3]>,
+    plan: Option<GeometricPlanMsg>,
+    step: u32,
+    reached: Vec<[f32; 3]>,
+    series_styled: BTreeSet<String>,
+    pub(crate) stats: SessionStats,
+}
+
+impl SessionLogger {
+    pub(crate) fn new(root: &str, opts: &ViewOptions) -> Self {
+        SessionLogger {
+            prefix: if root.is_empty() {
+                String::new()
+            } else {
+                format!("{root}/")
+            },
+            opts: opts.clone(),
+            border_centres: BTreeMap::new(),
+            border_labels: BTreeMap::new(),
+            place_names: BTreeMap::new(),
+            obstacle_paths: BTreeMap::new(),
+            goal: None,
+            next_view_t: f64::NEG_INFINITY,
+            next_trail_t: f64::NEG_INFINITY,
+            trail: VecDeque::new(),
+            path: Vec::new(),
+            last_position: None,
+            plan: None,
+            step: 0,
+            reached: Vec::new(),
+            series_styled: BTreeSet::new(),
+            stats: SessionStats {
+                root: root.to_string(),
+                ..Default::default()
+            },
+        }
+    }
+
+    fn p(&self, rel: &str) -> String {
+        format!("{}{rel}", self.prefix)
+    }
+
+    fn border_label(&self, b: u32) -> String {
+        self.border_labels
+            .get(&b)
+            .cloned()
+            .unwrap_or_else(|| format!("B#{b}"))
+    }
+
+    fn place_name(&self, p: u32) -> String {
+        self.place_names
+            .get(&p)
+            .cloned()
+            .unwrap_or_else(|| format!("P#{p}"))
+    }
+
+    /// Logs the static layers of the scene model (geometry, semantic, topology, object mesh).
+    pub(crate) fn log_model(&mut self, out: &mut Out, model: &EnvironmentModel, object: &str) {
+        self.stats.scene = model.scene.name.clone();
+        out.log_static(&self.p("world"), &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
+        // Geometry: workspace, obstacles, octree.
+        let ws = &model.scene.workspace;
+        out.log_static(
+            &self.p("world/geometry/workspace"),
+            &rerun::Boxes3D::from_mins_and_sizes(
+                [[ws.mins.x as f32, ws.mins.y as f32, ws.mins.z as f32]],
+                [[
+                    (ws.maxs.x - ws.mins.x) as f32,
+                    (ws.maxs.y - ws.mins.y) as f32,
+                    (ws.maxs.z - ws.mins.z) as f32,
+                ]],
+            )
+            .with_colors([rerun::Color::from_unmultiplied_rgba(160, 160, 160, 255)])
+            .with_radii([0.004f32]),
+        );
+        for o in &model.scene.obstacles {
+            let path = self.p(&format!("world/geometry/obstacles/{}", sanitize(&o.name)));
+            let moving = o.motion.is_some();
+            let pose = Pose::from_isometry(&o.pose);
+            if let Some(t) = transform_of(&PoseMsg::from(pose)) {
+                // A moving obstacle's start pose is static; its recorded poses override it over time.
+                out.log_static(&path, &t);
+            }
+            let color = if moving {
+                rerun::Color::from_unmultiplied_rgba(230, 140, 40, 170)
+            } else {
+                rerun::Color::from_unmultiplied_rgba(150, 155, 170, 70)
+            };
+            out.log_static(
+                &format!("{path}/mesh"),
+                &mesh_of(&o.shape.render_mesh(), color),
+            );
+            self.obstacle_paths.insert(o.id.0, path);
+        }
+        if self.opts.octree {
+            use tandem_model::free_space::CellClass;
+            for (class, name, color) in [
+                (
+                    CellClass::Free,
+                    "free",
+                    rerun::Color::from_unmultiplied_rgba(80, 200, 120, 120),
+                ),
+                (
+                    CellClass::Fixed,
+                    "fixed",
+                    rerun::Color::from_unmultiplied_rgba(120, 120, 130, 200),
+                ),
+                (
+                    CellClass::Moving,
+                    "moving",
+                    rerun::Color::from_unmultiplied_rgba(240, 150, 40, 200),
+                ),
+            ] {
+                let leaves: Vec<_> = model
+                    .free_space
+                    .leaves()
+                    .iter()
+                    .filter(|c| c.class == class)
+                    .collect();
+                if leaves.is_empty() {
+                    continue;
+                }
+                let mins = leaves.iter().map(|c| {
+                    [
+                        c.aabb.mins.x as f32,
+                        c.aabb.mins.y as f32,
+                        c.aabb.mins.z as f32,
+                    ]
+                });
+                let sizes = leaves.iter().map(|c| {
+                    [
+                        (c.aabb.maxs.x - c.aabb.mins.x) as f32,
+                        (c.aabb.maxs.y - c.aabb.mins.y) as f32,
+                        (c.aabb.maxs.z - c.aabb.mins.z) as f32,
+                    ]
+                });
+                out.log_static(
+                    &self.p(&format!("world/geometry/octree/{name}")),
+                    &rerun::Boxes3D::from_mins_and_sizes(mins, sizes)
+                        .with_colors([color])
+                        .with_radii([0.002f32]),
+                );
+            }
+        }
+        // Semantic: places.
+        for pl in &model.places {
+            self.place_names.insert(pl.id.0, pl.name.clone());
+        }
+        let label = |pl: &tandem_model::Place| {
+            let mut s = format!("{} · {}", pl.name, pl.complexity);
+            if let Some(tag) = &pl.shape {
+                s.push_str(&format!(" · shape {tag}"));
+            }
+            if pl.cluttered {
+                s.push_str(" · cluttered");
+            }
+            s
+        };
+        if !model.places.is_empty() {
+            out.log_static(
+                &self.p("world/semantic/places"),
+                &rerun::Boxes3D::from_centers_and_half_sizes(
+                    model.places.iter().map(|pl| f3(&pl.region.center())),
+                    model.places.iter().map(|pl| {
+                        let e = pl.region.extents();
+                        [
+                            (e[0] / 2.0) as f32,
+                            (e[1] / 2.0) as f32,
+                            (e[2] / 2.0) as f32,
+                        ]
+                    }),
+                )
+                .with_colors(
+                    model
+                        .places
+                        .iter()
+                        .map(|pl| complexity_color(pl.complexity, 14)),
+                )
+                .with_fill_mode(rerun::FillMode::Solid)
+                .with_labels(model.places.iter().map(label)),
+            );
+            out.log_static(
+                &self.p("world/semantic/outlines"),
+                &rerun::Boxes3D::from_centers_and_half_sizes(
+                    model.places.iter().map(|pl| f3(&pl.region.center())),
+                    model.places.iter().map(|pl| {
+                        let e = pl.region.extents();
+                        [
+                            (e[0] / 2.0) as f32,
+                            (e[1] / 2.0) as f32,
+                            (e[2] / 2.0) as f32,
+                        ]
+                    }),
+                )
+                .with_colors(
+                    model
+                        .places
+                        .iter()
+                        .map(|pl| complexity_color(pl.complexity, 255)),
+                )
+                .with_radii([0.006f32]),
+            );
+        }
+        let cluttered: Vec<_> = model.places.iter().filter(|p| p.cluttered).collect();
+        if !cluttered.is_empty() {
+            out.log_static(
+                &self.p("world/semantic/cluttered"),
+                &rerun::Boxes3D::from_centers_and_half_sizes(
+                    cluttered.iter().map(|pl| f3(&pl.region.center())),
+                    cluttered.iter().map(|pl| {
+                        let e = pl.region.extents();
+                        [
+                            (e[0] / 2.0) as f32,
+                            (e[1] / 2.0) as f32,
+                            (e[2] / 2.0) as f32,
+                        ]
+                    }),
+                )
+                .with_colors([rerun::Color::from_unmultiplied_rgba(200, 60, 220, 200)])
+                .with_radii([0.007f32])
+                .with_labels(
+                    cluttered
+                        .iter()
+                        .map(|pl| format!("{} (cluttered)", pl.name)),
+                ),
+            );
+        }
+        // Topology: borders and graph edges.
+        for b in &model.borders {
+            self.border_centres.insert(b.id.0, b.center);
+            self.border_labels.insert(b.id.0, b.label.clone());
+        }
+        if !model.borders.is_empty() {
+            out.log_static(
+                &self.p("world/topology/borders"),
+                &rerun::Boxes3D::from_centers_and_half_sizes(
+                    model.borders.iter().map(|b| f3(&b.region.center())),
+                    model.borders.iter().map(|b| {
+                        let e = b.region.extents();
+                        [
+                            (e[0] / 2.0) as f32,
+                            (e[1] / 2.0) as f32,
+                            (e[2] / 2.0) as f32,
+                        ]
+                    }),
+                )
+                .with_colors([rerun::Color::from_unmultiplied_rgba(70, 130, 255, 70)])
+                .with_fill_mode(rerun::FillMode::Solid),
+            );
+            out.log_static(
+                &self.p("world/topology/border_centres"),
+                &rerun::Points3D::new(model.borders.iter().map(|b| f3(&b.center)))
+                    .with_colors([rerun::Color::from_rgb(70, 130, 255)])
+                    .with_radii([0.035f32])
+                    .with_labels(model.borders.iter().map(|b| b.label.clone())),
+            );
+        }
+        let edges = model.graph.edges();
+        let strips: Vec<_> = edges
+            .iter()
+            .filter_map(|e| {
+                let a = self.border_centres.get(&e.from.0)?;
+                let b = self.border_centres.get(&e.to.0)?;
+                Some(([f3(a), f3(b)], format!("{:.2} m", e.distance)))
+            })
+            .collect();
+        if !strips.is_empty() {
+            out.log_static(
+                &self.p("world/topology/graph"),
+                &rerun::LineStrips3D::new(strips.iter().map(|(s, _)| s.to_vec()))
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(110, 150, 255, 200)])
+                    .with_radii([0.008f32])
+                    .with_labels(strips.iter().map(|(_, l)| l.clone())),
+            );
+        }
+        // Device: object mesh, start and goal.
+        if let Some(obj) = model.object(object) {
+            out.log_static(
+                &self.p("world/device/object/mesh"),
+                &mesh_of(
+                    &obj.shape.render_mesh(),
+                    rerun::Color::from_rgb(60, 160, 255),
+                ),
+            );
+            let start = Pose::from_isometry(&obj.start).position;
+            let goal = Pose::from_isometry(&obj.goal).position;
+            self.goal = Some(goal);
+            out.log_static(
+                &self.p("world/device/start_goal"),
+                &rerun::Points3D::new([f3(&start), f3(&goal)])
+                    .with_colors([
+                        rerun::Color::from_rgb(255, 255, 255),
+                        rerun::Color::from_rgb(255, 215, 0),
+                    ])
+                    .with_radii([0.05f32])
+                    .with_labels(["start", "goal"]),
+            );
+        }
+    }
+
+    /// True when `time` is due for per-tick data (advances the decimation clock).
+    pub(crate) fn is_view_tick(&mut self, time: f64) -> bool {
+        if !time.is_finite() {
+            return false;
+        }
+        if time + 1e-9 >= self.next_view_t {
+            let dt = 1.0 / self.opts.view_rate_hz;
+            self.next_view_t = if self.next_view_t.is_finite() && time - self.next_view_t < dt {
+                self.next_view_t + dt
+            } else {
+                time + dt
+            };
+            true
+        } else {
+            false
+        }
+    }
+
+    fn style_series(&mut self, out: &mut Out, path: &str, name: &str, color: Option<rerun::Color>) {
+        if self.series_styled.contains(path) {
+            return;
+        }
+        self.series_styled.insert(path.to_string());
+        let mut s = rerun::SeriesLines::new().with_names([name.to_string()]);
+        if let Some(c) = color {
+            s = s.with_colors([c]);
+        }
+        out.log_static(path, &s);
+    }
+
+    fn scalar(
+        &mut self,
+        out: &mut Out,
+        rel: &str,
+        name: &str,
+        color: Option<rerun::Color>,
+        v: f64,
+    ) {
+        if !v.is_finite() {
+            return;
+        }
+        let path = self.p(rel);
+        self.style_series(out, &path, name, color);
+        out.log(&path, &rerun::Scalars::single(v));
+    }
+
+    /// Notes a tick (every tick, decimated or not): counters and the last device position.
+    pub(crate) fn count_tick(&mut self, time: f64, position: Option<&[f64; 3]>) {
+        self.stats.ticks_read += 1;
+        if time.is_finite() {
+            self.stats.duration_s = time;
+        }
+        if let Some(p) = position.filter(|p| finite3(p)) {
+            self.last_position = Some(*p);
+        }
+    }
+
+    /// Per-tick data of a view tick (the time must be set).
+    pub(crate) fn frame(
+        &mut self,
+        out: &mut Out,
+        time: f64,
+        pose: Option<&PoseMsg>,
+        guidance: Option<&GuidanceMsg>,
+        authority: Option<&AuthorityMsg>,
+        intent: Option<&IntentMsg>,
+        obstacles: Option<&ObstaclesMsg>,
+    ) {
+        self.stats.ticks_logged += 1;
+        let pos = pose.filter(|p| finite3(&p.position)).map(|p| p.position);
+        if let Some(t) = pose.and_then(transform_of) {
+            out.log(&self.p("world/device/object"), &t);
+        }
+        if let Some(p) = pos
+            && time + 1e-9 >= self.next_trail_t
+        {
+            self.next_trail_t = time + 1.0 / self.opts.trail_rate_hz;
+            let pf = f3(&p);
+            self.trail.push_back((time, pf));
+            self.path.push(pf);
+            while self
+                .trail
+                .front()
+                .is_some_and(|(t, _)| *t < time - self.opts.trail_s)
+            {
+                self.trail.pop_front();
+            }
+            if self.trail.len() >= 2 {
+                let strip: Vec<[f32; 3]> = self.trail.iter().map(|(_, p)| *p).collect();
+                out.log(
+                    &self.p("world/device/trail"),
+                    &rerun::LineStrips3D::new([strip])
+                        .with_colors([rerun::Color::from_rgb(0, 200, 255)])
+                        .with_radii([0.01f32]),
+                );
+            }
+        }
+        if let Some(g) = guidance {
+            if let Some(p) = pos.filter(|_| finite3(&g.force) && finite3(&g.torque)) {
+                let fs = self.opts.force_scale;
+                let ts = self.opts.torque_scale;
+                out.log(
+                    &self.p("world/device/guidance/force"),
+                    &rerun::Arrows3D::from_vectors([f3(&[
+                        g.force[0] * fs,
+                        g.force[1] * fs,
+                        g.force[2] * fs,
+                    ])])
+                    .with_origins([f3(&p)])
+                    .with_colors([rerun::Color::from_rgb(255, 60, 60)])
+                    .with_radii([0.012f32]),
+                );
+                out.log(
+                    &self.p("world/device/guidance/torque"),
+                    &rerun::Arrows3D::from_vectors([f3(&[
+                        g.torque[0] * ts,
+                        g.torque[1] * ts,
+                        g.torque[2] * ts,
+                    ])])
+                    .with_origins([f3(&p)])
+                    .with_colors([rerun::Color::from_rgb(255, 200, 0)])
+                    .with_radii([0.008f32]),
+                );
+            }
+            self.scalar(
+                out,
+                "series/guidance/force_norm",
+                "guidance |F| (N)",
+                Some(rerun::Color::from_rgb(255, 60, 60)),
+                norm(&g.force),
+            );
+        }
+        if let Some(a) = authority {
+            self.scalar(
+                out,
+                "series/authority/alpha",
+                "authority α",
+                Some(rerun::Color::from_rgb(60, 200, 90)),
+                a.alpha,
+            );
+            self.scalar(
+                out,
+                "series/authority/disagreement",
+                "disagreement",
+                Some(rerun::Color::from_rgb(150, 150, 150)),
+                a.disagreement,
+            );
+        }
+        if let Some(i) = intent {
+            for c in &i.candidates {
+                let label = self.border_label(c.border);
+                let rel = format!("series/intent/{}", sanitize(&label));
+                self.scalar(
+                    out,
+                    &rel,
+                    &format!("P(intent {label})"),
+                    None,
+                    c.probability,
+                );
+            }
+        }
+        if let Some(o) = obstacles {
+            for op in &o.obstacles {
+                let path = match self.obstacle_paths.get(&op.id) {
+                    Some(p) => p.clone(),
+                    None => {
+                        let p = self.p(&format!("world/geometry/obstacles/O{}", op.id));
+                        self.obstacle_paths.insert(op.id, p.clone());
+                        p
+                    }
+                };
+                if let Some(t) = transform_of(&op.pose) {
+                    out.log(&path, &t);
+                }
+            }
+        }
+    }
+
+    /// A new topological plan (the time must be set).
+    pub(crate) fn topological(&mut self, out: &mut Out, p: &TopologicalPlanMsg) {
+        self.stats.plans += 1;
+        let mut pts: Vec<[f32; 3]> = Vec::new();
+        if let Some(x) = self.last_position {
+            pts.push(f3(&x));
+        }
+        let mut labels = Vec::new();
+        for s in &p.steps {
+            labels.push(s.place_name.clone());
+            match s.border {
+                Some(b) => {
+                    if let Some(c) = self.border_centres.get(&b) {
+                        pts.push(f3(c));
+                    }
+                }
+                None => {
+                    if let Some(g) = self.goal {
+                        pts.push(f3(&g));
+                    }
+                }
+            }
+        }
+        let label = format!(
+            "plan #{}: {} (cost {:.2})",
+            p.plan,
+            labels.join(" → "),
+            p.cost
+        );
+        if pts.len() >= 2 {
+            out.log(
+                &self.p("world/topology/path"),
+                &rerun::LineStrips3D::new([pts])
+                    .with_colors([rerun::Color::from_rgb(255, 150, 0)])
+                    .with_radii([0.04f32])
+                    .with_labels([label]),
+            );
+        } else {
+            out.log(&self.p("world/topology/path"), &rerun::Clear::flat());
+        }
+    }
+
+    /// A new geometric plan (the time must be set).
+    pub(crate) fn geometric(&mut self, out: &mut Out, p: &GeometricPlanMsg) {
+        let ms: Vec<_> = p
+            .milestones
+            .iter()
+            .filter(|m| finite3(&m.pose.position))
+            .collect();
+        out.log(
+            &self.p("world/plan/milestones"),
+            &rerun::Points3D::new(ms.iter().map(|m| f3(&m.pose.position)))
+                .with_colors(ms.iter().map(|m| {
+                    if m.colliding {
+                        rerun::Color::from_rgb(255, 0, 0)
+                    } else {
+                        match m.kind.as_str() {
+                            "border" => rerun::Color::from_rgb(80, 140, 255),
+                            "goal" => rerun::Color::from_rgb(255, 215, 0),
+                            _ => rerun::Color::from_rgb(235, 235, 235),
+                        }
+                    }
+                }))
+                .with_radii([0.03f32])
+                .with_labels(
+                    ms.iter()
+                        .enumerate()
+                        .map(|(i, m)| format!("m{i} {}", m.kind)),
+                ),
+        );
+        let strips: Vec<Vec<[f32; 3]>> = p
+            .step_paths
+            .iter()
+            .map(|s| {
+                s.iter()
+                    .filter(|w| finite3(&w.position))
+                    .map(|w| f3(&w.position))
+                    .collect::<Vec<_>>()
+            })
+            .filter(|s| s.len() >= 2)
+            .collect();
+        if strips.is_empty() {
+            out.log(&self.p("world/plan/step_paths"), &rerun::Clear::flat());
+        } else {
+            out.log(
+                &self.p("world/plan/step_paths"),
+                &rerun::LineStrips3D::new(strips)
+                    .with_colors([rerun::Color::from_rgb(255, 255, 255)])
+                    .with_radii([0.01f32]),
+            );
+        }
+        self.scalar(
+            out,
+            "series/plan/random_configurations",
+            "random configurations per plan",
+            Some(rerun::Color::from_rgb(200, 120, 255)),
+            p.random_configurations as f64,
+        );
+        self.plan = Some(p.clone());
+        self.step = 0;
+        self.reached.clear();
+        out.log(&self.p("world/plan/reached"), &rerun::Clear::flat());
+        self.log_tree(out);
+    }
+
+    fn log_tree(&mut self, out: &mut Out) {
+        let path = self.p("world/plan/rrt");
+        let Some(plan) = &self.plan else {
+            return;
+        };
+        let mut segs: Vec<[[f32; 3]; 2]> = Vec::new();
+        for t in plan
+            .trees
+            .iter()
+            .filter(|t| t.step.is_none_or(|s| s == self.step))
+        {
+            for e in &t.edges {
+                if let (Some(a), Some(b)) =
+                    (t.vertices.get(e[0] as usize), t.vertices.get(e[1] as usize))
+                    && finite3(a)
+                    && finite3(b)
+                {
+                    segs.push([f3(a), f3(b)]);
+                }
+            }
+        }
+        if segs.is_empty() {
+            out.log(&path, &rerun::Clear::flat());
+        } else {
+            out.log(
+                &path,
+                &rerun::LineStrips3D::new(segs.iter().map(|s| s.to_vec()))
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(255, 120, 200, 200)])
+                    .with_radii([0.003f32]),
+            );
+        }
+    }
+
+    fn reason_text(&self, r: &PlanReason) -> String {
+        match r {
+            PlanReason::Initial => "initial plan".to_string(),
+            PlanReason::Intent {
+                border,
+                probability,
+            } => format!(
+                "the user heads for {} (p = {probability:.2})",
+                self.border_label(*border)
+            ),
+            PlanReason::LeftPlannedPlace { place } => {
+                format!(
+                    "the user left the planned places (now in {})",
+                    self.place_name(*place)
+                )
+            }
+        }
+    }
+
+    /// An event (the time must be set).
+    pub(crate) fn event(&mut self, out: &mut Out, e: &EventMsg) {
+        self.stats.events += 1;
+        let (level, text) = match &e.event {
+            EventKind::MilestoneReached { milestone, step } => {
+                if let Some(m) = self
+                    .plan
+                    .as_ref()
+                    .and_then(|p| p.milestones.get(*milestone as usize))
+                    && finite3(&m.pose.position)
+                {
+                    self.reached.push(f3(&m.pose.position));
+                    out.log(
+                        &self.p("world/plan/reached"),
+                        &rerun::Points3D::new(self.reached.clone())
+                            .with_colors([rerun::Color::from_rgb(0, 255, 120)])
+                            .with_radii([0.045f32]),
+                    );
+                }
+                (
+                    rerun::TextLogLevel::INFO,
+                    format!("milestone m{milestone} reached (step {step})"),
+                )
+            }
+            EventKind::BorderEntered { border, step } => (
+                rerun::TextLogLevel::INFO,
+                format!(
+                    "border {} entered (end of step {step})",
+                    self.border_label(*border)
+                ),
+            ),
+            EventKind::StepStarted { step, place } => {
+                self.step = *step;
+                self.log_tree(out);
+                (
+                    rerun::TextLogLevel::INFO,
+                    format!("step {step} started in {}", self.place_name(*place)),
+                )
+            }
+            EventKind::Replan { reason, plan } => (
+                if matches!(reason, PlanReason::Initial) {
+                    rerun::TextLogLevel::INFO
+                } else {
+                    rerun::TextLogLevel::WARN
+                },
+                format!("re-plan #{plan}: {}", self.reason_text(reason)),
+            ),
+            EventKind::PlanFailed { message } => (
+                rerun::TextLogLevel::ERROR,
+                format!("planning failed: {message}"),
+            ),
+            EventKind::GoalReached => (rerun::TextLogLevel::INFO, "goal reached".to_string()),
+            EventKind::InputRejected { reason, count } => (
+                rerun::TextLogLevel::WARN,
+                format!(
+                    "input rejected ({}; {count} so far)",
+                    match reason {
+                        RejectReason::NonFinite => "non-finite",
+                        RejectReason::OutsideWorkspace => "outside the workspace",
+                        RejectReason::TimeBackwards => "time went backwards",
+                        RejectReason::TimeJump => "time jumped",
+                    }
+                ),
+            ),
+        };
+        out.log(
+            &self.p("events"),
+            &rerun::TextLog::new(text).with_level(level),
+        );
+    }
+
+    /// At the end of an offline session: the whole trajectory, static.
+    pub(crate) fn finish(&mut self, out: &mut Out) {
+        if self.path.len() >= 2 {
+            out.log_static(
+                &self.p("world/device/path"),
+                &rerun::LineStrips3D::new([std::mem::take(&mut self.path)])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(0, 200, 255, 90)])
+                    .with_radii([0.004f32]),
+            );
+        }
+    }
+}

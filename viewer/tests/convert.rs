@@ -1,0 +1,208 @@
+//! The converter emits the documented entity paths and timelines for a golden recording (a
+//! short simulated Fig. 11 a trial recorded in-process), handles two sessions and damage.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod common;
+
+use std::path::PathBuf;
+use tandem_viewer::{ConversionStats, LiveView, Sink, ViewOptions, convert, convert_to_rrd};
+
+fn golden() -> PathBuf {
+    let dir = common::tmp_dir("golden");
+    let p = dir.join("golden.mcap");
+    let ticks = common::record_trial(&p, 2.0, 1);
+    assert!(ticks >= 1000, "{ticks}");
+    p
+}
+
+/// The entity paths every converted trial has (relative to the session root).
+const EXPECTED: &[&str] = &[
+    "events",
+    "series/authority/alpha",
+    "series/guidance/force_norm",
+    "series/plan/random_configurations",
+    "world",
+    "world/device/guidance/force",
+    "world/device/guidance/torque",
+    "world/device/object",
+    "world/device/object/mesh",
+    "world/device/path",
+    "world/device/trail",
+    "world/geometry/octree/fixed",
+    "world/geometry/octree/free",
+    "world/geometry/workspace",
+    "world/plan/milestones",
+    "world/semantic/cluttered",
+    "world/semantic/places",
+    "world/topology/border_centres",
+    "world/topology/borders",
+    "world/topology/graph",
+    "world/topology/path",
+];
+
+fn assert_paths(stats: &ConversionStats, prefix: &str) {
+    for e in EXPECTED {
+        let p = format!("{prefix}{e}");
+        assert!(
+            stats.entity_paths.contains(&p),
+            "missing {p}; logged: {:#?}",
+            stats.entity_paths
+        );
+    }
+    let has = |start: &str| {
+        stats
+            .entity_paths
+            .iter()
+            .any(|p| p.starts_with(&format!("{prefix}{start}")))
+    };
+    assert!(has("world/geometry/obstacles/"), "obstacle meshes");
+    assert!(has("series/intent/"), "intent series per candidate border");
+    // A moving obstacle (O4 in environment 1) has a mesh under a transformed entity.
+    assert!(
+        stats
+            .entity_paths
+            .contains(&format!("{prefix}world/geometry/obstacles/O4/mesh")),
+        "{:#?}",
+        stats.entity_paths
+    );
+}
+
+#[test]
+fn golden_recording_entity_paths_and_timelines() {
+    let rec = golden();
+    let out = rec.with_file_name("golden.rrd");
+    let stats = convert_to_rrd(&rec, &out, &ViewOptions::default()).unwrap();
+    println!("{}", stats.summary());
+    assert!(stats.is_clean(), "{}", stats.summary());
+    assert_paths(&stats, "");
+    assert_eq!(
+        stats
+            .timelines
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+        ["tick", "time"]
+    );
+    let s = &stats.sessions[0];
+    assert_eq!(s.scene, "env1");
+    assert!(s.plans >= 1 && s.events >= 1, "{s:?}");
+    // 2 s at 1 kHz decimated to 50 Hz: about 100 logged ticks.
+    assert!(s.ticks_read >= 2000, "{s:?}");
+    assert!((95..=105).contains(&s.ticks_logged), "{s:?}");
+    assert!(std::fs::metadata(&out).unwrap().len() > 10_000);
+    // The view rate is configurable.
+    let stats10 = convert_to_rrd(
+        &rec,
+        &out.with_file_name("golden10.rrd"),
+        &ViewOptions {
+            view_rate_hz: 10.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (19..=21).contains(&stats10.sessions[0].ticks_logged),
+        "{:?}",
+        stats10.sessions[0]
+    );
+    assert!(
+        ViewOptions {
+            view_rate_hz: 0.0,
+            ..Default::default()
+        }
+        .validate()
+        .is_err()
+    );
+}
+
+#[test]
+fn two_sessions_under_separate_roots() {
+    let dir = common::tmp_dir("two");
+    let a = dir.join("a.mcap");
+    let b = dir.join("b.mcap");
+    common::record_trial(&a, 0.5, 1);
+    common::record_trial(&b, 0.5, 2);
+    let stats = convert(
+        &[a, b],
+        &Sink::Save(dir.join("ab.rrd")),
+        &ViewOptions::default(),
+    )
+    .unwrap();
+    assert!(stats.is_clean(), "{}", stats.summary());
+    assert_eq!(stats.sessions.len(), 2);
+    assert_eq!(stats.sessions[0].root, "a");
+    assert_eq!(stats.sessions[1].root, "b");
+    assert!(
+        stats
+            .entity_paths
+            .iter()
+            .all(|p| p.starts_with("a/") || p.starts_with("b/")),
+        "{:#?}",
+        stats.entity_paths
+    );
+    assert!(stats.entity_paths.contains("a/world/device/object"));
+    assert!(stats.entity_paths.contains("b/world/device/object"));
+    assert!(stats.entity_paths.contains("b/series/authority/alpha"));
+}
+
+#[test]
+fn damaged_recording_converts_the_readable_part() {
+    let dir = common::tmp_dir("damaged");
+    let p = dir.join("full.mcap");
+    common::record_trial(&p, 1.0, 1);
+    let bytes = std::fs::read(&p).unwrap();
+    let cut = dir.join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let stats = convert_to_rrd(&cut, &dir.join("cut.rrd"), &ViewOptions::default()).unwrap();
+    let s = &stats.sessions[0];
+    assert!(s.ticks_read > 0, "{s:?}");
+    assert!(!s.damage.is_empty(), "the damage is reported: {s:?}");
+    assert!(stats.entity_paths.contains("world/device/object"));
+    // Garbage is refused with an error, not a panic.
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, b"not an mcap file at all").unwrap();
+    assert!(convert_to_rrd(&junk, &dir.join("junk.rrd"), &ViewOptions::default()).is_err());
+    assert!(!dir.join("junk.rrd").exists());
+    assert!(
+        convert(
+            &[],
+            &Sink::Save(dir.join("none.rrd")),
+            &ViewOptions::default()
+        )
+        .is_err()
+    );
+}
+
+#[test]
+fn live_view_logs_the_same_layers() {
+    let dir = common::tmp_dir("live");
+    let (_, model) = common::env1();
+    let mut live = LiveView::new(
+        &Sink::Save(dir.join("live.rrd")),
+        &model,
+        "cube",
+        &ViewOptions::default(),
+    )
+    .unwrap();
+    let script = tandem_session::OperatorScript::parse("fig11a.toml", common::FIG11A).unwrap();
+    let spec = tandem_session::trial::TrialSpec {
+        object: "cube".into(),
+        config: tandem_session::SessionConfig::default(),
+        seed: 1,
+        script,
+        max_duration_s: 0.5,
+        linger_s: 0.0,
+    };
+    tandem_session::trial::run_trial(model.clone(), &spec, &mut |i, o| {
+        live.on_tick(i, o);
+        std::ops::ControlFlow::Continue(())
+    })
+    .unwrap();
+    let stats = live.finish().unwrap();
+    assert!(stats.is_clean(), "{}", stats.summary());
+    for e in EXPECTED.iter().filter(|e| **e != "world/device/path") {
+        assert!(stats.entity_paths.contains(*e), "missing {e}");
+    }
+    assert_eq!(stats.timelines.len(), 2);
+    assert!(dir.join("live.rrd").exists());
+}
