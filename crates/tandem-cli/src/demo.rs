@@ -38,6 +38,7 @@ pub fn demo(dir: &Path) -> Result<()> {
             bind: "127.0.0.1:0".parse()?,
             status: false,
             labels: BTreeMap::from([("demo".to_string(), "true".to_string())]),
+            view: None,
         },
         &stop,
     )?;

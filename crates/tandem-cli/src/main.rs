@@ -119,6 +119,10 @@ enum Command {
         /// A label `KEY=VALUE` stored in the recording (repeatable).
         #[arg(long = "label")]
         labels: Vec<String>,
+        /// Also stream the live session to Rerun: `--view` spawns a viewer, `--view URL`
+        /// connects to a running one (e.g. rerun+http://127.0.0.1:9876/proxy).
+        #[arg(long, num_args = 0..=1, default_missing_value = "spawn")]
+        view: Option<String>,
     },
     /// Summarise a recording (like `ros2 bag info`).
     Info {
@@ -342,6 +346,7 @@ fn run_cli(cli: Cli) -> Result<u8> {
             bind,
             quiet,
             labels,
+            view,
         }) => {
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = Arc::clone(&stop);
@@ -361,6 +366,7 @@ fn run_cli(cli: Cli) -> Result<u8> {
                 bind,
                 status: !quiet,
                 labels: parse_labels(&labels)?,
+                view,
             };
             let rep = run::run(&args, &stop)?;
             println!(

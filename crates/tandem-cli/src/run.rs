@@ -57,6 +57,8 @@ pub struct RunArgs {
     pub status: bool,
     /// Labels stored in the recording.
     pub labels: BTreeMap<String, String>,
+    /// Stream the live session to a Rerun viewer: `spawn` or a viewer URL.
+    pub view: Option<String>,
 }
 
 /// What a finished run reports.
@@ -233,6 +235,22 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
         setup.config.clone(),
         args.seed,
     )?;
+    let mut live = match args.view.as_deref() {
+        None => None,
+        Some(v) => {
+            let sink = if v == "spawn" {
+                tandem_viewer::Sink::Spawn
+            } else {
+                tandem_viewer::Sink::Connect(v.to_string())
+            };
+            Some(tandem_viewer::LiveView::new(
+                &sink,
+                &setup.model,
+                &args.object,
+                &tandem_viewer::ViewOptions::default(),
+            )?)
+        }
+    };
     let mut out = TickOutput::default();
     let mut ended_by = "duration".to_string();
     let mut bridge_stats = None;
@@ -254,6 +272,9 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
             loop {
                 stack.tick(&input, &mut out);
                 rec.record_tick(&input, &out)?;
+                if let Some(l) = live.as_mut() {
+                    l.on_tick(&input, &out);
+                }
                 if args.status && out.time - last_status >= 0.1 {
                     last_status = out.time;
                     let _ = write!(
@@ -330,6 +351,9 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
                             input_rejected: !out.accepted,
                         })?;
                         rec.record_tick(&input, &out)?;
+                        if let Some(l) = live.as_mut() {
+                            l.on_tick(&input, &out);
+                        }
                         if args.status && out.time - last_status >= 0.1 {
                             last_status = out.time;
                             let _ = write!(
@@ -383,6 +407,9 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
         }
     }
     rec.finish(end)?;
+    if let Some(l) = live {
+        l.finish()?;
+    }
     Ok(RunReport {
         recording: args.record.clone(),
         ticks,

@@ -356,6 +356,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             bind: "127.0.0.1:47800".parse().context("bind address")?,
             status: status_line,
             labels,
+            view: None,
         };
         in_trial.store(true, Ordering::SeqCst);
         let result = run::run(&args, &stop);

@@ -491,13 +491,9 @@ pub fn rrt(
     max_samples: u64,
     rng: &mut SeededRng,
 ) -> RrtOutcome {
-    if checker.segment_free(start, goal) {
-        return RrtOutcome {
-            path: Some(vec![*start, *goal]),
-            samples: 0,
-            trees: Vec::new(),
-        };
-    }
+    // No direct start–goal shortcut before sampling: like the paper's RRT, the tree grows
+    // from the start by random (goal-biased) samples, so random configurations are counted
+    // the same way in a cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
     let mut tree = Tree::new(*start, &cover(&space.region, start, goal), cfg.step_size, w);
     let mut samples = 0u64;
@@ -573,13 +569,9 @@ pub fn rrt_connect(
     max_samples: u64,
     rng: &mut SeededRng,
 ) -> RrtOutcome {
-    if checker.segment_free(start, goal) {
-        return RrtOutcome {
-            path: Some(vec![*start, *goal]),
-            samples: 0,
-            trees: Vec::new(),
-        };
-    }
+    // No direct start–goal shortcut before sampling: like the paper's RRT, the tree grows
+    // from the start by random (goal-biased) samples, so random configurations are counted
+    // the same way in a cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
     let region = cover(&space.region, start, goal);
     let mut a = Tree::new(*start, &region, cfg.step_size, w);
