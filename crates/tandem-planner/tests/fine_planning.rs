@@ -55,8 +55,15 @@ fn planning_time_changes_the_moving_obstacle_pose() {
     };
     let plan = sp.plan(&req, &mut SeededRng::new(1)).unwrap();
     assert!(plan.success);
-    assert_eq!(plan.steps[1].random_configurations, 0);
+    // The RRT still grows by sampling, but once shortcut its path is the straight segment.
+    assert!(plan.steps[1].random_configurations > 0);
+    assert_eq!(plan.steps[1].path.len(), 2, "{:?}", plan.steps[1].path);
     assert_eq!(first_collision(&m, &plan, "cube"), None);
+    // At t = 0 M sits on that line: the path must go around it.
+    let at0 = sp.plan(&PlanRequest::new(obj), &mut SeededRng::new(1)).unwrap();
+    assert!(at0.success);
+    assert!(at0.steps[1].path.len() > 2, "{:?}", at0.steps[1].path);
+    assert_eq!(first_collision(&m, &at0, "cube"), None);
 }
 
 #[test]
