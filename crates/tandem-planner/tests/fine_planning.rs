@@ -60,7 +60,9 @@ fn planning_time_changes_the_moving_obstacle_pose() {
     assert_eq!(plan.steps[1].path.len(), 2, "{:?}", plan.steps[1].path);
     assert_eq!(first_collision(&m, &plan, "cube"), None);
     // At t = 0 M sits on that line: the path must go around it.
-    let at0 = sp.plan(&PlanRequest::new(obj), &mut SeededRng::new(1)).unwrap();
+    let at0 = sp
+        .plan(&PlanRequest::new(obj), &mut SeededRng::new(1))
+        .unwrap();
     assert!(at0.success);
     assert!(at0.steps[1].path.len() > 2, "{:?}", at0.steps[1].path);
     assert_eq!(first_collision(&m, &at0, "cube"), None);
