@@ -197,6 +197,40 @@ fn status_line(out: &TickOutput, model: &EnvironmentModel, plans: u64) -> String
     )
 }
 
+/// Where every tick goes: the recording, the live viewer, the status line.
+struct Sinks<'a> {
+    rec: SessionRecorder<std::io::BufWriter<std::fs::File>>,
+    live: Option<tandem_viewer::LiveView>,
+    status: bool,
+    last_status: f64,
+    model: &'a EnvironmentModel,
+    duration: f64,
+}
+
+/// Records a tick, shows it, and says whether the session ends (`goal`, `duration`).
+fn after_tick(
+    s: &mut Sinks<'_>,
+    input: &TickInput,
+    out: &TickOutput,
+    plans: u64,
+) -> Result<Option<&'static str>> {
+    s.rec.record_tick(input, out)?;
+    if let Some(l) = s.live.as_mut() {
+        l.on_tick(input, out);
+    }
+    if s.status && out.time - s.last_status >= 0.1 {
+        s.last_status = out.time;
+        let _ = write!(std::io::stderr(), "{}", status_line(out, s.model, plans));
+    }
+    Ok(if out.goal_reached {
+        Some("goal")
+    } else if out.time >= s.duration {
+        Some("duration")
+    } else {
+        None
+    })
+}
+
 /// Runs a session; `stop` is raised by Ctrl-C.
 pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
     let setup = setup(
@@ -227,15 +261,14 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
     if let Some(dir) = args.record.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     }
-    let mut rec =
-        SessionRecorder::create(&args.record, RecorderOptions::new(), &info, &attachments)?;
+    let rec = SessionRecorder::create(&args.record, RecorderOptions::new(), &info, &attachments)?;
     let mut stack = SessionStack::new(
         Arc::clone(&setup.model),
         &args.object,
         setup.config.clone(),
         args.seed,
     )?;
-    let mut live = match args.view.as_deref() {
+    let live = match args.view.as_deref() {
         None => None,
         Some(v) => {
             let sink = if v == "spawn" {
@@ -252,11 +285,17 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
         }
     };
     let mut out = TickOutput::default();
-    let mut ended_by = "duration".to_string();
+    let ended_by: String;
     let mut bridge_stats = None;
-    let mut last_status = -1.0f64;
     let wall0 = Instant::now();
-    let mut err = std::io::stderr();
+    let mut sinks = Sinks {
+        rec,
+        live,
+        status: args.status,
+        last_status: -1.0,
+        model: &setup.model,
+        duration: args.duration,
+    };
 
     match args.device {
         Device::Sim => {
@@ -271,23 +310,8 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
             let mut input = op.first_input();
             loop {
                 stack.tick(&input, &mut out);
-                rec.record_tick(&input, &out)?;
-                if let Some(l) = live.as_mut() {
-                    l.on_tick(&input, &out);
-                }
-                if args.status && out.time - last_status >= 0.1 {
-                    last_status = out.time;
-                    let _ = write!(
-                        err,
-                        "{}",
-                        status_line(&out, &setup.model, stack.counters().plans)
-                    );
-                }
-                if out.goal_reached {
-                    ended_by = "goal".into();
-                    break;
-                }
-                if out.time >= args.duration {
+                if let Some(why) = after_tick(&mut sinks, &input, &out, stack.counters().plans)? {
+                    ended_by = why.into();
                     break;
                 }
                 if stop.load(Ordering::SeqCst) {
@@ -350,23 +374,10 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
                             goal_reached: out.goal_reached,
                             input_rejected: !out.accepted,
                         })?;
-                        rec.record_tick(&input, &out)?;
-                        if let Some(l) = live.as_mut() {
-                            l.on_tick(&input, &out);
-                        }
-                        if args.status && out.time - last_status >= 0.1 {
-                            last_status = out.time;
-                            let _ = write!(
-                                err,
-                                "{}",
-                                status_line(&out, &setup.model, stack.counters().plans)
-                            );
-                        }
-                        if out.goal_reached {
-                            ended_by = "goal".into();
-                            break;
-                        }
-                        if out.time >= args.duration {
+                        if let Some(why) =
+                            after_tick(&mut sinks, &input, &out, stack.counters().plans)?
+                        {
+                            ended_by = why.into();
                             break;
                         }
                     }
@@ -387,11 +398,12 @@ pub fn run(args: &RunArgs, stop: &AtomicBool) -> Result<RunReport> {
     }
     if args.status {
         let _ = writeln!(
-            err,
+            std::io::stderr(),
             "{}",
             status_line(&out, &setup.model, stack.counters().plans)
         );
     }
+    let Sinks { rec, live, .. } = sinks;
     let c = stack.counters();
     let ticks = rec.ticks();
     let mut end = BTreeMap::new();
