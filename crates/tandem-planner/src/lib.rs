@@ -39,7 +39,7 @@ pub use error::PlannerError;
 pub use local_planner::{LocalPlanner, Torsor};
 pub use plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice};
 pub use process_monitor::{MonitorEvent, ProcessMonitor};
-pub use semantic_planner::{PlanRequest, SemanticPlanner, Strategy};
+pub use semantic_planner::{FitCache, PlanRequest, SemanticPlanner, Strategy};
 pub use topological_planner::{
     PathCost, TopologicalPath, TopologicalPlanner, TopologicalQuery, TopologicalStep,
 };

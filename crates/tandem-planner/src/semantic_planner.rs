@@ -91,6 +91,15 @@ pub struct SemanticPlanner<'m> {
     excluded_cache: Vec<OnceLock<Vec<tandem_model::PlaceId>>>,
 }
 
+/// The fit results a [`SemanticPlanner`] has computed, kept by a caller that builds a new
+/// planner for each plan (the session stack) so that re-plans do not redo the fit tests.
+/// Valid only for the model it was computed on.
+#[derive(Clone, Debug, Default)]
+pub struct FitCache {
+    crossing: Vec<OnceLock<Option<fit_adapter::HoleCrossing>>>,
+    excluded: Vec<OnceLock<Vec<tandem_model::PlaceId>>>,
+}
+
 impl<'m> SemanticPlanner<'m> {
     /// A planner over `model` with `config` (validated).
     pub fn new(model: &'m EnvironmentModel, config: PlannerConfig) -> Result<Self> {
@@ -107,6 +116,31 @@ impl<'m> SemanticPlanner<'m> {
                 .collect(),
             excluded_cache: (0..n_obj).map(|_| OnceLock::new()).collect(),
         })
+    }
+
+    /// A planner that starts from the fit results of an earlier planner over the same model
+    /// (a cache of another size — another model — is ignored).
+    pub fn with_cache(
+        model: &'m EnvironmentModel,
+        config: PlannerConfig,
+        cache: FitCache,
+    ) -> Result<Self> {
+        let mut p = Self::new(model, config)?;
+        if cache.crossing.len() == p.crossing_cache.len()
+            && cache.excluded.len() == p.excluded_cache.len()
+        {
+            p.crossing_cache = cache.crossing;
+            p.excluded_cache = cache.excluded;
+        }
+        Ok(p)
+    }
+
+    /// The fit results computed so far, to seed the next planner ([`Self::with_cache`]).
+    pub fn into_cache(self) -> FitCache {
+        FitCache {
+            crossing: self.crossing_cache,
+            excluded: self.excluded_cache,
+        }
     }
 
     /// The configuration.

@@ -27,7 +27,7 @@ use tandem_control::intent_predictor::{Candidate, IntentDecision, IntentPredicto
 use tandem_control::trajectory::Trajectory;
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, SeededRng};
 use tandem_planner::{
-    LocalPlanner, MonitorEvent, Plan, PlanRequest, ProcessMonitor, SemanticPlanner,
+    FitCache, LocalPlanner, MonitorEvent, Plan, PlanRequest, ProcessMonitor, SemanticPlanner,
 };
 use thiserror::Error;
 
@@ -84,6 +84,7 @@ pub struct SessionStack {
     candidates: Vec<Candidate>,
     moving: Vec<usize>,
     held: TickOutput,
+    fit_cache: FitCache,
 }
 
 fn iso_pos(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
@@ -150,6 +151,7 @@ impl SessionStack {
             candidates: Vec::with_capacity(tandem_control::intent_predictor::MAX_CANDIDATES),
             moving,
             held,
+            fit_cache: FitCache::default(),
             config,
         })
     }
@@ -489,7 +491,10 @@ impl SessionStack {
         self.last_plan_time = t;
         let model = Arc::clone(&self.model);
         let object = &model.scene.objects[self.object];
-        let planner = match SemanticPlanner::new(&model, self.config.planner.clone()) {
+        // Fit results depend only on the static scene: keep them from one plan to the next.
+        let cache = std::mem::take(&mut self.fit_cache);
+        let planner = match SemanticPlanner::with_cache(&model, self.config.planner.clone(), cache)
+        {
             Ok(p) => p,
             Err(e) => {
                 self.plan_failed(tick, t, e.to_string(), out);
@@ -503,7 +508,9 @@ impl SessionStack {
             through,
             time: t,
         };
-        let plan = match planner.plan(&req, &mut self.rng) {
+        let result = planner.plan(&req, &mut self.rng);
+        self.fit_cache = planner.into_cache();
+        let plan = match result {
             Ok(p) => p,
             Err(e) => {
                 self.plan_failed(tick, t, e.to_string(), out);
