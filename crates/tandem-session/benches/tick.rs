@@ -104,10 +104,18 @@ fn main() {
     ] {
         let m = model(scene);
         let s = script(sc);
+        let mut these = Vec::new();
         for seed in 0..20 {
             let (_, p) = trial(&m, object, &s, seed);
-            plans.extend(p);
+            these.extend(p);
         }
+        let n = these.len();
+        let (p50, p90) = (pct(&mut these, 0.5), pct(&mut these, 0.9));
+        let max = these.last().copied().unwrap_or(0.0);
+        println!(
+            "  re-plans {scene} {sc}: {n} plans, p50 {p50:.1} µs, p90 {p90:.1} µs, max {max:.1} µs"
+        );
+        plans.extend(these);
     }
     let n = plans.len();
     println!(
