@@ -11,9 +11,7 @@ use std::io::{BufRead as _, IsTerminal as _};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use tandem_study::manifest::{
-    self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name, now_unix_s,
-};
+use tandem_study::manifest::{self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name};
 use tandem_study::{PlannedTrial, Study};
 
 /// Arguments of `tandem study run`.
@@ -88,6 +86,7 @@ fn open_manifest(
             &a.participant,
             device,
             sequence.to_vec(),
+            now_unix_s(),
         ));
     }
     let refusal = match Manifest::load(&mpath) {
@@ -140,6 +139,7 @@ fn open_manifest(
                 &a.participant,
                 device,
                 sequence.to_vec(),
+                now_unix_s(),
             ))
         }
         Err(why) => bail!(
@@ -233,7 +233,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             });
         }
     }
-    m.save(&mpath)?;
+    m.save(&mpath, now_unix_s())?;
 
     // The conditions' configuration overrides, as files for `tandem run`'s machinery.
     let cfg_dir = dir.join(".conditions");
@@ -293,7 +293,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
                         reason: "redo".into(),
                         record: Some(rec),
                     });
-                    m.save(&mpath)?;
+                    m.save(&mpath, now_unix_s())?;
                     continue;
                 }
             }
@@ -331,7 +331,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             ended_unix_s: None,
         };
         m.set_record(rec.clone());
-        m.save(&mpath)?;
+        m.save(&mpath, now_unix_s())?;
 
         let labels = BTreeMap::from([
             ("study".to_string(), study.id.clone()),
@@ -368,7 +368,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
                 rec.status = TrialStatus::Interrupted;
                 rec.ended_by = Some(format!("error: {e:#}"));
                 m.set_record(rec);
-                m.save(&mpath)?;
+                m.save(&mpath, now_unix_s())?;
                 return Err(e.context(format!("trial {} ({}) failed", next.index, next.condition)));
             }
         };
@@ -391,7 +391,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             TrialStatus::Finished
         };
         m.set_record(rec);
-        m.save(&mpath)?;
+        m.save(&mpath, now_unix_s())?;
         println!(
             "trial {:0width$}/{total} {}{}: {} after {:.3} s, {} ticks, {} re-plans -> {}",
             next.index,
@@ -489,4 +489,11 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
         out.display()
     ));
     Ok(text)
+}
+
+/// Seconds since the Unix epoch, now (manifest bookkeeping only; never reaches a session).
+fn now_unix_s() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs())
 }

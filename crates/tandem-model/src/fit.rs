@@ -193,18 +193,8 @@ fn n_dot(n: &Vector3<f64>, p: &Vector3<f64>, mid: f64) -> f64 {
 
 fn box_probe(half: f64) -> Option<Shape> {
     let spec = crate::shape::ShapeSpec {
-        kind: "box".into(),
         half_extents: Some([half; 3]),
-        radius: None,
-        half_height: None,
-        profile: None,
-        height: None,
-        points: None,
-        file: None,
-        scale: None,
-        size: None,
-        thickness: None,
-        holes: None,
+        ..crate::shape::ShapeSpec::of_kind("box")
     };
     crate::shape::build_shape(&spec, &mut |_| Err(String::new())).ok()
 }

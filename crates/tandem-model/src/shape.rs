@@ -88,6 +88,26 @@ pub struct ShapeSpec {
     pub holes: Option<Vec<HoleSpec>>,
 }
 
+impl ShapeSpec {
+    /// A spec of `kind` with every field unset (fill in the ones the kind needs).
+    pub fn of_kind(kind: &str) -> Self {
+        ShapeSpec {
+            kind: kind.into(),
+            half_extents: None,
+            radius: None,
+            half_height: None,
+            profile: None,
+            height: None,
+            points: None,
+            file: None,
+            scale: None,
+            size: None,
+            thickness: None,
+            holes: None,
+        }
+    }
+}
+
 /// One convex part of a solid shape, in the shape's local frame.
 #[derive(Clone)]
 pub struct ConvexPart {
@@ -803,20 +823,7 @@ mod tests {
     }
 
     fn spec(kind: &str) -> ShapeSpec {
-        ShapeSpec {
-            kind: kind.into(),
-            half_extents: None,
-            radius: None,
-            half_height: None,
-            profile: None,
-            height: None,
-            points: None,
-            file: None,
-            scale: None,
-            size: None,
-            thickness: None,
-            holes: None,
-        }
+        ShapeSpec::of_kind(kind)
     }
 
     #[test]

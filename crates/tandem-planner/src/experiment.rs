@@ -153,7 +153,7 @@ pub fn run_case(case: &ExperimentCase<'_>, config: &PlannerConfig) -> Result<Cas
 
 /// Runs a case; `timer` is called once per run with the run as a closure, must call it exactly
 /// once, and returns how long it took (the caller owns the clock), e.g.
-/// `|f| { let t = Instant::now(); f(); t.elapsed() }`.
+/// a closure that reads its own monotonic timer before and after calling `f`.
 pub fn run_case_timed(
     case: &ExperimentCase<'_>,
     config: &PlannerConfig,

@@ -108,13 +108,6 @@ pub struct Manifest {
     pub updated_unix_s: u64,
 }
 
-/// Seconds since the Unix epoch, now.
-pub fn now_unix_s() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs())
-}
-
 /// Why a manifest could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum ManifestError {
@@ -137,14 +130,15 @@ pub enum ManifestError {
 }
 
 impl Manifest {
-    /// A new manifest with nothing run yet.
+    /// A new manifest with nothing run yet, created at `now` (seconds since the Unix epoch,
+    /// read by the caller: this crate reads no clock).
     pub fn new(
         study: &crate::Study,
         participant: &str,
         device: &str,
         sequence: Vec<PlannedTrial>,
+        now: u64,
     ) -> Self {
-        let now = now_unix_s();
         Manifest {
             format: FORMAT.to_string(),
             study: study.id.clone(),
@@ -180,9 +174,10 @@ impl Manifest {
         Ok(m)
     }
 
-    /// Writes the manifest atomically to `path`.
-    pub fn save(&mut self, path: &Path) -> Result<(), ManifestError> {
-        self.updated_unix_s = now_unix_s();
+    /// Writes the manifest atomically to `path`, stamped as updated at `now` (seconds since
+    /// the Unix epoch, read by the caller).
+    pub fn save(&mut self, path: &Path, now: u64) -> Result<(), ManifestError> {
+        self.updated_unix_s = now;
         self.complete = self.next_unfinished().is_none();
         let mut bytes = serde_json::to_vec_pretty(self).map_err(|e| ManifestError::Invalid {
             path: path.display().to_string(),

@@ -58,18 +58,8 @@ pub fn bound_gap(a: &Region, b: &Region) -> f64 {
 /// A box shape with the given half extents.
 pub fn box_shape(he: [f64; 3]) -> tandem_model::shape::Shape {
     let spec = tandem_model::shape::ShapeSpec {
-        kind: "box".into(),
         half_extents: Some(he),
-        radius: None,
-        half_height: None,
-        profile: None,
-        height: None,
-        points: None,
-        file: None,
-        scale: None,
-        size: None,
-        thickness: None,
-        holes: None,
+        ..tandem_model::shape::ShapeSpec::of_kind("box")
     };
     tandem_model::shape::build_shape(&spec, &mut |_| Err("no meshes".into())).unwrap()
 }
