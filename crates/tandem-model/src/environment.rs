@@ -233,7 +233,7 @@ impl EnvironmentModel {
         self.scene
             .obstacles
             .iter()
-            .any(|o| o.shape.intersects(&o.pose_at(t), shape, pose))
+            .any(|o| o.intersects_at(t, shape, pose))
     }
 
     /// True if `shape` at `pose` collides with a fixed obstacle.
@@ -242,7 +242,7 @@ impl EnvironmentModel {
             .obstacles
             .iter()
             .filter(|o| o.motion.is_none())
-            .any(|o| o.shape.intersects(&o.pose, shape, pose))
+            .any(|o| o.intersects_at(0.0, shape, pose))
     }
 
     /// True if `shape` at `pose` lies inside the workspace.

@@ -1,5 +1,5 @@
 //! Geometric compatibility of manipulated objects and wall holes (the paper's Table 3,
-//! §5.2.1), decided by collision checking with parry3d through [`Shape::intersects`].
+//! §5.2.1), decided by collision checking with parry3d through [`Shape::intersects_placed`].
 //!
 //! # The question
 //! Can `object` cross the wall through the hole that place `place` stands for, when it may
@@ -36,9 +36,9 @@
 use crate::environment::EnvironmentModel;
 use crate::ids::{ObstacleId, PlaceId};
 use crate::scene::ManipulatedObject;
-use crate::shape::{Shape, aabb_overlap};
+use crate::shape::{ConvexPart, PlacedPart, Shape, SurfaceMesh, aabb_overlap};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use serde::{Deserialize, Serialize};
 
 /// Outcome of a fit test.
@@ -323,25 +323,36 @@ pub fn passes_through_with(
     let a_mid = 0.5 * (a_hi + a_lo);
     let reach = 0.5 * frame.thickness + half_len;
 
-    // Wall parts near the hole, in the wall's own frame (the test goes through Shape::intersects).
+    // Wall parts near the hole, placed in the world once (the bounds of every part are
+    // computed here, not per test), and the walls' surface meshes if any.
     let corridor = {
         let lat = radius + max_off + 1e-6;
         let e = n.abs() * (reach + 1e-6) + Vector3::repeat(lat);
         Aabb::new(frame.center - e, frame.center + e)
     };
-    let walls: Vec<(Shape, Isometry3<f64>)> = model
-        .scene
-        .obstacles
-        .iter()
-        .filter(|o| frame.walls.contains(&o.id))
-        .map(|o| {
-            let mut s = o.shape.clone();
-            s.parts
-                .retain(|p| aabb_overlap(&p.shape.compute_aabb(&(o.pose * p.offset)), &corridor));
-            (s, o.pose)
-        })
+    let wall_obstacles = || {
+        model
+            .scene
+            .obstacles
+            .iter()
+            .filter(|o| frame.walls.contains(&o.id))
+    };
+    let near: Vec<(&ConvexPart, PlacedPart)> = wall_obstacles()
+        .flat_map(|o| o.parts_at(0.0))
+        .filter(|(_, b)| aabb_overlap(&b.aabb, &corridor))
         .collect();
-    let hits = |pose: &Isometry3<f64>| walls.iter().any(|(s, wp)| s.intersects(wp, shape, pose));
+    let near_aabb = near
+        .iter()
+        .fold(Aabb::new_invalid(), |a, (_, b)| a.merged(&b.aabb));
+    let surfaces: Vec<(&SurfaceMesh, Isometry3<f64>)> = wall_obstacles()
+        .filter_map(|o| o.shape.surface.as_ref().map(|s| (s, o.pose)))
+        .collect();
+    let hits = |pose: &Isometry3<f64>| {
+        shape.intersects_placed(pose, &near_aabb, || near.iter().copied())
+            || surfaces
+                .iter()
+                .any(|(s, sp)| shape.intersects_surface(pose, sp, s))
+    };
 
     let positions = (params.positions_per_thickness.max(1) as f64 * 2.0 * reach
         / frame.thickness.max(1e-9))

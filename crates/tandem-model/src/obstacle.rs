@@ -3,7 +3,7 @@
 
 use crate::ids::ObstacleId;
 use crate::pose::interpolate;
-use crate::shape::{ConvexPart, Shape};
+use crate::shape::{ConvexPart, PlacedPart, Shape, aabb_overlap};
 use nalgebra::Isometry3;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::SharedShape;
@@ -68,9 +68,77 @@ pub struct Obstacle {
     pub motion: Option<Motion>,
     /// Swept volume over the whole motion (moving obstacles), world frame.
     pub sweep: Option<Shape>,
+    /// World placement of every convex part of a fixed obstacle, computed once by
+    /// [`Obstacle::new`] (empty for a moving obstacle, whose parts are placed per query).
+    placed: Vec<PlacedPart>,
 }
 
 impl Obstacle {
+    /// An obstacle; the world bounds of a fixed obstacle's parts are computed here once, so
+    /// that collision queries against it never recompute them (a pierced wall has dozens of
+    /// parts, and computing a convex part's bounds walks all its vertices).
+    pub fn new(
+        id: ObstacleId,
+        name: String,
+        shape: Shape,
+        pose: Isometry3<f64>,
+        motion: Option<Motion>,
+        sweep: Option<Shape>,
+    ) -> Self {
+        let placed = if motion.is_none() {
+            shape
+                .parts
+                .iter()
+                .map(|p| PlacedPart::new(p, &pose))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self {
+            id,
+            name,
+            shape,
+            pose,
+            motion,
+            sweep,
+            placed,
+        }
+    }
+
+    /// The obstacle's convex parts with their world placement at session time `t`: the
+    /// cached placement for a fixed obstacle, computed on the fly for a moving one. No
+    /// allocation.
+    #[inline]
+    pub fn parts_at(&self, t: f64) -> impl Iterator<Item = (&ConvexPart, PlacedPart)> + '_ {
+        let pose = self.pose_at(t);
+        self.shape
+            .parts
+            .iter()
+            .enumerate()
+            .map(move |(i, p)| match self.placed.get(i) {
+                Some(pp) => (p, *pp),
+                None => (p, PlacedPart::new(p, &pose)),
+            })
+    }
+
+    /// True if `shape` at `pose` intersects the obstacle at session time `t` (exact test on
+    /// convex parts whose world bounds overlap, and on the surface mesh if any). Same answer
+    /// as [`Shape::intersects`], without allocation and with the fixed parts' bounds cached.
+    pub fn intersects_at(&self, t: f64, shape: &Shape, pose: &Isometry3<f64>) -> bool {
+        let op = self.pose_at(t);
+        let wo = self.shape.local_aabb.transform_by(&op);
+        let ws = shape.local_aabb.transform_by(pose);
+        if !aabb_overlap(&wo, &ws) {
+            return false;
+        }
+        shape.intersects_placed(pose, &wo, || self.parts_at(t))
+            || self
+                .shape
+                .surface
+                .as_ref()
+                .is_some_and(|s| shape.intersects_surface(pose, &op, s))
+    }
+
     /// Fixed or moving.
     pub fn kind(&self) -> ObstacleKind {
         if self.motion.is_some() {

@@ -407,14 +407,14 @@ impl Scene {
                 })?),
                 None => None,
             };
-            obstacles.push(Obstacle {
-                id: ObstacleId(i as u32),
-                name: spec.name.clone(),
+            obstacles.push(Obstacle::new(
+                ObstacleId(i as u32),
+                spec.name.clone(),
                 shape,
                 pose,
                 motion,
                 sweep,
-            });
+            ));
             obstacle_locations.push(loc);
         }
 

@@ -130,6 +130,27 @@ impl std::fmt::Debug for ConvexPart {
     }
 }
 
+/// A convex part placed in the world: its world isometry and its world bounds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacedPart {
+    /// The part's world isometry (shape pose × part offset).
+    pub iso: Isometry3<f64>,
+    /// The part's world bounds.
+    pub aabb: Aabb,
+}
+
+impl PlacedPart {
+    /// `part` of a shape placed at `pose`.
+    #[inline]
+    pub fn new(part: &ConvexPart, pose: &Isometry3<f64>) -> Self {
+        let iso = pose * part.offset;
+        Self {
+            iso,
+            aabb: part.shape.compute_aabb(&iso),
+        }
+    }
+}
+
 /// Collision geometry of an obstacle or object, in its local frame.
 #[derive(Clone, Debug)]
 pub struct Shape {
@@ -194,7 +215,9 @@ impl Shape {
         a.mins.coords.abs().sup(&a.maxs.coords.abs()).norm()
     }
 
-    /// True if the shape, placed at `pose`, intersects the shape `other` placed at `other_pose`.
+    /// True if the shape, placed at `pose`, intersects the shape `other` placed at `other_pose`
+    /// (convex parts against convex parts and surface meshes; parts are placed on the fly, see
+    /// `Obstacle::intersects_at` for the cached version used by the planner).
     pub fn intersects(
         &self,
         pose: &Isometry3<f64>,
@@ -202,52 +225,70 @@ impl Shape {
         other_pose: &Isometry3<f64>,
     ) -> bool {
         let wa = self.local_aabb.transform_by(pose);
-        let wb = other.local_aabb.transform_by(other_pose);
-        if !aabb_overlap(&wa, &wb) {
+        if !aabb_overlap(&wa, &other.local_aabb.transform_by(other_pose)) {
             return false;
         }
-        // World bounds of every part: only pairs whose bounds touch go to parry.
-        let placed = |s: &Shape, pose: &Isometry3<f64>| -> Vec<(Isometry3<f64>, Aabb)> {
-            s.parts
+        other.intersects_placed(other_pose, &wa, || {
+            self.parts
                 .iter()
-                .map(|p| {
-                    let iso = pose * p.offset;
-                    (iso, p.shape.compute_aabb(&iso))
+                .map(move |p| (p, PlacedPart::new(p, pose)))
+        }) || self
+            .surface
+            .as_ref()
+            .is_some_and(|s| other.intersects_surface(other_pose, pose, s))
+    }
+
+    /// True if one of this shape's convex parts, the shape placed at `pose`, intersects one
+    /// of the convex parts `others` yields already placed in the world (`others_aabb`: their
+    /// union's bounds, to skip parts of this shape far from all of them). Only pairs whose
+    /// world bounds overlap go to parry's exact test. No allocation: each of this shape's
+    /// parts is placed once, `others` is called once per part that survives the bounds test.
+    pub fn intersects_placed<'p, I>(
+        &self,
+        pose: &Isometry3<f64>,
+        others_aabb: &Aabb,
+        others: impl Fn() -> I,
+    ) -> bool
+    where
+        I: Iterator<Item = (&'p ConvexPart, PlacedPart)>,
+    {
+        self.parts.iter().any(|pa| {
+            let a = PlacedPart::new(pa, pose);
+            aabb_overlap(&a.aabb, others_aabb)
+                && others().any(|(pb, b)| {
+                    aabb_overlap(&a.aabb, &b.aabb)
+                        && parry3d_f64::query::intersection_test(
+                            &a.iso, &*pa.shape, &b.iso, &*pb.shape,
+                        )
+                        .unwrap_or(true)
                 })
-                .collect()
-        };
-        let mine = placed(self, pose);
-        let theirs = placed(other, other_pose);
-        for (pa, (ia, ba)) in self.parts.iter().zip(&mine) {
-            if !aabb_overlap(ba, &wb) {
-                continue;
-            }
-            for (pb, (ib, bb)) in other.parts.iter().zip(&theirs) {
-                if aabb_overlap(ba, bb)
-                    && parry3d_f64::query::intersection_test(ia, &*pa.shape, ib, &*pb.shape)
+        }) || self.surface.as_ref().is_some_and(|s| {
+            let mine = self.local_aabb.transform_by(pose);
+            others().any(|(pb, b)| {
+                aabb_overlap(&b.aabb, &mine)
+                    && parry3d_f64::query::intersection_test(pose, &*s.shape, &b.iso, &*pb.shape)
                         .unwrap_or(true)
-                {
-                    return true;
-                }
-            }
-            if let Some(s) = &other.surface
-                && parry3d_f64::query::intersection_test(ia, &*pa.shape, other_pose, &*s.shape)
-                    .unwrap_or(true)
-            {
-                return true;
-            }
-        }
-        if let Some(s) = &self.surface {
-            for (pb, (ib, bb)) in other.parts.iter().zip(&theirs) {
-                if aabb_overlap(bb, &wa)
-                    && parry3d_f64::query::intersection_test(pose, &*s.shape, ib, &*pb.shape)
-                        .unwrap_or(true)
-                {
-                    return true;
-                }
-            }
-        }
-        false
+            })
+        })
+    }
+
+    /// True if one of this shape's convex parts, the shape placed at `pose`, intersects the
+    /// surface mesh `surface` placed at `surface_pose`.
+    pub fn intersects_surface(
+        &self,
+        pose: &Isometry3<f64>,
+        surface_pose: &Isometry3<f64>,
+        surface: &SurfaceMesh,
+    ) -> bool {
+        self.parts.iter().any(|pa| {
+            parry3d_f64::query::intersection_test(
+                &(pose * pa.offset),
+                &*pa.shape,
+                surface_pose,
+                &*surface.shape,
+            )
+            .unwrap_or(true)
+        })
     }
 
     /// True if the shape at `pose` intersects the axis-aligned box `aabb` (world frame).

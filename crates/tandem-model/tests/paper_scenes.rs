@@ -311,3 +311,49 @@ fn building_twice_gives_the_same_model() {
         }
     }
 }
+
+/// The cached, allocation-free obstacle test (`Obstacle::intersects_at`, used by the planner)
+/// gives the same answer as the reference `Shape::intersects` on every object of the shapes
+/// scene, at seeded random poses and times spread over the whole workspace — moving obstacle
+/// included — and both find collisions and free poses (so neither side is trivially constant).
+#[test]
+fn cached_obstacle_test_agrees_with_shape_test() {
+    use nalgebra::{Translation3, UnitQuaternion, Vector3};
+    use tandem_model::SeededRng;
+    let m = build("shapes", PlaceSource::Auto);
+    let mut rng = SeededRng::new(7);
+    let (mut hits, mut misses) = (0, 0);
+    for obj in &m.scene.objects {
+        for _ in 0..400 {
+            let p = Vector3::new(
+                rng.range(0.3, 3.7),
+                rng.range(0.3, 3.7),
+                rng.range(0.3, 3.7),
+            );
+            let axis = Vector3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            );
+            let rot = UnitQuaternion::from_scaled_axis(axis * 1.5);
+            let pose = Isometry3::from_parts(Translation3::from(p), rot);
+            let t = rng.range(0.0, 20.0);
+            for o in &m.scene.obstacles {
+                let reference = o.shape.intersects(&o.pose_at(t), &obj.shape, &pose);
+                assert_eq!(
+                    o.intersects_at(t, &obj.shape, &pose),
+                    reference,
+                    "object {} at {p:?} vs obstacle {} at t = {t}",
+                    obj.name,
+                    o.name
+                );
+                if reference {
+                    hits += 1;
+                } else {
+                    misses += 1;
+                }
+            }
+        }
+    }
+    assert!(hits > 100 && misses > 100, "hits {hits}, misses {misses}");
+}

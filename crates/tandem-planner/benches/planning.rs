@@ -1,6 +1,8 @@
 //! Planning benchmarks on the paper scenes: coarse planning alone (target < 20 µs) and full
 //! planning, coarse + fine (target p99 < 2 ms). Criterion reports the median; the p99 is
-//! measured here over 2000 runs with `Instant` (printed before criterion's output).
+//! measured here over 2000 runs with `Instant` (printed before criterion's output). "Full"
+//! reuses one planner, so its fit-test cache is warm; "cold" builds a new planner for each of
+//! 200 plans, so the fit tests of the holes crossed are included.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -43,8 +45,15 @@ fn bench(c: &mut Criterion) {
     let models: Vec<(&str, &str, EnvironmentModel)> =
         CASES.iter().map(|(s, o)| (*s, *o, load(s))).collect();
     println!(
-        "{:<8} {:>14} {:>14} {:>14} {:>14} {:>10}",
-        "scene", "coarse p50 µs", "coarse p99 µs", "full p50 µs", "full p99 µs", "succ"
+        "{:<8} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>10}",
+        "scene",
+        "coarse p50 µs",
+        "coarse p99 µs",
+        "full p50 µs",
+        "full p99 µs",
+        "cold p50 µs",
+        "cold p99 µs",
+        "succ"
     );
     for (scene, obj, m) in &models {
         let o = m.object(obj).unwrap();
@@ -65,12 +74,23 @@ fn bench(c: &mut Criterion) {
             full.push(t.elapsed().as_secs_f64() * 1e6);
             ok += usize::from(plan.success);
         }
+        // A cold planner each time: the fit tests of the holes crossed are included.
+        let mut cold = Vec::with_capacity(200);
+        for i in 0..200u64 {
+            let mut rng = SeededRng::new(i);
+            let t = Instant::now();
+            let sp = SemanticPlanner::new(m, PlannerConfig::default()).unwrap();
+            black_box(sp.plan(black_box(&req), &mut rng).unwrap());
+            cold.push(t.elapsed().as_secs_f64() * 1e6);
+        }
         println!(
-            "{scene:<8} {:>14.2} {:>14.2} {:>14.1} {:>14.1} {:>9.1}%",
+            "{scene:<8} {:>14.2} {:>14.2} {:>14.1} {:>14.1} {:>14.1} {:>14.1} {:>9.1}%",
             percentile(coarse.clone(), 0.5),
             percentile(coarse, 0.99),
             percentile(full.clone(), 0.5),
             percentile(full, 0.99),
+            percentile(cold.clone(), 0.5),
+            percentile(cold, 0.99),
             100.0 * ok as f64 / 2000.0
         );
     }

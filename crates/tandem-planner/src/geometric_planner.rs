@@ -124,14 +124,13 @@ impl<'a> CollisionChecker<'a> {
             if aabb_gap(&ob, &o.shape.local_aabb.transform_by(&op)) >= best {
                 continue;
             }
-            for pb in &o.shape.parts {
-                let ib = op * pb.offset;
-                if aabb_gap(&ob, &pb.shape.compute_aabb(&ib)) >= best {
+            for (pb, b) in o.parts_at(self.time) {
+                if aabb_gap(&ob, &b.aabb) >= best {
                     continue;
                 }
                 for pa in &self.shape.parts {
                     let ia = pose * pa.offset;
-                    best = best.min(convex_distance(&ia, pa, &ib, pb));
+                    best = best.min(convex_distance(&ia, pa, &b.iso, pb));
                 }
                 if best <= 0.0 {
                     return 0.0;

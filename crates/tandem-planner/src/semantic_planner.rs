@@ -162,6 +162,21 @@ impl<'m> SemanticPlanner<'m> {
         self.plan(&PlanRequest::new(object), rng)
     }
 
+    /// Runs now every fit test a plan for `object` may need: the crossing of each
+    /// shape-tagged place (hole) and, in fit-aware mode, the excluded places. A caller that
+    /// keeps the cache ([`Self::into_cache`], [`Self::with_cache`]) then never pays for them
+    /// inside a plan; the session stack does this when it is built, so that no haptic tick
+    /// runs a fit test. Plans are unchanged: the cache holds pure functions of the static
+    /// scene, the same whether filled here or on first use.
+    pub fn prepare(&self, object: &ManipulatedObject) {
+        let _ = self.excluded_places(object);
+        for p in &self.model.places {
+            if p.shape.is_some() {
+                let _ = self.crossing(object, p.id);
+            }
+        }
+    }
+
     /// The cache slot index of a scene object (`None` for an object not of this scene).
     fn object_slot(&self, object: &ManipulatedObject) -> Option<usize> {
         let i = object.id.index();

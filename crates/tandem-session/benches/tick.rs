@@ -32,15 +32,18 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
     v[i]
 }
 
-/// Runs a trial, timing every tick; returns (steady tick times, plan tick times) in µs.
+/// Runs a trial, timing every tick; returns (steady tick times, plan tick times, stack
+/// construction time) in µs.
 fn trial(
     m: &Arc<EnvironmentModel>,
     object: &str,
     sc: &OperatorScript,
     seed: u64,
-) -> (Vec<f64>, Vec<f64>) {
+) -> (Vec<f64>, Vec<f64>, f64) {
     let cfg = SessionConfig::default();
+    let t = Instant::now();
     let mut stack = SessionStack::new(Arc::clone(m), object, cfg.clone(), seed).unwrap();
+    let built = t.elapsed().as_secs_f64() * 1e6;
     let mut op =
         SimulatedOperator::new(m, object, sc, seed, cfg.rate_hz, cfg.planner.force_limit).unwrap();
     let mut out = TickOutput::default();
@@ -60,7 +63,7 @@ fn trial(
         }
         input = op.next_input(&out);
     }
-    (steady, plans)
+    (steady, plans, built)
 }
 
 fn main() {
@@ -82,7 +85,7 @@ fn main() {
         ("shapes", "triangle"),
     ] {
         let m = model(scene);
-        let (mut steady, _) = trial(&m, object, &OperatorScript::default(), 1);
+        let (mut steady, _, _) = trial(&m, object, &OperatorScript::default(), 1);
         all.extend_from_slice(&steady);
         let n = steady.len();
         let (p50, p99) = (pct(&mut steady, 0.5), pct(&mut steady, 0.99));
@@ -104,18 +107,31 @@ fn main() {
     ] {
         let m = model(scene);
         let s = script(sc);
-        let mut these = Vec::new();
+        let (mut initial, mut again, mut built) = (Vec::new(), Vec::new(), Vec::new());
         for seed in 0..20 {
-            let (_, p) = trial(&m, object, &s, seed);
-            these.extend(p);
+            let (_, p, b) = trial(&m, object, &s, seed);
+            built.push(b);
+            if let Some((first, rest)) = p.split_first() {
+                initial.push(*first);
+                again.extend_from_slice(rest);
+            }
         }
-        let n = these.len();
-        let (p50, p90) = (pct(&mut these, 0.5), pct(&mut these, 0.9));
-        let max = these.last().copied().unwrap_or(0.0);
         println!(
-            "  re-plans {scene} {sc}: {n} plans, p50 {p50:.1} µs, p90 {p90:.1} µs, max {max:.1} µs"
+            "  {scene} {sc}: stack construction (fit tests of every hole), p50 {:.1} µs",
+            pct(&mut built, 0.5)
         );
-        plans.extend(these);
+        for (what, these) in [("initial plans", &mut initial), ("re-plans", &mut again)] {
+            let n = these.len();
+            if n == 0 {
+                continue;
+            }
+            let (p50, p90) = (pct(these, 0.5), pct(these, 0.9));
+            let max = these.last().copied().unwrap_or(0.0);
+            println!(
+                "  {scene} {sc}: {n} {what}, p50 {p50:.1} µs, p90 {p90:.1} µs, max {max:.1} µs"
+            );
+            plans.extend_from_slice(these);
+        }
     }
     let n = plans.len();
     println!(

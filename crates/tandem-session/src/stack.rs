@@ -94,6 +94,8 @@ fn iso_pos(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
 
 impl SessionStack {
     /// A stack for `object` of `model`, configured by `config`, with all randomness from `seed`.
+    /// Runs the object's fit tests against every hole of the scene (a few ms in the shapes
+    /// scene) so that no tick has to.
     pub fn new(
         model: Arc<EnvironmentModel>,
         object: &str,
@@ -128,6 +130,13 @@ impl SessionStack {
             .filter(|(_, o)| o.motion.is_some())
             .map(|(i, _)| i)
             .collect();
+        // The object/hole fit tests are static: run them here, not in the first tick's plan.
+        let fit_cache = {
+            let planner = SemanticPlanner::new(&model, config.planner.clone())
+                .map_err(|e| SessionError::Config(format!("planner: {e}")))?;
+            planner.prepare(&model.scene.objects[obj]);
+            planner.into_cache()
+        };
         let mut held = TickOutput::default();
         held.intent.candidates.reserve(MAX_CANDIDATES);
         held.obstacles.obstacles.reserve(moving.len());
@@ -151,7 +160,7 @@ impl SessionStack {
             candidates: Vec::with_capacity(tandem_control::intent_predictor::MAX_CANDIDATES),
             moving,
             held,
-            fit_cache: FitCache::default(),
+            fit_cache,
             config,
         })
     }
