@@ -16,6 +16,7 @@
 //! not (goal-biased samples included).
 
 use crate::config::RrtConfig;
+use crate::nearest_neighbour::NearestIndex;
 use crate::plan::RrtTree;
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
@@ -340,90 +341,33 @@ struct Node {
     parent: u32,
 }
 
-/// A tree with a uniform grid over positions for nearest-neighbour queries.
+/// A tree with an exact nearest-neighbour index over configurations
+/// ([`crate::nearest_neighbour`]).
 struct Tree {
     nodes: Vec<Node>,
-    grid: Vec<Vec<u32>>,
-    origin: [f64; 3],
-    cell: [f64; 3],
-    dims: [usize; 3],
+    index: NearestIndex,
     w: f64,
 }
 
-const LINEAR_SCAN_BELOW: usize = 48;
-
 impl Tree {
-    fn new(root: Isometry3<f64>, region: &Region, step: f64, w: f64) -> Self {
-        let ext = region.extents();
-        let dims = ext.map(|e| ((e / step).ceil() as usize).clamp(1, 32));
-        let cell = [0, 1, 2].map(|k| (ext[k] / dims[k] as f64).max(1e-9));
+    fn new(root: Isometry3<f64>, w: f64) -> Self {
         let mut t = Tree {
             nodes: Vec::new(),
-            grid: vec![Vec::new(); dims[0] * dims[1] * dims[2]],
-            origin: region.min,
-            cell,
-            dims,
+            index: NearestIndex::new(w),
             w,
         };
         t.push(root, u32::MAX);
         t
     }
 
-    fn cell_of(&self, p: &Vector3<f64>) -> [usize; 3] {
-        [0, 1, 2].map(|k| {
-            let c = ((p[k] - self.origin[k]) / self.cell[k]).floor();
-            (c.max(0.0) as usize).min(self.dims[k] - 1)
-        })
-    }
-
     fn push(&mut self, pose: Isometry3<f64>, parent: u32) -> u32 {
-        let id = self.nodes.len() as u32;
-        let c = self.cell_of(&pose.translation.vector);
-        let idx = (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2];
-        self.grid[idx].push(id);
+        let id = self.index.push(pose);
         self.nodes.push(Node { pose, parent });
         id
     }
 
     fn nearest(&self, q: &Isometry3<f64>) -> u32 {
-        let mut best = (f64::INFINITY, 0u32);
-        let consider = |i: u32, best: &mut (f64, u32)| {
-            let d = config_distance(&self.nodes[i as usize].pose, q, self.w);
-            if d < best.0 || (d == best.0 && i < best.1) {
-                *best = (d, i);
-            }
-        };
-        if self.nodes.len() < LINEAR_SCAN_BELOW {
-            for i in 0..self.nodes.len() as u32 {
-                consider(i, &mut best);
-            }
-            return best.1;
-        }
-        let c = self.cell_of(&q.translation.vector);
-        let min_cell = self.cell.iter().cloned().fold(f64::INFINITY, f64::min);
-        let max_r = self.dims.iter().copied().max().unwrap_or(1);
-        for r in 0..=max_r {
-            // Every point in ring r is at least (r - 1) * min_cell away in position.
-            if r >= 1 && (r as f64 - 1.0) * min_cell > best.0 {
-                break;
-            }
-            let lo = |k: usize| c[k].saturating_sub(r);
-            let hi = |k: usize| (c[k] + r).min(self.dims[k] - 1);
-            for x in lo(0)..=hi(0) {
-                for y in lo(1)..=hi(1) {
-                    for z in lo(2)..=hi(2) {
-                        let ring = x.abs_diff(c[0]).max(y.abs_diff(c[1])).max(z.abs_diff(c[2]));
-                        if ring != r {
-                            continue;
-                        }
-                        for &i in &self.grid[(x * self.dims[1] + y) * self.dims[2] + z] {
-                            consider(i, &mut best);
-                        }
-                    }
-                }
-            }
-        }
-        best.1
+        self.index.nearest(q).unwrap_or(0)
     }
 
     fn path_to_root(&self, mut i: u32) -> Vec<Isometry3<f64>> {
@@ -467,20 +411,8 @@ fn steer(from: &Isometry3<f64>, to: &Isometry3<f64>, step: f64, w: f64) -> Isome
     }
 }
 
-/// The region a tree grid must cover: the sample region grown to hold the endpoints.
-fn cover(region: &Region, a: &Isometry3<f64>, b: &Isometry3<f64>) -> Region {
-    let mut r = *region;
-    for p in [a.translation.vector, b.translation.vector] {
-        for k in 0..3 {
-            r.min[k] = r.min[k].min(p[k]);
-            r.max[k] = r.max[k].max(p[k]);
-        }
-    }
-    r
-}
-
 /// Goal-biased RRT from `start` to `goal`, sampling `space`, at most `max_samples` random
-/// configurations. A direct connection is tried first (no sample drawn).
+/// configurations. Every iteration draws one sample (the goal with probability `goal_bias`).
 pub fn rrt(
     checker: &CollisionChecker<'_>,
     space: &SampleSpace,
@@ -494,7 +426,7 @@ pub fn rrt(
     // from the start by random (goal-biased) samples, so random configurations are counted
     // the same way in a cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
-    let mut tree = Tree::new(*start, &cover(&space.region, start, goal), cfg.step_size, w);
+    let mut tree = Tree::new(*start, w);
     let mut samples = 0u64;
     let mut path = None;
     while samples < max_samples {
@@ -572,9 +504,8 @@ pub fn rrt_connect(
     // from the start by random (goal-biased) samples, so random configurations are counted
     // the same way in a cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
-    let region = cover(&space.region, start, goal);
-    let mut a = Tree::new(*start, &region, cfg.step_size, w);
-    let mut b = Tree::new(*goal, &region, cfg.step_size, w);
+    let mut a = Tree::new(*start, w);
+    let mut b = Tree::new(*goal, w);
     let mut a_is_start = true;
     let mut samples = 0u64;
     let mut path = None;

@@ -28,6 +28,7 @@ pub mod experiment;
 pub mod fit_adapter;
 pub mod geometric_planner;
 pub mod local_planner;
+pub mod nearest_neighbour;
 pub mod plan;
 pub mod process_monitor;
 pub mod rrt_only;
