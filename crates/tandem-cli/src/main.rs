@@ -77,6 +77,9 @@ enum Command {
         /// Output folder (default: the file's `output`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Worker threads (runs are seeded and independent: results do not depend on it).
+        #[arg(long, default_value_t = default_threads())]
+        threads: usize,
     },
     /// Run a session and record it to MCAP.
     Run {
@@ -328,8 +331,16 @@ fn run_cli(cli: Cli) -> Result<u8> {
             );
             Ok(0)
         }
-        Some(Command::Experiment { file, runs, out }) => {
-            print!("{}", plan_cmd::experiment_cmd(&file, runs, out.as_deref())?);
+        Some(Command::Experiment {
+            file,
+            runs,
+            out,
+            threads,
+        }) => {
+            print!(
+                "{}",
+                plan_cmd::experiment_cmd(&file, runs, out.as_deref(), threads)?
+            );
             Ok(0)
         }
         Some(Command::Run {

@@ -192,6 +192,7 @@ pub fn experiment_cmd(
     file: &Path,
     runs_override: Option<u32>,
     out_override: Option<&Path>,
+    threads: usize,
 ) -> Result<String> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
@@ -228,47 +229,88 @@ pub fn experiment_cmd(
         }
         models.push(m);
     }
-    let mut results = Vec::new();
-    let total = spec.case.len() * spec.planners.len();
-    let mut k = 0;
+    // Every (case, planner) pair, then every run of each, as one job list; runs are
+    // independent and seeded, so threads only change the wall-clock time, not the results
+    // (which are gathered in run order).
+    let mut cases = Vec::new();
     for kind in &spec.planners {
         for (c, m) in spec.case.iter().zip(&models) {
-            k += 1;
             let runs = runs_override.unwrap_or(match kind {
                 PlannerKind::Rrt => spec.rrt_runs.unwrap_or(spec.runs),
                 PlannerKind::Multilayer => spec.runs,
             });
-            let case = ExperimentCase {
+            cases.push(ExperimentCase {
                 label: c.label.clone(),
                 model: m,
                 object: c.object.clone(),
                 kind: *kind,
                 runs,
                 base_seed: spec.base_seed,
-            };
-            let mut done = 0u32;
-            let t_case = Instant::now();
-            let mut timer = |f: &mut dyn FnMut()| {
-                let t = Instant::now();
-                f();
-                let d = t.elapsed();
-                done += 1;
-                let mut e = std::io::stderr();
-                let _ = write!(
-                    e,
-                    "\r[{k}/{total}] {:<10} {:<10} {:<10} run {done}/{runs}  ({:.1} s)",
-                    kind.name(),
-                    c.label,
-                    c.object,
-                    t_case.elapsed().as_secs_f64()
-                );
-                d
-            };
-            let r = experiment::run_case_timed(&case, &cfg, &mut timer)?;
-            eprintln!();
-            results.push(r);
+            });
         }
     }
+    let jobs: Vec<(usize, u32)> = cases
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| (0..c.runs).map(move |r| (i, r)))
+        .collect();
+    let slots: Vec<std::sync::Mutex<Option<tandem_planner::Result<experiment::RunResult>>>> =
+        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let t0 = Instant::now();
+    let threads = threads.clamp(1, jobs.len().max(1));
+    eprintln!(
+        "{} runs of {} cases on {threads} thread(s)",
+        jobs.len(),
+        cases.len()
+    );
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| {
+                loop {
+                    let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&(ci, run)) = jobs.get(j) else { break };
+                    let case = &cases[ci];
+                    let mut timer = |f: &mut dyn FnMut()| {
+                        let t = Instant::now();
+                        f();
+                        Some(t.elapsed())
+                    };
+                    let r = experiment::run_one(case, &cfg, run, &mut timer);
+                    if let Ok(mut slot) = slots[j].lock() {
+                        *slot = Some(r);
+                    }
+                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    let _ = write!(
+                        std::io::stderr().lock(),
+                        "\r[{n}/{}] {:<10} {:<10} {:<10} run {}/{}  ({:.1} s)   ",
+                        jobs.len(),
+                        case.kind.name(),
+                        case.label,
+                        case.object,
+                        run + 1,
+                        case.runs,
+                        t0.elapsed().as_secs_f64()
+                    );
+                }
+            });
+        }
+    });
+    eprintln!();
+    let mut per_case: Vec<Vec<experiment::RunResult>> = cases.iter().map(|_| Vec::new()).collect();
+    for (&(ci, _), slot) in jobs.iter().zip(slots) {
+        let r = slot
+            .into_inner()
+            .map_err(|_| anyhow::anyhow!("an experiment worker thread panicked"))?
+            .ok_or_else(|| anyhow::anyhow!("an experiment run was not executed"))?;
+        per_case[ci].push(r?);
+    }
+    let results: Vec<_> = cases
+        .iter()
+        .zip(per_case)
+        .map(|(c, runs)| experiment::aggregate(c, runs))
+        .collect();
     let out: PathBuf = match out_override {
         Some(o) => o.to_path_buf(),
         None => dir.join(&spec.output),

@@ -170,28 +170,42 @@ fn run_case_inner(
 ) -> Result<CaseResult> {
     let mut per_run = Vec::with_capacity(case.runs as usize);
     for run in 0..case.runs {
-        let seed = case.base_seed.wrapping_add(u64::from(run));
-        let mut out: Option<Result<Plan>> = None;
-        let d = timer(&mut || {
-            out = Some(run_once(case.model, config, &case.object, case.kind, seed));
-        });
-        let plan = match out {
-            Some(r) => r?,
-            None => run_once(case.model, config, &case.object, case.kind, seed)?,
-        };
-        per_run.push(RunResult {
-            run,
-            seed,
-            success: plan.success,
-            random_configurations: plan.random_configurations,
-            path_length: plan.path_length(),
-            time_ms: d.map(|d| d.as_secs_f64() * 1e3),
-        });
+        per_run.push(run_one(case, config, run, timer)?);
     }
     Ok(aggregate(case, per_run))
 }
 
-fn aggregate(case: &ExperimentCase<'_>, per_run: Vec<RunResult>) -> CaseResult {
+/// Runs run number `run` of a case (seed `base_seed + run`); `timer` as in
+/// [`run_case_timed`] (return `None` for an untimed run). Runs are independent: a caller may
+/// run them on several threads and [`aggregate`] them in run order, which gives the same
+/// [`CaseResult`] as [`run_case_timed`] (times aside).
+pub fn run_one(
+    case: &ExperimentCase<'_>,
+    config: &PlannerConfig,
+    run: u32,
+    timer: &mut dyn FnMut(&mut dyn FnMut()) -> Option<Duration>,
+) -> Result<RunResult> {
+    let seed = case.base_seed.wrapping_add(u64::from(run));
+    let mut out: Option<Result<Plan>> = None;
+    let d = timer(&mut || {
+        out = Some(run_once(case.model, config, &case.object, case.kind, seed));
+    });
+    let plan = match out {
+        Some(r) => r?,
+        None => run_once(case.model, config, &case.object, case.kind, seed)?,
+    };
+    Ok(RunResult {
+        run,
+        seed,
+        success: plan.success,
+        random_configurations: plan.random_configurations,
+        path_length: plan.path_length(),
+        time_ms: d.map(|d| d.as_secs_f64() * 1e3),
+    })
+}
+
+/// The statistics of a case from its runs (in run order; `case.runs` is reported as given).
+pub fn aggregate(case: &ExperimentCase<'_>, per_run: Vec<RunResult>) -> CaseResult {
     let n = per_run.len().max(1) as f64;
     let rc: Vec<f64> = per_run
         .iter()
