@@ -52,11 +52,20 @@ object = "cube"
     for threads in ["1", "2"] {
         let out = d.join(format!("out{threads}"));
         let stdout = ok(&tandem()
-            .args(["experiment", file.to_str().unwrap(), "--threads", threads, "--out"])
+            .args([
+                "experiment",
+                file.to_str().unwrap(),
+                "--threads",
+                threads,
+                "--out",
+            ])
             .arg(&out)
             .output()
             .unwrap());
-        assert!(stdout.contains("| env3 | env3 | cube | rrt | 4 |"), "{stdout}");
+        assert!(
+            stdout.contains("| env3 | env3 | cube | rrt | 4 |"),
+            "{stdout}"
+        );
         assert!(out.join("small.md").is_file() && out.join("small.svg").is_file());
         csvs.push(std::fs::read_to_string(out.join("small.csv")).unwrap());
     }
@@ -67,8 +76,14 @@ object = "cube"
     assert_eq!(one.len(), 5, "{one:?}");
     let mean = |row: &str| row.split(',').nth(6).unwrap().parse::<f64>().unwrap();
     for scene in ["env1", "env3"] {
-        let ml = one.iter().find(|r| r.starts_with(&format!("{scene},{scene},cube,multilayer"))).unwrap();
-        let rrt = one.iter().find(|r| r.starts_with(&format!("{scene},{scene},cube,rrt"))).unwrap();
+        let ml = one
+            .iter()
+            .find(|r| r.starts_with(&format!("{scene},{scene},cube,multilayer")))
+            .unwrap();
+        let rrt = one
+            .iter()
+            .find(|r| r.starts_with(&format!("{scene},{scene},cube,rrt")))
+            .unwrap();
         assert!(mean(ml) < mean(rrt), "{ml} / {rrt}");
     }
 }

@@ -67,6 +67,20 @@ impl Default for Gains {
     }
 }
 
+/// How the RRT-only baseline samples the object's orientation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RrtOnlyOrientation {
+    /// Spherical interpolation between the start and goal orientations (a single
+    /// orientation when they are equal, as in every paper scene: then an object that must
+    /// turn to fit a hole, like the pentagon and the star in the shapes scene, can never pass).
+    Between,
+    /// Uniform over SO(3): the object's full six degrees of freedom, as the paper's RRT
+    /// baseline plans for a rigid body (the default).
+    #[default]
+    Uniform,
+}
+
 /// Everything the planners can be tuned with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -80,6 +94,8 @@ pub struct PlannerConfig {
     pub rrt: RrtConfig,
     /// Cap on random configurations of the RRT-only baseline (paper: one million).
     pub rrt_only_max_samples: u64,
+    /// Orientation sampling of the RRT-only baseline.
+    pub rrt_only_orientation: RrtOnlyOrientation,
     /// Random configurations drawn per border milestone before relaxing to the border centre.
     pub milestone_budget: u32,
     /// θ_d: a geometric milestone / the goal is reached within this distance, metres.
@@ -101,6 +117,7 @@ impl Default for PlannerConfig {
             fit_aware: false,
             rrt: RrtConfig::default(),
             rrt_only_max_samples: 1_000_000,
+            rrt_only_orientation: RrtOnlyOrientation::Uniform,
             milestone_budget: 200,
             theta_d: 0.05,
             angular_threshold: 0.35,

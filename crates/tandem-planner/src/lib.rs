@@ -35,7 +35,7 @@ pub mod rrt_only;
 pub mod semantic_planner;
 pub mod topological_planner;
 
-pub use config::{Gains, PlannerConfig, RrtConfig};
+pub use config::{Gains, PlannerConfig, RrtConfig, RrtOnlyOrientation};
 pub use error::PlannerError;
 pub use local_planner::{LocalPlanner, Torsor};
 pub use plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice};

@@ -1,10 +1,12 @@
 //! The baseline of §5: a single RRT (or RRT-Connect) over the whole workspace from the
 //! object's start to its goal, with the same collision checking and the same counting of random
 //! configurations as the multilayer planner, capped at `rrt_only_max_samples` (paper: one
-//! million). Hitting the cap is reported as a failure (`success: false`).
+//! million). Hitting the cap is reported as a failure (`success: false`). Orientations are
+//! sampled uniformly over SO(3) by default (`rrt_only_orientation`), so the object has its six
+//! degrees of freedom and may turn to fit a hole.
 
 use crate::Result;
-use crate::config::PlannerConfig;
+use crate::config::{PlannerConfig, RrtOnlyOrientation};
 use crate::geometric_planner::{
     CollisionChecker, OrientationSampling, SampleSpace, rrt, rrt_connect, shortcut,
 };
@@ -25,7 +27,12 @@ pub fn plan(
     let checker = CollisionChecker::new(model, &req.object.shape, req.time, &config.rrt);
     let space = SampleSpace {
         region: Region::from_aabb(&model.scene.workspace),
-        orientation: OrientationSampling::Between(req.from.rotation, req.goal.rotation),
+        orientation: match config.rrt_only_orientation {
+            RrtOnlyOrientation::Between => {
+                OrientationSampling::Between(req.from.rotation, req.goal.rotation)
+            }
+            RrtOnlyOrientation::Uniform => OrientationSampling::Uniform,
+        },
     };
     let connect = config.rrt.connect;
     let cap = config.rrt_only_max_samples;
