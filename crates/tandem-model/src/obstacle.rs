@@ -110,7 +110,14 @@ impl Obstacle {
     /// allocation.
     #[inline]
     pub fn parts_at(&self, t: f64) -> impl Iterator<Item = (&ConvexPart, PlacedPart)> + '_ {
-        let pose = self.pose_at(t);
+        self.parts_at_pose(self.pose_at(t))
+    }
+
+    /// [`Self::parts_at`] with the obstacle's pose at that time already computed.
+    fn parts_at_pose(
+        &self,
+        pose: Isometry3<f64>,
+    ) -> impl Iterator<Item = (&ConvexPart, PlacedPart)> + '_ {
         self.shape
             .parts
             .iter()
@@ -131,7 +138,7 @@ impl Obstacle {
         if !aabb_overlap(&wo, &ws) {
             return false;
         }
-        shape.intersects_placed(pose, &wo, || self.parts_at(t))
+        shape.intersects_placed(pose, &wo, || self.parts_at_pose(op))
             || self
                 .shape
                 .surface

@@ -335,16 +335,10 @@ pub struct RrtOutcome {
     pub trees: Vec<RrtTree>,
 }
 
-#[derive(Clone, Debug)]
-struct Node {
-    pose: Isometry3<f64>,
-    parent: u32,
-}
-
-/// A tree with an exact nearest-neighbour index over configurations
-/// ([`crate::nearest_neighbour`]).
+/// A tree: its configurations live in an exact nearest-neighbour index
+/// ([`crate::nearest_neighbour`]), node `i` being the index's configuration `i`.
 struct Tree {
-    nodes: Vec<Node>,
+    parents: Vec<u32>,
     index: NearestIndex,
     w: f64,
 }
@@ -352,7 +346,7 @@ struct Tree {
 impl Tree {
     fn new(root: Isometry3<f64>, w: f64) -> Self {
         let mut t = Tree {
-            nodes: Vec::new(),
+            parents: Vec::new(),
             index: NearestIndex::new(w),
             w,
         };
@@ -361,9 +355,12 @@ impl Tree {
     }
 
     fn push(&mut self, pose: Isometry3<f64>, parent: u32) -> u32 {
-        let id = self.index.push(pose);
-        self.nodes.push(Node { pose, parent });
-        id
+        self.parents.push(parent);
+        self.index.push(pose)
+    }
+
+    fn pose(&self, i: u32) -> Isometry3<f64> {
+        *self.index.pose(i)
     }
 
     fn nearest(&self, q: &Isometry3<f64>) -> u32 {
@@ -373,8 +370,8 @@ impl Tree {
     fn path_to_root(&self, mut i: u32) -> Vec<Isometry3<f64>> {
         let mut out = Vec::new();
         while i != u32::MAX {
-            out.push(self.nodes[i as usize].pose);
-            i = self.nodes[i as usize].parent;
+            out.push(self.pose(i));
+            i = self.parents[i as usize];
         }
         out
     }
@@ -382,20 +379,18 @@ impl Tree {
     fn display(&self, step: Option<usize>) -> RrtTree {
         RrtTree {
             step,
-            vertices: self
-                .nodes
-                .iter()
-                .map(|n| {
-                    let v = n.pose.translation.vector;
+            vertices: (0..self.parents.len() as u32)
+                .map(|i| {
+                    let v = self.pose(i).translation.vector;
                     [v.x, v.y, v.z]
                 })
                 .collect(),
             edges: self
-                .nodes
+                .parents
                 .iter()
                 .enumerate()
-                .filter(|(_, n)| n.parent != u32::MAX)
-                .map(|(i, n)| (n.parent, i as u32))
+                .filter(|(_, p)| **p != u32::MAX)
+                .map(|(i, p)| (*p, i as u32))
                 .collect(),
         }
     }
@@ -437,7 +432,7 @@ pub fn rrt(
             space.sample(rng)
         };
         let near = tree.nearest(&q_rand);
-        let q_near = tree.nodes[near as usize].pose;
+        let q_near = tree.pose(near);
         let q_new = steer(&q_near, &q_rand, cfg.step_size, w);
         if !checker.segment_free(&q_near, &q_new) {
             continue;
@@ -476,7 +471,7 @@ fn extend(
     step: f64,
 ) -> Extend {
     let near = tree.nearest(q);
-    let q_near = tree.nodes[near as usize].pose;
+    let q_near = tree.pose(near);
     let q_new = steer(&q_near, q, step, tree.w);
     if !checker.segment_free(&q_near, &q_new) {
         return Extend::Trapped;
@@ -515,7 +510,7 @@ pub fn rrt_connect(
         if let Extend::Advanced(ia) | Extend::Reached(ia) =
             extend(checker, &mut a, &q_rand, cfg.step_size)
         {
-            let target = a.nodes[ia as usize].pose;
+            let target = a.pose(ia);
             loop {
                 match extend(checker, &mut b, &target, cfg.step_size) {
                     Extend::Advanced(_) => continue,
