@@ -3,7 +3,8 @@
 use std::fmt::Write as _;
 use tandem_model::{EnvironmentModel, ModelSummary};
 
-/// Human-readable summary of a model.
+/// Human-readable summary of a model; each of the summary's warnings (e.g. an open mesh
+/// treated as a surface) ends it as a `warning: …` line.
 pub fn render_text(model: &EnvironmentModel) -> String {
     let s: ModelSummary = model.summary();
     let mut out = String::new();
@@ -61,11 +62,14 @@ pub fn render_text(model: &EnvironmentModel) -> String {
         s.octree.leaves.fixed,
         s.octree.leaves.moving
     );
+    for w in &s.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
     out
 }
 
-/// The JSON object printed by `--json`: keys `places`, `borders`, `edges`, `octree`
-/// (plus `scene` and `digest`).
+/// The JSON object printed by `--json`: keys `places`, `borders`, `edges`, `octree`,
+/// `warnings` (plus `scene` and `digest`).
 pub fn render_json(model: &EnvironmentModel) -> serde_json::Result<String> {
     serde_json::to_string_pretty(&model.summary())
 }

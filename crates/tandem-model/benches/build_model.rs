@@ -7,6 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 use tandem_model::Scene;
 use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
+use tandem_model::scene_generator::{GeneratorConfig, generate};
 
 fn scene_text(name: &str) -> String {
     let p =
@@ -31,6 +32,37 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(build(name, black_box(&text), PlaceSource::Identify)))
         });
     }
+    g.finish();
+    floor(c);
+}
+
+/// A generated 60 x 40 x 3 m building floor (thousands of wall boxes, some at an angle, 0.8 m
+/// doors): the whole model build with identified places (octree, raster, rooms, passages,
+/// borders, graph). Prints the floor's size once.
+fn floor(c: &mut Criterion) {
+    let generated = generate(&GeneratorConfig::floor(1));
+    let m = EnvironmentModel::build(generated.parse().unwrap(), &BuildOptions::default()).unwrap();
+    let dims = m.free_space.grid_dims();
+    println!(
+        "floor: {} obstacles, grid {}x{}x{} (cell {:.3} m), {} octree leaves, {} places, {} borders, {} doors in the truth",
+        m.scene.obstacles.len(),
+        dims[0],
+        dims[1],
+        dims[2],
+        m.free_space.min_cell_size().max(),
+        m.free_space.leaves().len(),
+        m.places.len(),
+        m.borders.len(),
+        generated.truth.doors.len()
+    );
+    let mut g = c.benchmark_group("build_model");
+    g.sample_size(10);
+    g.bench_function("floor_60x40/identified", |b| {
+        b.iter(|| {
+            let scene = generated.parse().unwrap();
+            black_box(EnvironmentModel::build(scene, &BuildOptions::default()).unwrap())
+        })
+    });
     g.finish();
 }
 

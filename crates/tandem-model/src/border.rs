@@ -37,13 +37,23 @@ impl Border {
     }
 }
 
-/// Computes every border of `places`: each pair with an overlap of positive volume, in
-/// (lower id, higher id) order, so ids are stable.
-pub fn compute_borders(places: &[Place]) -> Vec<Border> {
+/// Computes every border of `places`, in (lower id, higher id) order, so ids are stable:
+///
+/// * two places that **overlap** (positive volume) get the overlap as their border;
+/// * two places that **touch**, sharing a face rectangle at least `contact.min_side` wide on
+///   both of its axes, get a slab `contact.thickness` thick centred on that rectangle, when
+///   `contact.free` says the slab is free space (so that no border crosses an obstacle: two
+///   rooms drawn up to the two faces of a wall touch nothing but the wall).
+pub fn compute_borders(places: &[Place], contact: &Contact<'_>) -> Vec<Border> {
     let mut out = Vec::new();
     for (i, a) in places.iter().enumerate() {
         for b in &places[i + 1..] {
-            if let Some(region) = a.region.intersection(&b.region) {
+            let region = a
+                .region
+                .intersection(&b.region)
+                .or_else(|| touching_slab(&a.region, &b.region, contact))
+                .filter(|r| (contact.keep)(a, b, r));
+            if let Some(region) = region {
                 let label = format!(
                     "B{}-{}",
                     a.name.trim_start_matches('P'),
@@ -60,4 +70,39 @@ pub fn compute_borders(places: &[Place]) -> Vec<Border> {
         }
     }
     out
+}
+
+/// How [`compute_borders`] joins places that touch without overlapping.
+pub struct Contact<'a> {
+    /// Smallest side of a shared face that counts as a contact, metres.
+    pub min_side: f64,
+    /// Thickness of the border slab across the shared face, metres.
+    pub thickness: f64,
+    /// True when a slab is free space.
+    pub free: &'a dyn Fn(&Region) -> bool,
+    /// True when the border of two places over a region is wanted (a filter over both kinds).
+    pub keep: &'a dyn Fn(&Place, &Place, &Region) -> bool,
+}
+
+/// The border slab of two regions sharing a face, if they do and the slab is free.
+fn touching_slab(a: &Region, b: &Region, contact: &Contact<'_>) -> Option<Region> {
+    let tol = 1e-9;
+    let axis = (0..3).find(|&k| {
+        (a.max[k] - b.min[k]).abs() <= tol || (b.max[k] - a.min[k]).abs() <= tol
+    })?;
+    let plane = if (a.max[axis] - b.min[axis]).abs() <= tol {
+        a.max[axis]
+    } else {
+        a.min[axis]
+    };
+    let mut slab = Region {
+        min: [0, 1, 2].map(|k| a.min[k].max(b.min[k])),
+        max: [0, 1, 2].map(|k| a.max[k].min(b.max[k])),
+    };
+    if (0..3).any(|k| k != axis && slab.max[k] - slab.min[k] < contact.min_side - tol) {
+        return None;
+    }
+    slab.min[axis] = plane - contact.thickness / 2.0;
+    slab.max[axis] = plane + contact.thickness / 2.0;
+    (contact.free)(&slab).then_some(slab)
 }

@@ -1,20 +1,19 @@
 //! The whole environment model: the three layers built from a [`Scene`].
 
-use crate::border::{Border, compute_borders};
+use crate::border::{Border, Contact, compute_borders};
 use crate::error::{Location, ModelError, Result};
-use crate::free_space::{CellCounts, FreeSpace};
+use crate::free_space::{CellClass, CellCounts, FreeSpace};
 use crate::ids::{BorderId, PlaceId};
 use crate::obstacle::Obstacle;
 use crate::place::{Complexity, Place, Region};
-use crate::place_identification::{IdentificationParams, identify_places};
+use crate::place_identification::{
+    IdentificationParams, MAX_IDENTIFICATION_CELLS, identify_places,
+};
 use crate::scene::{ManipulatedObject, Scene};
 use crate::shape::Shape;
 use crate::topological_graph::{GraphEdge, TopologicalGraph};
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
-
-/// Deepest octree on which places are identified automatically (256 cells per side).
-pub const MAX_IDENTIFICATION_DEPTH: u8 = 8;
 
 /// Where the places of a model came from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -54,6 +53,9 @@ pub struct EnvironmentModel {
     pub borders: Vec<Border>,
     /// Borders → places graph.
     pub graph: TopologicalGraph,
+    /// Problems found while building that do not stop the model from being used (see
+    /// [`ModelSummary::warnings`]).
+    pub warnings: Vec<String>,
 }
 
 impl EnvironmentModel {
@@ -61,53 +63,10 @@ impl EnvironmentModel {
     pub fn build(scene: Scene, options: &BuildOptions) -> Result<Self> {
         let free_space = FreeSpace::build(&scene.workspace, &scene.obstacles, scene.min_cell);
         let use_declared = options.places == PlaceSource::Auto && !scene.places.is_empty();
-        let mut places: Vec<Place> = if use_declared {
-            scene
-                .places
-                .iter()
-                .enumerate()
-                .map(|(i, d)| Place {
-                    id: PlaceId(i as u32),
-                    name: d.spec.name.clone(),
-                    region: d.spec.region,
-                    complexity: d.spec.complexity,
-                    shape: d.spec.shape.clone(),
-                    tags: d.spec.tags.clone(),
-                    cluttered: false,
-                    declared: true,
-                })
-                .collect()
+        let mut places = if use_declared {
+            declared_places(&scene)
         } else {
-            if free_space.max_depth() > MAX_IDENTIFICATION_DEPTH {
-                return Err(ModelError::Model {
-                    location: scene.workspace_location.clone(),
-                    message: format!(
-                        "place identification needs octree.min_cell of at least 1/{} of the workspace (the grid it rasterises has n^3 cells); declare [[places]] or use a coarser octree",
-                        1u32 << MAX_IDENTIFICATION_DEPTH
-                    ),
-                });
-            }
-            let object_size = scene
-                .objects
-                .iter()
-                .map(|o| 2.0 * o.shape.bounding_radius())
-                .fold(0.0, f64::max);
-            let params =
-                IdentificationParams::from_scene(&scene.identification, &free_space, object_size);
-            identify_places(&free_space, &params)
-                .into_iter()
-                .enumerate()
-                .map(|(i, p)| Place {
-                    id: PlaceId(i as u32),
-                    name: format!("A{}", i + 1),
-                    region: p.region,
-                    complexity: p.complexity,
-                    shape: None,
-                    tags: vec!["identified".to_string()],
-                    cluttered: false,
-                    declared: false,
-                })
-                .collect()
+            identified_places(&scene, &free_space)?
         };
         if places.is_empty() {
             return Err(ModelError::Model {
@@ -118,37 +77,50 @@ impl EnvironmentModel {
         for p in &mut places {
             p.cluttered = region_meets_sweep(&p.region, &scene.obstacles);
         }
-        let borders = compute_borders(&places);
-        if places.len() > 1 {
-            for (i, p) in places.iter().enumerate() {
-                if !borders.iter().any(|b| b.touches(p.id)) {
-                    let location = if use_declared {
-                        scene.places[i].location.clone()
-                    } else {
-                        Location::file_only(&scene.file)
-                    };
-                    return Err(ModelError::Model {
-                        location,
-                        message: format!(
-                            "place '{}' has no border: it overlaps no other place (region min {:?} max {:?})",
-                            p.name, p.region.min, p.region.max
-                        ),
-                    });
-                }
-            }
-        }
+        let borders = borders_through_free_space(&places, &free_space);
         let graph = TopologicalGraph::build(&places, &borders);
-        let model = EnvironmentModel {
+        let mut model = EnvironmentModel {
             scene,
             free_space,
             places,
             borders,
             graph,
+            warnings: Vec::new(),
         };
-        for o in &model.scene.objects {
+        model.warnings = model.scene.warnings.clone();
+        model.warn_isolated_places(use_declared);
+        model.check_objects_in_places()?;
+        Ok(model)
+    }
+
+    /// A warning for every place with no border (planning between connected places still
+    /// works; a start or goal in an isolated place can only be planned within it).
+    fn warn_isolated_places(&mut self, declared: bool) {
+        if self.places.len() < 2 {
+            return;
+        }
+        for (i, p) in self.places.iter().enumerate() {
+            if self.borders.iter().any(|b| b.touches(p.id)) {
+                continue;
+            }
+            let location = if declared {
+                self.scene.places[i].location.clone()
+            } else {
+                Location::file_only(&self.scene.file)
+            };
+            self.warnings.push(format!(
+                "{location}: place '{}' has no border: it overlaps or touches no other place through free space (region min {:?} max {:?}); it is isolated from the topological graph",
+                p.name, p.region.min, p.region.max
+            ));
+        }
+    }
+
+    /// Every object's start and goal must lie in a place.
+    fn check_objects_in_places(&self) -> Result<()> {
+        for o in &self.scene.objects {
             for (what, pose) in [("start", &o.start), ("goal", &o.goal)] {
                 let p = pose.translation.vector;
-                if model.places_containing(&[p.x, p.y, p.z]).is_empty() {
+                if self.places_containing(&[p.x, p.y, p.z]).is_empty() {
                     return Err(ModelError::Model {
                         location: o.location.clone(),
                         message: format!(
@@ -159,7 +131,7 @@ impl EnvironmentModel {
                 }
             }
         }
-        Ok(model)
+        Ok(())
     }
 
     /// Places whose region contains `p`, sorted by id.
@@ -268,6 +240,16 @@ impl EnvironmentModel {
                     cluttered: p.cluttered,
                     declared: p.declared,
                     region: p.region,
+                    clearance: p.clearance,
+                    clearance_ratios: self
+                        .scene
+                        .objects
+                        .iter()
+                        .filter_map(|o| {
+                            let c = p.clearance?;
+                            Some((o.name.clone(), c / (2.0 * o.shape.bounding_radius())))
+                        })
+                        .collect(),
                 })
                 .collect(),
             borders: self
@@ -286,8 +268,104 @@ impl EnvironmentModel {
                 min_cell: self.free_space.min_cell_size().max(),
                 leaves: self.free_space.counts(),
             },
+            warnings: self.warnings.clone(),
         }
     }
+}
+
+fn declared_places(scene: &Scene) -> Vec<Place> {
+    scene
+        .places
+        .iter()
+        .enumerate()
+        .map(|(i, d)| Place {
+            id: PlaceId(i as u32),
+            name: d.spec.name.clone(),
+            region: d.spec.region,
+            complexity: d.spec.complexity,
+            shape: d.spec.shape.clone(),
+            tags: d.spec.tags.clone(),
+            cluttered: false,
+            declared: true,
+            clearance: None,
+        })
+        .collect()
+}
+
+fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>> {
+    let dims = free_space.grid_dims();
+    let cells = dims.iter().product::<usize>();
+    if cells > MAX_IDENTIFICATION_CELLS {
+        return Err(ModelError::Model {
+            location: scene.workspace_location.clone(),
+            message: format!(
+                "place identification rasterises the workspace onto its smallest octree cells: {} x {} x {} = {cells} cells is over the limit of {MAX_IDENTIFICATION_CELLS}; declare [[places]] or use a coarser octree.min_cell",
+                dims[0], dims[1], dims[2]
+            ),
+        });
+    }
+    let object_size = scene
+        .objects
+        .iter()
+        .map(|o| 2.0 * o.shape.bounding_radius())
+        .fold(0.0, f64::max);
+    let params = IdentificationParams::from_scene(&scene.identification, free_space, object_size);
+    Ok(identify_places(free_space, &params)
+        .into_iter()
+        .enumerate()
+        .map(|(i, p)| Place {
+            id: PlaceId(i as u32),
+            name: format!("A{}", i + 1),
+            region: p.region,
+            complexity: p.complexity,
+            shape: None,
+            tags: vec![if p.room { "room" } else { "passage" }.to_string(), "identified".to_string()],
+            cluttered: false,
+            declared: false,
+            clearance: Some(p.clearance),
+        })
+        .collect())
+}
+
+/// Borders of places that overlap, or share a face of free space at least two cells wide
+/// (a slab one cell thick, checked against the octree: no fixed cell in it). Two identified
+/// passages that meet inside a room (two doorways of one room, each reaching in by the
+/// margin) get no border of their own: the room joins them, as it does in the building.
+fn borders_through_free_space(places: &[Place], fs: &FreeSpace) -> Vec<Border> {
+    let cell = fs.min_cell_size().max();
+    // Shrunk by a hair: identified regions end on cell boundaries, and a fixed cell that only
+    // shares a boundary plane with the slab (up to rounding) is not in it.
+    let free = |r: &Region| {
+        let e = 1e-7 * (1.0 + fs.root().extents().max());
+        let probe = Region {
+            min: r.min.map(|v| v + e),
+            max: r.max.map(|v| v - e),
+        };
+        fs.cells_in(&probe.aabb())
+            .iter()
+            .all(|&c| fs.leaves()[c].class != CellClass::Fixed)
+    };
+    let is_passage = |p: &Place| !p.declared && p.tags.iter().any(|t| t == "passage");
+    let inside_a_room = |r: &Region| {
+        places.iter().any(|room| {
+            !room.declared
+                && !is_passage(room)
+                && room.region.intersection(r).is_some_and(|i| i == *r)
+        })
+    };
+    let keep = |a: &Place, b: &Place, r: &Region| {
+        let both_passages = is_passage(a) && is_passage(b);
+        !both_passages || !inside_a_room(r)
+    };
+    compute_borders(
+        places,
+        &Contact {
+            min_side: 2.0 * cell,
+            thickness: fs.min_cell_size().min(),
+            free: &free,
+            keep: &keep,
+        },
+    )
 }
 
 fn region_meets_sweep(region: &Region, obstacles: &[Obstacle]) -> bool {
@@ -316,6 +394,13 @@ pub struct PlaceSummary {
     pub declared: bool,
     /// Region.
     pub region: Region,
+    /// Identified places: the free width the complexity was judged from, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
+    /// Identified places: that clearance over each object's diameter, by object name (the
+    /// complexity thresholds are 3, 2 and 1.2 times the largest object's diameter).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub clearance_ratios: Vec<(String, f64)>,
 }
 
 /// One border in a [`ModelSummary`].
@@ -357,4 +442,7 @@ pub struct ModelSummary {
     pub edges: Vec<GraphEdge>,
     /// Octree.
     pub octree: OctreeSummary,
+    /// Problems that do not stop the model from being used (an open mesh treated as a
+    /// surface, an isolated place…), one line each, location first where there is one.
+    pub warnings: Vec<String>,
 }

@@ -29,6 +29,19 @@ impl Location {
         }
     }
 
+    /// The location of byte `offset`, with the line starts of the text already known (a
+    /// scene of thousands of entries locates each in O(log lines), not O(offset)).
+    pub fn from_index(file: &str, text: &str, lines: &LineIndex, offset: usize) -> Self {
+        let offset = text.floor_char_boundary(offset.min(text.len()));
+        let line = lines.starts.partition_point(|&s| s <= offset);
+        let start = lines.starts[line - 1];
+        Location {
+            file: file.to_string(),
+            line,
+            column: text[start..offset].chars().count() + 1,
+        }
+    }
+
     /// A location naming only the file (for whole-file problems).
     pub fn file_only(file: &str) -> Self {
         Location {
@@ -36,6 +49,21 @@ impl Location {
             line: 1,
             column: 1,
         }
+    }
+}
+
+/// Byte offsets where each line of a text starts (for [`Location::from_index`]).
+#[derive(Clone, Debug)]
+pub struct LineIndex {
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    /// Indexes `text`.
+    pub fn new(text: &str) -> Self {
+        let mut starts = vec![0];
+        starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        LineIndex { starts }
     }
 }
 
@@ -114,6 +142,13 @@ mod tests {
         let l = Location::from_offset("s.toml", text, off);
         assert_eq!((l.line, l.column), (3, 8));
         assert_eq!(l.to_string(), "s.toml:3:8");
+        let index = LineIndex::new(text);
+        for o in [0, 6, off, off - 1, text.len(), 10_000] {
+            assert_eq!(
+                Location::from_index("s.toml", text, &index, o),
+                Location::from_offset("s.toml", text, o)
+            );
+        }
         // Past the end and inside a multibyte char never panic.
         let _ = Location::from_offset("s.toml", text, 10_000);
         let _ = Location::from_offset("s.toml", text, off - 1);

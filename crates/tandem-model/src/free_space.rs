@@ -3,15 +3,21 @@
 //! only by moving obstacles over their whole sweep (paper §4.2).
 //!
 //! A cell is split while it is mixed (touches an obstacle or a sweep without being wholly
-//! inside one convex part) and larger than the minimum cell; a minimum-size cell that touches
-//! an obstacle is occupied. Cells wholly inside a fixed obstacle's convex part stop early.
+//! inside one convex part or closed mesh) and larger than the minimum cell; a minimum-size
+//! cell that touches an obstacle is occupied. Cells wholly inside a fixed obstacle's convex
+//! part or closed mesh stop early.
+//!
+//! A closed mesh is a solid: a cell that its surface does not cross is wholly inside or
+//! wholly outside it, and one point-in-mesh query on the cell's centre decides; so only the
+//! cells crossing the surface are split, which keeps meshes of 10⁵–10⁶ triangles fast. An
+//! open mesh is a surface: only the cells it crosses are occupied.
 //!
 //! Obstacles are split once into world-placed convex parts with their bounds; a cell tests
 //! only the parts that touched its parent, bounds first, and parts that are axis-aligned
 //! boxes (walls, sweeps of boxes) are tested box against box without parry.
 
 use crate::obstacle::Obstacle;
-use crate::shape::{Shape, aabb_overlap, aabb_overlap_strict};
+use crate::shape::{Shape, SurfaceMesh, aabb_overlap, aabb_overlap_strict, surface_contains_aabb};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::{Cuboid, SharedShape};
@@ -62,6 +68,8 @@ pub struct CellCounts {
 pub struct FreeSpace {
     root: Aabb,
     max_depth: u8,
+    /// Depth at which each axis reaches the minimum cell size.
+    depths: [u8; 3],
     nodes: Vec<Node>,
     node_boxes: Vec<Aabb>,
     leaves: Vec<GeometricCell>,
@@ -70,17 +78,31 @@ pub struct FreeSpace {
 /// Index of a leaf in [`FreeSpace::leaves`].
 pub type CellIndex = usize;
 
+/// Most halvings of one axis (1024 cells a side).
+pub const MAX_DEPTH: u8 = 10;
+
 impl FreeSpace {
     /// Decomposes `workspace` against `obstacles` down to cells no larger than `min_cell`.
+    ///
+    /// Each axis is halved only until its cells are no larger than `min_cell` (at most
+    /// [`MAX_DEPTH`] times), so a flat workspace (a building floor, 60 × 40 × 3 m) gets
+    /// near-cubic cells instead of cells 20 times thinner in z than in x. A node is split
+    /// along the axes still above their depth: 8 children in a cubic workspace (the classic
+    /// octree), 4 or 2 once an axis is done.
     pub fn build(workspace: &Aabb, obstacles: &[Obstacle], min_cell: f64) -> Self {
-        let max_extent = workspace.extents().max();
-        let mut max_depth = 0u8;
-        while max_extent / f64::from(1u32 << max_depth) > min_cell + 1e-12 && max_depth < 10 {
-            max_depth += 1;
-        }
+        let ext = workspace.extents();
+        let depths = [0, 1, 2].map(|i| {
+            let mut d = 0u8;
+            while ext[i] / f64::from(1u32 << d) > min_cell + 1e-12 && d < MAX_DEPTH {
+                d += 1;
+            }
+            d
+        });
+        let max_depth = depths.iter().copied().max().unwrap_or(0);
         let mut fs = FreeSpace {
             root: *workspace,
             max_depth,
+            depths,
             nodes: vec![Node::Leaf(0)],
             node_boxes: vec![*workspace],
             leaves: Vec::new(),
@@ -154,22 +176,13 @@ impl FreeSpace {
         }
         let first = self.nodes.len() as u32;
         self.nodes[node] = Node::Inner(first);
-        let c = aabb.center();
-        for k in 0..8 {
-            let mins = Point3::new(
-                if k & 1 == 0 { aabb.mins.x } else { c.x },
-                if k & 2 == 0 { aabb.mins.y } else { c.y },
-                if k & 4 == 0 { aabb.mins.z } else { c.z },
-            );
-            let maxs = Point3::new(
-                if k & 1 == 0 { c.x } else { aabb.maxs.x },
-                if k & 2 == 0 { c.y } else { aabb.maxs.y },
-                if k & 4 == 0 { c.z } else { aabb.maxs.z },
-            );
+        let (axes, count) = self.split_axes(depth);
+        let axes = &axes[..count];
+        for k in 0..1usize << count {
             self.nodes.push(Node::Leaf(0));
-            self.node_boxes.push(Aabb::new(mins, maxs));
+            self.node_boxes.push(child_box(&aabb, axes, k));
         }
-        for k in 0..8 {
+        for k in 0..1usize << count {
             self.split(
                 first as usize + k,
                 depth + 1,
@@ -179,6 +192,22 @@ impl FreeSpace {
                 &moving_next,
             );
         }
+    }
+
+    /// The axes a node at `depth` is split along (x, y, z order) and how many there are.
+    fn split_axes(&self, depth: u8) -> ([usize; 3], usize) {
+        let mut axes = [0; 3];
+        let mut count = 0;
+        for i in (0..3).filter(|&i| depth < self.depths[i]) {
+            axes[count] = i;
+            count += 1;
+        }
+        (axes, count)
+    }
+
+    /// How many children a node at `depth` has.
+    fn child_count(&self, depth: u8) -> usize {
+        1 << (0..3).filter(|&i| depth < self.depths[i]).count()
     }
 
     /// The workspace box at the root.
@@ -193,7 +222,13 @@ impl FreeSpace {
 
     /// Side lengths of a minimum-size cell.
     pub fn min_cell_size(&self) -> Vector3<f64> {
-        self.root.extents() / f64::from(1u32 << self.max_depth)
+        let e = self.root.extents();
+        Vector3::from_fn(|i, _| e[i] / f64::from(1u32 << self.depths[i]))
+    }
+
+    /// Minimum cells per axis: the dimensions of [`FreeSpace::rasterize`]'s grid.
+    pub fn grid_dims(&self) -> [usize; 3] {
+        self.depths.map(|d| 1usize << d)
     }
 
     /// All leaves, in depth-first order (children in z-y-x bit order).
@@ -221,15 +256,19 @@ impl FreeSpace {
             return None;
         }
         let mut n = 0usize;
+        let mut depth = 0u8;
         loop {
             match self.nodes[n] {
                 Node::Leaf(l) => return Some(l as usize),
                 Node::Inner(first) => {
                     let c = self.node_boxes[n].center();
-                    let k = usize::from(p[0] >= c.x)
-                        | (usize::from(p[1] >= c.y) << 1)
-                        | (usize::from(p[2] >= c.z) << 2);
+                    let k = (0..3)
+                        .filter(|&i| depth < self.depths[i])
+                        .enumerate()
+                        .map(|(bit, i)| usize::from(p[i] >= c[i]) << bit)
+                        .sum::<usize>();
                     n = first as usize + k;
+                    depth += 1;
                 }
             }
         }
@@ -259,7 +298,7 @@ impl FreeSpace {
                         slab.maxs[k] -= eps;
                     }
                 }
-                self.collect_overlapping(0, &slab, &mut out);
+                self.collect_overlapping(0, 0, &slab, &mut out);
             }
         }
         out.retain(|&l| l != cell);
@@ -268,15 +307,15 @@ impl FreeSpace {
         out
     }
 
-    fn collect_overlapping(&self, n: usize, q: &Aabb, out: &mut Vec<CellIndex>) {
+    fn collect_overlapping(&self, n: usize, depth: u8, q: &Aabb, out: &mut Vec<CellIndex>) {
         if !aabb_overlap_strict(&self.node_boxes[n], q) {
             return;
         }
         match self.nodes[n] {
             Node::Leaf(l) => out.push(l as usize),
             Node::Inner(first) => {
-                for k in 0..8 {
-                    self.collect_overlapping(first as usize + k, q, out);
+                for k in 0..self.child_count(depth) {
+                    self.collect_overlapping(first as usize + k, depth + 1, q, out);
                 }
             }
         }
@@ -285,32 +324,31 @@ impl FreeSpace {
     /// Leaves overlapping box `q` (positive volume), sorted by index.
     pub fn cells_in(&self, q: &Aabb) -> Vec<CellIndex> {
         let mut out = Vec::new();
-        self.collect_overlapping(0, q, &mut out);
+        self.collect_overlapping(0, 0, q, &mut out);
         out.sort_unstable();
         out
     }
 
-    /// Rasterises the leaves onto the uniform grid of minimum cells: `dims` per axis and,
-    /// in x-fastest order, the class of every grid cell.
-    pub fn rasterize(&self) -> (usize, Vec<CellClass>) {
-        let n = 1usize << self.max_depth;
+    /// Rasterises the leaves onto the uniform grid of minimum cells: the grid's dimensions
+    /// ([`FreeSpace::grid_dims`]) and, in x-fastest order, the class of every grid cell.
+    pub fn rasterize(&self) -> ([usize; 3], Vec<CellClass>) {
+        let n = self.grid_dims();
         let size = self.min_cell_size();
-        let mut grid = vec![CellClass::Free; n * n * n];
+        let mut grid = vec![CellClass::Free; n[0] * n[1] * n[2]];
         for l in &self.leaves {
             if l.class == CellClass::Free {
                 continue;
             }
             let lo = [0, 1, 2].map(|i| {
-                (((l.aabb.mins[i] - self.root.mins[i]) / size[i]).round() as usize).min(n)
+                (((l.aabb.mins[i] - self.root.mins[i]) / size[i]).round() as usize).min(n[i])
             });
             let hi = [0, 1, 2].map(|i| {
-                (((l.aabb.maxs[i] - self.root.mins[i]) / size[i]).round() as usize).min(n)
+                (((l.aabb.maxs[i] - self.root.mins[i]) / size[i]).round() as usize).min(n[i])
             });
             for z in lo[2]..hi[2] {
                 for y in lo[1]..hi[1] {
-                    for x in lo[0]..hi[0] {
-                        grid[(z * n + y) * n + x] = l.class;
-                    }
+                    grid[(z * n[1] + y) * n[0] + lo[0]..(z * n[1] + y) * n[0] + hi[0]]
+                        .fill(l.class);
                 }
             }
         }
@@ -318,22 +356,48 @@ impl FreeSpace {
     }
 }
 
+/// Child `k` of a node box split at its centre along `axes` (bit `b` of `k` picks the upper
+/// half of `axes[b]`).
+fn child_box(aabb: &Aabb, axes: &[usize], k: usize) -> Aabb {
+    let c = aabb.center();
+    let mut b = *aabb;
+    for (bit, &i) in axes.iter().enumerate() {
+        if k >> bit & 1 == 0 {
+            b.maxs[i] = c[i];
+        } else {
+            b.mins[i] = c[i];
+        }
+    }
+    b
+}
+
 /// One convex part (or triangle-mesh surface) of an obstacle, placed in the world once, with
 /// its world bounds, so that the recursion tests parts (not whole obstacles) and passes only
 /// the parts touching a cell down to its children.
-struct PreparedPart {
+struct PreparedPart<'a> {
     shape: SharedShape,
     iso: Isometry3<f64>,
     aabb: Aabb,
     /// The part is exactly its world bounds (an axis-aligned box): tests are box-vs-box.
     is_box: bool,
-    /// Surfaces never contain a cell (same rule as [`crate::shape::Shape::contains_aabb`]).
-    solid: bool,
+    /// A triangle mesh (`None` for a convex part): a closed one holds the cells inside it,
+    /// an open one none (same rule as [`crate::shape::Shape::contains_aabb`]).
+    surface: Option<&'a SurfaceMesh>,
 }
 
-impl PreparedPart {
-    /// Same answer as [`crate::shape::Shape::intersects_aabb`] for this part.
+impl PreparedPart<'_> {
+    /// Same answer as [`crate::shape::Shape::intersects_aabb`] for this part, except that an
+    /// open mesh is tested against the probe grown back to slightly more than its cell: a
+    /// zero-thickness surface lying on a cell boundary occupies the cells on both sides.
     fn intersects(&self, probe: &Aabb) -> bool {
+        let grown;
+        let probe = match self.surface {
+            Some(s) if !s.closed => {
+                grown = shrink(probe, -2e-9);
+                &grown
+            }
+            _ => probe,
+        };
         if !aabb_overlap(&self.aabb, probe) {
             return false;
         }
@@ -344,12 +408,16 @@ impl PreparedPart {
         let c = probe.center();
         let cpose = Isometry3::translation(c.x, c.y, c.z);
         parry3d_f64::query::intersection_test(&self.iso, &*self.shape, &cpose, &cub).unwrap_or(true)
+            || self
+                .surface
+                .as_ref()
+                .is_some_and(|s| s.contains_point(&self.iso, &c))
     }
 
     /// Same answer as [`crate::shape::Shape::contains_aabb`] for this part.
     fn contains(&self, cell: &Aabb) -> bool {
-        if !self.solid {
-            return false;
+        if let Some(s) = &self.surface {
+            return surface_contains_aabb(s, &self.iso, cell);
         }
         // Bounds are compared with the same tolerance parry's point tests allow.
         let e = 1e-9;
@@ -366,7 +434,7 @@ impl PreparedPart {
 }
 
 /// Splits `shape` at `pose` into world-placed parts.
-fn prepare(shape: &Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart>) {
+fn prepare<'a>(shape: &'a Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart<'a>>) {
     for p in &shape.parts {
         let iso = pose * p.offset;
         let world: Vec<Point3<f64>> = p.points.iter().map(|q| pose * q).collect();
@@ -394,7 +462,7 @@ fn prepare(shape: &Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart>) {
             iso,
             aabb,
             is_box,
-            solid: true,
+            surface: None,
         });
     }
     if let Some(s) = &shape.surface {
@@ -403,7 +471,7 @@ fn prepare(shape: &Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPart>) {
             iso: *pose,
             aabb: s.shape.compute_aabb(pose),
             is_box: false,
-            solid: false,
+            surface: Some(s),
         });
     }
 }

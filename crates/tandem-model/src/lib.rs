@@ -31,6 +31,7 @@ pub mod place_identification;
 pub mod pose;
 pub mod rng;
 pub mod scene;
+pub mod scene_generator;
 pub mod semantic_interpreter;
 pub mod shape;
 pub mod topological_graph;

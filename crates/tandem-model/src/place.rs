@@ -133,4 +133,8 @@ pub struct Place {
     pub cluttered: bool,
     /// True when declared in the scene file, false when found by place identification.
     pub declared: bool,
+    /// For an identified place, the free width its complexity was judged from, metres
+    /// (declared places state their complexity and have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clearance: Option<f64>,
 }

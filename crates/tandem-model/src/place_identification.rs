@@ -2,23 +2,55 @@
 //! is Tandem's own design). It sees only the fixed obstacles (through the octree), never the
 //! declared places, and ignores moving obstacles, as the paper's static mapping does.
 //!
+//! # Why this algorithm
+//! Floor-plan segmentation in robotics is done by morphology, distance-transform/watershed or
+//! Voronoi methods (Bormann et al., *Room segmentation: survey, implementation, and analysis*,
+//! ICRA 2016). They label *cells*; Tandem's places must be axis-aligned boxes (the paper's
+//! places are boxes, and borders are box overlaps), so what is needed is a **cover of the
+//! free cells by few large boxes whose contacts are exactly the free-space connections**.
+//! Maximal empty boxes grown from seeds give rooms (a room is the largest box of free space
+//! around its seeds, as the distance-transform maxima are); what rooms leave uncovered —
+//! doorways, holes, hatches, gaps around furniture — is decomposed into boxes of free cells
+//! only, so that no place, and so no border, ever reaches through an obstacle. Everything is
+//! done on the raster with prefix sums, in time linear in the cells plus the boxes' surfaces.
+//!
 //! # Algorithm
-//! 1. Rasterise the octree onto the grid of minimum cells; a cell is *open* unless a fixed
-//!    obstacle touches it. A 3D prefix sum answers "is this box all open?" in O(1).
-//! 2. **Rooms.** From seed cells on a regular lattice, grow boxes of open cells greedily along
-//!    the axes in each of the six axis orders; each growth gives a maximal open box. Boxes whose
-//!    smallest side is under `min_extent` are dropped. The rest, largest volume first (ties by
-//!    coordinates), become rooms when at least half of their cells are not yet covered by an
-//!    earlier room.
-//! 3. **Passages.** Open cells covered by no room are grouped into 6-connected components
-//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). Each component's bounding box,
-//!    extended through each face by up to `margin` as long as the extension is open, is a
-//!    passage place; the extension makes it overlap the rooms it joins, which gives the borders.
-//! 4. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
-//!    across the direction it was extended in) relative to the largest object's diameter `d`:
+//! 1. Rasterise the octree onto the grid of minimum cells (per-axis dimensions: a flat floor
+//!    gets near-cubic cells); a cell is *open* unless a fixed obstacle touches it.
+//!    **Noise:** blocked components of fewer than [`NOISE_CELLS`] cells are opened (specks of
+//!    sloppy CAD or scans), and open components whose bounds cannot hold a `min_extent` cube
+//!    are closed (voids inside walls). **Furniture:** a blocked component that touches neither
+//!    the workspace's sides nor its top and stands at most half its height (a table on the
+//!    floor) is opened too, so that a furnished room stays one place; it remains an obstacle
+//!    for planning, which goes round it inside the place (furniture standing on an upper
+//!    storey's slab touches the slab, is part of the structure, and its room is covered by
+//!    several places joined by borders). A 3D prefix sum answers "is this box all open?" in O(1).
+//! 2. **Rooms, from a lattice.** From seed cells on a regular lattice (16 per axis), grow boxes
+//!    of open cells greedily along the axes in each of the six axis orders; each growth gives a
+//!    maximal open box. Boxes whose smallest side is under `min_extent` are dropped. The rest,
+//!    largest volume first (ties by coordinates), become rooms when at least half of their
+//!    cells are not yet covered by an earlier room.
+//! 3. **Rooms, from what is left.** Every open cell still uncovered (in index order) seeds the
+//!    six growths once more, through uncovered cells only; the largest box is a room when its
+//!    smallest side is at least `min_extent` and the object's diameter (a doorway's depth is
+//!    only the wall's thickness). Cells of a rejected box seed nothing again. This
+//!    finds the rooms the lattice missed (small rooms of a large floor, the second arm of an
+//!    L-shaped room, which *touches* the first) without seeding every cell, and never makes a
+//!    box that runs through a doorway into a room already found.
+//! 4. **Passages.** Open cells covered by no room are grouped into 6-connected components
+//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box holds
+//!    no open cell outside the component (a hole, a doorway, a hatch: the box lies inside the
+//!    wall) is one passage, its bounding box. Any other component (free cells around furniture
+//!    joined to a doorway, say) is cut into boxes of its own cells only, largest first. Each
+//!    passage box is extended through each face by up to `margin` while the extension is open,
+//!    which makes it overlap the places it joins.
+//! 5. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
+//!    across the directions it was extended in) relative to the largest object's diameter `d`:
 //!    `≥ 3d` low, `≥ 2d` average, `≥ 1.2d` high, otherwise very high.
 //!
-//! Results are sorted (rooms then passages, each by coordinates), so ids are stable.
+//! Borders come from [`crate::border::compute_borders`]: boxes that overlap, or that share a
+//! face of free space. Results are sorted (rooms then passages, each by coordinates), so ids
+//! are stable.
 
 use crate::free_space::{CellClass, FreeSpace};
 use crate::place::{Complexity, Region};
@@ -26,6 +58,10 @@ use crate::scene::IdentificationSpec;
 
 /// Components with fewer cells than this are ignored.
 pub const MIN_PASSAGE_CELLS: usize = 8;
+/// Blocked components with fewer cells than this are treated as free (noise).
+pub const NOISE_CELLS: usize = 8;
+/// Largest identification grid, in cells (2^25: about 400 MB of working memory).
+pub const MAX_IDENTIFICATION_CELLS: usize = 1 << 25;
 
 /// Parameters of identification, in grid cells where it matters.
 #[derive(Clone, Debug, PartialEq)]
@@ -40,7 +76,7 @@ pub struct IdentificationParams {
 
 impl IdentificationParams {
     /// Defaults from the scene's `[identification]` table: margin 4 cells, minimum extent
-    /// 3 cells (at least the largest object's diameter when smaller objects would fit).
+    /// 3 cells.
     pub fn from_scene(spec: &IdentificationSpec, fs: &FreeSpace, object_size: f64) -> Self {
         let cell = fs.min_cell_size().max();
         IdentificationParams {
@@ -60,6 +96,8 @@ pub struct IdentifiedPlace {
     pub complexity: Complexity,
     /// True for a room, false for a passage.
     pub room: bool,
+    /// The clearance the complexity was judged from, metres.
+    pub clearance: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -72,53 +110,89 @@ impl GBox {
     fn volume(&self) -> usize {
         (0..3).map(|i| self.hi[i] - self.lo[i]).product()
     }
+
+    fn cell(p: [usize; 3]) -> Self {
+        GBox {
+            lo: p,
+            hi: p.map(|v| v + 1),
+        }
+    }
+
+    /// The layer of cells just outside face (`axis`, `upper`), if inside the grid.
+    fn layer(&self, axis: usize, upper: bool, n: &[usize; 3]) -> Option<GBox> {
+        let mut t = *self;
+        if upper {
+            if self.hi[axis] >= n[axis] {
+                return None;
+            }
+            t.lo[axis] = self.hi[axis];
+            t.hi[axis] = self.hi[axis] + 1;
+        } else {
+            if self.lo[axis] == 0 {
+                return None;
+            }
+            t.lo[axis] = self.lo[axis] - 1;
+            t.hi[axis] = self.lo[axis];
+        }
+        Some(t)
+    }
+
+    /// Grows the face (`axis`, `upper`) by one layer.
+    fn push(&mut self, axis: usize, upper: bool) {
+        if upper {
+            self.hi[axis] += 1;
+        } else {
+            self.lo[axis] -= 1;
+        }
+    }
 }
 
+/// The open/blocked raster with a prefix sum of blocked cells.
 struct Grid {
-    n: usize,
+    n: [usize; 3],
     open: Vec<bool>,
-    prefix: Vec<u32>, // blocked counts, (n+1)^3
+    prefix: Vec<u32>, // blocked counts, (nx+1)(ny+1)(nz+1)
 }
 
 impl Grid {
-    fn new(n: usize, classes: &[CellClass]) -> Self {
-        let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
-        let m = n + 1;
-        let mut prefix = vec![0u32; m * m * m];
-        for z in 0..n {
-            for y in 0..n {
-                for x in 0..n {
-                    let b = u32::from(!open[(z * n + y) * n + x]);
-                    let at = |x: usize, y: usize, z: usize| (z * m + y) * m + x;
-                    let v = b
-                        + prefix[at(x, y + 1, z + 1)]
-                        + prefix[at(x + 1, y, z + 1)]
+    fn new(n: [usize; 3], open: Vec<bool>) -> Self {
+        let m = n.map(|v| v + 1);
+        let at = |x: usize, y: usize, z: usize| (z * m[1] + y) * m[0] + x;
+        let mut prefix = vec![0u32; m[0] * m[1] * m[2]];
+        for z in 0..n[2] {
+            for y in 0..n[1] {
+                let mut row = 0u32;
+                for x in 0..n[0] {
+                    row += u32::from(!open[(z * n[1] + y) * n[0] + x]);
+                    prefix[at(x + 1, y + 1, z + 1)] = row + prefix[at(x + 1, y, z + 1)]
                         + prefix[at(x + 1, y + 1, z)]
-                        - prefix[at(x, y, z + 1)]
-                        - prefix[at(x, y + 1, z)]
-                        - prefix[at(x + 1, y, z)]
-                        + prefix[at(x, y, z)];
-                    prefix[at(x + 1, y + 1, z + 1)] = v;
+                        - prefix[at(x + 1, y, z)];
                 }
             }
         }
         Grid { n, open, prefix }
     }
 
+    /// The raster alone, without the prefix sum (for labelling components).
+    fn unsummed(n: [usize; 3], open: Vec<bool>) -> Self {
+        Grid {
+            n,
+            open,
+            prefix: Vec::new(),
+        }
+    }
+
     fn blocked(&self, b: &GBox) -> u32 {
-        let m = self.n + 1;
-        let at = |x: usize, y: usize, z: usize| self.prefix[(z * m + y) * m + x];
+        let m = self.n.map(|v| v + 1);
+        let at = |x: usize, y: usize, z: usize| i64::from(self.prefix[(z * m[1] + y) * m[0] + x]);
         let [x0, y0, z0] = b.lo;
         let [x1, y1, z1] = b.hi;
         // Inclusion–exclusion; evaluated in i64 to stay exact.
-        let s = i64::from(at(x1, y1, z1))
-            - i64::from(at(x0, y1, z1))
-            - i64::from(at(x1, y0, z1))
-            - i64::from(at(x1, y1, z0))
-            + i64::from(at(x0, y0, z1))
-            + i64::from(at(x0, y1, z0))
-            + i64::from(at(x1, y0, z0))
-            - i64::from(at(x0, y0, z0));
+        let s = at(x1, y1, z1) - at(x0, y1, z1) - at(x1, y0, z1) - at(x1, y1, z0)
+            + at(x0, y0, z1)
+            + at(x0, y1, z0)
+            + at(x1, y0, z0)
+            - at(x0, y0, z0);
         s as u32
     }
 
@@ -126,117 +200,88 @@ impl Grid {
         self.blocked(b) == 0
     }
 
-    fn idx(&self, x: usize, y: usize, z: usize) -> usize {
-        (z * self.n + y) * self.n + x
+    fn len(&self) -> usize {
+        self.open.len()
+    }
+
+    fn idx(&self, p: [usize; 3]) -> usize {
+        (p[2] * self.n[1] + p[1]) * self.n[0] + p[0]
+    }
+
+    fn coords(&self, i: usize) -> [usize; 3] {
+        let [nx, ny, _] = self.n;
+        if nx.is_power_of_two() && ny.is_power_of_two() {
+            // The octree's grids are: shifts instead of divisions in the flood fills.
+            let (sx, sy) = (nx.trailing_zeros(), ny.trailing_zeros());
+            return [i & (nx - 1), (i >> sx) & (ny - 1), i >> (sx + sy)];
+        }
+        [i % nx, (i / nx) % ny, i / (nx * ny)]
+    }
+
+    /// The cell index ranges of the x-rows of box `b`.
+    fn rows(&self, b: GBox) -> impl Iterator<Item = std::ops::Range<usize>> + '_ {
+        (b.lo[2]..b.hi[2]).flat_map(move |z| {
+            (b.lo[1]..b.hi[1]).map(move |y| {
+                let row = (z * self.n[1] + y) * self.n[0];
+                (row + b.lo[0])..(row + b.hi[0])
+            })
+        })
+    }
+
+    /// Every cell index of box `b`.
+    fn cells(&self, b: GBox) -> impl Iterator<Item = usize> + '_ {
+        self.rows(b).flatten()
     }
 }
 
-fn grow(grid: &Grid, seed: [usize; 3], order: [usize; 3]) -> GBox {
-    let mut b = GBox {
-        lo: seed,
-        hi: seed.map(|v| v + 1),
-    };
+const ORDERS: [[usize; 3]; 6] = [
+    [0, 1, 2],
+    [0, 2, 1],
+    [1, 0, 2],
+    [1, 2, 0],
+    [2, 0, 1],
+    [2, 1, 0],
+];
+
+/// The maximal box grown from `seed` along `order`, each face pushed while `ok` holds for the
+/// next layer.
+fn grow_while(
+    n: &[usize; 3],
+    seed: [usize; 3],
+    order: [usize; 3],
+    ok: &dyn Fn(&GBox) -> bool,
+) -> GBox {
+    let mut b = GBox::cell(seed);
     for &axis in &order {
-        while b.lo[axis] > 0 {
-            let mut t = b;
-            t.lo[axis] -= 1;
-            t.hi[axis] = b.lo[axis];
-            if !grid.is_open(&t) {
-                break;
+        for upper in [false, true] {
+            while let Some(t) = b.layer(axis, upper, n) {
+                if !ok(&t) {
+                    break;
+                }
+                b.push(axis, upper);
             }
-            b.lo[axis] -= 1;
-        }
-        while b.hi[axis] < grid.n {
-            let mut t = b;
-            t.lo[axis] = b.hi[axis];
-            t.hi[axis] += 1;
-            if !grid.is_open(&t) {
-                break;
-            }
-            b.hi[axis] += 1;
         }
     }
     b
 }
 
-/// Identifies the places of the free space.
-pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<IdentifiedPlace> {
-    let (n, classes) = fs.rasterize();
-    let grid = Grid::new(n, &classes);
-    let size = fs.min_cell_size();
-    let root = *fs.root();
-    let cells_of = |metres: f64, axis: usize| (metres / size[axis] - 1e-9).ceil().max(1.0) as usize;
-    let to_region = |b: &GBox| Region {
-        min: [0, 1, 2].map(|i| root.mins[i] + b.lo[i] as f64 * size[i]),
-        max: [0, 1, 2].map(|i| root.mins[i] + b.hi[i] as f64 * size[i]),
-    };
+fn grow(grid: &Grid, seed: [usize; 3], order: [usize; 3]) -> GBox {
+    grow_while(&grid.n, seed, order, &|t| grid.is_open(t))
+}
 
-    // 2. Rooms.
-    let stride = (n / 16).max(1);
-    let orders = [
-        [0, 1, 2],
-        [0, 2, 1],
-        [1, 0, 2],
-        [1, 2, 0],
-        [2, 0, 1],
-        [2, 1, 0],
-    ];
-    let mut candidates: Vec<GBox> = Vec::new();
-    let mut z = stride / 2;
-    while z < n {
-        let mut y = stride / 2;
-        while y < n {
-            let mut x = stride / 2;
-            while x < n {
-                if grid.open[grid.idx(x, y, z)] {
-                    for o in orders {
-                        candidates.push(grow(&grid, [x, y, z], o));
-                    }
-                }
-                x += stride;
-            }
-            y += stride;
-        }
-        z += stride;
-    }
-    candidates.sort();
-    candidates.dedup();
-    candidates.retain(|b| (0..3).all(|i| b.hi[i] - b.lo[i] >= cells_of(params.min_extent, i)));
-    candidates.sort_by(|a, b| b.volume().cmp(&a.volume()).then(a.cmp(b)));
-    let mut covered = vec![false; n * n * n];
-    // Covered-cell counts of any box in O(1) through a prefix sum rebuilt after each new room.
-    let mut covered_sum = Grid::new(n, &vec![CellClass::Free; n * n * n]);
-    let mut rooms: Vec<GBox> = Vec::new();
-    for c in &candidates {
-        let fresh = c.volume() - covered_sum.blocked(c) as usize;
-        if 2 * fresh >= c.volume() {
-            for z in c.lo[2]..c.hi[2] {
-                for y in c.lo[1]..c.hi[1] {
-                    for x in c.lo[0]..c.hi[0] {
-                        covered[grid.idx(x, y, z)] = true;
-                    }
-                }
-            }
-            rooms.push(*c);
-            let cls: Vec<CellClass> = covered
-                .iter()
-                .map(|&v| if v { CellClass::Fixed } else { CellClass::Free })
-                .collect();
-            covered_sum = Grid::new(n, &cls);
-        }
-    }
-
-    // 3. Passages: components of open, uncovered cells.
-    let mut comp = vec![u32::MAX; n * n * n];
-    let mut passages: Vec<(GBox, [bool; 3])> = Vec::new();
-    let margin_cells = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
-    for start in 0..n * n * n {
-        if !grid.open[start] || covered[start] || comp[start] != u32::MAX {
+/// Labels the 6-connected components of the cells where `member` holds; returns the label of
+/// every cell (`u32::MAX` outside) and each component's cell count and bounds.
+fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(usize, GBox)>) {
+    let mut label = vec![u32::MAX; grid.len()];
+    let mut comps = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..grid.len() {
+        if label[start] != u32::MAX || !member(start) {
             continue;
         }
-        let id = passages.len() as u32;
-        let mut stack = vec![start];
-        comp[start] = id;
+        let id = comps.len() as u32;
+        label[start] = id;
+        stack.push(start);
         let mut count = 0usize;
         let mut bb = GBox {
             lo: [usize::MAX; 3],
@@ -244,115 +289,422 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
         };
         while let Some(c) = stack.pop() {
             count += 1;
-            let p = [c % n, (c / n) % n, c / (n * n)];
+            let p = grid.coords(c);
             for i in 0..3 {
                 bb.lo[i] = bb.lo[i].min(p[i]);
                 bb.hi[i] = bb.hi[i].max(p[i] + 1);
             }
+            let step = [1, grid.n[0], grid.n[0] * grid.n[1]];
             for axis in 0..3 {
-                for d in [-1i64, 1] {
-                    let q = p[axis] as i64 + d;
-                    if q < 0 || q >= n as i64 {
-                        continue;
-                    }
-                    let mut pp = p;
-                    pp[axis] = q as usize;
-                    let qi = grid.idx(pp[0], pp[1], pp[2]);
-                    if grid.open[qi] && !covered[qi] && comp[qi] == u32::MAX {
-                        comp[qi] = id;
-                        stack.push(qi);
+                if p[axis] > 0 {
+                    let q = c - step[axis];
+                    if label[q] == u32::MAX && member(q) {
+                        label[q] = id;
+                        stack.push(q);
                     }
                 }
+                if p[axis] + 1 < grid.n[axis] {
+                    let q = c + step[axis];
+                    if label[q] == u32::MAX && member(q) {
+                        label[q] = id;
+                        stack.push(q);
+                    }
+                }
             }
         }
-        if count < MIN_PASSAGE_CELLS {
-            passages.push((
-                GBox {
-                    lo: [0; 3],
-                    hi: [0; 3],
-                },
-                [false; 3],
-            ));
-            continue;
-        }
-        // Extend each face while open, up to the margin.
-        let mut ext = bb;
-        let mut extended = [false; 3];
-        for axis in 0..3 {
-            for _ in 0..margin_cells[axis] {
-                if ext.lo[axis] == 0 {
-                    break;
-                }
-                let mut t = ext;
-                t.hi[axis] = ext.lo[axis];
-                t.lo[axis] = ext.lo[axis] - 1;
-                if !grid.is_open(&t) {
-                    break;
-                }
-                ext.lo[axis] -= 1;
-                extended[axis] = true;
-            }
-            for _ in 0..margin_cells[axis] {
-                if ext.hi[axis] >= n {
-                    break;
-                }
-                let mut t = ext;
-                t.lo[axis] = ext.hi[axis];
-                t.hi[axis] = ext.hi[axis] + 1;
-                if !grid.is_open(&t) {
-                    break;
-                }
-                ext.hi[axis] += 1;
-                extended[axis] = true;
+        comps.push((count, bb));
+    }
+    (label, comps)
+}
+
+/// A blocked component is furniture (a table, a cabinet, a machine on the floor) when it
+/// touches none of the workspace's sides nor its top, and stands at most half the
+/// workspace's height: rooms are identified through it (it stays an obstacle for planning).
+fn is_furniture(bb: &GBox, n: &[usize; 3]) -> bool {
+    let inside = (0..2).all(|k| bb.lo[k] > 0 && bb.hi[k] < n[k]);
+    inside && bb.hi[2] < n[2] && 2 * (bb.hi[2] - bb.lo[2]) <= n[2]
+}
+
+/// Step 1: the open raster, with noise and furniture removed.
+fn open_cells(fs: &FreeSpace, min_cells: [usize; 3]) -> Grid {
+    let (n, classes) = fs.rasterize();
+    let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
+    drop(classes);
+    let mut probe = Grid::unsummed(n, open);
+    let (label, comps) = components(&probe, |i| !probe.open[i]);
+    for (i, o) in probe.open.iter_mut().enumerate() {
+        if !*o {
+            let (count, bb) = comps[label[i] as usize];
+            if count < NOISE_CELLS || is_furniture(&bb, &n) {
+                *o = true;
             }
         }
-        passages.push((ext, extended));
+    }
+    drop(label);
+    let (label, comps) = components(&probe, |i| probe.open[i]);
+    let mut open = probe.open;
+    for (i, o) in open.iter_mut().enumerate() {
+        if *o {
+            let bb = comps[label[i] as usize].1;
+            if (0..3).any(|k| bb.hi[k] - bb.lo[k] < min_cells[k]) {
+                *o = false;
+            }
+        }
+    }
+    Grid::new(n, open)
+}
+
+/// Rooms accepted so far and the cells they cover.
+struct Rooms {
+    boxes: Vec<GBox>,
+    covered: Vec<bool>,
+    min_cells: [usize; 3],
+    /// Smallest sides of a room found in what the lattice left: `min_extent`, and at least
+    /// the object's diameter (a doorway's depth is the wall's thickness: a passage, not a room).
+    leftover_cells: [usize; 3],
+}
+
+impl Rooms {
+    fn big_enough(&self, b: &GBox) -> bool {
+        (0..3).all(|i| b.hi[i] - b.lo[i] >= self.min_cells[i])
     }
 
-    let complexity_of = |clearance: f64| {
-        let r = clearance / params.object_size;
-        if r >= 3.0 {
-            Complexity::Low
-        } else if r >= 2.0 {
-            Complexity::Average
-        } else if r >= 1.2 {
-            Complexity::High
-        } else {
-            Complexity::VeryHigh
+    fn big_enough_leftover(&self, b: &GBox) -> bool {
+        (0..3).all(|i| b.hi[i] - b.lo[i] >= self.leftover_cells[i])
+    }
+
+    /// Accepts `b` when at least half of its cells are uncovered.
+    fn offer(&mut self, grid: &Grid, b: GBox) -> bool {
+        let vol = b.volume();
+        let mut covered = 0usize;
+        for r in grid.rows(b) {
+            covered += self.covered[r].iter().filter(|&&c| c).count();
+            if 2 * covered > vol {
+                return false;
+            }
         }
+        for r in grid.rows(b) {
+            self.covered[r].fill(true);
+        }
+        self.boxes.push(b);
+        true
+    }
+}
+
+/// True if box `b` runs through a doorway: along some axis, its sides are fully blocked over
+/// a stretch (the jambs, lintel and floor of an opening) with mostly open sides before and
+/// after it (the two rooms the opening joins). Such a box would make one place of two rooms.
+fn through_an_opening(grid: &Grid, b: &GBox) -> bool {
+    (0..3).any(|axis| {
+        let mut state = 0; // 0: nothing yet, 1: open seen, 2: then closed seen
+        for t in b.lo[axis]..b.hi[axis] {
+            let mut slice = *b;
+            slice.lo[axis] = t;
+            slice.hi[axis] = t + 1;
+            let (open, total) = side_cells(grid, &slice, axis);
+            match (state, open) {
+                (_, o) if 2 * o >= total && state == 2 => return true,
+                (_, o) if 2 * o >= total => state = 1,
+                (1, 0) => state = 2,
+                _ => {}
+            }
+        }
+        false
+    })
+}
+
+/// Open cells and all cells in the layers just outside the four sides of `slice` across
+/// `axis` (outside the grid counts as blocked).
+fn side_cells(grid: &Grid, slice: &GBox, axis: usize) -> (usize, usize) {
+    let (mut open, mut total) = (0, 0);
+    for k in (0..3).filter(|&k| k != axis) {
+        for upper in [false, true] {
+            let mut face = *slice;
+            if upper {
+                face.lo[k] = slice.hi[k];
+                face.hi[k] = slice.hi[k] + 1;
+            } else {
+                face.hi[k] = slice.lo[k];
+                face.lo[k] = slice.lo[k].wrapping_sub(1);
+            }
+            let v = face.volume();
+            total += v;
+            if let Some(layer) = slice.layer(k, upper, &grid.n) {
+                open += v - grid.blocked(&layer) as usize;
+            }
+        }
+    }
+    (open, total)
+}
+
+/// Step 2: rooms grown from a lattice of seeds, largest first.
+fn lattice_rooms(grid: &Grid, rooms: &mut Rooms) {
+    let n = grid.n;
+    let stride = n.map(|v| (v / 16).max(1));
+    let axis_seeds = |i: usize| (stride[i] / 2..n[i]).step_by(stride[i]);
+    let mut candidates: Vec<GBox> = Vec::new();
+    for z in axis_seeds(2) {
+        for y in axis_seeds(1) {
+            for x in axis_seeds(0) {
+                if grid.open[grid.idx([x, y, z])] {
+                    candidates.extend(ORDERS.iter().map(|&o| grow(grid, [x, y, z], o)));
+                }
+            }
+        }
+    }
+    candidates.sort();
+    candidates.dedup();
+    candidates.retain(|b| rooms.big_enough(b) && !through_an_opening(grid, b));
+    candidates.sort_by(|a, b| b.volume().cmp(&a.volume()).then(a.cmp(b)));
+    for c in candidates {
+        rooms.offer(grid, c);
+    }
+}
+
+/// Step 3: rooms grown from every cell the lattice rooms left uncovered, through uncovered
+/// cells only (so that a box never runs from an uncovered corner through a doorway into a
+/// room already found: an L-shaped room's second arm touches its first, it does not cross
+/// it).
+fn leftover_rooms(grid: &Grid, rooms: &mut Rooms) {
+    let free: Vec<bool> = (0..grid.len())
+        .map(|i| grid.open[i] && !rooms.covered[i])
+        .collect();
+    let free = Grid::new(grid.n, free);
+    let mut tried = vec![false; grid.len()];
+    let mut accepted: Vec<GBox> = Vec::new();
+    for i in 0..grid.len() {
+        if !free.open[i] || rooms.covered[i] || tried[i] {
+            continue;
+        }
+        let seed = grid.coords(i);
+        let largest = |ok: &dyn Fn(&GBox) -> bool| {
+            ORDERS
+                .iter()
+                .map(|&o| grow_while(&grid.n, seed, o, ok))
+                .fold(GBox::cell(seed), |a, b| if b.volume() > a.volume() { b } else { a })
+        };
+        // The prefix sum predates this step's rooms: grow on it, and again with them in view
+        // only when the box ran into one.
+        let mut best = largest(&|t| free.is_open(t));
+        if accepted.iter().any(|a| overlaps(a, &best)) {
+            best = largest(&|t| free.is_open(t) && !accepted.iter().any(|a| overlaps(a, t)));
+        }
+        if rooms.big_enough_leftover(&best)
+            && !through_an_opening(grid, &best)
+            && rooms.offer(grid, best)
+        {
+            accepted.push(best);
+            continue;
+        }
+        for r in grid.rows(best) {
+            tried[r].fill(true);
+        }
+    }
+}
+
+/// True if two boxes share a cell.
+fn overlaps(a: &GBox, b: &GBox) -> bool {
+    (0..3).all(|k| a.lo[k] < b.hi[k] && b.lo[k] < a.hi[k])
+}
+
+/// Step 4: the boxes of one uncovered component (see the module documentation).
+fn component_boxes(
+    grid: &Grid,
+    label: &[u32],
+    id: u32,
+    count: usize,
+    bb: GBox,
+) -> Vec<GBox> {
+    if (bb.volume() - grid.blocked(&bb) as usize) == count {
+        return vec![bb];
+    }
+    let mut taken = vec![false; bb.volume()];
+    let local = |i: usize| {
+        let p = grid.coords(i);
+        let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
+        ((p[2] - bb.lo[2]) * e[1] + (p[1] - bb.lo[1])) * e[0] + (p[0] - bb.lo[0])
     };
-    rooms.sort();
-    let mut out: Vec<IdentifiedPlace> = rooms
+    let mut out = Vec::new();
+    for i in grid.cells(bb) {
+        if label[i] != id || taken[local(i)] {
+            continue;
+        }
+        let free = |t: &GBox| {
+            (0..3).all(|k| t.lo[k] >= bb.lo[k] && t.hi[k] <= bb.hi[k])
+                && grid.cells(*t).all(|c| label[c] == id && !taken[local(c)])
+        };
+        let best = ORDERS
+            .iter()
+            .map(|&o| grow_while(&grid.n, grid.coords(i), o, &free))
+            .fold(GBox::cell(grid.coords(i)), |a, b| {
+                if b.volume() > a.volume() { b } else { a }
+            });
+        for c in grid.cells(best) {
+            taken[local(c)] = true;
+        }
+        out.push(best);
+    }
+    out
+}
+
+/// Extends each face of `b` while open, up to `margin` cells; says along which axes it grew.
+fn extend(grid: &Grid, b: GBox, margin: [usize; 3]) -> (GBox, [bool; 3]) {
+    let mut ext = b;
+    let mut extended = [false; 3];
+    for axis in 0..3 {
+        for upper in [false, true] {
+            for _ in 0..margin[axis] {
+                match ext.layer(axis, upper, &grid.n) {
+                    Some(t) if grid.is_open(&t) => {
+                        ext.push(axis, upper);
+                        extended[axis] = true;
+                    }
+                    _ => break,
+                }
+            }
+        }
+    }
+    (ext, extended)
+}
+
+/// Step 4: passages from the open cells no room covers.
+fn passages(grid: &Grid, rooms: &Rooms, margin: [usize; 3]) -> Vec<(GBox, [bool; 3])> {
+    let (label, comps) = components(grid, |i| grid.open[i] && !rooms.covered[i]);
+    let mut out = Vec::new();
+    for (id, &(count, bb)) in comps.iter().enumerate() {
+        if count < MIN_PASSAGE_CELLS {
+            continue;
+        }
+        for b in component_boxes(grid, &label, id as u32, count, bb) {
+            let (e, extended) = extend(grid, b, margin);
+            if e.volume() >= MIN_PASSAGE_CELLS {
+                out.push((e, extended));
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+fn complexity_of(clearance: f64, object_size: f64) -> Complexity {
+    let r = clearance / object_size;
+    if r >= 3.0 {
+        Complexity::Low
+    } else if r >= 2.0 {
+        Complexity::Average
+    } else if r >= 1.2 {
+        Complexity::High
+    } else {
+        Complexity::VeryHigh
+    }
+}
+
+/// Identifies the places of the free space.
+pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<IdentifiedPlace> {
+    let size = fs.min_cell_size();
+    let root = *fs.root();
+    let cells_of = |metres: f64, axis: usize| (metres / size[axis] - 1e-9).ceil().max(1.0) as usize;
+    let to_region = |b: &GBox| Region {
+        min: [0, 1, 2].map(|i| root.mins[i] + b.lo[i] as f64 * size[i]),
+        max: [0, 1, 2].map(|i| root.mins[i] + b.hi[i] as f64 * size[i]),
+    };
+    let min_cells = [0, 1, 2].map(|i| cells_of(params.min_extent, i));
+    let grid = open_cells(fs, min_cells);
+    let mut rooms = Rooms {
+        boxes: Vec::new(),
+        covered: vec![false; grid.len()],
+        min_cells,
+        leftover_cells: [0, 1, 2].map(|i| cells_of(params.min_extent.max(params.object_size), i)),
+    };
+    lattice_rooms(&grid, &mut rooms);
+    leftover_rooms(&grid, &mut rooms);
+    let margin = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
+    let ps = passages(&grid, &rooms, margin);
+
+    let mut boxes = rooms.boxes;
+    boxes.sort();
+    let place = |region: Region, clearance: f64, room: bool| IdentifiedPlace {
+        region,
+        complexity: complexity_of(clearance, params.object_size),
+        room,
+        clearance,
+    };
+    let mut out: Vec<IdentifiedPlace> = boxes
         .iter()
         .map(|b| {
             let r = to_region(b);
-            let clearance = r.extents().iter().cloned().fold(f64::MAX, f64::min);
-            IdentifiedPlace {
-                region: r,
-                complexity: complexity_of(clearance),
-                room: true,
-            }
+            place(r, r.extents().iter().cloned().fold(f64::MAX, f64::min), true)
         })
         .collect();
-    let mut ps: Vec<(GBox, [bool; 3])> = passages
-        .into_iter()
-        .filter(|(b, _)| b.volume() > 0)
-        .collect();
-    ps.sort();
     for (b, extended) in ps {
         let r = to_region(&b);
         let e = r.extents();
-        let across: Vec<f64> = (0..3).filter(|&i| !extended[i]).map(|i| e[i]).collect();
-        let clearance = if across.is_empty() {
-            e.iter().cloned().fold(f64::MAX, f64::min)
-        } else {
-            across.iter().cloned().fold(f64::MAX, f64::min)
-        };
-        out.push(IdentifiedPlace {
-            region: r,
-            complexity: complexity_of(clearance),
-            room: false,
-        });
+        let across = (0..3).filter(|&i| !extended[i]).map(|i| e[i]);
+        let clearance = across
+            .reduce(f64::min)
+            .unwrap_or_else(|| e.iter().cloned().fold(f64::MAX, f64::min));
+        out.push(place(r, clearance, false));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(n: [usize; 3], blocked: &[[usize; 3]]) -> Grid {
+        let mut open = vec![true; n[0] * n[1] * n[2]];
+        for p in blocked {
+            open[(p[2] * n[1] + p[1]) * n[0] + p[0]] = false;
+        }
+        Grid::new(n, open)
+    }
+
+    #[test]
+    fn prefix_sums_count_blocked_cells_of_any_box() {
+        let g = grid([5, 4, 3], &[[1, 1, 1], [4, 3, 2], [0, 0, 0]]);
+        let all = GBox {
+            lo: [0; 3],
+            hi: [5, 4, 3],
+        };
+        assert_eq!(g.blocked(&all), 3);
+        let b = GBox {
+            lo: [1, 1, 1],
+            hi: [5, 4, 3],
+        };
+        assert_eq!(g.blocked(&b), 2);
+        assert!(g.is_open(&GBox {
+            lo: [2, 0, 0],
+            hi: [4, 4, 3]
+        }));
+    }
+
+    #[test]
+    fn a_component_whose_box_holds_other_free_cells_is_cut_into_its_own_boxes() {
+        // All 4x4x1 cells free; the component is an L (row y = 0 and column x = 0), the other
+        // cells belong to something else (a room): its bounding box may not be the passage.
+        let n = [4, 4, 1];
+        let g = grid(n, &[]);
+        let label: Vec<u32> = (0..16)
+            .map(|i| if i % 4 == 0 || i < 4 { 0 } else { 1 })
+            .collect();
+        let bb = GBox {
+            lo: [0; 3],
+            hi: [4, 4, 1],
+        };
+        let boxes = component_boxes(&g, &label, 0, 7, bb);
+        assert_eq!(boxes.iter().map(GBox::volume).sum::<usize>(), 7);
+        assert!(boxes.len() == 2, "{boxes:?}");
+        assert!(boxes.iter().all(|b| g.cells(*b).all(|c| label[c] == 0)));
+        // Alone, the L is one passage: its box holds blocked cells but no other free cell.
+        let blocked: Vec<[usize; 3]> = (1..4)
+            .flat_map(|y| (1..4).map(move |x| [x, y, 0]))
+            .collect();
+        let g = grid(n, &blocked);
+        let (label, comps) = components(&g, |i| g.open[i]);
+        assert_eq!(comps.len(), 1);
+        assert_eq!(comps[0].0, 7);
+        assert_eq!(component_boxes(&g, &label, 0, 7, comps[0].1), vec![bb]);
+    }
 }

@@ -39,7 +39,11 @@
 //! ```
 //!
 //! Meshes are referenced by a path relative to the scene file; the parser asks the caller
-//! for their bytes through a resolver closure, so this crate does no IO.
+//! for their bytes through a resolver closure, so this crate does no IO. A closed mesh
+//! obstacle is a solid (a start or goal inside it is an error); an open one is a surface, and
+//! the scene gets a warning for it ([`Scene::warnings`]). Mesh problems (unreadable, not a
+//! mesh, non-finite, too many triangles, degenerate, bad `scale`…) are [`ModelError::Mesh`]
+//! errors located at the obstacle's `shape = {…}` value.
 
 use crate::error::{Location, ModelError, Result};
 use crate::ids::{ObjectId, ObstacleId};
@@ -225,6 +229,9 @@ pub struct Scene {
     pub places: Vec<DeclaredPlace>,
     /// Where the workspace is declared.
     pub workspace_location: Location,
+    /// Problems that do not stop the scene from being used, one line each, location first
+    /// (e.g. an open mesh obstacle, treated as a surface).
+    pub warnings: Vec<String>,
 }
 
 impl Scene {
@@ -239,7 +246,9 @@ impl Scene {
             location: Location::from_offset(file, text, e.span().map(|s| s.start).unwrap_or(0)),
             message: e.message().trim().to_string(),
         })?;
-        let at = |span: std::ops::Range<usize>| Location::from_offset(file, text, span.start);
+        let lines = crate::error::LineIndex::new(text);
+        let at =
+            |span: std::ops::Range<usize>| Location::from_index(file, text, &lines, span.start);
         let invalid =
             |location: Location, message: String| ModelError::Invalid { location, message };
 
@@ -301,7 +310,7 @@ impl Scene {
             let loc = at(spec.span());
             let mut loader = |name: &str| -> std::result::Result<TriangleMesh, String> {
                 let bytes = resolve(name)?;
-                let mesh = parse_mesh(name, &bytes)?;
+                let mesh = parse_mesh(name, &bytes).map_err(|e| e.to_string())?;
                 if !meshes.iter().any(|(n, _)| n == name) {
                     meshes.push((name.to_string(), bytes));
                 }
@@ -340,6 +349,7 @@ impl Scene {
 
         let mut obstacles = Vec::new();
         let mut obstacle_locations = Vec::new();
+        let mut warnings = Vec::new();
         for (i, o) in raw.obstacles.iter().enumerate() {
             let loc = at(o.span());
             let spec = o.get_ref();
@@ -351,6 +361,9 @@ impl Scene {
                 ));
             }
             let shape = build(&spec.shape, &format!("obstacle '{}'", spec.name))?;
+            if let Some(w) = open_mesh_warning(&at(spec.shape.span()), spec, &shape) {
+                warnings.push(w);
+            }
             let pose = spec.pose.to_isometry();
             let motion = match &spec.motion {
                 None => None,
@@ -453,25 +466,11 @@ impl Scene {
                         ),
                     ));
                 }
-                for ob in &obstacles {
-                    let hit = match &ob.sweep {
-                        None => ob.shape.intersects(&ob.pose, &shape, &iso),
-                        Some(s) => s.intersects(&Isometry3::identity(), &shape, &iso),
-                    };
-                    if hit {
+                for (ob, ospec) in obstacles.iter().zip(&raw.obstacles) {
+                    if let Some(why) = pose_conflict(ob, ospec.get_ref(), &shape, &iso) {
                         return Err(invalid(
                             ploc,
-                            format!(
-                                "object '{}': {what} {:?} is in collision with obstacle '{}'{}",
-                                spec.name,
-                                ps.position,
-                                ob.name,
-                                if ob.sweep.is_some() {
-                                    " (its swept volume)"
-                                } else {
-                                    ""
-                                }
-                            ),
+                            format!("object '{}': {what} {:?} {why}", spec.name, ps.position),
                         ));
                     }
                 }
@@ -548,6 +547,7 @@ impl Scene {
             objects,
             places,
             workspace_location: ws_loc,
+            warnings,
         })
     }
 
@@ -562,4 +562,63 @@ impl Scene {
     pub fn object(&self, name: &str) -> Option<&crate::scene::ManipulatedObject> {
         self.objects.iter().find(|o| o.name == name)
     }
+}
+
+/// The warning for an obstacle whose mesh is open (not watertight or not consistently
+/// oriented, or enclosing no volume), `None` for any other obstacle.
+fn open_mesh_warning(loc: &Location, spec: &ObstacleSpec, shape: &Shape) -> Option<String> {
+    let s = shape.surface.as_ref().filter(|s| !s.closed)?;
+    let file = spec.shape.get_ref().file.as_deref().unwrap_or("?");
+    let what = if s.open_edges > 0 {
+        format!(
+            "is not closed ({} boundary or non-manifold edges)",
+            s.open_edges
+        )
+    } else {
+        "encloses no volume".to_string()
+    };
+    Some(format!(
+        "{loc}: obstacle '{}': mesh '{file}' {what}: treated as a surface, its inside is free space",
+        spec.name
+    ))
+}
+
+/// Why `shape` at `iso` (an object's start or goal) is not allowed against obstacle `ob`
+/// (declared as `spec`): inside its closed mesh, in collision with it or with its sweep.
+fn pose_conflict(
+    ob: &Obstacle,
+    spec: &ObstacleSpec,
+    shape: &Shape,
+    iso: &Isometry3<f64>,
+) -> Option<String> {
+    let hit = match &ob.sweep {
+        None => ob.shape.intersects(&ob.pose, shape, iso),
+        Some(s) => s.intersects(&Isometry3::identity(), shape, iso),
+    };
+    if !hit {
+        return None;
+    }
+    let inside = ob.sweep.is_none()
+        && ob
+            .shape
+            .surface
+            .as_ref()
+            .is_some_and(|s| s.closed && !shape.crosses_surface(iso, &ob.pose, s));
+    Some(if inside {
+        format!(
+            "is inside the closed mesh '{}' of obstacle '{}'",
+            spec.shape.get_ref().file.as_deref().unwrap_or("?"),
+            ob.name
+        )
+    } else {
+        format!(
+            "is in collision with obstacle '{}'{}",
+            ob.name,
+            if ob.sweep.is_some() {
+                " (its swept volume)"
+            } else {
+                ""
+            }
+        )
+    })
 }

@@ -118,6 +118,7 @@ mod tests {
             tags: vec![],
             cluttered: false,
             declared: true,
+            clearance: None,
         }
     }
 

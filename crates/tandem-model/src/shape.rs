@@ -4,12 +4,19 @@
 //! Every solid shape is kept as a list of convex parts (exact for boxes, convex hulls,
 //! convex prisms; an ear-clipping decomposition for non-convex prisms such as a star; an exact
 //! half-plane decomposition for a wall pierced by convex holes). Triangle meshes loaded from
-//! OBJ/STL are kept as parry `TriMesh` surfaces.
+//! OBJ/STL are kept as parry `TriMesh` surfaces ([`SurfaceMesh`]).
+//!
+//! A **closed** mesh (watertight, consistently oriented, see [`crate::mesh::prepare_mesh`]) is
+//! a solid: its `TriMesh` is built oriented (pseudo-normals), and every collision test adds to
+//! the surface test a point-in-mesh test: a convex part that does not cross the surface lies
+//! wholly inside or wholly outside it, so one of its points decides. An **open** mesh stays
+//! a surface: its inside is free space.
 
-use crate::mesh::TriangleMesh;
+use crate::mesh::{TriangleMesh, prepare_mesh};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::shape::SharedShape;
+use parry3d_f64::query::PointQuery;
+use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
 use serde::{Deserialize, Serialize};
 
 /// A 2D polygon profile as written in scene files. Exactly one of the forms is given.
@@ -57,7 +64,7 @@ pub struct HoleSpec {
 /// | `cylinder` | `radius`, `half_height` (axis = local z) |
 /// | `prism` | `profile`, `height` (extruded along local z, centred) |
 /// | `convex` | `points` (convex hull) |
-/// | `mesh` | `file` (OBJ or STL, relative to the scene file), optional `scale` |
+/// | `mesh` | `file` (OBJ or STL, relative to the scene file), optional `scale` (a closed mesh is a solid, an open one a surface) |
 /// | `pierced_wall` | `size = [w, h]` (local x, y), `thickness` (local z), `holes` |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,17 +178,57 @@ pub struct Shape {
 /// A triangle-mesh surface with its parry collider.
 #[derive(Clone)]
 pub struct SurfaceMesh {
-    /// Collider.
+    /// Collider (an oriented `TriMesh` with pseudo-normals when the mesh is closed).
     pub shape: SharedShape,
-    /// The mesh data.
+    /// The mesh data (scaled, welded, degenerate triangles dropped, outward when closed).
     pub mesh: TriangleMesh,
+    /// Watertight and consistently oriented: the mesh bounds a solid.
+    pub closed: bool,
+    /// Boundary or non-manifold edges (0 when closed).
+    pub open_edges: usize,
 }
 
 impl std::fmt::Debug for SurfaceMesh {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SurfaceMesh")
             .field("triangles", &self.mesh.triangles.len())
+            .field("closed", &self.closed)
+            .field("open_edges", &self.open_edges)
             .finish()
+    }
+}
+
+impl SurfaceMesh {
+    /// True if the mesh is closed and the world point `p` lies inside it, the mesh placed at
+    /// `pose` (false for an open mesh). Bounded cost: a bounds test, then one point
+    /// projection through the mesh's BVH.
+    pub fn contains_point(&self, pose: &Isometry3<f64>, p: &Point3<f64>) -> bool {
+        if !self.closed {
+            return false;
+        }
+        let local = pose.inverse_transform_point(p);
+        let Some(tm) = self.shape.as_trimesh() else {
+            return false;
+        };
+        let b = tm.local_aabb();
+        (0..3).all(|k| b.mins[k] <= local[k] && local[k] <= b.maxs[k])
+            && tm.contains_local_point(&local)
+    }
+
+    /// True if the surface, placed at `pose`, touches the convex `shape` placed at `iso`.
+    fn touches(&self, pose: &Isometry3<f64>, iso: &Isometry3<f64>, shape: &SharedShape) -> bool {
+        parry3d_f64::query::intersection_test(pose, &*self.shape, iso, &**shape).unwrap_or(true)
+    }
+}
+
+/// A point of the convex part `part` whose world isometry is `iso` (one of its hull points,
+/// or its origin): when the part does not cross a closed surface, this point is inside the
+/// surface exactly when the whole part is.
+#[inline]
+fn reference_point(part: &ConvexPart, iso: &Isometry3<f64>) -> Point3<f64> {
+    match part.points.first() {
+        Some(p) => iso * part.offset.inverse_transform_point(p),
+        None => iso * Point3::origin(),
     }
 }
 
@@ -264,31 +311,52 @@ impl Shape {
                 })
         }) || self.surface.as_ref().is_some_and(|s| {
             let mine = self.local_aabb.transform_by(pose);
-            others().any(|(pb, b)| {
-                aabb_overlap(&b.aabb, &mine)
-                    && parry3d_f64::query::intersection_test(pose, &*s.shape, &b.iso, &*pb.shape)
-                        .unwrap_or(true)
-            })
+            let near = || others().filter(move |(_, b)| aabb_overlap(&b.aabb, &mine));
+            near().any(|(pb, b)| s.touches(pose, &b.iso, &pb.shape))
+                || (s.closed
+                    && near().any(|(pb, b)| s.contains_point(pose, &reference_point(pb, &b.iso))))
         })
     }
 
     /// True if one of this shape's convex parts, the shape placed at `pose`, intersects the
-    /// surface mesh `surface` placed at `surface_pose`.
+    /// mesh `surface` placed at `surface_pose`: crosses or touches its surface, or (for a
+    /// closed mesh) lies inside it.
     pub fn intersects_surface(
         &self,
         pose: &Isometry3<f64>,
         surface_pose: &Isometry3<f64>,
         surface: &SurfaceMesh,
     ) -> bool {
-        self.parts.iter().any(|pa| {
-            parry3d_f64::query::intersection_test(
-                &(pose * pa.offset),
-                &*pa.shape,
-                surface_pose,
-                &*surface.shape,
-            )
-            .unwrap_or(true)
-        })
+        self.crosses_surface(pose, surface_pose, surface)
+            || self.inside_surface(pose, surface_pose, surface)
+    }
+
+    /// True if one of this shape's convex parts, the shape placed at `pose`, crosses or
+    /// touches the triangles of `surface` placed at `surface_pose` (the surface test alone).
+    pub fn crosses_surface(
+        &self,
+        pose: &Isometry3<f64>,
+        surface_pose: &Isometry3<f64>,
+        surface: &SurfaceMesh,
+    ) -> bool {
+        self.parts
+            .iter()
+            .any(|pa| surface.touches(surface_pose, &(pose * pa.offset), &pa.shape))
+    }
+
+    /// True if `surface` is closed and one of this shape's convex parts, the shape placed at
+    /// `pose`, has its reference point inside it. When [`Self::crosses_surface`] is false,
+    /// this says whether the shape lies inside the solid.
+    pub fn inside_surface(
+        &self,
+        pose: &Isometry3<f64>,
+        surface_pose: &Isometry3<f64>,
+        surface: &SurfaceMesh,
+    ) -> bool {
+        surface.closed
+            && self.parts.iter().any(|pa| {
+                surface.contains_point(surface_pose, &reference_point(pa, &(pose * pa.offset)))
+            })
     }
 
     /// True if the shape at `pose` intersects the axis-aligned box `aabb` (world frame).
@@ -315,21 +383,44 @@ impl Shape {
             }
         }
         if let Some(s) = &self.surface
-            && parry3d_f64::query::intersection_test(pose, &*s.shape, &cpose, &cub).unwrap_or(true)
+            && (parry3d_f64::query::intersection_test(pose, &*s.shape, &cpose, &cub)
+                .unwrap_or(true)
+                || s.contains_point(pose, &aabb.center()))
         {
             return true;
         }
         false
     }
 
-    /// True if the axis-aligned box `aabb` (world frame) lies entirely inside one convex part.
+    /// True if the axis-aligned box `aabb` (world frame) lies entirely inside one convex part,
+    /// or inside a closed mesh (its surface does not cross the box, shrunk by 1e-9 m so that
+    /// a face lying on the surface does not count, and the box's centre is inside).
     pub fn contains_aabb(&self, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
         let corners = aabb.vertices();
         self.parts.iter().any(|p| {
             let ip = pose * p.offset;
             corners.iter().all(|c| p.shape.contains_point(&ip, c))
-        })
+        }) || self
+            .surface
+            .as_ref()
+            .is_some_and(|s| surface_contains_aabb(s, pose, aabb))
     }
+}
+
+/// True if the closed mesh `s` at `pose` holds the whole box `aabb` (see
+/// [`Shape::contains_aabb`]).
+pub fn surface_contains_aabb(s: &SurfaceMesh, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
+    if !s.closed {
+        return false;
+    }
+    let e = 1e-9;
+    let he = aabb.half_extents() - Vector3::repeat(e);
+    if he.min() <= 0.0 {
+        return s.contains_point(pose, &aabb.center());
+    }
+    let c = aabb.center();
+    let cub = SharedShape::cuboid(he.x, he.y, he.z);
+    !s.touches(pose, &Isometry3::translation(c.x, c.y, c.z), &cub) && s.contains_point(pose, &c)
 }
 
 /// Overlap of two boxes with positive volume.
@@ -592,6 +683,30 @@ fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, String> {
     })
 }
 
+/// A mesh as collision geometry: scaled and checked by [`prepare_mesh`], then a parry
+/// `TriMesh` (oriented, with pseudo-normals, when closed).
+fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, String> {
+    let (mesh, topo) = prepare_mesh(mesh, scale).map_err(|err| err.to_string())?;
+    let verts: Vec<Point3<f64>> = mesh
+        .vertices
+        .iter()
+        .map(|v| Point3::new(v[0], v[1], v[2]))
+        .collect();
+    let flags = if topo.closed {
+        TriMeshFlags::ORIENTED
+    } else {
+        TriMeshFlags::empty()
+    };
+    let tm = TriMesh::with_flags(verts, mesh.triangles.clone(), flags)
+        .map_err(|err| format!("cannot build the triangle mesh: {err:?}"))?;
+    Ok(SurfaceMesh {
+        shape: SharedShape::new(tm),
+        mesh,
+        closed: topo.closed,
+        open_edges: topo.open_edges,
+    })
+}
+
 fn box_part(center: Vector3<f64>, he: Vector3<f64>) -> ConvexPart {
     let lb = Aabb::new(Point3::from(center - he), Point3::from(center + he));
     ConvexPart {
@@ -734,20 +849,10 @@ pub fn build_shape(
             if !scale.is_finite() || scale <= 0.0 {
                 return Err(e(format!("mesh scale must be positive, got {scale}")));
             }
-            let mut mesh = load_mesh(file).map_err(|m| ShapeBuildError::Mesh(file.clone(), m))?;
-            for v in &mut mesh.vertices {
-                for c in v.iter_mut() {
-                    *c *= scale;
-                }
-            }
-            let verts: Vec<Point3<f64>> = mesh
-                .vertices
-                .iter()
-                .map(|v| Point3::new(v[0], v[1], v[2]))
-                .collect();
-            let shape = SharedShape::trimesh(verts, mesh.triangles.clone())
-                .map_err(|err| ShapeBuildError::Mesh(file.clone(), format!("{err:?}")))?;
-            surface = Some(SurfaceMesh { shape, mesh });
+            let mesh = load_mesh(file).map_err(|m| ShapeBuildError::Mesh(file.clone(), m))?;
+            surface = Some(
+                surface_mesh(mesh, scale).map_err(|m| ShapeBuildError::Mesh(file.clone(), m))?,
+            );
             Vec::new()
         }
         "pierced_wall" => {

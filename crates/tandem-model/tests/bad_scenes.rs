@@ -11,7 +11,7 @@ use tandem_model::environment::{BuildOptions, EnvironmentModel};
 use tandem_model::{ModelError, Scene};
 
 /// Every file of the corpus: a new bad scene must be listed here, a listed one must exist.
-const CORPUS: [&str; 16] = [
+const CORPUS: &[&str] = &[
     "unknown_key",
     "wrong_type",
     "bad_complexity",
@@ -22,12 +22,17 @@ const CORPUS: [&str; 16] = [
     "start_in_collision",
     "goal_outside_places",
     "goal_outside_workspace",
-    "place_no_border",
     "duplicate_name",
     "bad_motion_period",
     "nonconvex_hole",
     "empty",
     "garbage",
+    "goal_inside_mesh",
+    "mesh_empty",
+    "mesh_nan",
+    "mesh_tiny_scale",
+    "mesh_degenerate",
+    "mesh_garbage",
 ];
 
 fn dir() -> PathBuf {
@@ -144,6 +149,10 @@ fn the_corpus_base_is_good_without_its_fault() {
     let path = dir().join("bad_motion_period.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     parse_and_build(&path, &text.replace("period = -2.0", "period = 2.0")).unwrap();
+    // The closed-mesh scene is good with its goal outside the mesh.
+    let path = dir().join("goal_inside_mesh.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    parse_and_build(&path, &text.replace("[2.0, 2.5, 2.0]", "[3.5, 3.5, 3.5]")).unwrap();
 }
 
 #[test]

@@ -184,3 +184,21 @@ fn the_unlabelled_env1_file_matches_env1() {
     );
     agree(&build("env1", PlaceSource::Auto), &m, "env1");
 }
+
+/// A place that touches nothing does not make the scene unusable: it builds, and the model
+/// warns about that place where it is declared.
+#[test]
+fn an_isolated_place_is_a_warning_not_an_error() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/scenes/isolated_place.toml");
+    let m = EnvironmentModel::build(common::parse_file(&path).unwrap(), &BuildOptions::default())
+        .unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    let line = text.lines().position(|l| l.contains("# <- warning")).unwrap() + 1;
+    assert_eq!(m.borders.len(), 1, "P1-P2 only");
+    assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+    let w = &m.warnings[0];
+    assert!(w.contains("place 'P3' has no border"), "{w}");
+    assert!(w.contains(&format!("isolated_place.toml:{line}:")), "{w}");
+    assert_eq!(m.summary().warnings, m.warnings);
+}
