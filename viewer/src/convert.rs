@@ -3,15 +3,13 @@
 use crate::logger::{Out, SessionLogger, sanitize};
 use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
-use serde::de::DeserializeOwned;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::{RecordedTick, SessionReader, topics};
-use tandem_session::io::{
-    AuthorityMsg, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
-    TopologicalPlanMsg,
-};
+use tandem_recording::session::{RecordedTick, SessionReader};
+use tandem_session::TickOutput;
+use tandem_session::channel::TickDecoder;
 
 /// Most undecodable messages reported one by one per session.
 const MAX_DAMAGE_LINES: usize = 8;
@@ -142,33 +140,15 @@ fn convert_readers(
     Ok(stats)
 }
 
-struct Decoder<'a> {
-    path: &'a str,
-    bad: u64,
-}
-
-impl Decoder<'_> {
-    fn decode<T: DeserializeOwned>(
-        &mut self,
-        lg: &mut SessionLogger,
-        tick: u64,
-        topic: &str,
-        bytes: &[u8],
-    ) -> Option<T> {
-        match serde_json::from_slice(bytes) {
-            Ok(v) => Some(v),
-            Err(e) => {
-                self.bad += 1;
-                if lg.stats.damage.len() < MAX_DAMAGE_LINES {
-                    lg.stats.damage.push(format!(
-                        "{}: tick {tick}: undecodable {topic} message skipped: {e}",
-                        self.path
-                    ));
-                }
-                None
-            }
-        }
-    }
+/// The scene model of a recording, or why there is none (only the recorded data is shown).
+fn session_model(reader: &SessionReader, p: &str) -> Result<Arc<EnvironmentModel>, String> {
+    let scene = tandem_replay::replay::rebuild_scene(reader, p)
+        .map_err(|e| format!("{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown"))?;
+    EnvironmentModel::build(scene, &BuildOptions::default())
+        .map(Arc::new)
+        .map_err(|e| {
+            format!("{p}: the scene model cannot be built ({e}); only the recorded data is shown")
+        })
 }
 
 fn convert_session(
@@ -184,18 +164,19 @@ fn convert_session(
     lg.stats.scene = reader.info().scene_name.clone();
     let object = reader.info().object.clone();
     out.rec.reset_time();
-    match tandem_replay::replay::rebuild_scene(&reader, &p) {
-        Ok(scene) => match EnvironmentModel::build(scene, &BuildOptions::default()) {
-            Ok(model) => lg.log_model(out, &model, &object),
-            Err(e) => lg.stats.damage.push(format!(
-                "{p}: the scene model cannot be built ({e}); only the recorded data is shown"
-            )),
-        },
-        Err(e) => lg.stats.damage.push(format!(
-            "{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown"
-        )),
-    }
-    let mut dec = Decoder { path: &p, bad: 0 };
+    let model = match session_model(&reader, &p) {
+        Ok(model) => {
+            lg.log_model(out, &model, &object);
+            Some(model)
+        }
+        Err(why) => {
+            lg.stats.damage.push(why);
+            None
+        }
+    };
+    let mut decoder = TickDecoder::new(model);
+    let mut tick = TickOutput::default();
+    let mut bad = 0u64;
     loop {
         let rt: RecordedTick = match reader.next_tick() {
             Ok(Some(t)) => t,
@@ -208,82 +189,19 @@ fn convert_session(
                 break;
             }
         };
-        // The recorder's log time is the tick's session time, never going backwards.
-        let time = rt.log_time_ns as f64 * 1e-9;
-        lg.count_tick(time, rt.input.as_ref().map(|i| &i.pose.position));
-        let view = lg.is_view_tick(time);
-        let mut time_set = false;
-        let mut guidance = None;
-        let mut authority = None;
-        let mut intent = None;
-        let mut obstacles = None;
-        for (topic, bytes) in &rt.outputs {
-            let topic = topic.as_str();
-            match topic {
-                topics::PLAN_TOPOLOGICAL => {
-                    if let Some(m) =
-                        dec.decode::<TopologicalPlanMsg>(&mut lg, rt.tick, topic, bytes)
-                    {
-                        if !time_set {
-                            out.set_time(rt.tick, time);
-                            time_set = true;
-                        }
-                        lg.topological(out, &m);
-                    }
-                }
-                topics::PLAN_GEOMETRIC => {
-                    if let Some(m) = dec.decode::<GeometricPlanMsg>(&mut lg, rt.tick, topic, bytes)
-                    {
-                        if !time_set {
-                            out.set_time(rt.tick, time);
-                            time_set = true;
-                        }
-                        lg.geometric(out, &m);
-                    }
-                }
-                topics::EVENTS => {
-                    if let Some(m) = dec.decode::<EventMsg>(&mut lg, rt.tick, topic, bytes) {
-                        if !time_set {
-                            out.set_time(rt.tick, time);
-                            time_set = true;
-                        }
-                        lg.event(out, &m);
-                    }
-                }
-                topics::GUIDANCE if view => {
-                    guidance = dec.decode::<GuidanceMsg>(&mut lg, rt.tick, topic, bytes)
-                }
-                topics::AUTHORITY if view => {
-                    authority = dec.decode::<AuthorityMsg>(&mut lg, rt.tick, topic, bytes)
-                }
-                topics::INTENT if view => {
-                    intent = dec.decode::<IntentMsg>(&mut lg, rt.tick, topic, bytes)
-                }
-                topics::OBSTACLES if view => {
-                    obstacles = dec.decode::<ObstaclesMsg>(&mut lg, rt.tick, topic, bytes)
-                }
-                _ => {}
+        decoder.decode_lenient(rt.tick, rt.input.as_ref(), rt.messages(), &mut tick, |e| {
+            bad += 1;
+            if lg.stats.damage.len() < MAX_DAMAGE_LINES {
+                lg.stats
+                    .damage
+                    .push(format!("{p}: undecodable message skipped: {e}"));
             }
-        }
-        if view {
-            if !time_set {
-                out.set_time(rt.tick, time);
-            }
-            lg.frame(
-                out,
-                time,
-                rt.input.as_ref().map(|i| &i.pose),
-                guidance.as_ref(),
-                authority.as_ref(),
-                intent.as_ref(),
-                obstacles.as_ref(),
-            );
-        }
+        });
+        lg.log_tick(out, rt.input.as_ref(), &tick);
     }
-    if dec.bad > MAX_DAMAGE_LINES as u64 {
+    if bad > MAX_DAMAGE_LINES as u64 {
         lg.stats.damage.push(format!(
-            "{p}: {} undecodable messages skipped in all",
-            dec.bad
+            "{p}: {bad} undecodable messages skipped in all"
         ));
     }
     lg.finish(out);

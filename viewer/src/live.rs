@@ -4,7 +4,9 @@ use crate::logger::{Out, SessionLogger};
 use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
 use tandem_model::EnvironmentModel;
-use tandem_session::{TickInput, TickOutput};
+use std::ops::ControlFlow;
+use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{SessionCounters, TickInput, TickOutput};
 
 /// Streams a running session to Rerun: the scene model once, then every tick through
 /// [`LiveView::on_tick`] (per-tick data decimated to the view rate; plans and events always).
@@ -54,38 +56,7 @@ impl LiveView {
 
     /// Logs one tick (call it after the stack produced `out` for `input`).
     pub fn on_tick(&mut self, input: &TickInput, out: &TickOutput) {
-        let lg = &mut self.logger;
-        let o = &mut self.out;
-        let time = out.time;
-        lg.count_tick(time, Some(&input.pose.position));
-        let view = lg.is_view_tick(time);
-        let has_discrete = out.topological_plan.is_some()
-            || out.geometric_plan.is_some()
-            || !out.events.is_empty();
-        if !(view || has_discrete) {
-            return;
-        }
-        o.set_time(out.tick, time);
-        if let Some(p) = &out.topological_plan {
-            lg.topological(o, p);
-        }
-        if let Some(p) = &out.geometric_plan {
-            lg.geometric(o, p);
-        }
-        for e in &out.events {
-            lg.event(o, e);
-        }
-        if view {
-            lg.frame(
-                o,
-                time,
-                Some(&input.pose),
-                Some(&out.guidance),
-                Some(&out.authority),
-                Some(&out.intent),
-                Some(&out.obstacles),
-            );
-        }
+        self.logger.log_tick(&mut self.out, Some(input), out);
     }
 
     /// The underlying stream.
@@ -107,5 +78,17 @@ impl LiveView {
             log_error_count: self.out.error_count,
             log_errors: std::mem::take(&mut self.out.errors),
         })
+    }
+}
+
+impl TickSink for LiveView {
+    fn on_tick(
+        &mut self,
+        input: &TickInput,
+        out: &TickOutput,
+        _: &SessionCounters,
+    ) -> Result<ControlFlow<()>, BoxError> {
+        LiveView::on_tick(self, input, out);
+        Ok(ControlFlow::Continue(()))
     }
 }

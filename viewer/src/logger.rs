@@ -3,11 +3,12 @@
 use crate::{SessionStats, TIMELINE_TICK, TIMELINE_TIME, ViewOptions};
 use rerun::{AsComponents, RecordingStream};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
-use tandem_model::{Complexity, EnvironmentModel, Pose};
+use tandem_model::{BorderId, Complexity, EnvironmentModel, ObstacleId, PlaceId, Pose};
 use tandem_session::io::{
-    AuthorityMsg, EventKind, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
-    PlanReason, PoseMsg, RejectReason, TopologicalPlanMsg,
+    AuthorityMsg, EventKind, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, MilestoneKind,
+    ObstaclesMsg, PlanReason, PoseMsg, RejectReason, TopologicalPlanMsg,
 };
+use tandem_session::{TickInput, TickOutput};
 
 /// How many log errors are kept as text.
 const MAX_LOG_ERRORS: usize = 8;
@@ -132,15 +133,24 @@ fn mesh_of(m: &tandem_model::mesh::TriangleMesh, color: rerun::Color) -> rerun::
         .with_albedo_factor(color.0)
 }
 
+/// The label of a milestone kind.
+fn milestone_kind_label(k: MilestoneKind) -> &'static str {
+    match k {
+        MilestoneKind::Geometric => "geometric",
+        MilestoneKind::Border => "border",
+        MilestoneKind::Goal => "goal",
+    }
+}
+
 /// State of one session in the viewer.
 pub(crate) struct SessionLogger {
     /// `""` or `"<root>/"`.
     prefix: String,
     opts: ViewOptions,
-    border_centres: BTreeMap<u32, [f64; 3]>,
-    border_labels: BTreeMap<u32, String>,
-    place_names: BTreeMap<u32, String>,
-    obstacle_paths: BTreeMap<u32, String>,
+    border_centres: BTreeMap<BorderId, [f64; 3]>,
+    border_labels: BTreeMap<BorderId, String>,
+    place_names: BTreeMap<PlaceId, String>,
+    obstacle_paths: BTreeMap<ObstacleId, String>,
     goal: Option<[f64; 3]>,
     next_view_t: f64,
     next_trail_t: f64,
@@ -188,18 +198,18 @@ impl SessionLogger {
         format!("{}{rel}", self.prefix)
     }
 
-    fn border_label(&self, b: u32) -> String {
+    fn border_label(&self, b: BorderId) -> String {
         self.border_labels
             .get(&b)
             .cloned()
-            .unwrap_or_else(|| format!("B#{b}"))
+            .unwrap_or_else(|| format!("B#{}", b.0))
     }
 
-    fn place_name(&self, p: u32) -> String {
+    fn place_name(&self, p: PlaceId) -> String {
         self.place_names
             .get(&p)
             .cloned()
-            .unwrap_or_else(|| format!("P#{p}"))
+            .unwrap_or_else(|| format!("P#{}", p.0))
     }
 
     /// Logs the static layers of the scene model (geometry, semantic, topology, object mesh).
@@ -238,7 +248,7 @@ impl SessionLogger {
                 &format!("{path}/mesh"),
                 &mesh_of(&o.shape.render_mesh(), color),
             );
-            self.obstacle_paths.insert(o.id.0, path);
+            self.obstacle_paths.insert(o.id, path);
         }
         if self.opts.octree {
             use tandem_model::free_space::CellClass;
@@ -292,7 +302,7 @@ impl SessionLogger {
         }
         // Semantic: places.
         for pl in &model.places {
-            self.place_names.insert(pl.id.0, pl.name.clone());
+            self.place_names.insert(pl.id, pl.name.clone());
         }
         let label = |pl: &tandem_model::Place| {
             let mut s = format!("{} · {}", pl.name, pl.complexity);
@@ -375,8 +385,8 @@ impl SessionLogger {
         }
         // Topology: borders and graph edges.
         for b in &model.borders {
-            self.border_centres.insert(b.id.0, b.center);
-            self.border_labels.insert(b.id.0, b.label.clone());
+            self.border_centres.insert(b.id, b.center);
+            self.border_labels.insert(b.id, b.label.clone());
         }
         if !model.borders.is_empty() {
             out.log_static(
@@ -407,8 +417,8 @@ impl SessionLogger {
         let strips: Vec<_> = edges
             .iter()
             .filter_map(|e| {
-                let a = self.border_centres.get(&e.from.0)?;
-                let b = self.border_centres.get(&e.to.0)?;
+                let a = self.border_centres.get(&e.from)?;
+                let b = self.border_centres.get(&e.to)?;
                 Some(([f3(a), f3(b)], format!("{:.2} m", e.distance)))
             })
             .collect();
@@ -443,6 +453,33 @@ impl SessionLogger {
                     .with_radii([0.05f32])
                     .with_labels(["start", "goal"]),
             );
+        }
+    }
+
+    /// Logs one tick, offline or live alike: plans and events at their tick, per-tick data
+    /// (device pose, guidance, authority, intent, obstacles) decimated to the view rate.
+    pub(crate) fn log_tick(&mut self, o: &mut Out, input: Option<&TickInput>, out: &TickOutput) {
+        let time = out.time;
+        self.count_tick(time, input.map(|i| &i.pose.position));
+        let view = self.is_view_tick(time);
+        let has_discrete = out.topological_plan.is_some()
+            || out.geometric_plan.is_some()
+            || !out.events.is_empty();
+        if !(view || has_discrete) {
+            return;
+        }
+        o.set_time(out.tick, time);
+        if let Some(p) = &out.topological_plan {
+            self.topological(o, p);
+        }
+        if let Some(p) = &out.geometric_plan {
+            self.geometric(o, p);
+        }
+        for e in &out.events {
+            self.event(o, e);
+        }
+        if view {
+            self.frame(o, time, input.map(|i| &i.pose), out);
         }
     }
 
@@ -504,16 +541,7 @@ impl SessionLogger {
     }
 
     /// Per-tick data of a view tick (the time must be set).
-    pub(crate) fn frame(
-        &mut self,
-        out: &mut Out,
-        time: f64,
-        pose: Option<&PoseMsg>,
-        guidance: Option<&GuidanceMsg>,
-        authority: Option<&AuthorityMsg>,
-        intent: Option<&IntentMsg>,
-        obstacles: Option<&ObstaclesMsg>,
-    ) {
+    fn frame(&mut self, out: &mut Out, time: f64, pose: Option<&PoseMsg>, tick: &TickOutput) {
         self.stats.ticks_logged += 1;
         let pos = pose.filter(|p| finite3(&p.position)).map(|p| p.position);
         if let Some(t) = pose.and_then(transform_of) {
@@ -543,83 +571,91 @@ impl SessionLogger {
                 );
             }
         }
-        if let Some(g) = guidance {
-            if let Some(p) = pos.filter(|_| finite3(&g.force) && finite3(&g.torque)) {
-                let fs = self.opts.force_scale;
-                let ts = self.opts.torque_scale;
-                out.log(
-                    &self.p("world/device/guidance/force"),
-                    &rerun::Arrows3D::from_vectors([f3(&[
-                        g.force[0] * fs,
-                        g.force[1] * fs,
-                        g.force[2] * fs,
-                    ])])
-                    .with_origins([f3(&p)])
-                    .with_colors([rerun::Color::from_rgb(255, 60, 60)])
-                    .with_radii([0.012f32]),
-                );
-                out.log(
-                    &self.p("world/device/guidance/torque"),
-                    &rerun::Arrows3D::from_vectors([f3(&[
-                        g.torque[0] * ts,
-                        g.torque[1] * ts,
-                        g.torque[2] * ts,
-                    ])])
-                    .with_origins([f3(&p)])
-                    .with_colors([rerun::Color::from_rgb(255, 200, 0)])
-                    .with_radii([0.008f32]),
-                );
-            }
-            self.scalar(
-                out,
-                "series/guidance/force_norm",
-                "guidance |F| (N)",
-                Some(rerun::Color::from_rgb(255, 60, 60)),
-                norm(&g.force),
+        self.guidance(out, pos, &tick.guidance);
+        self.authority(out, &tick.authority);
+        self.intent(out, &tick.intent);
+        self.obstacles(out, &tick.obstacles);
+    }
+
+    fn guidance(&mut self, out: &mut Out, pos: Option<[f64; 3]>, g: &GuidanceMsg) {
+        if let Some(p) = pos.filter(|_| finite3(&g.force) && finite3(&g.torque)) {
+            let fs = self.opts.force_scale;
+            let ts = self.opts.torque_scale;
+            out.log(
+                &self.p("world/device/guidance/force"),
+                &rerun::Arrows3D::from_vectors([f3(&[
+                    g.force[0] * fs,
+                    g.force[1] * fs,
+                    g.force[2] * fs,
+                ])])
+                .with_origins([f3(&p)])
+                .with_colors([rerun::Color::from_rgb(255, 60, 60)])
+                .with_radii([0.012f32]),
+            );
+            out.log(
+                &self.p("world/device/guidance/torque"),
+                &rerun::Arrows3D::from_vectors([f3(&[
+                    g.torque[0] * ts,
+                    g.torque[1] * ts,
+                    g.torque[2] * ts,
+                ])])
+                .with_origins([f3(&p)])
+                .with_colors([rerun::Color::from_rgb(255, 200, 0)])
+                .with_radii([0.008f32]),
             );
         }
-        if let Some(a) = authority {
+        self.scalar(
+            out,
+            "series/guidance/force_norm",
+            "guidance |F| (N)",
+            Some(rerun::Color::from_rgb(255, 60, 60)),
+            norm(&g.force),
+        );
+    }
+
+    fn authority(&mut self, out: &mut Out, a: &AuthorityMsg) {
+        self.scalar(
+            out,
+            "series/authority/alpha",
+            "authority α",
+            Some(rerun::Color::from_rgb(60, 200, 90)),
+            a.alpha,
+        );
+        self.scalar(
+            out,
+            "series/authority/disagreement",
+            "disagreement",
+            Some(rerun::Color::from_rgb(150, 150, 150)),
+            a.disagreement,
+        );
+    }
+
+    fn intent(&mut self, out: &mut Out, i: &IntentMsg) {
+        for c in &i.candidates {
+            let label = self.border_label(c.border);
+            let rel = format!("series/intent/{}", sanitize(&label));
             self.scalar(
                 out,
-                "series/authority/alpha",
-                "authority α",
-                Some(rerun::Color::from_rgb(60, 200, 90)),
-                a.alpha,
-            );
-            self.scalar(
-                out,
-                "series/authority/disagreement",
-                "disagreement",
-                Some(rerun::Color::from_rgb(150, 150, 150)),
-                a.disagreement,
+                &rel,
+                &format!("P(intent {label})"),
+                None,
+                c.probability,
             );
         }
-        if let Some(i) = intent {
-            for c in &i.candidates {
-                let label = self.border_label(c.border);
-                let rel = format!("series/intent/{}", sanitize(&label));
-                self.scalar(
-                    out,
-                    &rel,
-                    &format!("P(intent {label})"),
-                    None,
-                    c.probability,
-                );
-            }
-        }
-        if let Some(o) = obstacles {
-            for op in &o.obstacles {
-                let path = match self.obstacle_paths.get(&op.id) {
-                    Some(p) => p.clone(),
-                    None => {
-                        let p = self.p(&format!("world/geometry/obstacles/O{}", op.id));
-                        self.obstacle_paths.insert(op.id, p.clone());
-                        p
-                    }
-                };
-                if let Some(t) = transform_of(&op.pose) {
-                    out.log(&path, &t);
+    }
+
+    fn obstacles(&mut self, out: &mut Out, o: &ObstaclesMsg) {
+        for op in &o.obstacles {
+            let path = match self.obstacle_paths.get(&op.id) {
+                Some(p) => p.clone(),
+                None => {
+                    let p = self.p(&format!("world/geometry/obstacles/O{}", op.id.0));
+                    self.obstacle_paths.insert(op.id, p.clone());
+                    p
                 }
+            };
+            if let Some(t) = transform_of(&op.pose) {
+                out.log(&path, &t);
             }
         }
     }
@@ -680,10 +716,10 @@ impl SessionLogger {
                     if m.colliding {
                         rerun::Color::from_rgb(255, 0, 0)
                     } else {
-                        match m.kind.as_str() {
-                            "border" => rerun::Color::from_rgb(80, 140, 255),
-                            "goal" => rerun::Color::from_rgb(255, 215, 0),
-                            _ => rerun::Color::from_rgb(235, 235, 235),
+                        match m.kind {
+                            MilestoneKind::Border => rerun::Color::from_rgb(80, 140, 255),
+                            MilestoneKind::Goal => rerun::Color::from_rgb(255, 215, 0),
+                            MilestoneKind::Geometric => rerun::Color::from_rgb(235, 235, 235),
                         }
                     }
                 }))
@@ -691,7 +727,7 @@ impl SessionLogger {
                 .with_labels(
                     ms.iter()
                         .enumerate()
-                        .map(|(i, m)| format!("m{i} {}", m.kind)),
+                        .map(|(i, m)| format!("m{i} {}", milestone_kind_label(m.kind))),
                 ),
         );
         let strips: Vec<Vec<[f32; 3]>> = p

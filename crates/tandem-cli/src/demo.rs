@@ -2,12 +2,14 @@
 //! (the paper's environment 1, with the Fig. 11 a operator script), recorded to MCAP,
 //! replayed bit-identical, and converted to a Rerun file.
 
-use crate::run::{self, Device, RunArgs};
+use crate::run;
 use anyhow::{Result, bail};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use tandem_replay::{ReplayOptions, replay_file};
+use tandem_runner::{DeviceSpec, RunSpec};
+use tandem_session::OperatorScript;
 
 /// The built-in operator script of the demo (Fig. 11 a: the user prefers the narrow passage).
 pub const DEMO_SCRIPT: &str =
@@ -16,32 +18,29 @@ pub const DEMO_SCRIPT: &str =
 /// Runs the demo, writing into `dir`.
 pub fn demo(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir)?;
-    let script = dir.join("demo-script.toml");
-    std::fs::write(&script, DEMO_SCRIPT)?;
     let rec = dir.join("demo.mcap");
     let stop = AtomicBool::new(false);
     println!(
         "1/3 simulating a trial in the paper's environment 1 (operator heads for the narrow passage) …"
     );
-    let r = run::run(
-        &RunArgs {
-            scene: None,
-            object: "cube".into(),
-            device: Device::Sim,
-            script: Some(script),
-            duration: 60.0,
-            seed: 1,
-            rate: None,
-            config: None,
-            record: rec.clone(),
+    let (scene, model) = run::load_scene(None)?;
+    let spec = RunSpec {
+        scene,
+        model,
+        object: "cube".into(),
+        seed: 1,
+        config: run::config_with(None, None)?,
+        device: DeviceSpec::Sim {
+            script: OperatorScript::parse("env1-fig11a-narrow-passage.toml", DEMO_SCRIPT)?,
             realtime: false,
-            bind: "127.0.0.1:0".parse()?,
-            status: false,
-            labels: BTreeMap::from([("demo".to_string(), "true".to_string())]),
-            view: None,
         },
-        &stop,
-    )?;
+        duration_s: 60.0,
+        record: rec.clone(),
+        labels: BTreeMap::from([("demo".to_string(), "true".to_string())]),
+        build: run::build_stamp(),
+        status: false,
+    };
+    let r = run::execute(spec, None, &stop)?;
     println!(
         "    recorded {} ticks, {:.2} s of session time, goal {}, {} plans -> {}",
         r.ticks,

@@ -2,20 +2,21 @@
 //!
 //! Run without arguments it runs the demo on the built-in default scene. See `tandem --help`.
 
+mod args;
 mod demo;
 mod plan_cmd;
 mod record_tools;
 mod replay_cmd;
 mod run;
 mod scene_check;
+mod scene_generate;
 mod scene_io;
 mod study_cmd;
 mod view_cmd;
 
 use anyhow::Result;
+use args::{SetupArgs, default_threads};
 use clap::{Parser, Subcommand};
-use std::collections::BTreeMap;
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,15 +49,8 @@ enum Command {
     },
     /// Plan once and print the plan.
     Plan {
-        /// Scene file (default: the built-in environment 1).
-        #[arg(long)]
-        scene: Option<PathBuf>,
-        /// Manipulated object.
-        #[arg(long, default_value = "cube")]
-        object: String,
-        /// Seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
+        #[command(flatten)]
+        setup: SetupArgs,
         /// Planner.
         #[arg(long, value_enum, default_value = "multilayer")]
         planner: PlannerArg,
@@ -82,51 +76,7 @@ enum Command {
         threads: usize,
     },
     /// Run a session and record it to MCAP.
-    Run {
-        /// Scene file (default: the built-in environment 1).
-        #[arg(long)]
-        scene: Option<PathBuf>,
-        /// Manipulated object.
-        #[arg(long, default_value = "cube")]
-        object: String,
-        /// Device: the simulated operator or a UDP device.
-        #[arg(long, value_enum, default_value = "sim")]
-        device: run::Device,
-        /// Operator script (simulated device).
-        #[arg(long)]
-        script: Option<PathBuf>,
-        /// Stop after this much session time, seconds.
-        #[arg(long, default_value_t = 120.0)]
-        duration: f64,
-        /// Seed of the session.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Tick rate, Hz (default 1000).
-        #[arg(long)]
-        rate: Option<f64>,
-        /// Session configuration override (TOML, same shape as the recorded config).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// The recording to write.
-        #[arg(long)]
-        record: PathBuf,
-        /// Pace the simulated operator at real time.
-        #[arg(long)]
-        realtime: bool,
-        /// UDP address to listen on (device udp).
-        #[arg(long, default_value = "127.0.0.1:47800")]
-        bind: SocketAddr,
-        /// No live status line.
-        #[arg(long)]
-        quiet: bool,
-        /// A label `KEY=VALUE` stored in the recording (repeatable).
-        #[arg(long = "label")]
-        labels: Vec<String>,
-        /// Also stream the live session to Rerun: `--view` spawns a viewer, `--view URL`
-        /// connects to a running one (e.g. rerun+http://127.0.0.1:9876/proxy).
-        #[arg(long, num_args = 0..=1, default_missing_value = "spawn")]
-        view: Option<String>,
-    },
+    Run(run::RunCmd),
     /// Summarise a recording (like `ros2 bag info`).
     Info {
         /// The recording.
@@ -143,48 +93,9 @@ enum Command {
         output: PathBuf,
     },
     /// Re-run the planner stack against recordings and compare.
-    Replay {
-        /// A recording, or folders / several recordings for a batch.
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Configuration override (TOML).
-        #[arg(long)]
-        config: Option<PathBuf>,
-        /// Write the replayed session to this recording (single file only).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Report: `.json` or `.md` for one recording, the summary `.csv` for a batch.
-        #[arg(long)]
-        report: Option<PathBuf>,
-        /// Take the K-th of N deterministic slices (`K/N`); `slurm` for the task of a whole job
-        /// array; `slurm/N` for task K of `--array=1-N` (also right when re-running some tasks).
-        #[arg(long)]
-        shard: Option<String>,
-        /// Worker threads for a batch.
-        #[arg(long, default_value_t = default_threads())]
-        threads: usize,
-        /// Exit with status 3 unless every replay is bit-identical.
-        #[arg(long)]
-        require_identical: bool,
-    },
+    Replay(replay_cmd::ReplayArgs),
     /// Show recordings in Rerun: save an .rrd, spawn a viewer, or stream to one.
-    View {
-        /// One recording, or several to compare on one timeline under separate roots.
-        #[arg(required = true)]
-        inputs: Vec<PathBuf>,
-        /// Save to this .rrd file.
-        #[arg(long)]
-        save: Option<PathBuf>,
-        /// Spawn a Rerun viewer (`rerun` on the PATH).
-        #[arg(long)]
-        spawn: bool,
-        /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
-        #[arg(long)]
-        connect: Option<String>,
-        /// Rate of per-tick data in the viewer, Hz (the recording keeps every tick).
-        #[arg(long, default_value_t = 50.0)]
-        view_rate: f64,
-    },
+    View(view_cmd::ViewArgs),
     /// Studies: trial sequences per participant, and their reports.
     Study {
         #[command(subcommand)]
@@ -215,44 +126,16 @@ enum SceneCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Generate a scene with its ground truth (rooms, doors) for testing place identification.
+    Generate(scene_generate::GenerateArgs),
 }
 
 #[derive(Subcommand)]
 enum StudyCommand {
     /// Run a participant's trial sequence (resumes at the first unfinished trial).
-    Run {
-        /// The study file (experiments/studies/*.toml).
-        study: PathBuf,
-        /// Participant id, e.g. P07.
-        #[arg(long)]
-        participant: String,
-        /// Device: the simulated operator or a UDP device.
-        #[arg(long, value_enum, default_value = "sim")]
-        device: run::Device,
-        /// Do not pause between trials.
-        #[arg(long)]
-        unattended: bool,
-        /// Overwrite a participant that already finished.
-        #[arg(long)]
-        force: bool,
-        /// Root folder of the recordings.
-        #[arg(long, default_value = "recordings")]
-        recordings: PathBuf,
-    },
+    Run(study_cmd::StudyRunArgs),
     /// Gather a study's recordings into tables and plots.
-    Report {
-        /// The study file.
-        study: PathBuf,
-        /// Replay every recording with this configuration variant first.
-        #[arg(long)]
-        replay_config: Option<PathBuf>,
-        /// Root folder of the recordings.
-        #[arg(long, default_value = "recordings")]
-        recordings: PathBuf,
-        /// Folder for the report (default: recordings/<study>/report).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Report(study_cmd::StudyReportArgs),
 }
 
 #[derive(Subcommand)]
@@ -267,10 +150,6 @@ enum ReportCommand {
     },
 }
 
-fn default_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
-}
-
 fn main() -> std::process::ExitCode {
     match run_cli(Cli::parse()) {
         Ok(code) => std::process::ExitCode::from(code),
@@ -279,17 +158,6 @@ fn main() -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
-}
-
-fn parse_labels(labels: &[String]) -> Result<BTreeMap<String, String>> {
-    labels
-        .iter()
-        .map(|l| {
-            l.split_once('=')
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-                .ok_or_else(|| anyhow::anyhow!("label '{l}' is not KEY=VALUE"))
-        })
-        .collect()
 }
 
 fn run_cli(cli: Cli) -> Result<u8> {
@@ -313,10 +181,19 @@ fn run_cli(cli: Cli) -> Result<u8> {
             }
             Ok(0)
         }
+        Some(Command::Scene {
+            command: SceneCommand::Generate(args),
+        }) => {
+            print!("{}", scene_generate::generate_cmd(&args)?);
+            Ok(0)
+        }
         Some(Command::Plan {
-            scene,
-            object,
-            seed,
+            setup:
+                SetupArgs {
+                    scene,
+                    object,
+                    seed,
+                },
             planner,
             fit_aware,
             json,
@@ -343,60 +220,12 @@ fn run_cli(cli: Cli) -> Result<u8> {
             );
             Ok(0)
         }
-        Some(Command::Run {
-            scene,
-            object,
-            device,
-            script,
-            duration,
-            seed,
-            rate,
-            config,
-            record,
-            realtime,
-            bind,
-            quiet,
-            labels,
-            view,
-        }) => {
+        Some(Command::Run(c)) => {
             let stop = Arc::new(AtomicBool::new(false));
             let s2 = Arc::clone(&stop);
             ctrlc::set_handler(move || s2.store(true, Ordering::SeqCst))
                 .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
-            let args = run::RunArgs {
-                scene,
-                object,
-                device,
-                script,
-                duration,
-                seed,
-                rate,
-                config,
-                record,
-                realtime,
-                bind,
-                status: !quiet,
-                labels: parse_labels(&labels)?,
-                view,
-            };
-            let rep = run::run(&args, &stop)?;
-            println!(
-                "recorded {} ticks ({:.3} s of session time) to {}; ended by {}; goal {}; {} plans; {} inputs rejected",
-                rep.ticks,
-                rep.duration_s,
-                rep.recording.display(),
-                rep.ended_by,
-                if rep.goal_reached {
-                    "reached"
-                } else {
-                    "not reached"
-                },
-                rep.plans,
-                rep.rejected
-            );
-            if let Some(b) = &rep.bridge {
-                println!("device bridge: {b:?}");
-            }
+            print!("{}", run::report_text(&run::run_cmd(&c, &stop)?));
             Ok(0)
         }
         Some(Command::Info { file, json }) => {
@@ -410,91 +239,29 @@ fn run_cli(cli: Cli) -> Result<u8> {
             print!("{}", record_tools::recover_cmd(&input, &output)?);
             Ok(0)
         }
-        Some(Command::Replay {
-            inputs,
-            config,
-            out,
-            report,
-            shard,
-            threads,
-            require_identical,
-        }) => {
-            let (text, identical) = replay_cmd::replay_cmd(&replay_cmd::ReplayArgs {
-                inputs,
-                config,
-                out,
-                report,
-                shard,
-                threads,
-            })?;
+        Some(Command::Replay(a)) => {
+            let (text, identical) = replay_cmd::replay_cmd(&a)?;
             print!("{text}");
-            Ok(if require_identical && !identical {
+            Ok(if a.require_identical && !identical {
                 3
             } else {
                 0
             })
         }
-        Some(Command::View {
-            inputs,
-            save,
-            spawn,
-            connect,
-            view_rate,
-        }) => {
-            print!(
-                "{}",
-                view_cmd::view_cmd(&view_cmd::ViewArgs {
-                    inputs,
-                    save,
-                    spawn,
-                    connect,
-                    view_rate,
-                })?
-            );
+        Some(Command::View(a)) => {
+            print!("{}", view_cmd::view_cmd(&a)?);
             Ok(0)
         }
         Some(Command::Study {
-            command:
-                StudyCommand::Run {
-                    study,
-                    participant,
-                    device,
-                    unattended,
-                    force,
-                    recordings,
-                },
+            command: StudyCommand::Run(a),
         }) => {
-            print!(
-                "{}",
-                study_cmd::study_run(&study_cmd::StudyRunArgs {
-                    study,
-                    participant,
-                    device,
-                    unattended,
-                    force,
-                    recordings,
-                })?
-            );
+            print!("{}", study_cmd::study_run(&a)?);
             Ok(0)
         }
         Some(Command::Study {
-            command:
-                StudyCommand::Report {
-                    study,
-                    replay_config,
-                    recordings,
-                    out,
-                },
+            command: StudyCommand::Report(a),
         }) => {
-            print!(
-                "{}",
-                study_cmd::study_report(&study_cmd::StudyReportArgs {
-                    study,
-                    replay_config,
-                    recordings,
-                    out,
-                })?
-            );
+            print!("{}", study_cmd::study_report(&a)?);
             Ok(0)
         }
         Some(Command::Report {

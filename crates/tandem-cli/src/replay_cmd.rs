@@ -10,19 +10,30 @@ use tandem_replay::batch::{
 use tandem_replay::{ReplayOptions, replay_file};
 
 /// Arguments of `tandem replay`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct ReplayArgs {
-    /// Recordings or folders.
+    /// A recording, or folders / several recordings for a batch.
+    #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Config override file.
+    /// Configuration override (TOML).
+    #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Replayed recording (single file).
+    /// Write the replayed session to this recording (single file only).
+    #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Report file (.json, .md or .csv for batches).
+    /// Report: `.json` or `.md` for one recording, the summary `.csv` for a batch.
+    #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Shard spec: `K/N` or `slurm`.
+    /// Take the K-th of N deterministic slices (`K/N`); `slurm` for the task of a whole job
+    /// array; `slurm/N` for task K of `--array=1-N` (also right when re-running some tasks).
+    #[arg(long)]
     pub shard: Option<String>,
-    /// Worker threads.
+    /// Worker threads for a batch.
+    #[arg(long, default_value_t = crate::args::default_threads())]
     pub threads: usize,
+    /// Exit with status 3 unless every replay is bit-identical.
+    #[arg(long)]
+    pub require_identical: bool,
 }
 
 fn read_override(p: &Option<PathBuf>) -> Result<Option<String>> {

@@ -1,44 +1,56 @@
 //! `tandem study run|report`: a participant's trial sequence, and the study's report.
 //!
 //! The protocol, the sequence, the manifest and the report live in `tandem-study`; this
-//! module runs the trials (each one a `tandem run` session, see [`crate::run`]) and talks to
-//! the operator. Format and behaviour: `docs/studies.md`.
+//! module runs the trials (each one a session of `tandem-runner`, set up in memory from its
+//! condition, see [`crate::run`]) and talks to the operator. Format and behaviour:
+//! `docs/studies.md`.
 
-use crate::run::{self, Device, RunArgs};
+use crate::args::DeviceArgs;
+use crate::run;
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
 use std::io::{BufRead as _, IsTerminal as _};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use tandem_runner::RunSpec;
 use tandem_study::manifest::{self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name};
-use tandem_study::{PlannedTrial, Study};
+use tandem_study::{Condition, PlannedTrial, Study};
 
 /// Arguments of `tandem study run`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct StudyRunArgs {
-    /// Study file.
+    /// The study file (experiments/studies/*.toml).
     pub study: PathBuf,
-    /// Participant id.
+    /// Participant id, e.g. P07.
+    #[arg(long)]
     pub participant: String,
-    /// Device.
-    pub device: crate::run::Device,
-    /// No pauses between trials.
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Do not pause between trials.
+    #[arg(long)]
     pub unattended: bool,
-    /// Overwrite a finished participant.
+    /// Overwrite a participant that already finished.
+    #[arg(long)]
     pub force: bool,
-    /// Root folder of recordings.
+    /// Root folder of the recordings.
+    #[arg(long, default_value = "recordings")]
     pub recordings: PathBuf,
 }
 
 /// Arguments of `tandem study report`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct StudyReportArgs {
-    /// Study file.
+    /// The study file.
     pub study: PathBuf,
-    /// Replay with this configuration variant.
+    /// Replay every recording with this configuration variant first.
+    #[arg(long)]
     pub replay_config: Option<PathBuf>,
-    /// Root folder of recordings.
+    /// Root folder of the recordings.
+    #[arg(long, default_value = "recordings")]
     pub recordings: PathBuf,
-    /// Output folder of the report.
+    /// Folder for the report (default: recordings/<study>/report).
+    #[arg(long)]
     pub out: Option<PathBuf>,
 }
 
@@ -47,13 +59,6 @@ enum Answer {
     Start,
     Redo,
     Stop,
-}
-
-fn device_name(d: Device) -> &'static str {
-    match d {
-        Device::Sim => "sim",
-        Device::Udp => "udp",
-    }
 }
 
 /// Moves an existing participant folder aside as `<participant>.replaced-N`.
@@ -79,7 +84,7 @@ fn open_manifest(
     dir: &Path,
 ) -> Result<Manifest> {
     let mpath = dir.join(manifest::FILE_NAME);
-    let device = device_name(a.device);
+    let device = a.device.device.name();
     if !mpath.exists() {
         return Ok(Manifest::new(
             study,
@@ -235,18 +240,6 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
     }
     m.save(&mpath, now_unix_s())?;
 
-    // The conditions' configuration overrides, as files for `tandem run`'s machinery.
-    let cfg_dir = dir.join(".conditions");
-    std::fs::create_dir_all(&cfg_dir)
-        .with_context(|| format!("cannot create {}", cfg_dir.display()))?;
-    let mut cfg_files = BTreeMap::new();
-    for c in &study.conditions {
-        let p = cfg_dir.join(format!("{}.toml", c.name));
-        manifest::write_atomic(&p, c.config_toml.as_bytes())
-            .with_context(|| format!("cannot write {}", p.display()))?;
-        cfg_files.insert(c.name.clone(), p);
-    }
-
     // Ctrl-C: during a trial it ends the trial (closed recording, re-run on resume); between
     // trials it exits at once (the manifest is always consistent there).
     let stop = Arc::new(AtomicBool::new(false));
@@ -342,24 +335,9 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             ("repetition".to_string(), next.repetition.to_string()),
             ("practice".to_string(), next.practice.to_string()),
         ]);
-        let args = RunArgs {
-            scene: Some(cond.scene.clone()),
-            object: cond.object.clone(),
-            device: a.device,
-            script: cond.script.clone(),
-            duration: cond.duration_s,
-            seed: next.seed,
-            rate: None,
-            config: cfg_files.get(&cond.name).cloned(),
-            record: record.clone(),
-            realtime: cond.realtime,
-            bind: "127.0.0.1:47800".parse().context("bind address")?,
-            status: status_line,
-            labels,
-            view: None,
-        };
+        let spec = trial_spec(a, cond, &next, record.clone(), labels, status_line)?;
         in_trial.store(true, Ordering::SeqCst);
-        let result = run::run(&args, &stop);
+        let result = run::execute(spec, None, &stop);
         in_trial.store(false, Ordering::SeqCst);
         rec.ended_unix_s = Some(now_unix_s());
         let rep = match result {
@@ -426,6 +404,35 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
         )),
     }
     Ok(out)
+}
+
+/// The session of one trial, from its condition (scene, object, configuration override,
+/// script, duration, pacing), held in memory.
+fn trial_spec(
+    a: &StudyRunArgs,
+    cond: &Condition,
+    next: &PlannedTrial,
+    record: PathBuf,
+    labels: BTreeMap<String, String>,
+    status: bool,
+) -> Result<RunSpec> {
+    let (scene, model) = run::load_scene(Some(&cond.scene))?;
+    let name = format!("condition '{}'", cond.name);
+    let config = run::config_with(Some((&name, &cond.config_toml)), None)?;
+    let script = run::load_script(cond.script.as_deref())?;
+    Ok(RunSpec {
+        scene,
+        model,
+        object: cond.object.clone(),
+        seed: next.seed,
+        config,
+        device: run::device_spec(&a.device, script, cond.realtime),
+        duration_s: cond.duration_s,
+        record,
+        labels,
+        build: run::build_stamp(),
+        status,
+    })
 }
 
 /// Runs `tandem study report`.

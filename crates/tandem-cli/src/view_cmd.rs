@@ -5,16 +5,22 @@ use std::path::PathBuf;
 use tandem_viewer::{Sink, ViewOptions};
 
 /// Arguments of `tandem view`.
+#[derive(Clone, Debug, clap::Args)]
 pub struct ViewArgs {
-    /// Recordings (two or more are shown under separate roots on one timeline).
+    /// One recording, or several to compare on one timeline under separate roots.
+    #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
-    /// Save to an `.rrd` file.
+    /// Save to this .rrd file.
+    #[arg(long)]
     pub save: Option<PathBuf>,
-    /// Spawn a viewer.
+    /// Spawn a Rerun viewer (`rerun` on the PATH).
+    #[arg(long)]
     pub spawn: bool,
-    /// Connect to a running viewer.
+    /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long)]
     pub connect: Option<String>,
-    /// Per-tick data rate in the viewer, Hz.
+    /// Rate of per-tick data in the viewer, Hz (the recording keeps every tick).
+    #[arg(long, default_value_t = 50.0)]
     pub view_rate: f64,
 }
 

@@ -10,7 +10,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use tandem_recording::session::SessionReader;
-use tandem_replay::replay::recorded_output;
+use tandem_session::TickOutput;
+use tandem_session::channel::TickDecoder;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 
 /// A small study: 100 Hz trials in environment 1 (the guided one reaches the goal in about
@@ -74,9 +75,12 @@ fn manifest(path: &Path) -> serde_json::Value {
 fn recompute(path: &Path) -> TrialSummary {
     let mut r = SessionReader::open(path).unwrap();
     let mut b = SummaryBuilder::new(r.info().rate_hz);
+    let mut decoder = TickDecoder::new(None);
+    let mut out = TickOutput::default();
     while let Some(rt) = r.next_tick().unwrap() {
         if let Some(input) = &rt.input {
-            b.add(input, &recorded_output(&rt, "x").unwrap());
+            rt.decode(&mut decoder, &mut out).unwrap();
+            b.add(input, &out);
         }
     }
     b.finish()

@@ -5,9 +5,14 @@
 //! `127.0.0.1` by default, receives device poses and sends back the guidance torsor and
 //! authority weight for each. Malformed, oversized, out-of-order and duplicate packets are
 //! dropped and counted ([`udp::BridgeStats`]); nothing a peer sends can stop a session.
+//! [`device::UdpDevice`] is the bridge as a device of the session loop
+//! (`tandem_session::runner::Device`): poses in, guidance back, `device-silent` after 10 s
+//! without a packet.
 
+pub mod device;
 pub mod protocol;
 pub mod udp;
 
+pub use device::UdpDevice;
 pub use protocol::{GuidancePacket, PosePacket, ProtocolError};
 pub use udp::{BridgeStats, UdpBridge};

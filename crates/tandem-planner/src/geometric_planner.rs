@@ -484,8 +484,11 @@ fn extend(
     }
 }
 
-/// RRT-Connect (Kuffner & LaValle 2000): two trees, one from each end, alternately extended
-/// toward a random configuration and greedily connected to each other.
+/// RRT-Connect (Kuffner & LaValle 2000): two trees, one grown from the start and one from the
+/// goal, take turns: the active tree is extended one step toward a uniform random
+/// configuration (no goal bias: the other tree is the target), then the other tree is
+/// extended greedily toward the new vertex until it reaches it (a path) or is trapped. Each
+/// random configuration counts as one sample, at most `max_samples`.
 pub fn rrt_connect(
     checker: &CollisionChecker<'_>,
     space: &SampleSpace,
@@ -495,9 +498,9 @@ pub fn rrt_connect(
     max_samples: u64,
     rng: &mut SeededRng,
 ) -> RrtOutcome {
-    // No direct start–goal shortcut before sampling: like the paper's RRT, the tree grows
-    // from the start by random (goal-biased) samples, so random configurations are counted
-    // the same way in a cluttered place and in the RRT-only baseline.
+    // No direct start–goal shortcut before sampling: as in `rrt`, the trees only grow toward
+    // random configurations, so random configurations are counted the same way in a
+    // cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
     let mut a = Tree::new(*start, w);
     let mut b = Tree::new(*goal, w);

@@ -1,5 +1,5 @@
 //! The session recording contract: which topics a Tandem session writes, with which schemas,
-//! and how a recording is read back tick by tick.
+//! what its header holds, and how a recording is read back tick by tick.
 //!
 //! | topic | schema | content |
 //! |---|---|---|
@@ -13,50 +13,57 @@
 //! | `/scene/obstacles` | `tandem.Obstacles.v1` | every tick: moving obstacle poses |
 //! | `/monitor/events` | `tandem.Event.v1` | each event |
 //!
-//! Within a tick the input comes first, then the outputs in
-//! [`tandem_session::digest::OUTPUT_TOPICS`] order; every message carries its `tick`. The
-//! scene file (`scene/<name>`) and its meshes (`scene/<mesh path>`) are attachments; the
-//! metadata record `session` repeats the key facts, and `session_end` holds the closing
-//! counters. A recording alone is enough to rebuild and replay its session.
+//! The input and output channels, their schemas and their encoding are defined once, in
+//! [`tandem_session::channel`]; this module adds `/session/info`. Within a tick the input comes
+//! first, then the outputs in [`OutputChannel::ALL`] order; every message carries its `tick`.
+//! The scene file (`scene/<name>`) and its meshes (`scene/<mesh path>`) are attachments
+//! ([`SessionHeader`]); the metadata record `session` repeats the key facts, and `session_end`
+//! holds the closing counters. A recording alone is enough to rebuild and replay its session;
+//! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
-use crate::error::RecordingError;
-use crate::reader::{RawMessage, RecordingReader};
-use crate::writer::{Recorder, RecorderOptions, Topic};
+use crate::{Recorder, RecorderOptions, RecordingError, RecordingReader, RawMessage, Topic, Untyped};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::path::Path;
-use tandem_session::digest::{OUTPUT_TOPICS, OutputDigest};
-use tandem_session::io::{
-    AuthorityMsg, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
-    TopologicalPlanMsg,
+use tandem_model::Scene;
+use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
+use tandem_session::digest::OutputDigest;
+use std::ops::ControlFlow;
+use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{
+    OperatorScript, SessionConfig, SessionCounters, SessionError, TickInput, TickOutput,
 };
-use tandem_session::{TickInput, TickOutput};
 
 /// Version of the session recording layout (bumped with any schema change).
 pub const SCHEMA_VERSION: u32 = 1;
 
-/// Topic names.
+/// Schema of `/session/info`.
+pub const SESSION_INFO_SCHEMA: &str = "tandem.SessionInfo.v1";
+
+/// Topic names (those of the input and output channels come from [`tandem_session::channel`]).
 pub mod topics {
+    use tandem_session::channel::{INPUT, OutputChannel};
+
     /// Session description, once.
     pub const SESSION_INFO: &str = "/session/info";
     /// Inputs.
-    pub const DEVICE_POSE: &str = "/device/pose";
+    pub const DEVICE_POSE: &str = INPUT.topic;
     /// New topological plans.
-    pub const PLAN_TOPOLOGICAL: &str = "/plan/topological";
+    pub const PLAN_TOPOLOGICAL: &str = OutputChannel::TopologicalPlan.topic();
     /// New geometric plans.
-    pub const PLAN_GEOMETRIC: &str = "/plan/geometric";
+    pub const PLAN_GEOMETRIC: &str = OutputChannel::GeometricPlan.topic();
     /// Guidance torsor.
-    pub const GUIDANCE: &str = "/guidance/torsor";
+    pub const GUIDANCE: &str = OutputChannel::Guidance.topic();
     /// Authority weight.
-    pub const AUTHORITY: &str = "/authority/weight";
+    pub const AUTHORITY: &str = OutputChannel::Authority.topic();
     /// Intent estimate.
-    pub const INTENT: &str = "/intent/estimate";
+    pub const INTENT: &str = OutputChannel::Intent.topic();
     /// Moving obstacles.
-    pub const OBSTACLES: &str = "/scene/obstacles";
+    pub const OBSTACLES: &str = OutputChannel::Obstacles.topic();
     /// Events.
-    pub const EVENTS: &str = "/monitor/events";
+    pub const EVENTS: &str = OutputChannel::Events.topic();
     /// Every topic, sorted.
     pub const ALL: [&str; 9] = [
         AUTHORITY,
@@ -102,17 +109,121 @@ pub struct SessionInfo {
     pub labels: BTreeMap<String, String>,
 }
 
-/// The typed topic handles of a session recording.
+/// Who built the recorder of a session: written to `/session/info`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BuildStamp {
+    /// Tandem version (Cargo package version).
+    pub tandem_version: String,
+    /// Git revision of the build, or `unknown`.
+    pub git_revision: String,
+}
+
+/// The header of a session recording: `/session/info` and the attachments (the scene file as
+/// `scene/<file name>`, each mesh as `scene/<mesh path>`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionHeader {
+    /// `/session/info`.
+    pub info: SessionInfo,
+    /// Attachments as (name, bytes), the scene first.
+    pub attachments: Vec<(String, Vec<u8>)>,
+}
+
+/// What a session recording is made of, before it starts.
+#[derive(Clone, Copy, Debug)]
+pub struct SessionSetup<'a> {
+    /// The scene (its source and meshes are attached).
+    pub scene: &'a Scene,
+    /// Manipulated object.
+    pub object: &'a str,
+    /// Seed of the session.
+    pub seed: u64,
+    /// The device kind (`sim`, `udp`, …).
+    pub device: &'a str,
+    /// The session configuration.
+    pub config: &'a SessionConfig,
+    /// The operator script of a simulated session.
+    pub script: Option<&'a OperatorScript>,
+    /// Free labels.
+    pub labels: &'a BTreeMap<String, String>,
+    /// Who records.
+    pub build: &'a BuildStamp,
+}
+
+/// The attachment name of a scene file: `scene/<file name>`. A built-in scene (its file is
+/// written `<built-in NAME>`) is attached as `scene/NAME`.
+pub fn scene_attachment_name(scene_file: &str) -> String {
+    let builtin = scene_file
+        .strip_prefix("<built-in ")
+        .and_then(|r| r.strip_suffix('>'));
+    let name = match builtin {
+        Some(name) => name.to_string(),
+        None => Path::new(scene_file)
+            .file_name()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "scene.toml".to_string()),
+    };
+    format!("scene/{name}")
+}
+
+impl SessionHeader {
+    /// The header of a session set up as `s`.
+    pub fn new(s: &SessionSetup<'_>) -> Result<SessionHeader, RecordingError> {
+        let scene_attachment = scene_attachment_name(&s.scene.file);
+        let mut attachments = vec![(
+            scene_attachment.clone(),
+            s.scene.source.as_bytes().to_vec(),
+        )];
+        for (name, bytes) in &s.scene.meshes {
+            attachments.push((format!("scene/{name}"), bytes.clone()));
+        }
+        let info = SessionInfo {
+            schema_version: SCHEMA_VERSION,
+            tandem_version: s.build.tandem_version.clone(),
+            git_revision: s.build.git_revision.clone(),
+            scene_name: s.scene.name.clone(),
+            scene_attachment,
+            scene_digest: s.scene.digest.clone(),
+            object: s.object.to_string(),
+            seed: s.seed,
+            rate_hz: s.config.rate_hz,
+            device: s.device.to_string(),
+            config: json_value("config", s.config)?,
+            script: s.script.map(|sc| json_value("script", sc)).transpose()?,
+            labels: s.labels.clone(),
+        };
+        Ok(SessionHeader { info, attachments })
+    }
+}
+
+/// A part of `/session/info` as a JSON value.
+fn json_value<T: Serialize>(what: &str, v: &T) -> Result<serde_json::Value, RecordingError> {
+    serde_json::to_value(v).map_err(|source| RecordingError::Serialize {
+        topic: topics::SESSION_INFO.to_string(),
+        schema_name: format!("{SESSION_INFO_SCHEMA} ({what})"),
+        source,
+    })
+}
+
+/// Media type of an attachment, by file extension.
+fn media_type(name: &str) -> &'static str {
+    if name.ends_with(".toml") {
+        "application/toml"
+    } else if name.ends_with(".obj") {
+        "model/obj"
+    } else if name.ends_with(".stl") {
+        "model/stl"
+    } else {
+        "application/octet-stream"
+    }
+}
+
+/// Writes a session recording: the header, then tick by tick the input and every output
+/// message of [`TickOutput::messages`] on its channel.
 pub struct SessionRecorder<W: Write + Seek> {
     rec: Recorder<W>,
-    pose: Topic<TickInput>,
-    topo: Topic<TopologicalPlanMsg>,
-    geo: Topic<GeometricPlanMsg>,
-    guidance: Topic<GuidanceMsg>,
-    authority: Topic<AuthorityMsg>,
-    intent: Topic<IntentMsg>,
-    obstacles: Topic<ObstaclesMsg>,
-    events: Topic<EventMsg>,
+    input: Topic<TickInput>,
+    /// One topic per output channel, in [`OutputChannel::ALL`] order.
+    outputs: Vec<Topic<Untyped>>,
     last_ns: u64,
     ticks: u64,
 }
@@ -147,53 +258,23 @@ impl<W: Write + Seek> SessionRecorder<W> {
         attachments: &[(String, Vec<u8>)],
     ) -> Result<Self, RecordingError> {
         let info_topic =
-            rec.register_topic::<SessionInfo>(topics::SESSION_INFO, "tandem.SessionInfo.v1")?;
-        let pose = rec.register_topic(topics::DEVICE_POSE, "tandem.DevicePose.v1")?;
-        let topo = rec.register_topic(topics::PLAN_TOPOLOGICAL, "tandem.TopologicalPlan.v1")?;
-        let geo = rec.register_topic(topics::PLAN_GEOMETRIC, "tandem.GeometricPlan.v1")?;
-        let guidance = rec.register_topic(topics::GUIDANCE, "tandem.Guidance.v1")?;
-        let authority = rec.register_topic(topics::AUTHORITY, "tandem.Authority.v1")?;
-        let intent = rec.register_topic(topics::INTENT, "tandem.Intent.v1")?;
-        let obstacles = rec.register_topic(topics::OBSTACLES, "tandem.Obstacles.v1")?;
-        let events = rec.register_topic(topics::EVENTS, "tandem.Event.v1")?;
+            rec.register_topic::<SessionInfo>(topics::SESSION_INFO, SESSION_INFO_SCHEMA)?;
+        let input = rec.register_topic(INPUT.topic, &INPUT.schema_id())?;
+        let outputs = OutputChannel::ALL
+            .iter()
+            .map(|ch| rec.register_with_schema(ch.topic(), &ch.spec().schema_id(), &ch.schema()))
+            .collect::<Result<Vec<_>, _>>()?;
         for (name, bytes) in attachments {
-            let media = if name.ends_with(".toml") {
-                "application/toml"
-            } else if name.ends_with(".obj") {
-                "model/obj"
-            } else if name.ends_with(".stl") {
-                "model/stl"
-            } else {
-                "application/octet-stream"
-            };
-            rec.attach(name, media, bytes, 0)?;
+            rec.attach(name, media_type(name), bytes, 0)?;
         }
         // The info message after the attachments: a streaming reader has the scene by the time
         // it reaches /session/info.
         rec.write(&info_topic, 0, 0, info)?;
-        let mut meta = BTreeMap::new();
-        meta.insert("schema_version".into(), info.schema_version.to_string());
-        meta.insert("tandem_version".into(), info.tandem_version.clone());
-        meta.insert("git_revision".into(), info.git_revision.clone());
-        meta.insert("scene".into(), info.scene_name.clone());
-        meta.insert("scene_digest".into(), info.scene_digest.clone());
-        meta.insert("object".into(), info.object.clone());
-        meta.insert("seed".into(), info.seed.to_string());
-        meta.insert("device".into(), info.device.clone());
-        for (k, v) in &info.labels {
-            meta.insert(format!("label.{k}"), v.clone());
-        }
-        rec.metadata("session", meta)?;
+        rec.metadata("session", session_metadata(info))?;
         Ok(SessionRecorder {
             rec,
-            pose,
-            topo,
-            geo,
-            guidance,
-            authority,
-            intent,
-            obstacles,
-            events,
+            input,
+            outputs,
             last_ns: 0,
             ticks: 0,
         })
@@ -209,19 +290,10 @@ impl<W: Write + Seek> SessionRecorder<W> {
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
         let tick = input.tick;
-        self.rec.write(&self.pose, tick, ns, input)?;
-        if let Some(p) = &out.topological_plan {
-            self.rec.write(&self.topo, tick, ns, p)?;
-        }
-        if let Some(p) = &out.geometric_plan {
-            self.rec.write(&self.geo, tick, ns, p)?;
-        }
-        self.rec.write(&self.guidance, tick, ns, &out.guidance)?;
-        self.rec.write(&self.authority, tick, ns, &out.authority)?;
-        self.rec.write(&self.intent, tick, ns, &out.intent)?;
-        self.rec.write(&self.obstacles, tick, ns, &out.obstacles)?;
-        for e in &out.events {
-            self.rec.write(&self.events, tick, ns, e)?;
+        self.rec.write(&self.input, tick, ns, input)?;
+        for m in out.messages() {
+            self.rec
+                .write_untyped(&self.outputs[m.channel().index()], tick, ns, &m)?;
         }
         self.ticks += 1;
         Ok(())
@@ -237,6 +309,23 @@ impl<W: Write + Seek> SessionRecorder<W> {
         self.rec.metadata("session_end", end)?;
         self.rec.finish()
     }
+}
+
+/// The `session` metadata record: the key facts of `/session/info`.
+fn session_metadata(info: &SessionInfo) -> BTreeMap<String, String> {
+    let mut meta = BTreeMap::new();
+    meta.insert("schema_version".into(), info.schema_version.to_string());
+    meta.insert("tandem_version".into(), info.tandem_version.clone());
+    meta.insert("git_revision".into(), info.git_revision.clone());
+    meta.insert("scene".into(), info.scene_name.clone());
+    meta.insert("scene_digest".into(), info.scene_digest.clone());
+    meta.insert("object".into(), info.object.clone());
+    meta.insert("seed".into(), info.seed.to_string());
+    meta.insert("device".into(), info.device.clone());
+    for (k, v) in &info.labels {
+        meta.insert(format!("label.{k}"), v.clone());
+    }
+    meta
 }
 
 /// One tick read back from a recording: the input and the recorded outputs' JSON per topic.
@@ -259,6 +348,17 @@ impl RecordedTick {
             .iter()
             .filter(move |(t, _)| t == topic)
             .map(|(_, b)| b.as_slice())
+    }
+
+    /// The output messages as (topic, JSON), in file order.
+    pub fn messages(&self) -> impl Iterator<Item = (&str, &[u8])> {
+        self.outputs.iter().map(|(t, b)| (t.as_str(), b.as_slice()))
+    }
+
+    /// Decodes the tick back into the [`TickOutput`] the stack produced (`decoder` carries
+    /// what the ticks before told; feed it every tick in order). `out` is overwritten.
+    pub fn decode(&self, decoder: &mut TickDecoder, out: &mut TickOutput) -> Result<(), SessionError> {
+        decoder.decode(self.tick, self.input.as_ref(), self.messages(), out)
     }
 }
 
@@ -387,9 +487,21 @@ impl SessionReader {
 /// The digest of a recording's output stream, as [`OutputDigest`] computes it for a live or
 /// replayed session (same topics, same order, same bytes).
 pub fn digest_outputs(tick: &RecordedTick, digest: &mut OutputDigest) {
-    for topic in OUTPUT_TOPICS {
-        for bytes in tick.topic(topic) {
-            digest.add_json(topic, bytes);
+    for ch in OutputChannel::ALL {
+        for bytes in tick.topic(ch.topic()) {
+            digest.add_json(ch.topic(), bytes);
         }
+    }
+}
+
+impl<W: Write + Seek> TickSink for SessionRecorder<W> {
+    fn on_tick(
+        &mut self,
+        input: &TickInput,
+        out: &TickOutput,
+        _: &SessionCounters,
+    ) -> Result<ControlFlow<()>, BoxError> {
+        self.record_tick(input, out)?;
+        Ok(ControlFlow::Continue(()))
     }
 }

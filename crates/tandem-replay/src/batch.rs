@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, PoisonError};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Every `*.mcap` file below `roots` (files given directly are kept), sorted, deduplicated.
@@ -237,20 +237,25 @@ pub fn replay_batch(
                     }
                     let (index, path) = &items[j];
                     let row = replay_row(*index, path, config_override);
-                    if let Ok(mut r) = results.lock() {
-                        r[j] = Some(row);
-                    }
+                    results.lock().unwrap_or_else(PoisonError::into_inner)[j] = Some(row);
                     let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                     progress(d, total);
                 }
             });
         }
     });
+    // Every item has its row: one whose worker died is an error row, never a missing one.
     let rows = results
         .into_inner()
-        .unwrap_or_default()
+        .unwrap_or_else(PoisonError::into_inner)
         .into_iter()
-        .flatten()
+        .zip(&items)
+        .map(|(row, (index, path))| {
+            row.unwrap_or_else(|| SummaryRow {
+                error: "the worker replaying it stopped".to_string(),
+                ..error_row(*index, path)
+            })
+        })
         .collect();
     ShardReport {
         format: "tandem-shard-report/1".to_string(),
@@ -263,12 +268,9 @@ pub fn replay_batch(
     }
 }
 
-fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> SummaryRow {
-    let opts = ReplayOptions {
-        config_override: config_override.map(str::to_string),
-        out: None,
-    };
-    let mut row = SummaryRow {
+/// The row of a recording that could not be replayed (its `error` still empty).
+fn error_row(index: usize, path: &Path) -> SummaryRow {
+    SummaryRow {
         index,
         recording: path.display().to_string(),
         status: "error".into(),
@@ -286,7 +288,15 @@ fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> Summa
         max_force_difference_n: 0.0,
         digest: String::new(),
         error: String::new(),
+    }
+}
+
+fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> SummaryRow {
+    let opts = ReplayOptions {
+        config_override: config_override.map(str::to_string),
+        out: None,
     };
+    let mut row = error_row(index, path);
     match replay_file(path, &opts) {
         Err(e) => row.error = e.to_string(),
         Ok(r) => {

@@ -8,15 +8,12 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::RecordingError;
 use tandem_recording::session::{
-    RecordedTick, SessionInfo, SessionReader, SessionRecorder, digest_outputs, topics,
+    RecordedTick, SessionInfo, SessionReader, SessionRecorder, digest_outputs,
 };
-use tandem_session::digest::{OUTPUT_TOPICS, OutputDigest};
-use tandem_session::io::{
-    AuthorityMsg, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, ObstaclesMsg,
-    TopologicalPlanMsg,
-};
+use tandem_session::channel::{OutputChannel, TickDecoder};
+use tandem_session::digest::OutputDigest;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
-use tandem_session::{SessionConfig, SessionStack, TickInput, TickOutput};
+use tandem_session::{SessionConfig, SessionError, SessionStack, TickOutput};
 use thiserror::Error;
 
 /// Why a replay could not run.
@@ -50,7 +47,7 @@ pub enum ReplayError {
         detail: String,
     },
     /// A recorded message does not decode.
-    #[error("{path}: tick {tick}: {topic}: {detail}")]
+    #[error("{path}: tick {tick}: {topic}: {source}")]
     Decode {
         /// File.
         path: String,
@@ -58,9 +55,43 @@ pub enum ReplayError {
         tick: u64,
         /// Topic.
         topic: String,
-        /// Decoder message.
-        detail: String,
+        /// What the JSON decoder says.
+        #[source]
+        source: serde_json::Error,
     },
+    /// A replayed message does not serialise (never one of Tandem's own types).
+    #[error("{path}: tick {tick}: a replayed message does not serialise: {source}")]
+    Encode {
+        /// File.
+        path: String,
+        /// Tick.
+        tick: u64,
+        /// What the JSON encoder says.
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
+impl ReplayError {
+    /// A decoding error of the recording at `path`.
+    pub fn decode(path: &str, e: SessionError) -> ReplayError {
+        match e {
+            SessionError::Decode {
+                topic,
+                tick,
+                source,
+            } => ReplayError::Decode {
+                path: path.to_string(),
+                tick,
+                topic,
+                source,
+            },
+            other => ReplayError::Config {
+                path: path.to_string(),
+                detail: other.to_string(),
+            },
+        }
+    }
 }
 
 /// Options of a replay.
@@ -131,84 +162,44 @@ pub fn replay_config(
     }
 }
 
-fn decode<T: serde::de::DeserializeOwned>(
-    bytes: &[u8],
-    path: &str,
-    tick: u64,
-    topic: &str,
-) -> Result<T, ReplayError> {
-    serde_json::from_slice(bytes).map_err(|e| ReplayError::Decode {
-        path: path.to_string(),
-        tick,
-        topic: topic.to_string(),
-        detail: e.to_string(),
-    })
+/// The replayed tick's output messages as the recorder writes them, in channel order. The
+/// buffers are reused from tick to tick.
+#[derive(Default)]
+struct Encoded {
+    bytes: Vec<u8>,
+    spans: Vec<(OutputChannel, std::ops::Range<usize>)>,
 }
 
-/// Decodes a recorded tick's outputs back into a [`TickOutput`] (for metrics).
-pub fn recorded_output(rt: &RecordedTick, path: &str) -> Result<TickOutput, ReplayError> {
-    let mut out = TickOutput {
-        tick: rt.tick,
-        time: rt.log_time_ns as f64 * 1e-9,
-        accepted: true,
-        ..Default::default()
-    };
-    for (topic, bytes) in &rt.outputs {
-        let t = rt.tick;
-        match topic.as_str() {
-            topics::PLAN_TOPOLOGICAL => {
-                out.topological_plan = Some(decode::<TopologicalPlanMsg>(bytes, path, t, topic)?)
-            }
-            topics::PLAN_GEOMETRIC => {
-                out.geometric_plan = Some(decode::<GeometricPlanMsg>(bytes, path, t, topic)?)
-            }
-            topics::GUIDANCE => {
-                let g: GuidanceMsg = decode(bytes, path, t, topic)?;
-                out.time = g.time;
-                out.guidance = g;
-            }
-            topics::AUTHORITY => out.authority = decode::<AuthorityMsg>(bytes, path, t, topic)?,
-            topics::INTENT => out.intent = decode::<IntentMsg>(bytes, path, t, topic)?,
-            topics::OBSTACLES => out.obstacles = decode::<ObstaclesMsg>(bytes, path, t, topic)?,
-            topics::EVENTS => {
-                let e: EventMsg = decode(bytes, path, t, topic)?;
-                if matches!(e.event, tandem_session::io::EventKind::InputRejected { .. }) {
-                    out.accepted = false;
-                }
-                if matches!(e.event, tandem_session::io::EventKind::GoalReached) {
-                    out.goal_reached = true;
-                }
-                out.events.push(e);
-            }
-            _ => {}
+impl Encoded {
+    fn encode(&mut self, out: &TickOutput) -> serde_json::Result<()> {
+        self.bytes.clear();
+        self.spans.clear();
+        for m in out.messages() {
+            let start = self.bytes.len();
+            m.write_json(&mut self.bytes)?;
+            self.spans.push((m.channel(), start..self.bytes.len()));
         }
+        Ok(())
     }
-    out.place = out.intent.place;
-    Ok(out)
+
+    fn messages(&self) -> impl Iterator<Item = (OutputChannel, &[u8])> {
+        self.spans
+            .iter()
+            .map(|(c, r)| (*c, &self.bytes[r.clone()]))
+    }
+
+    fn channel(&self, ch: OutputChannel) -> impl Iterator<Item = &[u8]> {
+        self.messages().filter(move |(c, _)| *c == ch).map(|(_, b)| b)
+    }
+
+    fn len(&self) -> usize {
+        self.spans.len()
+    }
 }
 
-/// The JSON the recorder writes for each output message of a tick, in digest order.
-pub fn output_messages(out: &TickOutput) -> Vec<(&'static str, Vec<u8>)> {
-    let mut v: Vec<(&'static str, Vec<u8>)> = Vec::with_capacity(8);
-    let mut push = |topic: &'static str, bytes: serde_json::Result<Vec<u8>>| {
-        if let Ok(b) = bytes {
-            v.push((topic, b));
-        }
-    };
-    if let Some(p) = &out.topological_plan {
-        push(OUTPUT_TOPICS[0], serde_json::to_vec(p));
-    }
-    if let Some(p) = &out.geometric_plan {
-        push(OUTPUT_TOPICS[1], serde_json::to_vec(p));
-    }
-    push(OUTPUT_TOPICS[2], serde_json::to_vec(&out.guidance));
-    push(OUTPUT_TOPICS[3], serde_json::to_vec(&out.authority));
-    push(OUTPUT_TOPICS[4], serde_json::to_vec(&out.intent));
-    push(OUTPUT_TOPICS[5], serde_json::to_vec(&out.obstacles));
-    for e in &out.events {
-        push(OUTPUT_TOPICS[6], serde_json::to_vec(e));
-    }
-    v
+/// Per-channel comparison of a recording with its replay.
+struct Comparison {
+    acc: Vec<Acc>,
 }
 
 #[derive(Default)]
@@ -218,71 +209,178 @@ struct Acc {
     n: u64,
 }
 
-/// Replays one recording.
-pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
-    let pstr = path.display().to_string();
-    let mut reader = SessionReader::open(path)?;
+impl Comparison {
+    fn new() -> Self {
+        let acc = OutputChannel::ALL
+            .iter()
+            .map(|ch| Acc {
+                diff: ChannelDiff {
+                    topic: ch.topic().to_string(),
+                    ..Default::default()
+                },
+                ..Default::default()
+            })
+            .collect();
+        Comparison { acc }
+    }
+
+    /// Compares one tick; `recorded` is the decoded recording (`None`: identical to `out`).
+    fn add(&mut self, rt: &RecordedTick, replayed: &Encoded, out: &TickOutput, recorded: Option<&TickOutput>) {
+        let recorded = recorded.unwrap_or(out);
+        for (ch, ac) in OutputChannel::ALL.iter().zip(&mut self.acc) {
+            let a: Vec<&[u8]> = rt.topic(ch.topic()).collect();
+            let b: Vec<&[u8]> = replayed.channel(*ch).collect();
+            ac.diff.recorded += a.len() as u64;
+            ac.diff.replayed += b.len() as u64;
+            let differs = (0..a.len().max(b.len()))
+                .filter(|&k| a.get(k) != b.get(k))
+                .count() as u64;
+            if differs > 0 {
+                ac.diff.differing += differs;
+                if ac.diff.first_divergence_tick.is_none() {
+                    ac.diff.first_divergence_tick = Some(out.tick);
+                    ac.diff.first_divergence_time_s = Some(out.time);
+                }
+            }
+            if let Some(d) = numeric_difference(*ch, recorded, out).filter(|d| d.is_finite()) {
+                ac.sum_sq += d * d;
+                ac.n += 1;
+                let m = ac.diff.max_difference.get_or_insert(0.0);
+                if d > *m {
+                    *m = d;
+                }
+            }
+        }
+    }
+
+    /// The per-channel diffs, sorted by topic.
+    fn finish(self) -> Vec<ChannelDiff> {
+        let mut channels: Vec<ChannelDiff> = self
+            .acc
+            .into_iter()
+            .map(|mut a| {
+                if a.n > 0 {
+                    a.diff.rms_difference = Some((a.sum_sq / a.n as f64).sqrt());
+                }
+                a.diff
+            })
+            .collect();
+        channels.sort_by(|a, b| a.topic.cmp(&b.topic));
+        channels
+    }
+}
+
+/// The numeric difference compared on a channel: the force norm of the torsor, |Δα|.
+fn numeric_difference(ch: OutputChannel, a: &TickOutput, b: &TickOutput) -> Option<f64> {
+    match ch {
+        OutputChannel::Guidance => Some(
+            (0..3)
+                .map(|i| (a.guidance.force[i] - b.guidance.force[i]).powi(2))
+                .sum::<f64>()
+                .sqrt(),
+        ),
+        OutputChannel::Authority => Some((a.authority.alpha - b.authority.alpha).abs()),
+        _ => None,
+    }
+}
+
+/// True when the recorded tick holds exactly the replayed messages, byte for byte.
+fn same_tick(rt: &RecordedTick, replayed: &Encoded) -> bool {
+    rt.outputs.len() == replayed.len()
+        && OutputChannel::ALL
+            .iter()
+            .all(|ch| rt.topic(ch.topic()).eq(replayed.channel(*ch)))
+}
+
+/// The recording, the stack rebuilt from it, and the optional replayed recording.
+struct Session {
+    reader: SessionReader,
+    info: SessionInfo,
+    model: Arc<EnvironmentModel>,
+    config: SessionConfig,
+    stack: SessionStack,
+    writer: Option<SessionRecorder<std::io::BufWriter<std::fs::File>>>,
+}
+
+fn open_session(path: &Path, pstr: &str, opts: &ReplayOptions) -> Result<Session, ReplayError> {
+    let reader = SessionReader::open(path)?;
     let info = reader.info().clone();
-    let scene = rebuild_scene(&reader, &pstr)?;
+    let scene = rebuild_scene(&reader, pstr)?;
     let model = Arc::new(
-        EnvironmentModel::build(scene.clone(), &BuildOptions::default()).map_err(|source| {
+        EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
             ReplayError::Scene {
-                path: pstr.clone(),
+                path: pstr.to_string(),
                 source,
             }
         })?,
     );
-    let config = replay_config(&info, opts.config_override.as_deref(), &pstr)?;
-    let mut stack = SessionStack::new(Arc::clone(&model), &info.object, config.clone(), info.seed)
+    let config = replay_config(&info, opts.config_override.as_deref(), pstr)?;
+    let stack = SessionStack::new(Arc::clone(&model), &info.object, config.clone(), info.seed)
         .map_err(|e| ReplayError::Config {
-            path: pstr.clone(),
+            path: pstr.to_string(),
             detail: e.to_string(),
         })?;
-    let mut writer = match &opts.out {
-        Some(p) => {
-            let mut out_info = info.clone();
-            out_info.config = serde_json::to_value(&config).unwrap_or(serde_json::Value::Null);
-            out_info.tandem_version = env!("CARGO_PKG_VERSION").to_string();
-            out_info.labels.insert("replay_of".into(), pstr.clone());
-            let mut atts: Vec<(String, Vec<u8>)> = reader
-                .raw()
-                .attachments()
-                .iter()
-                .map(|a| (a.name.clone(), a.data.clone()))
-                .collect();
-            atts.sort();
-            Some(SessionRecorder::create(
-                p,
-                RecorderOptions::new(),
-                &out_info,
-                &atts,
-            )?)
-        }
+    let writer = match &opts.out {
+        Some(p) => Some(replay_writer(&reader, &info, &config, pstr, p)?),
         None => None,
     };
+    Ok(Session {
+        reader,
+        info,
+        model,
+        config,
+        stack,
+        writer,
+    })
+}
 
-    let mut acc: BTreeMap<&'static str, Acc> = BTreeMap::new();
-    for t in OUTPUT_TOPICS {
-        acc.insert(
-            t,
-            Acc {
-                diff: ChannelDiff {
-                    topic: t.to_string(),
-                    ..Default::default()
-                },
-                ..Default::default()
-            },
-        );
-    }
+/// The recorder of the replayed session: the recording's header, with the configuration
+/// replayed, this Tandem's version and a `replay_of` label.
+fn replay_writer(
+    reader: &SessionReader,
+    info: &SessionInfo,
+    config: &SessionConfig,
+    pstr: &str,
+    out: &Path,
+) -> Result<SessionRecorder<std::io::BufWriter<std::fs::File>>, ReplayError> {
+    let mut out_info = info.clone();
+    out_info.config = serde_json::to_value(config).map_err(|e| ReplayError::Config {
+        path: pstr.to_string(),
+        detail: format!("the replayed configuration does not serialise: {e}"),
+    })?;
+    out_info.tandem_version = env!("CARGO_PKG_VERSION").to_string();
+    out_info.labels.insert("replay_of".into(), pstr.to_string());
+    let mut atts: Vec<(String, Vec<u8>)> = reader
+        .raw()
+        .attachments()
+        .iter()
+        .map(|a| (a.name.clone(), a.data.clone()))
+        .collect();
+    atts.sort();
+    Ok(SessionRecorder::create(
+        out,
+        RecorderOptions::new(),
+        &out_info,
+        &atts,
+    )?)
+}
+
+/// Replays one recording.
+pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, ReplayError> {
+    let pstr = path.display().to_string();
+    let mut s = open_session(path, &pstr, opts)?;
+    let mut cmp = Comparison::new();
     let mut rec_digest = OutputDigest::new();
     let mut rep_digest = OutputDigest::new();
-    let mut rec_summary = SummaryBuilder::without_digest(info.rate_hz);
-    let mut rep_summary = SummaryBuilder::without_digest(config.rate_hz);
-    let mut out = TickOutput::default();
+    let mut rec_summary = SummaryBuilder::without_digest(s.info.rate_hz);
+    let mut rep_summary = SummaryBuilder::without_digest(s.config.rate_hz);
+    let mut decoder = TickDecoder::new(Some(Arc::clone(&s.model)));
+    let (mut out, mut recorded) = (TickOutput::default(), TickOutput::default());
+    let mut replayed = Encoded::default();
     let mut ticks = 0u64;
     let mut damage = None;
     loop {
-        let rt = match reader.next_tick() {
+        let rt = match s.reader.next_tick() {
             Ok(Some(rt)) => rt,
             Ok(None) => break,
             Err(e) => {
@@ -293,101 +391,44 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         let Some(input) = rt.input else {
             continue;
         };
-        let input: TickInput = input;
-        stack.tick(&input, &mut out);
+        s.stack.tick(&input, &mut out);
         ticks += 1;
         digest_outputs(&rt, &mut rec_digest);
-        let replayed = output_messages(&out);
-        for (topic, bytes) in &replayed {
-            rep_digest.add_json(topic, bytes);
+        replayed.encode(&out).map_err(|source| ReplayError::Encode {
+            path: pstr.clone(),
+            tick: input.tick,
+            source,
+        })?;
+        for (ch, bytes) in replayed.messages() {
+            rep_digest.add_json(ch.topic(), bytes);
         }
         // When every message of the tick is byte-identical the recorded outputs are the
         // replayed ones: decode the recording only for ticks that differ.
-        let same_tick = rt.outputs.len() == replayed.len()
-            && OUTPUT_TOPICS.iter().all(|topic| {
-                rt.topic(topic).eq(replayed
-                    .iter()
-                    .filter(|(t, _)| t == topic)
-                    .map(|(_, b)| b.as_slice()))
-            });
-        let recorded = if same_tick {
-            None
+        let identical = same_tick(&rt, &replayed);
+        if identical {
+            decoder.skip(Some(&input), &out);
         } else {
-            Some(recorded_output(&rt, &pstr)?)
-        };
-        rec_summary.add(&input, recorded.as_ref().unwrap_or(&out));
-        rep_summary.add(&input, &out);
-        for topic in OUTPUT_TOPICS {
-            let a: Vec<&[u8]> = rt.topic(topic).collect();
-            let b: Vec<&[u8]> = replayed
-                .iter()
-                .filter(|(t, _)| *t == topic)
-                .map(|(_, b)| b.as_slice())
-                .collect();
-            let Some(ac) = acc.get_mut(topic) else {
-                continue;
-            };
-            ac.diff.recorded += a.len() as u64;
-            ac.diff.replayed += b.len() as u64;
-            let n = a.len().max(b.len());
-            let mut differs = 0u64;
-            for k in 0..n {
-                if a.get(k) != b.get(k) {
-                    differs += 1;
-                }
-            }
-            if differs > 0 {
-                ac.diff.differing += differs;
-                if ac.diff.first_divergence_tick.is_none() {
-                    ac.diff.first_divergence_tick = Some(input.tick);
-                    ac.diff.first_divergence_time_s = Some(out.time);
-                }
-            }
-            // Numeric differences of the torsor and the authority weight.
-            let recorded = recorded.as_ref().unwrap_or(&out);
-            let d = match topic {
-                t if t == topics::GUIDANCE => Some(
-                    (0..3)
-                        .map(|i| (recorded.guidance.force[i] - out.guidance.force[i]).powi(2))
-                        .sum::<f64>()
-                        .sqrt(),
-                ),
-                t if t == topics::AUTHORITY => {
-                    Some((recorded.authority.alpha - out.authority.alpha).abs())
-                }
-                _ => None,
-            };
-            if let Some(d) = d.filter(|d| d.is_finite()) {
-                ac.sum_sq += d * d;
-                ac.n += 1;
-                let m = ac.diff.max_difference.get_or_insert(0.0);
-                if d > *m {
-                    *m = d;
-                }
-            }
+            rt.decode(&mut decoder, &mut recorded)
+                .map_err(|e| ReplayError::decode(&pstr, e))?;
         }
-        if let Some(w) = writer.as_mut() {
+        let rec_out = if identical { &out } else { &recorded };
+        rec_summary.add(&input, rec_out);
+        rep_summary.add(&input, &out);
+        cmp.add(&rt, &replayed, &out, (!identical).then_some(&recorded));
+        if let Some(w) = s.writer.as_mut() {
             w.record_tick(&input, &out)?;
         }
     }
-    if let Some(w) = writer {
+    if let Some(w) = s.writer {
         let mut end = BTreeMap::new();
         end.insert("ticks".to_string(), ticks.to_string());
         end.insert("replay_of".to_string(), pstr.clone());
         w.finish(end)?;
     }
-    let mut channels: Vec<ChannelDiff> = acc
-        .into_values()
-        .map(|mut a| {
-            if a.n > 0 {
-                a.diff.rms_difference = Some((a.sum_sq / a.n as f64).sqrt());
-            }
-            a.diff
-        })
-        .collect();
-    channels.sort_by(|a, b| a.topic.cmp(&b.topic));
+    let channels = cmp.finish();
     let bit_identical =
         channels.iter().all(|c| c.differing == 0) && rec_digest.hex() == rep_digest.hex();
+    let info = &s.info;
     Ok(ReplayReport {
         recording: pstr,
         scene: info.scene_name.clone(),

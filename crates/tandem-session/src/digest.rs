@@ -1,22 +1,23 @@
 //! A fingerprint of an output stream: SHA-256 over every output message's JSON, in tick order
-//! and, within a tick, in the fixed topic order of [`OUTPUT_TOPICS`]. The recorder writes the
-//! same JSON, so a recording's digest can be recomputed from the file and compared with a
-//! replay's.
+//! and, within a tick, in the channel order of [`OutputChannel::ALL`]
+//! ([`TickOutput::messages`]). The recorder writes the same JSON, so a recording's digest can
+//! be recomputed from the file and compared with a replay's.
 
+use crate::channel::OutputChannel;
 use crate::io::TickOutput;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
-/// Output topics in digest order.
-pub const OUTPUT_TOPICS: [&str; 7] = [
-    "/plan/topological",
-    "/plan/geometric",
-    "/guidance/torsor",
-    "/authority/weight",
-    "/intent/estimate",
-    "/scene/obstacles",
-    "/monitor/events",
-];
+/// Output topics in digest order (the topics of [`OutputChannel::ALL`]).
+pub const OUTPUT_TOPICS: [&str; OutputChannel::COUNT] = {
+    let mut t = [""; OutputChannel::COUNT];
+    let mut i = 0;
+    while i < OutputChannel::ALL.len() {
+        t[i] = OutputChannel::ALL[i].topic();
+        i += 1;
+    }
+    t
+};
 
 /// Running digest of an output stream.
 #[derive(Clone, Default)]
@@ -49,30 +50,24 @@ impl OutputDigest {
         self.messages += 1;
     }
 
-    /// Adds one message of `topic`, serialising it.
+    /// Adds one message of `topic`, serialising it. A message that does not serialise (a
+    /// non-string map key; never one of Tandem's) is digested as its error text, so that it
+    /// still changes the digest.
     pub fn add<T: Serialize>(&mut self, topic: &str, msg: &T) {
         let mut buf = std::mem::take(&mut self.scratch);
         buf.clear();
-        if serde_json::to_writer(&mut buf, msg).is_ok() {
-            self.add_json(topic, &buf);
+        if let Err(e) = serde_json::to_writer(&mut buf, msg) {
+            buf.clear();
+            buf.extend_from_slice(format!("unserialisable: {e}").as_bytes());
         }
+        self.add_json(topic, &buf);
         self.scratch = buf;
     }
 
-    /// Adds every output message of one tick, in [`OUTPUT_TOPICS`] order.
+    /// Adds every output message of one tick, in [`OutputChannel::ALL`] order.
     pub fn add_tick(&mut self, out: &TickOutput) {
-        if let Some(p) = &out.topological_plan {
-            self.add(OUTPUT_TOPICS[0], p);
-        }
-        if let Some(p) = &out.geometric_plan {
-            self.add(OUTPUT_TOPICS[1], p);
-        }
-        self.add(OUTPUT_TOPICS[2], &out.guidance);
-        self.add(OUTPUT_TOPICS[3], &out.authority);
-        self.add(OUTPUT_TOPICS[4], &out.intent);
-        self.add(OUTPUT_TOPICS[5], &out.obstacles);
-        for e in &out.events {
-            self.add(OUTPUT_TOPICS[6], e);
+        for m in out.messages() {
+            self.add(m.topic(), &m);
         }
     }
 

@@ -2,9 +2,16 @@
 //! messages of the recording topics (JSON with a JSON Schema per channel): the field names are
 //! a contract other tools rely on. Every message carries its `tick` and session `time`.
 //! Inputs keep non-finite values losslessly ([`crate::lossless`]).
+//!
+//! Ids are typed ([`PlaceId`], [`BorderId`], [`ObstacleId`]) and enums stay enums
+//! ([`Strategy`], [`MilestoneKind`]); on the wire they are the plain integers and strings they
+//! always were (`serde(transparent)`, `rename_all`, and a JSON Schema written for the wire
+//! type). Which message goes on which topic is [`crate::channel`].
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
+pub use tandem_model::{BorderId, ObstacleId, PlaceId};
+pub use tandem_planner::{MilestoneKind, Strategy};
 
 /// A device pose as plain data: position (m) and quaternion `[x, y, z, w]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
@@ -107,10 +114,11 @@ pub struct AuthorityMsg {
 }
 
 /// One candidate border of the intent estimate.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct IntentCandidate {
     /// Border id.
-    pub border: u32,
+    #[schemars(with = "u32")]
+    pub border: BorderId,
     /// Probability.
     pub probability: f64,
 }
@@ -126,13 +134,16 @@ pub struct IntentMsg {
     /// Session time, s.
     pub time: f64,
     /// Place the candidates belong to.
-    pub place: Option<u32>,
+    #[schemars(with = "Option<u32>")]
+    pub place: Option<PlaceId>,
     /// The border the current plan leaves that place by.
-    pub planned: Option<u32>,
+    #[schemars(with = "Option<u32>")]
+    pub planned: Option<BorderId>,
     /// Candidates sorted by border id (capacity reserved once; no allocation per tick).
     pub candidates: Vec<IntentCandidate>,
     /// The most likely border.
-    pub most_likely: Option<u32>,
+    #[schemars(with = "Option<u32>")]
+    pub most_likely: Option<BorderId>,
 }
 
 /// `/scene/obstacles`: poses of the moving obstacles at this tick.
@@ -147,10 +158,11 @@ pub struct ObstaclesMsg {
 }
 
 /// Pose of one moving obstacle.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObstaclePose {
     /// Obstacle id.
-    pub id: u32,
+    #[schemars(with = "u32")]
+    pub id: ObstacleId,
     /// Pose.
     pub pose: PoseMsg,
 }
@@ -164,14 +176,16 @@ pub enum PlanReason {
     /// The intent predictor saw the user heading for another border.
     Intent {
         /// The border the user heads for.
-        border: u32,
+        #[schemars(with = "u32")]
+        border: BorderId,
         /// Its probability when decided.
         probability: f64,
     },
     /// The user left the planned places.
     LeftPlannedPlace {
         /// The place the user is now in.
-        place: u32,
+        #[schemars(with = "u32")]
+        place: PlaceId,
     },
 }
 
@@ -203,7 +217,8 @@ pub enum EventKind {
     /// The object entered the border ending a step.
     BorderEntered {
         /// Border id.
-        border: u32,
+        #[schemars(with = "u32")]
+        border: BorderId,
         /// Step that ended.
         step: u32,
     },
@@ -212,7 +227,8 @@ pub enum EventKind {
         /// Step index.
         step: u32,
         /// Place of the step.
-        place: u32,
+        #[schemars(with = "u32")]
+        place: PlaceId,
     },
     /// A new plan was made.
     Replan {
@@ -272,15 +288,18 @@ pub struct TopologicalPlanMsg {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct TopologicalStepMsg {
     /// Place id.
-    pub place: u32,
+    #[schemars(with = "u32")]
+    pub place: PlaceId,
     /// Place name.
     pub place_name: String,
     /// Border id to reach.
-    pub border: Option<u32>,
+    #[schemars(with = "Option<u32>")]
+    pub border: Option<BorderId>,
     /// Border label.
     pub border_label: Option<String>,
     /// Geometric strategy.
-    pub strategy: String,
+    #[schemars(with = "String")]
+    pub strategy: Strategy,
     /// Why that strategy.
     pub reason: String,
 }
@@ -312,11 +331,13 @@ pub struct MilestoneMsg {
     /// Step index.
     pub step: u32,
     /// `geometric`, `border` or `goal`.
-    pub kind: String,
+    #[schemars(with = "String")]
+    pub kind: MilestoneKind,
     /// Pose.
     pub pose: PoseMsg,
     /// Border id for border milestones.
-    pub border: Option<u32>,
+    #[schemars(with = "Option<u32>")]
+    pub border: Option<BorderId>,
     /// Relaxed into collision.
     pub colliding: bool,
 }
@@ -357,7 +378,7 @@ pub struct TickOutput {
     /// A new geometric plan, on plan ticks.
     pub geometric_plan: Option<GeometricPlanMsg>,
     /// Place the object is in.
-    pub place: Option<u32>,
+    pub place: Option<PlaceId>,
     /// Current step of the plan.
     pub step: u32,
     /// Goal reached (this tick or before).

@@ -3,18 +3,22 @@
 //! [`SessionStack`] joins the planners of `tandem-planner` and the control-sharing classes of
 //! `tandem-control` into one state machine: `tick(input) -> output`, inputs are session time
 //! and the device pose, outputs are the guidance torsor, the authority weight, the intent
-//! estimate, plan updates and events ([`io`]). [`SimulatedOperator`] is a device source that
+//! estimate, plan updates and events ([`io`]; which message goes on which recorded channel,
+//! and back: [`channel`]). [`SimulatedOperator`] is a device source that
 //! follows the guidance (with scripted intents, [`script`]); [`trial`] runs a whole simulated
-//! trial and [`digest`] fingerprints an output stream.
+//! trial and [`digest`] fingerprints an output stream. [`runner`] is the session loop every
+//! caller shares (device → stack → sinks, until an end condition).
 //!
 //! **Determinism.** Same scene, config, seed and inputs → bit-identical outputs: no clock, no
 //! IO, no hash-map iteration, no threads, one seeded generator.
 
+pub mod channel;
 pub mod config;
 pub mod digest;
 pub mod io;
 pub mod lossless;
 pub mod operator;
+pub mod runner;
 pub mod script;
 pub mod stack;
 pub mod trial;

@@ -12,15 +12,15 @@
 use crate::io::{EventKind, PlanReason, PoseMsg, TickInput, TickOutput};
 use crate::script::{IntentSpec, OperatorParams, OperatorScript};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use tandem_model::{EnvironmentModel, Pose, Region, SeededRng};
+use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, Region, SeededRng};
 
 #[derive(Clone, Debug)]
 struct ResolvedIntent {
     spec: IntentSpec,
     target: [f64; 3],
     region: Region,
-    border: Option<u32>,
-    place: Option<u32>,
+    border: Option<BorderId>,
+    place: Option<PlaceId>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,7 +101,7 @@ impl SimulatedOperator {
                     spec: spec.clone(),
                     target: b.center,
                     region: b.region,
-                    border: Some(b.id.0),
+                    border: Some(b.id),
                     place: None,
                 }
             } else {
@@ -124,7 +124,7 @@ impl SimulatedOperator {
                     target: p.region.center(),
                     region: p.region,
                     border: None,
-                    place: Some(p.id.0),
+                    place: Some(p.id),
                 }
             };
             intents.push((resolved, IntentState::Waiting));

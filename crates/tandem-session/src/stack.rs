@@ -31,7 +31,7 @@ use tandem_planner::{
 };
 use thiserror::Error;
 
-/// Why a session could not be set up.
+/// Why a session could not be set up, run, or a recorded one decoded.
 #[derive(Debug, Error)]
 pub enum SessionError {
     /// The object is not in the scene.
@@ -47,6 +47,23 @@ pub enum SessionError {
     /// A configuration value is wrong.
     #[error("invalid session configuration: {0}")]
     Config(String),
+    /// The device of a running session failed ([`crate::runner`]).
+    #[error("device: {0}")]
+    Device(#[source] crate::runner::BoxError),
+    /// A sink of a running session failed (the recorder, the live viewer…).
+    #[error("{0}")]
+    Sink(#[source] crate::runner::BoxError),
+    /// A recorded output message does not decode ([`crate::channel::TickDecoder`]).
+    #[error("tick {tick}: {topic}: {source}")]
+    Decode {
+        /// Its topic.
+        topic: String,
+        /// Its tick.
+        tick: u64,
+        /// What the JSON decoder says.
+        #[source]
+        source: serde_json::Error,
+    },
 }
 
 /// Counters kept by the stack.
@@ -280,7 +297,7 @@ impl SessionStack {
         for &i in &self.moving {
             let o = &self.model.scene.obstacles[i];
             out.obstacles.obstacles.push(ObstaclePose {
-                id: o.id.0,
+                id: o.id,
                 pose: Pose::from_isometry(&o.pose_at(t)).into(),
             });
         }
@@ -305,7 +322,7 @@ impl SessionStack {
                         }
                     }
                     MonitorEvent::BorderEntered { border, step, .. } => EventKind::BorderEntered {
-                        border: border.0,
+                        border,
                         step: step as u32,
                     },
                     MonitorEvent::StepStarted { step } => {
@@ -314,8 +331,7 @@ impl SessionStack {
                             .plan
                             .as_ref()
                             .and_then(|p| p.steps.get(step))
-                            .map(|s| s.place.0)
-                            .unwrap_or(u32::MAX);
+                            .map_or(PlaceId(u32::MAX), |s| s.place);
                         EventKind::StepStarted {
                             step: step as u32,
                             place,
@@ -352,7 +368,7 @@ impl SessionStack {
                     &iso,
                     Some(via),
                     PlanReason::Intent {
-                        border: via.0,
+                        border: via,
                         probability,
                     },
                     out,
@@ -366,7 +382,7 @@ impl SessionStack {
                     t,
                     &iso,
                     None,
-                    PlanReason::LeftPlannedPlace { place: place.0 },
+                    PlanReason::LeftPlannedPlace { place },
                     out,
                 );
             }
@@ -380,14 +396,14 @@ impl SessionStack {
         for p in est.probabilities.iter() {
             if out.intent.candidates.len() < MAX_CANDIDATES {
                 out.intent.candidates.push(IntentCandidate {
-                    border: p.border.0,
+                    border: p.border,
                     probability: p.probability,
                 });
             }
         }
-        out.intent.most_likely = est.most_likely.map(|b| b.0);
-        out.intent.planned = self.intent.planned().map(|b| b.0);
-        out.intent.place = self.current_step_place().map(|p| p.0);
+        out.intent.most_likely = est.most_likely;
+        out.intent.planned = self.intent.planned();
+        out.intent.place = self.current_step_place();
 
         // Guidance and authority.
         let (raw, milestone) = match self
@@ -426,7 +442,7 @@ impl SessionStack {
                 AuthorityMode::Exploring => Mode::Exploring,
             },
         };
-        out.place = self.model.place_at(&position).map(|p| p.0);
+        out.place = self.model.place_at(&position);
         out.step = self.monitor.as_ref().map_or(0, |m| m.current_step() as u32);
         out.goal_reached = self.goal_reached;
 
@@ -539,11 +555,11 @@ impl SessionStack {
                 .steps
                 .iter()
                 .map(|s| TopologicalStepMsg {
-                    place: s.place.0,
+                    place: s.place,
                     place_name: s.place_name.clone(),
-                    border: s.border.map(|b| b.0),
+                    border: s.border,
                     border_label: s.border_label.clone(),
-                    strategy: strategy_name(s.choice.strategy).to_string(),
+                    strategy: s.choice.strategy,
                     reason: s.choice.reason.clone(),
                 })
                 .collect(),
@@ -559,14 +575,9 @@ impl SessionStack {
                 .iter()
                 .map(|m| MilestoneMsg {
                     step: m.step as u32,
-                    kind: match m.kind {
-                        tandem_planner::MilestoneKind::Geometric => "geometric",
-                        tandem_planner::MilestoneKind::Border => "border",
-                        tandem_planner::MilestoneKind::Goal => "goal",
-                    }
-                    .to_string(),
+                    kind: m.kind,
                     pose: m.pose.into(),
-                    border: m.border.map(|b| b.0),
+                    border: m.border,
                     colliding: m.colliding,
                 })
                 .collect(),
@@ -608,14 +619,5 @@ impl SessionStack {
             time: t,
             event: EventKind::PlanFailed { message },
         });
-    }
-}
-
-/// The recorded name of a strategy.
-pub fn strategy_name(s: tandem_planner::Strategy) -> &'static str {
-    match s {
-        tandem_planner::Strategy::DirectSegment => "direct_segment",
-        tandem_planner::Strategy::Rrt => "rrt",
-        tandem_planner::Strategy::RrtConnect => "rrt_connect",
     }
 }

@@ -1,15 +1,17 @@
-//! Running a whole simulated trial: a [`SimulatedOperator`] feeding a [`SessionStack`].
+//! Running a whole simulated trial: a [`SimulatedOperator`] feeding a [`SessionStack`]
+//! through the session loop of [`crate::runner`], and the trial metrics.
 
 use crate::config::SessionConfig;
 use crate::digest::OutputDigest;
 use crate::io::{EventKind, TickInput, TickOutput};
+use crate::runner::{EndConditions, FnSink, run_session};
 use crate::operator::{OperatorError, SimulatedOperator};
 use crate::script::OperatorScript;
 use crate::stack::{SessionError, SessionStack};
 use serde::{Deserialize, Serialize};
 use std::ops::ControlFlow;
 use std::sync::Arc;
-use tandem_model::EnvironmentModel;
+use tandem_model::{BorderId, EnvironmentModel, PlaceId};
 
 /// Why a trial could not start.
 #[derive(Debug, thiserror::Error)]
@@ -61,8 +63,8 @@ pub struct SummaryBuilder {
     s: TrialSummary,
     alpha_sum: f64,
     last_pos: Option<[f64; 3]>,
-    last_most_likely: Option<Option<u32>>,
-    last_place: Option<u32>,
+    last_most_likely: Option<Option<BorderId>>,
+    last_place: Option<PlaceId>,
     dt: f64,
     digest: Option<OutputDigest>,
 }
@@ -199,23 +201,12 @@ pub fn run_trial(
         spec.config.planner.force_limit,
     )?;
     let mut summary = SummaryBuilder::new(spec.config.rate_hz);
-    let mut out = TickOutput::default();
-    let mut input = op.first_input();
-    let mut goal_at: Option<f64> = None;
-    loop {
-        stack.tick(&input, &mut out);
-        summary.add(&input, &out);
-        if sink(&input, &out).is_break() {
-            break;
-        }
-        if out.goal_reached && goal_at.is_none() {
-            goal_at = Some(out.time);
-        }
-        if goal_at.is_some_and(|g| out.time - g >= spec.linger_s) || out.time >= spec.max_duration_s
-        {
-            break;
-        }
-        input = op.next_input(&out);
-    }
+    let mut sink = FnSink(sink);
+    let end = EndConditions {
+        goal_linger_s: Some(spec.linger_s),
+        max_duration_s: spec.max_duration_s,
+        interrupt: None,
+    };
+    run_session(&mut stack, &mut op, &mut [&mut summary, &mut sink], &end)?;
     Ok(summary.finish())
 }

@@ -57,7 +57,7 @@ fn fig11a_user_prefers_the_narrow_passage_in_the_first_step() {
         names(&["P1", "P4", "P3", "P7", "P2"])
     );
     let (t, reason) = first_replan(&trace).expect("a re-plan");
-    let b16 = m.borders.iter().find(|b| b.label == "B1-6").unwrap().id.0;
+    let b16 = m.borders.iter().find(|b| b.label == "B1-6").unwrap().id;
     assert!(
         matches!(reason, PlanReason::Intent { border, .. } if border == b16),
         "re-planned for {reason:?}"
@@ -184,7 +184,7 @@ fn fig15a_triangle_user_heads_for_the_pentagonal_hole() {
         names(&["P1", "P6", "P2", "P8", "P3"])
     );
     let (_, reason) = first_replan(&trace).expect("a re-plan");
-    let b17 = m.borders.iter().find(|b| b.label == "B1-7").unwrap().id.0;
+    let b17 = m.borders.iter().find(|b| b.label == "B1-7").unwrap().id;
     assert!(
         matches!(reason, PlanReason::Intent { border, .. } if border == b17),
         "{reason:?}"

@@ -7,9 +7,11 @@ use crate::study::Study;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::PoisonError;
 use tandem_recording::session::SessionReader;
 use tandem_replay::ReplayOptions;
-use tandem_replay::replay::recorded_output;
+use tandem_session::TickOutput;
+use tandem_session::channel::TickDecoder;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 
 /// Why the report could not be made.
@@ -32,6 +34,15 @@ pub enum ReportError {
     /// Nothing to report.
     #[error("{0}")]
     Empty(String),
+    /// The report does not serialise to JSON.
+    #[error("{path}: {source}")]
+    Json {
+        /// File.
+        path: String,
+        /// Error.
+        #[source]
+        source: serde_json::Error,
+    },
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
@@ -193,12 +204,15 @@ pub fn recorded_metrics(path: &Path) -> Result<TrialSummary, ReportError> {
     let mut reader =
         SessionReader::open(path).map_err(|e| ReportError::Recording(format!("{p}: {e}")))?;
     let mut b = SummaryBuilder::new(reader.info().rate_hz);
+    let mut decoder = TickDecoder::new(None);
+    let mut out = TickOutput::default();
     while let Some(rt) = reader
         .next_tick()
         .map_err(|e| ReportError::Recording(format!("{p}: {e}")))?
     {
         let Some(input) = &rt.input else { continue };
-        let out = recorded_output(&rt, &p).map_err(|e| ReportError::Recording(e.to_string()))?;
+        rt.decode(&mut decoder, &mut out)
+            .map_err(|e| ReportError::Recording(format!("{p}: {e}")))?;
         b.add(input, &out);
     }
     Ok(b.finish())
@@ -425,16 +439,14 @@ fn measure(
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
                     let Some(j) = jobs.get(i) else { break };
                     let r = one(j);
-                    if let Ok(mut v) = results.lock() {
-                        v[i] = Some(r);
-                    }
+                    results.lock().unwrap_or_else(PoisonError::into_inner)[i] = Some(r);
                 }
             });
         }
     });
     results
         .into_inner()
-        .unwrap_or_default()
+        .unwrap_or_else(PoisonError::into_inner)
         .into_iter()
         .map(|r| r.unwrap_or_else(|| Err(ReportError::Recording("a worker failed".into()))))
         .collect()
@@ -747,7 +759,10 @@ impl Report {
             (out.join("report.md"), self.markdown()),
             (
                 out.join("report.json"),
-                serde_json::to_string_pretty(self).unwrap_or_default() + "\n",
+                serde_json::to_string_pretty(self).map_err(|source| ReportError::Json {
+                    path: out.join("report.json").display().to_string(),
+                    source,
+                })? + "\n",
             ),
         ];
         for (k, m) in METRICS.iter().enumerate() {

@@ -15,7 +15,10 @@ use mcap::{
 };
 use serde::{Deserialize, de::DeserializeOwned};
 
-use crate::{RecordingError, Result, error::RecordingError as E};
+use crate::{
+    RecordingError, Result,
+    error::{Damage, RecordingError as E},
+};
 
 /// Upper bound on a chunk's uncompressed size accepted by the reader. A corrupted size field
 /// larger than this is reported as damage instead of attempting a huge allocation.
@@ -261,9 +264,7 @@ impl RecordingReader {
                 return Err(E::Damaged {
                     path: path.to_path_buf(),
                     offset: 0,
-                    what: format!(
-                        "file is only {file_len} bytes: the MCAP magic itself is cut off"
-                    ),
+                    what: Damage::MagicCut { file_len },
                     messages_before: 0,
                     last_log_time_ns: None,
                 });
@@ -404,7 +405,7 @@ impl RecordingReader {
         Ok(())
     }
 
-    fn damage(&self, offset: u64, what: String) -> RecordingError {
+    fn damage(&self, offset: u64, what: Damage) -> RecordingError {
         E::Damaged {
             path: self.path.clone(),
             offset,
@@ -437,72 +438,54 @@ impl RecordingReader {
         Some((buf[0], len, n))
     }
 
-    fn truncation_message(&mut self) -> String {
+    fn truncation(&mut self) -> Damage {
         let pos = self.st.pos;
         let file_len = self.file_len;
         match self.peek_record_header(pos) {
-            None => {
-                if self.st.saw_footer {
-                    format!(
-                        "file ends at byte {file_len} right after the footer: the closing MCAP magic is missing"
-                    )
-                } else {
-                    format!(
-                        "file ends at byte {file_len} without a footer: the recording was not closed cleanly (process killed?)"
-                    )
-                }
-            }
-            Some((opcode, _, n)) if n < 9 => format!(
-                "file ends inside the header of a {} record ({} of 9 bytes present)",
-                opcode_name(opcode),
-                n
-            ),
-            Some((opcode, len, _)) => {
-                let available = file_len.saturating_sub(pos + OPCODE_LEN_SIZE);
-                format!(
-                    "{} record (opcode {opcode:#04x}) claims {len} bytes but only {available} bytes remain: file truncated (or length field corrupted)",
-                    opcode_name(opcode)
-                )
-            }
+            None if self.st.saw_footer => Damage::NoClosingMagic { file_len },
+            None => Damage::NoFooter { file_len },
+            Some((opcode, _, n)) if n < 9 => Damage::HeaderCut {
+                record: opcode_name(opcode),
+                present: n,
+            },
+            Some((opcode, len, _)) => Damage::RecordCut {
+                record: opcode_name(opcode),
+                opcode,
+                claims: len,
+                available: file_len.saturating_sub(pos + OPCODE_LEN_SIZE),
+            },
         }
     }
 
-    fn describe_mcap_error(&mut self, e: mcap::McapError) -> String {
+    fn describe_mcap_error(&mut self, e: mcap::McapError) -> Damage {
         use mcap::McapError as M;
         match e {
-            M::UnexpectedEof => self.truncation_message(),
-            M::RecordTooLarge { opcode, len } => format!(
-                "{} record (opcode {opcode:#04x}) claims a length of {len} bytes, more than the whole file ({} bytes): corrupted length field",
-                opcode_name(opcode),
-                self.file_len
-            ),
-            M::BadMagic => {
-                "bytes after the footer are not the closing MCAP magic (corrupted end of file)"
-                    .to_string()
-            }
-            M::BytesAfterEndMagic => format!(
-                "unexpected bytes after the closing MCAP magic (file is {} bytes)",
-                self.file_len
-            ),
-            M::BadDataCrc { saved, calculated } => format!(
-                "data section CRC mismatch (stored {saved:08X}, computed {calculated:08X}): bytes before this offset are corrupted"
-            ),
-            M::BadSummaryCrc { saved, calculated } => format!(
-                "summary section CRC mismatch (stored {saved:08X}, computed {calculated:08X}): the summary/index is corrupted"
-            ),
-            other => format!("invalid record: {other}"),
+            M::UnexpectedEof => self.truncation(),
+            M::RecordTooLarge { opcode, len } => Damage::RecordTooLarge {
+                record: opcode_name(opcode),
+                opcode,
+                len,
+                file_len: self.file_len,
+            },
+            M::BadMagic => Damage::BadClosingMagic,
+            M::BytesAfterEndMagic => Damage::BytesAfterEnd {
+                file_len: self.file_len,
+            },
+            M::BadDataCrc { saved, calculated } => Damage::DataCrc { saved, calculated },
+            M::BadSummaryCrc { saved, calculated } => Damage::SummaryCrc { saved, calculated },
+            other => Damage::Invalid(other),
         }
     }
 
-    /// Feeds the linear reader. Returns an error message if the file is too short.
-    fn feed(&mut self, need: usize) -> std::result::Result<(), String> {
+    /// Feeds the linear reader. Fails if the file is too short.
+    fn feed(&mut self, need: usize) -> std::result::Result<(), Damage> {
         let remaining = self.file_len.saturating_sub(self.fed);
         if remaining == 0 {
             self.lin.notify_read(0);
             return Ok(());
         }
         if need as u64 > remaining {
-            return Err(self.truncation_message());
+            return Err(self.truncation());
         }
         let want = need
             .max(READ_BLOCK)
@@ -514,7 +497,7 @@ impl RecordingReader {
                 self.fed += n as u64;
                 Ok(())
             }
-            Err(e) => Err(format!("I/O error while reading: {e}")),
+            Err(e) => Err(Damage::Io(e)),
         }
     }
 
@@ -556,10 +539,10 @@ impl RecordingReader {
         if let Some(stats) = &self.st.statistics
             && stats.message_count != self.st.messages_read
         {
-            let what = format!(
-                "summary statistics record {} messages but the data section holds {}",
-                stats.message_count, self.st.messages_read
-            );
+            let what = Damage::StatisticsMismatch {
+                recorded: stats.message_count,
+                found: self.st.messages_read,
+            };
             return Err(self.damage(self.st.pos, what));
         }
         Ok(())
@@ -609,7 +592,7 @@ impl Iterator for RecordingReader {
 }
 
 impl State {
-    fn handle(&mut self, opcode: u8, data: &[u8], offset: u64) -> std::result::Result<(), String> {
+    fn handle(&mut self, opcode: u8, data: &[u8], offset: u64) -> std::result::Result<(), Damage> {
         match opcode {
             op::CHUNK => self.handle_chunk(data, offset),
             op::HEADER
@@ -621,8 +604,10 @@ impl State {
             | op::STATISTICS
             | op::FOOTER
             | op::DATA_END => {
-                let rec = parse_record(opcode, data)
-                    .map_err(|e| format!("invalid {} record: {e}", opcode_name(opcode)))?;
+                let rec = parse_record(opcode, data).map_err(|source| Damage::Malformed {
+                    record: opcode_name(opcode),
+                    source,
+                })?;
                 match rec {
                     Record::Attachment { header, data, .. } => {
                         let item = AttachmentRecord {
@@ -686,14 +671,14 @@ impl State {
         self.pending.push_back(item);
     }
 
-    fn definition(&mut self, rec: Record<'_>, offset: u64) -> std::result::Result<(), String> {
+    fn definition(&mut self, rec: Record<'_>, offset: u64) -> std::result::Result<(), Damage> {
         match rec {
             Record::Schema { header, data } => {
                 if header.id == 0 {
-                    return Err(format!(
-                        "schema record {} at offset {offset} has the invalid id 0",
-                        header.name
-                    ));
+                    return Err(Damage::SchemaIdZero {
+                        name: header.name,
+                        offset,
+                    });
                 }
                 self.schemas.entry(header.id).or_insert_with(|| {
                     (
@@ -714,10 +699,11 @@ impl State {
                     match self.schemas.get(&c.schema_id) {
                         Some((n, e, d)) => (n.clone(), e.clone(), d.clone()),
                         None => {
-                            return Err(format!(
-                                "channel {} (id {}) references unknown schema id {}",
-                                c.topic, c.id, c.schema_id
-                            ));
+                            return Err(Damage::UnknownSchema {
+                                topic: c.topic,
+                                channel: c.id,
+                                schema: c.schema_id,
+                            });
                         }
                     }
                 };
@@ -746,16 +732,16 @@ impl State {
         data: &[u8],
         offset: u64,
         staged: &mut Vec<Item>,
-    ) -> std::result::Result<(), String> {
+    ) -> std::result::Result<(), Damage> {
         let Some(ch) = self.channels.get(&header.channel_id) else {
             if self.mode.salvage {
                 self.dropped_unknown_channel += 1;
                 return Ok(());
             }
-            return Err(format!(
-                "message at log time {} ns references unknown channel id {}",
-                header.log_time, header.channel_id
-            ));
+            return Err(Damage::UnknownChannel {
+                log_time_ns: header.log_time,
+                channel: header.channel_id,
+            });
         };
         staged.push(Item::Message(RawMessage {
             topic: ch.topic.clone(),
@@ -772,7 +758,8 @@ impl State {
 
     /// Decodes one chunk. Its CRC is checked before any record is used, and its messages are
     /// only released if the whole chunk decodes: a damaged chunk contributes nothing.
-    fn handle_chunk(&mut self, body: &[u8], offset: u64) -> std::result::Result<(), String> {
+    fn handle_chunk(&mut self, body: &[u8], offset: u64) -> std::result::Result<(), Damage> {
+        let chunk = |d: Damage| Damage::Chunk(Box::new(d));
         let limit = MAX_CHUNK_UNCOMPRESSED_BYTES.max(body.len() + OPCODE_LEN_SIZE as usize);
         let mut lin = LinearReader::new_with_options(
             LinearReaderOptions::default()
@@ -786,7 +773,7 @@ impl State {
         loop {
             match lin.next_event() {
                 None => break,
-                Some(Err(e)) => return Err(format!("damaged chunk: {e}")),
+                Some(Err(e)) => return Err(chunk(Damage::Records(e))),
                 Some(Ok(LinearReadEvent::ReadRequest(_))) => {
                     if fed {
                         lin.notify_read(0);
@@ -802,20 +789,26 @@ impl State {
                 }
                 Some(Ok(LinearReadEvent::Record { opcode, data })) => match opcode {
                     op::SCHEMA | op::CHANNEL => {
-                        let rec = parse_record(opcode, data).map_err(|e| {
-                            format!("damaged chunk: invalid {} record: {e}", opcode_name(opcode))
+                        let rec = parse_record(opcode, data).map_err(|source| {
+                            chunk(Damage::Malformed {
+                                record: opcode_name(opcode),
+                                source,
+                            })
                         })?;
                         // Apply definitions as they come: later messages in this chunk use them.
                         // (The chunk CRC was verified before the first record was yielded.)
-                        self.definition(rec, offset)
-                            .map_err(|e| format!("damaged chunk: {e}"))?;
+                        self.definition(rec, offset).map_err(chunk)?;
                     }
                     op::MESSAGE => {
-                        let rec = parse_record(opcode, data)
-                            .map_err(|e| format!("damaged chunk: invalid Message record: {e}"))?;
+                        let rec = parse_record(opcode, data).map_err(|source| {
+                            chunk(Damage::Malformed {
+                                record: "Message",
+                                source,
+                            })
+                        })?;
                         if let Record::Message { header, data } = rec {
                             self.message(header, &data, offset, &mut staged)
-                                .map_err(|e| format!("damaged chunk: {e}"))?;
+                                .map_err(chunk)?;
                         }
                     }
                     _ => {}

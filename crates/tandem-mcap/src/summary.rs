@@ -47,7 +47,7 @@ fn damaged(path: &Path, offset: u64, what: String) -> E {
     E::Damaged {
         path: path.to_path_buf(),
         offset,
-        what,
+        what: crate::error::Damage::Summary(what),
         messages_before: 0,
         last_log_time_ns: None,
     }

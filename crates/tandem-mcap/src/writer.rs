@@ -28,7 +28,9 @@ pub const DEFAULT_PROFILE: &str = "tandem";
 /// crash-safety contract).
 pub const MAX_CHUNK_BYTES: u64 = 4 * 1024 * 1024;
 
-/// The library string written to the MCAP header.
+/// The library string written to the MCAP header. It names `tandem-recording`, the crate that
+/// wrote this layer before it was split out (the recordings' header bytes stay the same; the
+/// version is the workspace's, shared by both crates).
 pub fn library_identifier() -> String {
     format!(
         "tandem-recording/{} ({})",
@@ -58,7 +60,7 @@ impl From<Compression> for mcap::Compression {
 /// Options for a [`Recorder`], builder style.
 ///
 /// ```
-/// use tandem_recording::{Compression, RecorderOptions};
+/// use tandem_mcap::{Compression, RecorderOptions};
 /// let opts = RecorderOptions::new()
 ///     .chunk_interval_ns(100_000_000)
 ///     .compression(Some(Compression::Lz4))
@@ -204,6 +206,12 @@ impl<T> Topic<T> {
     }
 }
 
+/// The message type of a topic registered with an explicit schema
+/// ([`Recorder::register_with_schema`]): any serialisable value can be written on it
+/// ([`Recorder::write_untyped`]); the caller keeps values and schema in agreement.
+#[derive(Debug)]
+pub enum Untyped {}
+
 struct Registered {
     channel_id: u16,
     schema_name: String,
@@ -295,8 +303,19 @@ impl<W: Write + Seek> Recorder<W> {
         topic: &str,
         schema_name: &str,
     ) -> Result<Topic<T>> {
-        let schema = schemars::schema_for!(T);
-        let schema_json = serde_json::to_vec(&schema).map_err(|source| E::Serialize {
+        self.register_with_schema(topic, schema_name, &schemars::schema_for!(T))
+    }
+
+    /// Registers `topic` with the JSON Schema `schema` under `schema_name`, for messages of type
+    /// `T` (usually [`Untyped`], when the type is chosen at run time). Same rules as
+    /// [`register_topic`](Self::register_topic).
+    pub fn register_with_schema<T>(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema: &schemars::Schema,
+    ) -> Result<Topic<T>> {
+        let schema_json = serde_json::to_vec(schema).map_err(|source| E::Serialize {
             topic: topic.to_string(),
             schema_name: schema_name.to_string(),
             source,
@@ -387,6 +406,28 @@ impl<W: Write + Seek> Recorder<W> {
         tick: u64,
         log_time_ns: u64,
         value: &T,
+    ) -> Result<()> {
+        self.write_value(topic, tick, log_time_ns, value)
+    }
+
+    /// Writes `value` on a topic registered with an explicit schema, like
+    /// [`write`](Self::write).
+    pub fn write_untyped<S: Serialize + ?Sized>(
+        &mut self,
+        topic: &Topic<Untyped>,
+        tick: u64,
+        log_time_ns: u64,
+        value: &S,
+    ) -> Result<()> {
+        self.write_value(topic, tick, log_time_ns, value)
+    }
+
+    fn write_value<T, S: Serialize + ?Sized>(
+        &mut self,
+        topic: &Topic<T>,
+        tick: u64,
+        log_time_ns: u64,
+        value: &S,
     ) -> Result<()> {
         if topic.recorder_id != self.id {
             return Err(E::ForeignHandle {

@@ -1,0 +1,291 @@
+//! # tandem-runner — run a live session, recorded
+//!
+//! [`SessionRun`] is what `tandem run`, `tandem study run` and the demo share: from a
+//! [`RunSpec`] (scene and model, object, seed, configuration, device, end conditions, labels)
+//! it builds the stack and the device, opens the recording with its header
+//! ([`tandem_recording::session::SessionHeader`]), runs the session loop of
+//! [`tandem_session::runner`] with the recorder, the caller's extra sinks (e.g. a live viewer)
+//! and the [`StatusLine`], and closes the recording with the `session_end` counters.
+//!
+//! The loop and the devices that need no IO are in `tandem-session`; this crate adds what
+//! does IO: files, the UDP device of `tandem-device`, wall-clock pacing ([`Paced`]) and the
+//! status line on standard error.
+
+mod pace;
+mod status;
+
+pub use pace::Paced;
+pub use status::StatusLine;
+
+use std::collections::BTreeMap;
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use tandem_device::UdpDevice;
+use tandem_model::{EnvironmentModel, Scene};
+use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
+use tandem_recording::{RecorderOptions, RecordingError};
+use tandem_session::operator::OperatorError;
+use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
+use tandem_session::{OperatorScript, SessionConfig, SessionError, SessionStack, SimulatedOperator};
+
+/// Which device drives the session.
+#[derive(Clone, Debug, PartialEq)]
+pub enum DeviceSpec {
+    /// The simulated operator following `script`; `realtime` paces it at wall-clock time.
+    Sim {
+        /// Its script.
+        script: OperatorScript,
+        /// Pace at real time.
+        realtime: bool,
+    },
+    /// A VR engine or haptic driver over UDP, served on `bind`.
+    Udp {
+        /// Address to listen on.
+        bind: SocketAddr,
+    },
+}
+
+/// Everything a recorded live session needs.
+#[derive(Clone, Debug)]
+pub struct RunSpec {
+    /// The scene (attached to the recording).
+    pub scene: Scene,
+    /// Its model.
+    pub model: Arc<EnvironmentModel>,
+    /// Manipulated object.
+    pub object: String,
+    /// Seed of the session (and of the simulated operator).
+    pub seed: u64,
+    /// Session configuration.
+    pub config: SessionConfig,
+    /// Device.
+    pub device: DeviceSpec,
+    /// Stop after this much session time, s (the goal stops it at once).
+    pub duration_s: f64,
+    /// The recording to write (its folder is created).
+    pub record: PathBuf,
+    /// Labels stored in the recording.
+    pub labels: BTreeMap<String, String>,
+    /// Who records (version, git revision).
+    pub build: BuildStamp,
+    /// Show the live status line on standard error.
+    pub status: bool,
+}
+
+/// What a finished run reports.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RunReport {
+    /// Recording written.
+    pub recording: PathBuf,
+    /// Ticks recorded.
+    pub ticks: u64,
+    /// Session time at the end, s.
+    pub duration_s: f64,
+    /// Goal reached.
+    pub goal_reached: bool,
+    /// Plans made.
+    pub plans: u64,
+    /// Inputs rejected by the stack.
+    pub rejected: u64,
+    /// How it ended: `goal`, `duration`, `interrupted`, `device-silent`.
+    pub ended_by: String,
+    /// Bridge counters (UDP only).
+    pub bridge: Option<BTreeMap<String, u64>>,
+}
+
+/// Why a run could not start or finish.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The stack could not be set up, or the loop failed (device, sink).
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// The simulated operator does not fit the scene.
+    #[error(transparent)]
+    Operator(#[from] OperatorError),
+    /// The recording could not be written.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
+    /// A folder could not be created.
+    #[error("cannot create {path}: {source}")]
+    CreateDir {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The UDP address could not be bound.
+    #[error("cannot bind UDP {addr}: {source}")]
+    Bind {
+        /// The address.
+        addr: SocketAddr,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// A session ready to run: stack, device and recording set up.
+pub struct SessionRun {
+    spec: RunSpec,
+    stack: SessionStack,
+    device: Box<dyn Device>,
+    device_address: Option<SocketAddr>,
+    recorder: SessionRecorder<std::io::BufWriter<std::fs::File>>,
+}
+
+impl SessionRun {
+    /// Sets up the session of `spec`: checks the object, builds the stack and the device
+    /// (binding the UDP address), creates the recording and writes its header.
+    pub fn prepare(spec: RunSpec) -> Result<SessionRun, RunError> {
+        let stack = SessionStack::new(
+            Arc::clone(&spec.model),
+            &spec.object,
+            spec.config.clone(),
+            spec.seed,
+        )?;
+        let (device, device_address) = make_device(&spec)?;
+        let recorder = create_recorder(&spec, device.kind())?;
+        Ok(SessionRun {
+            spec,
+            stack,
+            device,
+            device_address,
+            recorder,
+        })
+    }
+
+    /// The address a UDP device is served on.
+    pub fn device_address(&self) -> Option<SocketAddr> {
+        self.device_address
+    }
+
+    /// Runs the session until the goal, the duration, the device's end or `interrupt`;
+    /// `extra` sinks (e.g. a live viewer) see every tick after the recorder.
+    pub fn run(
+        mut self,
+        extra: &mut [&mut dyn TickSink],
+        interrupt: &AtomicBool,
+    ) -> Result<RunReport, RunError> {
+        let mut status = self
+            .spec
+            .status
+            .then(|| StatusLine::new(Arc::clone(&self.spec.model)));
+        let outcome = {
+            let mut sinks: Vec<&mut dyn TickSink> = vec![&mut self.recorder];
+            sinks.extend(extra.iter_mut().map(|s| &mut **s));
+            if let Some(s) = status.as_mut() {
+                sinks.push(s);
+            }
+            let end = EndConditions {
+                goal_linger_s: Some(0.0),
+                max_duration_s: self.spec.duration_s,
+                interrupt: Some(interrupt),
+            };
+            run_session(&mut self.stack, self.device.as_mut(), &mut sinks, &end)?
+        };
+        if let Some(s) = &status {
+            s.finish(&outcome.last, outcome.counters.plans);
+        }
+        let bridge = self.device.counters();
+        let ended_by = outcome.ended_by.as_str().to_string();
+        let ticks = self.recorder.ticks();
+        let c = outcome.counters;
+        let mut end = BTreeMap::new();
+        end.insert("ended_by".into(), ended_by.clone());
+        end.insert("ticks".into(), ticks.to_string());
+        end.insert("accepted".into(), c.accepted.to_string());
+        end.insert("rejected".into(), c.rejected.to_string());
+        end.insert("plans".into(), c.plans.to_string());
+        end.insert("goal_reached".into(), self.stack.goal_reached().to_string());
+        for (k, v) in bridge.iter().flatten() {
+            end.insert(format!("bridge.{k}"), v.to_string());
+        }
+        self.recorder.finish(end)?;
+        Ok(RunReport {
+            recording: self.spec.record,
+            ticks,
+            duration_s: outcome.last.time,
+            goal_reached: self.stack.goal_reached(),
+            plans: c.plans,
+            rejected: c.rejected,
+            ended_by,
+            bridge,
+        })
+    }
+}
+
+/// Prepares and runs a session (no extra sinks).
+pub fn run(spec: RunSpec, interrupt: &AtomicBool) -> Result<RunReport, RunError> {
+    SessionRun::prepare(spec)?.run(&mut [], interrupt)
+}
+
+/// The device of `spec`, and the address it serves on (UDP).
+fn make_device(spec: &RunSpec) -> Result<(Box<dyn Device>, Option<SocketAddr>), RunError> {
+    Ok(match &spec.device {
+        DeviceSpec::Sim { script, realtime } => {
+            let op = SimulatedOperator::new(
+                &spec.model,
+                &spec.object,
+                script,
+                spec.seed,
+                spec.config.rate_hz,
+                spec.config.planner.force_limit,
+            )?;
+            let d: Box<dyn Device> = if *realtime {
+                Box::new(Paced::new(op))
+            } else {
+                Box::new(op)
+            };
+            (d, None)
+        }
+        DeviceSpec::Udp { bind } => {
+            let bind_err = |source| RunError::Bind {
+                addr: *bind,
+                source,
+            };
+            let d = UdpDevice::bind(*bind).map_err(bind_err)?;
+            let addr = d.local_addr().map_err(bind_err)?;
+            (Box::new(d), Some(addr))
+        }
+    })
+}
+
+/// Creates the recording (and its folder) and writes the header.
+fn create_recorder(
+    spec: &RunSpec,
+    device: &str,
+) -> Result<SessionRecorder<std::io::BufWriter<std::fs::File>>, RunError> {
+    let script = match &spec.device {
+        DeviceSpec::Sim { script, .. } => Some(script),
+        DeviceSpec::Udp { .. } => None,
+    };
+    let header = SessionHeader::new(&SessionSetup {
+        scene: &spec.scene,
+        object: &spec.object,
+        seed: spec.seed,
+        device,
+        config: &spec.config,
+        script,
+        labels: &spec.labels,
+        build: &spec.build,
+    })?;
+    if let Some(dir) = spec.record.parent().filter(|d| !d.as_os_str().is_empty()) {
+        create_dir(dir)?;
+    }
+    Ok(SessionRecorder::create(
+        &spec.record,
+        RecorderOptions::new(),
+        &header.info,
+        &header.attachments,
+    )?)
+}
+
+fn create_dir(dir: &Path) -> Result<(), RunError> {
+    std::fs::create_dir_all(dir).map_err(|source| RunError::CreateDir {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
