@@ -142,8 +142,9 @@ fn convert_readers(
 
 /// The scene model of a recording, or why there is none (only the recorded data is shown).
 fn session_model(reader: &SessionReader, p: &str) -> Result<Arc<EnvironmentModel>, String> {
-    let scene = tandem_replay::replay::rebuild_scene(reader, p)
-        .map_err(|e| format!("{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown"))?;
+    let scene = tandem_replay::replay::rebuild_scene(reader, p).map_err(|e| {
+        format!("{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown")
+    })?;
     EnvironmentModel::build(scene, &BuildOptions::default())
         .map(Arc::new)
         .map_err(|e| {
@@ -200,9 +201,9 @@ fn convert_session(
         lg.log_tick(out, rt.input.as_ref(), &tick);
     }
     if bad > MAX_DAMAGE_LINES as u64 {
-        lg.stats.damage.push(format!(
-            "{p}: {bad} undecodable messages skipped in all"
-        ));
+        lg.stats
+            .damage
+            .push(format!("{p}: {bad} undecodable messages skipped in all"));
     }
     lg.finish(out);
     lg.stats.clone()

@@ -3,8 +3,8 @@
 use crate::logger::{Out, SessionLogger};
 use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
-use tandem_model::EnvironmentModel;
 use std::ops::ControlFlow;
+use tandem_model::EnvironmentModel;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 

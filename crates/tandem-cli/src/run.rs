@@ -82,7 +82,8 @@ pub fn config_with(over: Option<(&str, &str)>, rate: Option<f64>) -> Result<Sess
 pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConfig> {
     let text = path
         .map(|p| {
-            std::fs::read_to_string(p).with_context(|| format!("cannot read config {}", p.display()))
+            std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()?;
     let name = path.map(|p| p.display().to_string()).unwrap_or_default();
@@ -124,9 +125,7 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     let object = spec.object.clone();
     let run = SessionRun::prepare(spec)?;
     if let Some(addr) = run.device_address() {
-        eprintln!(
-            "listening for device poses on udp://{addr} (protocol: docs/device-protocol.md)"
-        );
+        eprintln!("listening for device poses on udp://{addr} (protocol: docs/device-protocol.md)");
     }
     let Some(v) = view else {
         return Ok(run.run(&mut [], stop)?);

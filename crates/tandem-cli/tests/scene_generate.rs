@@ -43,7 +43,11 @@ fn check_and_plan(dir: &Path, seed: u64) -> Option<String> {
         "seed {seed}: the CLI writes the library's bytes"
     );
     for (name, bytes) in &g.meshes {
-        assert_eq!(&std::fs::read(dir.join(name)).unwrap(), bytes, "mesh {name}");
+        assert_eq!(
+            &std::fs::read(dir.join(name)).unwrap(),
+            bytes,
+            "mesh {name}"
+        );
     }
     let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&truth).unwrap()).unwrap();
     assert_eq!(t["rooms"].as_array().unwrap().len(), g.truth.rooms.len());

@@ -141,7 +141,9 @@ pub enum Damage {
         file_len: u64,
     },
     /// The file ends right after the footer.
-    #[error("file ends at byte {file_len} right after the footer: the closing MCAP magic is missing")]
+    #[error(
+        "file ends at byte {file_len} right after the footer: the closing MCAP magic is missing"
+    )]
     NoClosingMagic {
         /// File length, bytes.
         file_len: u64,

@@ -87,9 +87,8 @@ pub struct Contact<'a> {
 /// The border slab of two regions sharing a face, if they do and the slab is free.
 fn touching_slab(a: &Region, b: &Region, contact: &Contact<'_>) -> Option<Region> {
     let tol = 1e-9;
-    let axis = (0..3).find(|&k| {
-        (a.max[k] - b.min[k]).abs() <= tol || (b.max[k] - a.min[k]).abs() <= tol
-    })?;
+    let axis = (0..3)
+        .find(|&k| (a.max[k] - b.min[k]).abs() <= tol || (b.max[k] - a.min[k]).abs() <= tol)?;
     let plane = if (a.max[axis] - b.min[axis]).abs() <= tol {
         a.max[axis]
     } else {

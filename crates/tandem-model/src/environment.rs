@@ -319,7 +319,10 @@ fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>
             region: p.region,
             complexity: p.complexity,
             shape: None,
-            tags: vec![if p.room { "room" } else { "passage" }.to_string(), "identified".to_string()],
+            tags: vec![
+                if p.room { "room" } else { "passage" }.to_string(),
+                "identified".to_string(),
+            ],
             cluttered: false,
             declared: false,
             clearance: Some(p.clearance),

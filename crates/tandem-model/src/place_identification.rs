@@ -164,9 +164,9 @@ impl Grid {
                 let mut row = 0u32;
                 for x in 0..n[0] {
                     row += u32::from(!open[(z * n[1] + y) * n[0] + x]);
-                    prefix[at(x + 1, y + 1, z + 1)] = row + prefix[at(x + 1, y, z + 1)]
-                        + prefix[at(x + 1, y + 1, z)]
-                        - prefix[at(x + 1, y, z)];
+                    prefix[at(x + 1, y + 1, z + 1)] =
+                        row + prefix[at(x + 1, y, z + 1)] + prefix[at(x + 1, y + 1, z)]
+                            - prefix[at(x + 1, y, z)];
                 }
             }
         }
@@ -418,16 +418,9 @@ fn through_an_opening(grid: &Grid, b: &GBox) -> bool {
 fn side_cells(grid: &Grid, slice: &GBox, axis: usize) -> (usize, usize) {
     let (mut open, mut total) = (0, 0);
     for k in (0..3).filter(|&k| k != axis) {
+        // One layer of cells against the side: the slice's cells less its extent along `k`.
+        let v = slice.volume() / (slice.hi[k] - slice.lo[k]);
         for upper in [false, true] {
-            let mut face = *slice;
-            if upper {
-                face.lo[k] = slice.hi[k];
-                face.hi[k] = slice.hi[k] + 1;
-            } else {
-                face.hi[k] = slice.lo[k];
-                face.lo[k] = slice.lo[k].wrapping_sub(1);
-            }
-            let v = face.volume();
             total += v;
             if let Some(layer) = slice.layer(k, upper, &grid.n) {
                 open += v - grid.blocked(&layer) as usize;
@@ -481,7 +474,9 @@ fn leftover_rooms(grid: &Grid, rooms: &mut Rooms) {
             ORDERS
                 .iter()
                 .map(|&o| grow_while(&grid.n, seed, o, ok))
-                .fold(GBox::cell(seed), |a, b| if b.volume() > a.volume() { b } else { a })
+                .fold(GBox::cell(seed), |a, b| {
+                    if b.volume() > a.volume() { b } else { a }
+                })
         };
         // The prefix sum predates this step's rooms: grow on it, and again with them in view
         // only when the box ran into one.
@@ -508,13 +503,7 @@ fn overlaps(a: &GBox, b: &GBox) -> bool {
 }
 
 /// Step 4: the boxes of one uncovered component (see the module documentation).
-fn component_boxes(
-    grid: &Grid,
-    label: &[u32],
-    id: u32,
-    count: usize,
-    bb: GBox,
-) -> Vec<GBox> {
+fn component_boxes(grid: &Grid, label: &[u32], id: u32, count: usize, bb: GBox) -> Vec<GBox> {
     if (bb.volume() - grid.blocked(&bb) as usize) == count {
         return vec![bb];
     }
@@ -634,7 +623,11 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
         .iter()
         .map(|b| {
             let r = to_region(b);
-            place(r, r.extents().iter().cloned().fold(f64::MAX, f64::min), true)
+            place(
+                r,
+                r.extents().iter().cloned().fold(f64::MAX, f64::min),
+                true,
+            )
         })
         .collect();
     for (b, extended) in ps {

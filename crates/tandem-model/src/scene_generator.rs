@@ -455,13 +455,7 @@ impl Grid {
     }
 
     /// A millimetre value near `target` (± `jitter`) whose faces `v ± half` are off the grid.
-    fn centre(
-        &self,
-        rng: &mut SeededRng,
-        axis: usize,
-        (lo, hi): (f64, f64),
-        half: f64,
-    ) -> f64 {
+    fn centre(&self, rng: &mut SeededRng, axis: usize, (lo, hi): (f64, f64), half: f64) -> f64 {
         let mut v = mm(0.5 * (lo + hi));
         for _ in 0..ATTEMPTS {
             v = mm(rng.range(lo, hi));
@@ -964,9 +958,7 @@ impl Splitter<'_> {
 
     /// The axis to split along (the normal of the new wall), or `None` for a leaf.
     fn split_axis(&mut self, rect: &Rect, depth: u32) -> Option<usize> {
-        let can: Vec<usize> = (0..2)
-            .filter(|&a| rect.size(a) >= 2.0 * MIN_ROOM)
-            .collect();
+        let can: Vec<usize> = (0..2).filter(|&a| rect.size(a) >= 2.0 * MIN_ROOM).collect();
         if can.is_empty() {
             return None;
         }
@@ -1078,7 +1070,9 @@ fn merge_leaves(
     let mut cands: Vec<&Adjacency> = adj
         .iter()
         .filter(|a| {
-            a.span.1 - a.span.0 >= 2.2 && !leaves[a.leaves.0].corridor && !leaves[a.leaves.1].corridor
+            a.span.1 - a.span.0 >= 2.2
+                && !leaves[a.leaves.0].corridor
+                && !leaves[a.leaves.1].corridor
         })
         .collect();
     shuffle(rng, &mut cands);
@@ -1235,7 +1229,12 @@ fn corridor_bands(
         .map(|k| {
             let centre = extent * k as f64 / (n + 1) as f64 + rng.range(-1.0, 1.0);
             let cw = rng.range(1.8, 2.4);
-            let lo = grid.centre(rng, axis, (centre - cw / 2.0 - 0.02, centre - cw / 2.0), tc / 2.0);
+            let lo = grid.centre(
+                rng,
+                axis,
+                (centre - cw / 2.0 - 0.02, centre - cw / 2.0),
+                tc / 2.0,
+            );
             let hi = grid.centre(rng, axis, (lo + cw, lo + cw + 0.02), tc / 2.0);
             (lo, hi)
         })
@@ -1370,7 +1369,14 @@ fn block(
     }
     let rows = if y.lo_corridor && y.hi_corridor && y.hi - y.lo > 8.0 {
         let mid = 0.5 * (y.lo + y.hi);
-        let d = draw_wall(rng, grid, 1, (mid - 0.5, mid + 0.5), (x.lo, x.hi), (0.1, 0.2));
+        let d = draw_wall(
+            rng,
+            grid,
+            1,
+            (mid - 0.5, mid + 0.5),
+            (x.lo, x.hi),
+            (0.1, 0.2),
+        );
         let (c, id) = (d.c, walls.len());
         walls.push(d);
         vec![(y.lo, c, side[2], Some(id)), (c, y.hi, Some(id), side[3])]
@@ -1385,7 +1391,14 @@ fn block(
             if x.hi - (pos + w) < 3.0 {
                 break;
             }
-            let p = draw_wall(rng, grid, 0, (pos + w - 0.05, pos + w + 0.05), (y0, y1), (0.1, 0.2));
+            let p = draw_wall(
+                rng,
+                grid,
+                0,
+                (pos + w - 0.05, pos + w + 0.05),
+                (y0, y1),
+                (0.1, 0.2),
+            );
             pos = p.c;
             cuts.push((pos, Some(walls.len())));
             walls.push(p);
@@ -1437,7 +1450,9 @@ fn floor_doors(
         }
     }
     for (ra, rb, w, span) in wanted {
-        if let Some((lo, hi, height)) = place_door(rng, grid, &plan.walls[w], span, z0, (0.8, heights)) {
+        if let Some((lo, hi, height)) =
+            place_door(rng, grid, &plan.walls[w], span, z0, (0.8, heights))
+        {
             plan.walls[w].openings.push(Opening {
                 lo,
                 hi,
@@ -1523,11 +1538,7 @@ fn box_solid(group: &str, name: String, fp: &Rect, z0: f64, z1: f64) -> Solid {
             0.5 * (fp.min[1] + fp.max[1]),
             0.5 * (z0 + z1),
         ],
-        half: [
-            0.5 * fp.size(0),
-            0.5 * fp.size(1),
-            0.5 * (z1 - z0),
-        ],
+        half: [0.5 * fp.size(0), 0.5 * fp.size(1), 0.5 * (z1 - z0)],
         yaw_deg: 0.0,
         motion: None,
     }
@@ -1838,7 +1849,13 @@ impl<'a> Placement<'a> {
 
     /// Places one piece in a room, 0.5 m from its walls, 0.6 m from other pieces, as far from
     /// doors and hatches as the piece is large. False if it did not fit.
-    fn try_piece(&mut self, rng: &mut SeededRng, (f, r): (usize, usize), piece: Piece, k: usize) -> bool {
+    fn try_piece(
+        &mut self,
+        rng: &mut SeededRng,
+        (f, r): (usize, usize),
+        piece: Piece,
+        k: usize,
+    ) -> bool {
         let z0 = self.b.storeys[f].z0;
         let room = self.b.room((f, r)).clone();
         for _ in 0..ATTEMPTS {
@@ -1848,9 +1865,8 @@ impl<'a> Placement<'a> {
             if inner.size(0) < 2.0 * dims.half[0] || inner.size(1) < 2.0 * dims.half[1] {
                 continue;
             }
-            let c = [0, 1].map(|a| {
-                mm(rng.range(inner.min[a] + dims.half[a], inner.max[a] - dims.half[a]))
-            });
+            let c = [0, 1]
+                .map(|a| mm(rng.range(inner.min[a] + dims.half[a], inner.max[a] - dims.half[a])));
             let fp = Rect::around(c, dims.half);
             let keep = (2.0 * dims.half[0].max(dims.half[1])).max(0.6);
             if !Self::clear(&self.keepouts, f, &fp.grow(keep))
@@ -1982,13 +1998,22 @@ impl Piece {
             Piece::Block => vec![box_solid(group, name.to_string(), &fp, z0, z0 + d.height)],
             Piece::Table => {
                 let top_z = z0 + d.height - d.top;
-                let mut out = vec![box_solid(group, format!("{name}_top"), &fp, top_z, z0 + d.height)];
+                let mut out = vec![box_solid(
+                    group,
+                    format!("{name}_top"),
+                    &fp,
+                    top_z,
+                    z0 + d.height,
+                )];
                 let inset = 0.05 + d.leg;
                 for (i, (sx, sy)) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
                     .iter()
                     .enumerate()
                 {
-                    let lc = [c[0] + sx * (d.half[0] - inset), c[1] + sy * (d.half[1] - inset)];
+                    let lc = [
+                        c[0] + sx * (d.half[0] - inset),
+                        c[1] + sy * (d.half[1] - inset),
+                    ];
                     let leg = Rect::around(lc, [d.leg, d.leg]);
                     out.push(box_solid(group, format!("{name}_leg{i}"), &leg, z0, top_z));
                 }
@@ -2105,7 +2130,10 @@ fn ground_truth(b: &Building, o: &ObjectPlacement) -> GroundTruth {
     for slab in &b.slabs {
         if let Some((h, ra, rb)) = slab.hatch {
             doors.push(TruthDoor {
-                rooms: (b.room_offset(slab.below) + ra, b.room_offset(slab.below + 1) + rb),
+                rooms: (
+                    b.room_offset(slab.below) + ra,
+                    b.room_offset(slab.below + 1) + rb,
+                ),
                 region: h.region(slab.z0, slab.z0 + slab.t),
                 vertical: true,
             });
@@ -2133,7 +2161,11 @@ fn choose_min_cell(b: &Building, truth: &GroundTruth, max_cells: u32) -> f64 {
         .iter()
         .map(|d| {
             let e = d.region.extents();
-            if d.vertical { e[0].min(e[1]) } else { e[0].max(e[1]) }
+            if d.vertical {
+                e[0].min(e[1])
+            } else {
+                e[0].max(e[1])
+            }
         })
         .fold(f64::INFINITY, f64::min);
     let longest = b.size.iter().copied().fold(0.0, f64::max);

@@ -132,7 +132,10 @@ fn connections(
 }
 
 /// Room pairs the model connects, and the problems found.
-fn compare(model: &EnvironmentModel, truth: &GroundTruth) -> (BTreeSet<(usize, usize)>, Vec<String>) {
+fn compare(
+    model: &EnvironmentModel,
+    truth: &GroundTruth,
+) -> (BTreeSet<(usize, usize)>, Vec<String>) {
     let room_of = map_places(model, truth);
     let n = model.places.len();
     let (chains, mut parent) = connections(model, &room_of);
@@ -145,7 +148,10 @@ fn compare(model: &EnvironmentModel, truth: &GroundTruth) -> (BTreeSet<(usize, u
         if places.is_empty() {
             problems.push(format!("{} has no place", label(r)));
         } else if groups.len() > 1 {
-            let names: Vec<&str> = places.iter().map(|&p| model.places[p].name.as_str()).collect();
+            let names: Vec<&str> = places
+                .iter()
+                .map(|&p| model.places[p].name.as_str())
+                .collect();
             problems.push(format!(
                 "{} is split into {} unconnected groups of places {names:?}",
                 label(r),
@@ -193,7 +199,9 @@ fn region_text(r: &Region) -> String {
 fn run_seed(seed: u64) -> SeedResult {
     let g = generate(&GeneratorConfig::corpus(seed));
     let truth_pairs = g.truth.door_pairs();
-    let scene = g.parse().unwrap_or_else(|e| panic!("seed {seed}: generated scene: {e}"));
+    let scene = g
+        .parse()
+        .unwrap_or_else(|e| panic!("seed {seed}: generated scene: {e}"));
     let t0 = Instant::now();
     let built = EnvironmentModel::build(scene, &BuildOptions::default());
     let build_s = t0.elapsed().as_secs_f64();
@@ -203,7 +211,11 @@ fn run_seed(seed: u64) -> SeedResult {
             if !problems.is_empty() {
                 problems.insert(
                     0,
-                    format!("{} places, {} borders", model.places.len(), model.borders.len()),
+                    format!(
+                        "{} places, {} borders",
+                        model.places.len(),
+                        model.borders.len()
+                    ),
                 );
             }
             (pairs, problems)
@@ -409,11 +421,21 @@ fn check_valid(cfg: &GeneratorConfig, max_cells: f64) -> BTreeSet<&'static str> 
     assert!(all_rooms_reachable(t), "{name}: every room reachable");
     faces_off_grid(&scene).unwrap_or_else(|e| panic!("{name}: {e}"));
     let ext = scene.workspace.extents();
-    assert!(ext.max() / scene.min_cell <= max_cells + 1e-6, "{name}: cells per side");
+    assert!(
+        ext.max() / scene.min_cell <= max_cells + 1e-6,
+        "{name}: cells per side"
+    );
     for (i, d) in t.doors.iter().enumerate() {
         let e = d.region.extents();
-        let width = if d.vertical { e[0].min(e[1]) } else { e[0].max(e[1]) };
-        assert!(width >= 4.0 * scene.min_cell, "{name}: D{i} is {width} m wide, under 4 cells");
+        let width = if d.vertical {
+            e[0].min(e[1])
+        } else {
+            e[0].max(e[1])
+        };
+        assert!(
+            width >= 4.0 * scene.min_cell,
+            "{name}: D{i} is {width} m wide, under 4 cells"
+        );
         if let Some(o) = hits(&scene, &shrink(&d.region, 1e-6), false) {
             panic!("{name}: D{i} {:?} is blocked by {o}", d.region);
         }
@@ -433,8 +455,15 @@ fn check_valid(cfg: &GeneratorConfig, max_cells: f64) -> BTreeSet<&'static str> 
         }
     }
     let o = &t.object;
-    assert_ne!(o.start_room, o.goal_room, "{name}: start and goal in two rooms");
-    assert_eq!(t.room_at(&o.start), Some(o.start_room), "{name}: start room");
+    assert_ne!(
+        o.start_room, o.goal_room,
+        "{name}: start and goal in two rooms"
+    );
+    assert_eq!(
+        t.room_at(&o.start),
+        Some(o.start_room),
+        "{name}: start room"
+    );
     assert_eq!(t.room_at(&o.goal), Some(o.goal_room), "{name}: goal room");
     let obj = scene.object(&o.name).unwrap();
     let he = obj.shape.local_aabb.half_extents();
@@ -496,7 +525,10 @@ fn generator_is_deterministic_and_valid() {
         "corridor",
         "table",
     ] {
-        assert!(seen.contains(want), "no scene of the first {QUICK_SEEDS} seeds has: {want}");
+        assert!(
+            seen.contains(want),
+            "no scene of the first {QUICK_SEEDS} seeds has: {want}"
+        );
     }
 }
 
@@ -508,9 +540,16 @@ fn the_large_floor_is_deterministic_and_valid() {
     let scene = g.parse().unwrap();
     let ext = scene.workspace.extents();
     assert_eq!([ext.x, ext.y, ext.z], [60.0, 40.0, 3.0]);
-    assert!(scene.obstacles.len() >= 2000, "{} obstacles", scene.obstacles.len());
     assert!(
-        scene.obstacles.iter().any(|o| o.pose.rotation.angle() > 0.1),
+        scene.obstacles.len() >= 2000,
+        "{} obstacles",
+        scene.obstacles.len()
+    );
+    assert!(
+        scene
+            .obstacles
+            .iter()
+            .any(|o| o.pose.rotation.angle() > 0.1),
         "some walls at an angle"
     );
     assert!(g.truth.rooms.len() >= 50, "{} rooms", g.truth.rooms.len());

@@ -194,7 +194,11 @@ fn an_isolated_place_is_a_warning_not_an_error() {
     let m = EnvironmentModel::build(common::parse_file(&path).unwrap(), &BuildOptions::default())
         .unwrap();
     let text = std::fs::read_to_string(&path).unwrap();
-    let line = text.lines().position(|l| l.contains("# <- warning")).unwrap() + 1;
+    let line = text
+        .lines()
+        .position(|l| l.contains("# <- warning"))
+        .unwrap()
+        + 1;
     assert_eq!(m.borders.len(), 1, "P1-P2 only");
     assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
     let w = &m.warnings[0];

@@ -20,9 +20,10 @@ fn region(min: [f64; 2], max: [f64; 2]) -> Region {
 
 /// Index of the truth room holding at least half of `r`'s volume.
 fn room_of(rooms: &[Region], r: &Region) -> Option<usize> {
-    rooms
-        .iter()
-        .position(|t| t.intersection(r).is_some_and(|i| 2.0 * i.volume() >= r.volume()))
+    rooms.iter().position(|t| {
+        t.intersection(r)
+            .is_some_and(|i| 2.0 * i.volume() >= r.volume())
+    })
 }
 
 /// Room pairs joined by a border, directly or through places of no room (doorways).
@@ -65,9 +66,16 @@ fn four_rooms_with_off_grid_walls_get_every_door_and_no_other() {
         region([0.0, 3.17], [2.93, 6.0]),
         region([3.13, 3.17], [6.0, 6.0]),
     ];
-    let owner: Vec<Option<usize>> = m.places.iter().map(|p| room_of(&rooms, &p.region)).collect();
+    let owner: Vec<Option<usize>> = m
+        .places
+        .iter()
+        .map(|p| room_of(&rooms, &p.region))
+        .collect();
     for (i, p) in m.places.iter().enumerate() {
-        eprintln!("{} {:?} {:?} {:?}", p.name, p.region, p.complexity, owner[i]);
+        eprintln!(
+            "{} {:?} {:?} {:?}",
+            p.name, p.region, p.complexity, owner[i]
+        );
     }
     for b in &m.borders {
         eprintln!("{} {:?}", b.label, b.region);
@@ -79,15 +87,22 @@ fn four_rooms_with_off_grid_walls_get_every_door_and_no_other() {
     assert_eq!(connected_pairs(&m, &owner), want, "door pairs");
     // Places of one room (the furnished one included) are joined within the room.
     for r in 0..4 {
-        let mine: Vec<usize> = (0..m.places.len()).filter(|&i| owner[i] == Some(r)).collect();
+        let mine: Vec<usize> = (0..m.places.len())
+            .filter(|&i| owner[i] == Some(r))
+            .collect();
         let comp = m.graph.components();
         let _ = comp;
         for &i in &mine[1..] {
             let joined = m.borders.iter().any(|b| {
                 b.touches(m.places[i].id)
-                    && b.other(m.places[i].id).is_some_and(|q| owner[q.index()] == Some(r))
+                    && b.other(m.places[i].id)
+                        .is_some_and(|q| owner[q.index()] == Some(r))
             });
-            assert!(joined, "place {} of room {r} joins the others", m.places[i].name);
+            assert!(
+                joined,
+                "place {} of room {r} joins the others",
+                m.places[i].name
+            );
         }
     }
     // No border lies in a fixed obstacle.

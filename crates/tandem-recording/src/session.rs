@@ -21,16 +21,18 @@
 //! holds the closing counters. A recording alone is enough to rebuild and replay its session;
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
-use crate::{Recorder, RecorderOptions, RecordingError, RecordingReader, RawMessage, Topic, Untyped};
+use crate::{
+    RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Topic, Untyped,
+};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
+use std::ops::ControlFlow;
 use std::path::Path;
 use tandem_model::Scene;
 use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
 use tandem_session::digest::OutputDigest;
-use std::ops::ControlFlow;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionError, TickInput, TickOutput,
@@ -169,10 +171,7 @@ impl SessionHeader {
     /// The header of a session set up as `s`.
     pub fn new(s: &SessionSetup<'_>) -> Result<SessionHeader, RecordingError> {
         let scene_attachment = scene_attachment_name(&s.scene.file);
-        let mut attachments = vec![(
-            scene_attachment.clone(),
-            s.scene.source.as_bytes().to_vec(),
-        )];
+        let mut attachments = vec![(scene_attachment.clone(), s.scene.source.as_bytes().to_vec())];
         for (name, bytes) in &s.scene.meshes {
             attachments.push((format!("scene/{name}"), bytes.clone()));
         }
@@ -357,7 +356,11 @@ impl RecordedTick {
 
     /// Decodes the tick back into the [`TickOutput`] the stack produced (`decoder` carries
     /// what the ticks before told; feed it every tick in order). `out` is overwritten.
-    pub fn decode(&self, decoder: &mut TickDecoder, out: &mut TickOutput) -> Result<(), SessionError> {
+    pub fn decode(
+        &self,
+        decoder: &mut TickDecoder,
+        out: &mut TickOutput,
+    ) -> Result<(), SessionError> {
         decoder.decode(self.tick, self.input.as_ref(), self.messages(), out)
     }
 }

@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, PoisonError};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// Every `*.mcap` file below `roots` (files given directly are kept), sorted, deduplicated.
 pub fn list_recordings(roots: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {

@@ -183,13 +183,13 @@ impl Encoded {
     }
 
     fn messages(&self) -> impl Iterator<Item = (OutputChannel, &[u8])> {
-        self.spans
-            .iter()
-            .map(|(c, r)| (*c, &self.bytes[r.clone()]))
+        self.spans.iter().map(|(c, r)| (*c, &self.bytes[r.clone()]))
     }
 
     fn channel(&self, ch: OutputChannel) -> impl Iterator<Item = &[u8]> {
-        self.messages().filter(move |(c, _)| *c == ch).map(|(_, b)| b)
+        self.messages()
+            .filter(move |(c, _)| *c == ch)
+            .map(|(_, b)| b)
     }
 
     fn len(&self) -> usize {
@@ -225,7 +225,13 @@ impl Comparison {
     }
 
     /// Compares one tick; `recorded` is the decoded recording (`None`: identical to `out`).
-    fn add(&mut self, rt: &RecordedTick, replayed: &Encoded, out: &TickOutput, recorded: Option<&TickOutput>) {
+    fn add(
+        &mut self,
+        rt: &RecordedTick,
+        replayed: &Encoded,
+        out: &TickOutput,
+        recorded: Option<&TickOutput>,
+    ) {
         let recorded = recorded.unwrap_or(out);
         for (ch, ac) in OutputChannel::ALL.iter().zip(&mut self.acc) {
             let a: Vec<&[u8]> = rt.topic(ch.topic()).collect();
@@ -394,11 +400,13 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         s.stack.tick(&input, &mut out);
         ticks += 1;
         digest_outputs(&rt, &mut rec_digest);
-        replayed.encode(&out).map_err(|source| ReplayError::Encode {
-            path: pstr.clone(),
-            tick: input.tick,
-            source,
-        })?;
+        replayed
+            .encode(&out)
+            .map_err(|source| ReplayError::Encode {
+                path: pstr.clone(),
+                tick: input.tick,
+                source,
+            })?;
         for (ch, bytes) in replayed.messages() {
             rep_digest.add_json(ch.topic(), bytes);
         }

@@ -28,7 +28,9 @@ use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, Sess
 use tandem_recording::{RecorderOptions, RecordingError};
 use tandem_session::operator::OperatorError;
 use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
-use tandem_session::{OperatorScript, SessionConfig, SessionError, SessionStack, SimulatedOperator};
+use tandem_session::{
+    OperatorScript, SessionConfig, SessionError, SessionStack, SimulatedOperator,
+};
 
 /// Which device drives the session.
 #[derive(Clone, Debug, PartialEq)]

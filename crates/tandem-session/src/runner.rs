@@ -171,7 +171,9 @@ pub fn run_session<'s>(
         };
         stack.tick(&input, &mut out);
         ticks += 1;
-        device.feedback(&input, &out).map_err(SessionError::Device)?;
+        device
+            .feedback(&input, &out)
+            .map_err(SessionError::Device)?;
         if let Some(why) = after_tick(stack, sinks, end, &input, &out, &mut goal_at)? {
             break why;
         }

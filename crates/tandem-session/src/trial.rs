@@ -4,8 +4,8 @@
 use crate::config::SessionConfig;
 use crate::digest::OutputDigest;
 use crate::io::{EventKind, TickInput, TickOutput};
-use crate::runner::{EndConditions, FnSink, run_session};
 use crate::operator::{OperatorError, SimulatedOperator};
+use crate::runner::{EndConditions, FnSink, run_session};
 use crate::script::OperatorScript;
 use crate::stack::{SessionError, SessionStack};
 use serde::{Deserialize, Serialize};

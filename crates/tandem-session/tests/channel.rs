@@ -49,14 +49,24 @@ fn assert_lossless(
             &mut back,
         )
         .unwrap();
-        assert_eq!(&back, out, "tick {} does not decode back to itself", input.tick);
+        assert_eq!(
+            &back, out,
+            "tick {} does not decode back to itself",
+            input.tick
+        );
         plans += usize::from(out.topological_plan.is_some());
         rejected += usize::from(!out.accepted);
     }
     (ticks.len(), plans, rejected)
 }
 
-fn trace(model: &Arc<EnvironmentModel>, object: &str, sc: &str, seed: u64, s: f64) -> Vec<(TickInput, TickOutput)> {
+fn trace(
+    model: &Arc<EnvironmentModel>,
+    object: &str,
+    sc: &str,
+    seed: u64,
+    s: f64,
+) -> Vec<(TickInput, TickOutput)> {
     let (_, t) = run(model, object, script(sc), seed, s);
     t.inputs.into_iter().zip(t.outputs).collect()
 }
@@ -65,12 +75,21 @@ fn trace(model: &Arc<EnvironmentModel>, object: &str, sc: &str, seed: u64, s: f6
 fn outputs_decode_back_losslessly_with_replans_steps_and_goal() {
     let m = model("env1");
     let t = trace(&m, "cube", "env1-fig11a-narrow-passage.toml", 42, 30.0);
-    assert!(t.last().unwrap().1.goal_reached, "the trial reaches the goal");
+    assert!(
+        t.last().unwrap().1.goal_reached,
+        "the trial reaches the goal"
+    );
     assert!(t.iter().any(|(_, o)| o.step > 0), "the trial changes steps");
     let (_, plans, _) = assert_lossless(&m, &t);
     assert!(plans >= 2, "an intent re-plan: {plans} plans");
     let m = model("shapes");
-    let t = trace(&m, "triangle", "shapes-fig15a-pentagonal-hole.toml", 13, 6.0);
+    let t = trace(
+        &m,
+        "triangle",
+        "shapes-fig15a-pentagonal-hole.toml",
+        13,
+        6.0,
+    );
     assert_lossless(&m, &t);
 }
 
@@ -102,7 +121,15 @@ fn rejected_inputs_decode_back_with_the_held_outputs() {
     let m = model("env1");
     let cfg = SessionConfig::default();
     let mut stack = SessionStack::new(Arc::clone(&m), "cube", cfg.clone(), 3).unwrap();
-    let op = SimulatedOperator::new(&m, "cube", &OperatorScript::default(), 3, cfg.rate_hz, cfg.planner.force_limit).unwrap();
+    let op = SimulatedOperator::new(
+        &m,
+        "cube",
+        &OperatorScript::default(),
+        3,
+        cfg.rate_hz,
+        cfg.planner.force_limit,
+    )
+    .unwrap();
     let mut device = Corrupting(op, 0);
     let mut ticks = Vec::new();
     let mut keep = FnSink(|i: &TickInput, o: &TickOutput| {
@@ -180,5 +207,8 @@ fn the_loop_ends_on_interrupt_and_when_recorded_inputs_run_out() {
         ..end
     };
     let outcome = run_session(&mut stack, &mut device, &mut [], &end).unwrap();
-    assert_eq!((outcome.ended_by, outcome.ticks), (EndReason::Interrupted, 0));
+    assert_eq!(
+        (outcome.ended_by, outcome.ticks),
+        (EndReason::Interrupted, 0)
+    );
 }
