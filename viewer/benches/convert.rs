@@ -15,7 +15,9 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::SessionRecorder;
-use tandem_session::io::{EventKind, EventMsg, IntentCandidate, ObstaclePose, PlanReason, PoseMsg};
+use tandem_session::io::{
+    BorderId, EventKind, EventMsg, IntentCandidate, ObstacleId, ObstaclePose, PlanReason, PoseMsg,
+};
 use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{OperatorScript, SessionConfig, TickInput, TickOutput};
 use tandem_viewer::{ViewOptions, convert_to_rrd};
@@ -98,7 +100,7 @@ fn main() {
                         PlanReason::Initial
                     } else {
                         PlanReason::Intent {
-                            border: 0,
+                            border: BorderId(0),
                             probability: 0.8,
                         }
                     },
@@ -131,22 +133,22 @@ fn main() {
         let p = 0.5 + 0.4 * (a * 0.3).sin();
         out.intent.candidates = vec![
             IntentCandidate {
-                border: 0,
+                border: BorderId(0),
                 probability: p * 0.6,
             },
             IntentCandidate {
-                border: 1,
+                border: BorderId(1),
                 probability: p * 0.4,
             },
             IntentCandidate {
-                border: 2,
+                border: BorderId(2),
                 probability: 1.0 - p,
             },
         ];
         out.obstacles.tick = tick;
         out.obstacles.time = t;
         out.obstacles.obstacles = vec![ObstaclePose {
-            id: 3,
+            id: ObstacleId(3),
             pose: PoseMsg {
                 position: [2.0 + (t * 0.785).sin(), 0.9, 2.0],
                 orientation: [0.0, 0.0, 0.0, 1.0],

@@ -18,6 +18,10 @@
 //! is decimated to [`ViewOptions::view_rate_hz`] (default [`DEFAULT_VIEW_RATE_HZ`]); plans and
 //! events are logged at their own tick, never dropped.
 
+// The viewer's errors carry the recording reader's damage report (a large enum); they are
+// returned once per file, not per tick, so their size costs nothing.
+#![allow(clippy::result_large_err)]
+
 mod blueprint;
 mod convert;
 mod live;
