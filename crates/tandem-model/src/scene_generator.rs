@@ -618,11 +618,11 @@ struct Partition {
 }
 
 impl Partition {
+    /// Its bounds at any angle (the square around its circumscribed circle): no sine or
+    /// cosine, whose last bit may differ between platforms, takes part in a decision.
     fn bounds(&self) -> Rect {
-        let (s, c) = self.yaw_deg.to_radians().sin_cos();
-        let hx = c.abs() * self.half[0] + s.abs() * self.half[1];
-        let hy = s.abs() * self.half[0] + c.abs() * self.half[1];
-        Rect::around(self.center, [hx, hy])
+        let r = (self.half[0] * self.half[0] + self.half[1] * self.half[1]).sqrt();
+        Rect::around(self.center, [r, r])
     }
 }
 
