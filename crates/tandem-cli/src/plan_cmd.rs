@@ -259,6 +259,7 @@ pub fn experiment_cmd(
     let next = std::sync::atomic::AtomicUsize::new(0);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let t0 = Instant::now();
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let threads = threads.clamp(1, jobs.len().max(1));
     eprintln!(
         "{} runs of {} cases on {threads} thread(s)",
@@ -282,9 +283,17 @@ pub fn experiment_cmd(
                         *slot = Some(r);
                     }
                     let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                    // On a terminal one `\r` line; in a log one line per tenth of the runs.
+                    let (lead, tail) = if terminal {
+                        ("\r", "   ")
+                    } else if n.is_multiple_of((jobs.len() / 10).max(1)) || n == jobs.len() {
+                        ("", "\n")
+                    } else {
+                        continue;
+                    };
                     let _ = write!(
                         std::io::stderr().lock(),
-                        "\r[{n}/{}] {:<10} {:<10} {:<10} run {}/{}  ({:.1} s)   ",
+                        "{lead}[{n}/{}] {:<10} {:<10} {:<10} run {}/{}  ({:.1} s){tail}",
                         jobs.len(),
                         case.kind.name(),
                         case.label,
@@ -297,7 +306,9 @@ pub fn experiment_cmd(
             });
         }
     });
-    eprintln!();
+    if terminal {
+        eprintln!();
+    }
     let mut per_case: Vec<Vec<experiment::RunResult>> = cases.iter().map(|_| Vec::new()).collect();
     for (&(ci, _), slot) in jobs.iter().zip(slots) {
         let r = slot

@@ -101,10 +101,19 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
         shard.n,
         a.threads
     );
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let progress = |done: usize, total: usize| {
         let w = 30;
         let filled = (done * w).checked_div(total).unwrap_or(w);
         let mut e = std::io::stderr();
+        if !terminal {
+            // A log gets one line per tenth of the batch, not one endless `\r` line.
+            let tenth = (total / 10).max(1);
+            if done.is_multiple_of(tenth) || done == total {
+                let _ = writeln!(e, "replayed {done}/{total}");
+            }
+            return;
+        }
         let _ = write!(
             e,
             "\r[{}{}] {done}/{total}",

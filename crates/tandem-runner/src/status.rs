@@ -1,19 +1,23 @@
 //! The live status line of a running session (on standard error).
 
-use std::io::Write as _;
+use std::io::{IsTerminal as _, Write as _};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::EnvironmentModel;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 
-/// How often the line is refreshed, session seconds.
+/// How often the line is refreshed on a terminal, session seconds.
 const EVERY_S: f64 = 0.1;
+/// How often a line is written when standard error is a file or a pipe (one line each, so a
+/// log gets readable lines, not one endless `\r` line), session seconds.
+const EVERY_S_LOGGED: f64 = 5.0;
 
 /// Shows session time, place, step, α and re-plans every 0.1 s of session time.
 pub struct StatusLine {
     model: Arc<EnvironmentModel>,
     last_shown: f64,
+    terminal: bool,
 }
 
 impl StatusLine {
@@ -21,7 +25,8 @@ impl StatusLine {
     pub fn new(model: Arc<EnvironmentModel>) -> Self {
         StatusLine {
             model,
-            last_shown: -1.0,
+            last_shown: f64::NEG_INFINITY,
+            terminal: std::io::stderr().is_terminal(),
         }
     }
 
@@ -44,7 +49,13 @@ impl StatusLine {
 
     /// Writes the line of the last tick and ends it (at the end of the session).
     pub fn finish(&self, out: &TickOutput, plans: u64) {
-        let _ = writeln!(std::io::stderr(), "{}", self.line(out, plans));
+        let line = self.line(out, plans);
+        let line = if self.terminal {
+            line.as_str()
+        } else {
+            line.trim_start_matches('\r')
+        };
+        let _ = writeln!(std::io::stderr(), "{line}");
     }
 }
 
@@ -55,9 +66,19 @@ impl TickSink for StatusLine {
         out: &TickOutput,
         counters: &SessionCounters,
     ) -> Result<ControlFlow<()>, BoxError> {
-        if out.time - self.last_shown >= EVERY_S {
+        let every = if self.terminal {
+            EVERY_S
+        } else {
+            EVERY_S_LOGGED
+        };
+        if out.time - self.last_shown >= every {
             self.last_shown = out.time;
-            let _ = write!(std::io::stderr(), "{}", self.line(out, counters.plans));
+            let line = self.line(out, counters.plans);
+            let _ = if self.terminal {
+                write!(std::io::stderr(), "{line}")
+            } else {
+                writeln!(std::io::stderr(), "{}", line.trim_start_matches('\r'))
+            };
         }
         Ok(ControlFlow::Continue(()))
     }
