@@ -215,7 +215,7 @@ pub enum Damage {
     },
     /// The MCAP parser refused a record.
     #[error("invalid record: {0}")]
-    Invalid(#[source] mcap::McapError),
+    Invalid(#[source] Box<mcap::McapError>),
     /// A record of a known type does not parse.
     #[error("invalid {record} record: {source}")]
     Malformed {
@@ -223,7 +223,7 @@ pub enum Damage {
         record: &'static str,
         /// What the parser says.
         #[source]
-        source: mcap::McapError,
+        source: Box<mcap::McapError>,
     },
     /// Reading the file failed.
     #[error("I/O error while reading: {0}")]
@@ -259,7 +259,7 @@ pub enum Damage {
     Chunk(Box<Damage>),
     /// A chunk's records do not decode.
     #[error("{0}")]
-    Records(#[source] mcap::McapError),
+    Records(#[source] Box<mcap::McapError>),
     /// The summary statistics disagree with the data section.
     #[error("summary statistics record {recorded} messages but the data section holds {found}")]
     StatisticsMismatch {

@@ -473,7 +473,7 @@ impl RecordingReader {
             },
             M::BadDataCrc { saved, calculated } => Damage::DataCrc { saved, calculated },
             M::BadSummaryCrc { saved, calculated } => Damage::SummaryCrc { saved, calculated },
-            other => Damage::Invalid(other),
+            other => Damage::Invalid(Box::new(other)),
         }
     }
 
@@ -604,9 +604,9 @@ impl State {
             | op::STATISTICS
             | op::FOOTER
             | op::DATA_END => {
-                let rec = parse_record(opcode, data).map_err(|source| Damage::Malformed {
+                let rec = parse_record(opcode, data).map_err(|e| Damage::Malformed {
                     record: opcode_name(opcode),
-                    source,
+                    source: Box::new(e),
                 })?;
                 match rec {
                     Record::Attachment { header, data, .. } => {
@@ -773,7 +773,7 @@ impl State {
         loop {
             match lin.next_event() {
                 None => break,
-                Some(Err(e)) => return Err(chunk(Damage::Records(e))),
+                Some(Err(e)) => return Err(chunk(Damage::Records(Box::new(e)))),
                 Some(Ok(LinearReadEvent::ReadRequest(_))) => {
                     if fed {
                         lin.notify_read(0);
@@ -789,10 +789,10 @@ impl State {
                 }
                 Some(Ok(LinearReadEvent::Record { opcode, data })) => match opcode {
                     op::SCHEMA | op::CHANNEL => {
-                        let rec = parse_record(opcode, data).map_err(|source| {
+                        let rec = parse_record(opcode, data).map_err(|e| {
                             chunk(Damage::Malformed {
                                 record: opcode_name(opcode),
-                                source,
+                                source: Box::new(e),
                             })
                         })?;
                         // Apply definitions as they come: later messages in this chunk use them.
@@ -800,10 +800,10 @@ impl State {
                         self.definition(rec, offset).map_err(chunk)?;
                     }
                     op::MESSAGE => {
-                        let rec = parse_record(opcode, data).map_err(|source| {
+                        let rec = parse_record(opcode, data).map_err(|e| {
                             chunk(Damage::Malformed {
                                 record: "Message",
-                                source,
+                                source: Box::new(e),
                             })
                         })?;
                         if let Record::Message { header, data } = rec {

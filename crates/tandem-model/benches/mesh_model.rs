@@ -2,7 +2,8 @@
 //! weld and check the mesh, BVH, octree, places, borders, graph) of a scene whose only
 //! obstacle is a closed UV sphere of ~100k and ~400k triangles, and the cost of one collision
 //! check of a box object against it (`Obstacle::intersects_at`, the planner's path) at seeded
-//! random poses near the surface, deep inside, and outside the sphere within its bounds.
+//! random poses across the surface, just outside it (within the object's size), deep
+//! inside, and outside the sphere within its bounds.
 //! `cargo bench -p tandem-model --bench mesh_model`.
 #![allow(missing_docs, clippy::unwrap_used)]
 
@@ -119,6 +120,7 @@ fn bench(c: &mut Criterion) {
         let mut rng = SeededRng::new(7);
         for (case, lo, hi) in [
             ("near", R - 0.06, R + 0.06),
+            ("near_outside", R + 0.03, R + 0.12),
             ("inside", 0.0, 0.5 * R),
             ("outside", 1.1 * R, 1.7 * R),
         ] {

@@ -17,11 +17,12 @@
 //! boxes (walls, sweeps of boxes) are tested box against box without parry.
 
 use crate::obstacle::Obstacle;
-use crate::shape::{Shape, SurfaceMesh, aabb_overlap, aabb_overlap_strict, surface_contains_aabb};
+use crate::shape::{Shape, SurfaceMesh, aabb_overlap, aabb_overlap_strict};
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::{Cuboid, SharedShape};
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 
 /// Class of a geometric cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -383,9 +384,37 @@ struct PreparedPart<'a> {
     /// A triangle mesh (`None` for a convex part): a closed one holds the cells inside it,
     /// an open one none (same rule as [`crate::shape::Shape::contains_aabb`]).
     surface: Option<&'a SurfaceMesh>,
+    /// The last cell tested against the mesh (probe, surface touched, centre inside), so
+    /// that `contains` right after `intersects` on the same cell repeats no query.
+    memo: Cell<Option<(Aabb, bool, Option<bool>)>>,
 }
 
 impl PreparedPart<'_> {
+    /// The surface test of a mesh part against `probe`, remembered.
+    fn touches(&self, probe: &Aabb) -> bool {
+        if let Some((p, t, _)) = self.memo.get()
+            && p == *probe
+        {
+            return t;
+        }
+        let t = cuboid_test(&self.iso, &self.shape, probe);
+        self.memo.set(Some((*probe, t, None)));
+        t
+    }
+
+    /// Whether the centre of `probe` is inside the closed mesh `s`, remembered.
+    fn centre_inside(&self, s: &SurfaceMesh, probe: &Aabb) -> bool {
+        let memo = self.memo.get().filter(|m| m.0 == *probe);
+        if let Some((_, _, Some(inside))) = memo {
+            return inside;
+        }
+        let inside = s.contains_point(&self.iso, &probe.center());
+        if let Some((p, t, _)) = memo {
+            self.memo.set(Some((p, t, Some(inside))));
+        }
+        inside
+    }
+
     /// Same answer as [`crate::shape::Shape::intersects_aabb`] for this part, except that an
     /// open mesh is tested against the probe grown back to slightly more than its cell: a
     /// zero-thickness surface lying on a cell boundary occupies the cells on both sides.
@@ -404,20 +433,18 @@ impl PreparedPart<'_> {
         if self.is_box {
             return aabb_overlap_strict(&self.aabb, probe);
         }
-        let cub = Cuboid::new(probe.half_extents());
-        let c = probe.center();
-        let cpose = Isometry3::translation(c.x, c.y, c.z);
-        parry3d_f64::query::intersection_test(&self.iso, &*self.shape, &cpose, &cub).unwrap_or(true)
-            || self
-                .surface
-                .as_ref()
-                .is_some_and(|s| s.contains_point(&self.iso, &c))
+        match self.surface {
+            None => cuboid_test(&self.iso, &self.shape, probe),
+            Some(s) => self.touches(probe) || (s.closed && self.centre_inside(s, probe)),
+        }
     }
 
     /// Same answer as [`crate::shape::Shape::contains_aabb`] for this part.
     fn contains(&self, cell: &Aabb) -> bool {
-        if let Some(s) = &self.surface {
-            return surface_contains_aabb(s, &self.iso, cell);
+        if let Some(s) = self.surface {
+            // The rule of `Shape::contains_aabb`, on the probe `intersects` just saw.
+            let probe = shrink(cell, 1e-9);
+            return s.closed && !self.touches(&probe) && self.centre_inside(s, &probe);
         }
         // Bounds are compared with the same tolerance parry's point tests allow.
         let e = 1e-9;
@@ -463,6 +490,7 @@ fn prepare<'a>(shape: &'a Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPa
             aabb,
             is_box,
             surface: None,
+            memo: Cell::new(None),
         });
     }
     if let Some(s) = &shape.surface {
@@ -472,8 +500,17 @@ fn prepare<'a>(shape: &'a Shape, pose: &Isometry3<f64>, out: &mut Vec<PreparedPa
             aabb: s.shape.compute_aabb(pose),
             is_box: false,
             surface: Some(s),
+            memo: Cell::new(None),
         });
     }
+}
+
+/// Exact test of `shape` at `iso` against the box `probe`.
+fn cuboid_test(iso: &Isometry3<f64>, shape: &SharedShape, probe: &Aabb) -> bool {
+    let cub = Cuboid::new(probe.half_extents());
+    let c = probe.center();
+    let cpose = Isometry3::translation(c.x, c.y, c.z);
+    parry3d_f64::query::intersection_test(iso, &**shape, &cpose, &cub).unwrap_or(true)
 }
 
 fn shrink(a: &Aabb, e: f64) -> Aabb {

@@ -7,16 +7,16 @@
 //! OBJ/STL are kept as parry `TriMesh` surfaces ([`SurfaceMesh`]).
 //!
 //! A **closed** mesh (watertight, consistently oriented, see [`crate::mesh::prepare_mesh`]) is
-//! a solid: its `TriMesh` is built oriented (pseudo-normals), and every collision test adds to
-//! the surface test a point-in-mesh test: a convex part that does not cross the surface lies
-//! wholly inside or wholly outside it, so one of its points decides. An **open** mesh stays
+//! a solid: every collision test adds to the surface test a point-in-mesh test (ray casts
+//! through the mesh's BVH, [`SurfaceMesh::contains_point`]): a convex part that does not
+//! cross the surface lies wholly inside or wholly outside it, so one of its points decides. An **open** mesh stays
 //! a surface: its inside is free space.
 
 use crate::mesh::{TriangleMesh, prepare_mesh};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::query::PointQuery;
-use parry3d_f64::shape::{SharedShape, TriMesh, TriMeshFlags};
+use parry3d_f64::query::{Ray, RayCast};
+use parry3d_f64::shape::{SharedShape, TriMesh};
 use serde::{Deserialize, Serialize};
 
 /// A 2D polygon profile as written in scene files. Exactly one of the forms is given.
@@ -178,7 +178,7 @@ pub struct Shape {
 /// A triangle-mesh surface with its parry collider.
 #[derive(Clone)]
 pub struct SurfaceMesh {
-    /// Collider (an oriented `TriMesh` with pseudo-normals when the mesh is closed).
+    /// Collider (a parry `TriMesh`; when closed, wound outwards).
     pub shape: SharedShape,
     /// The mesh data (scaled, welded, degenerate triangles dropped, outward when closed).
     pub mesh: TriangleMesh,
@@ -200,19 +200,36 @@ impl std::fmt::Debug for SurfaceMesh {
 
 impl SurfaceMesh {
     /// True if the mesh is closed and the world point `p` lies inside it, the mesh placed at
-    /// `pose` (false for an open mesh). Bounded cost: a bounds test, then one point
-    /// projection through the mesh's BVH.
+    /// `pose` (false for an open mesh). Bounded cost: a bounds test, then at most three ray
+    /// casts through the mesh's BVH (first hit only). A ray from a point inside a closed,
+    /// outward-wound mesh first hits a triangle from behind; the majority of three rays in
+    /// skewed directions decides, so that a ray grazing an edge cannot flip the answer.
+    /// (Nearest-triangle queries are avoided: a point deep inside a finely tessellated
+    /// round mesh is nearly equidistant from thousands of triangles.)
     pub fn contains_point(&self, pose: &Isometry3<f64>, p: &Point3<f64>) -> bool {
         if !self.closed {
             return false;
         }
-        let local = pose.inverse_transform_point(p);
         let Some(tm) = self.shape.as_trimesh() else {
             return false;
         };
+        let local = pose.inverse_transform_point(p);
         let b = tm.local_aabb();
-        (0..3).all(|k| b.mins[k] <= local[k] && local[k] <= b.maxs[k])
-            && tm.contains_local_point(&local)
+        if !(0..3).all(|k| b.mins[k] <= local[k] && local[k] <= b.maxs[k]) {
+            return false;
+        }
+        let reach = 2.0 * b.extents().norm() + 1e-6;
+        let backface = |dir: &[f64; 3]| {
+            let ray = Ray::new(local, Vector3::new(dir[0], dir[1], dir[2]));
+            tm.cast_local_ray_and_get_normal(&ray, reach, false)
+                .is_some_and(|hit| tm.is_backface(hit.feature))
+        };
+        let (a, b) = (backface(&RAY_DIRECTIONS[0]), backface(&RAY_DIRECTIONS[1]));
+        if a == b {
+            a
+        } else {
+            backface(&RAY_DIRECTIONS[2])
+        }
     }
 
     /// True if the surface, placed at `pose`, touches the convex `shape` placed at `iso`.
@@ -220,6 +237,26 @@ impl SurfaceMesh {
         parry3d_f64::query::intersection_test(pose, &*self.shape, iso, &**shape).unwrap_or(true)
     }
 }
+
+/// Unit directions of the point-in-mesh rays: skewed, so that they are not parallel to the
+/// faces or edges of axis-aligned or grid-like meshes.
+const RAY_DIRECTIONS: [[f64; 3]; 3] = [
+    [
+        0.371_390_676_354_103_9,
+        0.557_086_014_531_155_8,
+        0.742_781_352_708_207_8,
+    ], // (2, 3, 4) / √29
+    [
+        -0.816_496_580_927_726,
+        0.408_248_290_463_863,
+        0.408_248_290_463_863,
+    ], // (-2, 1, 1) / √6
+    [
+        0.267_261_241_912_424_4,
+        -0.534_522_483_824_848_8,
+        0.801_783_725_737_273_2,
+    ], // (1, -2, 3) / √14
+];
 
 /// A point of the convex part `part` whose world isometry is `iso` (one of its hull points,
 /// or its origin): when the part does not cross a closed surface, this point is inside the
@@ -312,9 +349,8 @@ impl Shape {
         }) || self.surface.as_ref().is_some_and(|s| {
             let mine = self.local_aabb.transform_by(pose);
             let near = || others().filter(move |(_, b)| aabb_overlap(&b.aabb, &mine));
-            near().any(|(pb, b)| s.touches(pose, &b.iso, &pb.shape))
-                || (s.closed
-                    && near().any(|(pb, b)| s.contains_point(pose, &reference_point(pb, &b.iso))))
+            (s.closed && near().any(|(pb, b)| s.contains_point(pose, &reference_point(pb, &b.iso))))
+                || near().any(|(pb, b)| s.touches(pose, &b.iso, &pb.shape))
         })
     }
 
@@ -327,8 +363,11 @@ impl Shape {
         surface_pose: &Isometry3<f64>,
         surface: &SurfaceMesh,
     ) -> bool {
-        self.crosses_surface(pose, surface_pose, surface)
-            || self.inside_surface(pose, surface_pose, surface)
+        // A point inside the solid is a collision whether or not the part also crosses the
+        // surface; testing it first (a few ray casts) spares the triangle tests of poses that
+        // reach deep into the mesh.
+        self.inside_surface(pose, surface_pose, surface)
+            || self.crosses_surface(pose, surface_pose, surface)
     }
 
     /// True if one of this shape's convex parts, the shape placed at `pose`, crosses or
@@ -409,7 +448,7 @@ impl Shape {
 
 /// True if the closed mesh `s` at `pose` holds the whole box `aabb` (see
 /// [`Shape::contains_aabb`]).
-pub fn surface_contains_aabb(s: &SurfaceMesh, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
+fn surface_contains_aabb(s: &SurfaceMesh, pose: &Isometry3<f64>, aabb: &Aabb) -> bool {
     if !s.closed {
         return false;
     }
@@ -684,7 +723,9 @@ fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, String> {
 }
 
 /// A mesh as collision geometry: scaled and checked by [`prepare_mesh`], then a parry
-/// `TriMesh` (oriented, with pseudo-normals, when closed).
+/// `TriMesh` (BVH only: containment is decided by ray casts, see
+/// [`SurfaceMesh::contains_point`], so parry's pseudo-normals, whose hash maps cost more
+/// than the BVH on large meshes, are not computed).
 fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, String> {
     let (mesh, topo) = prepare_mesh(mesh, scale).map_err(|err| err.to_string())?;
     let verts: Vec<Point3<f64>> = mesh
@@ -692,12 +733,7 @@ fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, String> {
         .iter()
         .map(|v| Point3::new(v[0], v[1], v[2]))
         .collect();
-    let flags = if topo.closed {
-        TriMeshFlags::ORIENTED
-    } else {
-        TriMeshFlags::empty()
-    };
-    let tm = TriMesh::with_flags(verts, mesh.triangles.clone(), flags)
+    let tm = TriMesh::new(verts, mesh.triangles.clone())
         .map_err(|err| format!("cannot build the triangle mesh: {err:?}"))?;
     Ok(SurfaceMesh {
         shape: SharedShape::new(tm),
