@@ -43,7 +43,8 @@ impl Border {
 /// * two places that **touch**, sharing a face rectangle at least `contact.min_side` wide on
 ///   both of its axes, get a slab `contact.thickness` thick centred on that rectangle, when
 ///   `contact.free` says the slab is free space (so that no border crosses an obstacle: two
-///   rooms drawn up to the two faces of a wall touch nothing but the wall).
+///   rooms drawn up to the two faces of a wall touch nothing but the wall); when an obstacle
+///   stands on part of the face, the slab is the largest free rectangle of the face instead.
 pub fn compute_borders(places: &[Place], contact: &Contact<'_>) -> Vec<Border> {
     let mut out = Vec::new();
     for (i, a) in places.iter().enumerate() {
@@ -103,5 +104,84 @@ fn touching_slab(a: &Region, b: &Region, contact: &Contact<'_>) -> Option<Region
     }
     slab.min[axis] = plane - contact.thickness / 2.0;
     slab.max[axis] = plane + contact.thickness / 2.0;
-    (contact.free)(&slab).then_some(slab)
+    if (contact.free)(&slab) {
+        return Some(slab);
+    }
+    free_part_of_slab(&slab, axis, contact)
+}
+
+/// Most tiles per axis when a shared face is searched for its free part.
+const MAX_FACE_TILES: usize = 32;
+
+/// When an obstacle stands on part of a shared face (a cupboard against the line where two
+/// places meet), the largest rectangle of free tiles of the face, tiles at least
+/// `contact.min_side` wide: the two places still touch through the rest.
+fn free_part_of_slab(slab: &Region, axis: usize, contact: &Contact<'_>) -> Option<Region> {
+    let (u, v) = match axis {
+        0 => (1, 2),
+        1 => (0, 2),
+        _ => (0, 1),
+    };
+    let tiles = |k: usize| {
+        let n = ((slab.max[k] - slab.min[k]) / contact.min_side).floor() as usize;
+        n.clamp(1, MAX_FACE_TILES)
+    };
+    let (nu, nv) = (tiles(u), tiles(v));
+    let edge = |k: usize, n: usize, i: usize| {
+        slab.min[k] + (slab.max[k] - slab.min[k]) * i as f64 / n as f64
+    };
+    let tile = |i: usize, j: usize, di: usize, dj: usize| {
+        let mut t = *slab;
+        (t.min[u], t.max[u]) = (edge(u, nu, i), edge(u, nu, i + di));
+        (t.min[v], t.max[v]) = (edge(v, nv, j), edge(v, nv, j + dj));
+        t
+    };
+    let free: Vec<bool> = (0..nv)
+        .flat_map(|j| (0..nu).map(move |i| (i, j)))
+        .map(|(i, j)| (contact.free)(&tile(i, j, 1, 1)))
+        .collect();
+    let (i, j, di, dj) = largest_rectangle(&free, nu, nv)?;
+    Some(tile(i, j, di, dj))
+}
+
+/// The largest rectangle of `true` cells in a row-major `nu × nv` grid, as
+/// `(first column, first row, columns, rows)`; ties go to the first found.
+fn largest_rectangle(cells: &[bool], nu: usize, nv: usize) -> Option<(usize, usize, usize, usize)> {
+    let mut height = vec![0usize; nu];
+    let mut best: Option<(usize, (usize, usize, usize, usize))> = None;
+    for j in 0..nv {
+        for i in 0..nu {
+            height[i] = if cells[j * nu + i] { height[i] + 1 } else { 0 };
+        }
+        for i in 0..nu {
+            let mut h = usize::MAX;
+            for k in i..nu {
+                h = h.min(height[k]);
+                if h == 0 {
+                    break;
+                }
+                let area = h * (k - i + 1);
+                if best.is_none_or(|(a, _)| area > a) {
+                    best = Some((area, (i, j + 1 - h, k - i + 1, h)));
+                }
+            }
+        }
+    }
+    best.map(|(_, r)| r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::largest_rectangle;
+
+    #[test]
+    fn largest_rectangle_of_free_tiles() {
+        // 4 × 3, blocked tile at (1, 1):
+        let f = [
+            true, true, true, true, true, false, true, true, true, true, true, true,
+        ];
+        assert_eq!(largest_rectangle(&f, 4, 3), Some((2, 0, 2, 3)));
+        assert_eq!(largest_rectangle(&[false; 6], 3, 2), None);
+        assert_eq!(largest_rectangle(&[true; 6], 3, 2), Some((0, 0, 3, 2)));
+    }
 }

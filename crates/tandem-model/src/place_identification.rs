@@ -27,7 +27,11 @@
 //!    several places joined by borders). A 3D prefix sum answers "is this box all open?" in O(1).
 //! 2. **Rooms, from a lattice.** From seed cells on a regular lattice (16 per axis), grow boxes
 //!    of open cells greedily along the axes in each of the six axis orders; each growth gives a
-//!    maximal open box. Boxes whose smallest side is under `min_extent` are dropped. The rest,
+//!    maximal open box. Boxes whose smallest side is under `min_extent` are dropped, and so
+//!    are boxes that run through an opening into another room: along an axis, a stretch of
+//!    slices closed all round (jambs, lintel, floor) between open ones, or — for a box
+//!    narrower than the opening, whose sides see the opening itself — a slice whose free
+//!    cross-section is under half the largest ones on both sides (two doors in a line). The rest,
 //!    largest volume first (ties by coordinates), become rooms when at least half of their
 //!    cells are not yet covered by an earlier room.
 //! 3. **Rooms, from what is left.** Every open cell still uncovered (in index order) seeds the
@@ -395,6 +399,12 @@ impl Rooms {
 /// a stretch (the jambs, lintel and floor of an opening) with mostly open sides before and
 /// after it (the two rooms the opening joins). Such a box would make one place of two rooms.
 fn through_an_opening(grid: &Grid, b: &GBox) -> bool {
+    closed_stretch(grid, b) || (0..3).any(|axis| constriction(grid, b, axis))
+}
+
+/// The first test of [`through_an_opening`]: a stretch of slices whose sides are all
+/// blocked, between slices whose sides are mostly open (a box as wide as the opening).
+fn closed_stretch(grid: &Grid, b: &GBox) -> bool {
     (0..3).any(|axis| {
         let mut state = 0; // 0: nothing yet, 1: open seen, 2: then closed seen
         for t in b.lo[axis]..b.hi[axis] {
@@ -411,6 +421,58 @@ fn through_an_opening(grid: &Grid, b: &GBox) -> bool {
         }
         false
     })
+}
+
+/// A free cross-section this many times smaller than the largest ones on both sides of it
+/// along the box is an opening between two rooms.
+const CONSTRICTION: usize = 2;
+
+/// The second test of [`through_an_opening`], for a box narrower than the opening it runs
+/// through (its sides see the opening's free cells, not the jambs): along `axis`, a slice
+/// whose free cross-section (see [`free_section`]) is under `1 /` [`CONSTRICTION`] of the
+/// largest one before it and of the largest one after it.
+fn constriction(grid: &Grid, b: &GBox, axis: usize) -> bool {
+    let sections: Vec<usize> = (b.lo[axis]..b.hi[axis])
+        .map(|t| {
+            let mut slice = *b;
+            slice.lo[axis] = t;
+            slice.hi[axis] = t + 1;
+            free_section(grid, &slice, axis)
+        })
+        .collect();
+    let mut before = vec![0; sections.len()];
+    let mut best = 0;
+    for (i, &a) in sections.iter().enumerate() {
+        before[i] = best;
+        best = best.max(a);
+    }
+    let mut after = 0;
+    for (i, &a) in sections.iter().enumerate().rev() {
+        if CONSTRICTION * a < before[i].min(after) {
+            return true;
+        }
+        after = after.max(a);
+    }
+    false
+}
+
+/// The area, in cells, of the free rectangle grown from `slice` (one cell thick across
+/// `axis`) in its own plane, each way up to as far again as the slice is wide (so that the
+/// cost stays proportional to the box's surface).
+fn free_section(grid: &Grid, slice: &GBox, axis: usize) -> usize {
+    let mut s = *slice;
+    for k in (0..3).filter(|&k| k != axis) {
+        let reach = slice.hi[k] - slice.lo[k];
+        for upper in [false, true] {
+            for _ in 0..reach {
+                match s.layer(k, upper, &grid.n) {
+                    Some(l) if grid.is_open(&l) => s.push(k, upper),
+                    _ => break,
+                }
+            }
+        }
+    }
+    s.volume()
 }
 
 /// Open cells and all cells in the layers just outside the four sides of `slice` across

@@ -25,11 +25,12 @@ use tandem_model::{BuildOptions, EnvironmentModel, Region, Scene};
 
 /// Seeds of the corpus.
 const CORPUS_SEEDS: u64 = 200;
-/// Floor under the share of model connections that are truth doors (0.978 when set).
-const MIN_PRECISION: f64 = 0.97;
-/// Ceiling on rooms whose places form two groups with no border between them (4 of 2618
-/// doors' rooms when set: a known gap of the leftover-room step, see the issue 13 note).
-const MAX_SPLIT_ROOMS: usize = 4;
+/// Floor under the share of model connections that are truth doors (0.987 when set; the
+/// rest are joins through a third room, see [`via_rooms`]).
+const MIN_PRECISION: f64 = 0.98;
+/// Ceiling on rooms whose places form two groups with no border between them (0 since
+/// borders join places through the free part of a face that furniture partly blocks).
+const MAX_SPLIT_ROOMS: usize = 0;
 /// Seeds of the fast validity test.
 const QUICK_SEEDS: u64 = 50;
 
@@ -171,6 +172,7 @@ fn compare(
         ));
     }
     for (a, b) in pairs.difference(&want) {
+        let via = via_rooms(model, truth, &chains[&(*a, *b)], (*a, *b));
         let chain: Vec<String> = chains[&(*a, *b)]
             .iter()
             .map(|&p| {
@@ -181,14 +183,65 @@ fn compare(
                 format!("{} [{}{wall}]", place.name, shares(truth, &place.region))
             })
             .collect();
+        let what = match via {
+            Some(rooms) => format!("joined through {}", rooms.join(", ")),
+            None => "joined without a door".to_string(),
+        };
         problems.push(format!(
-            "joined without a door: {} - {} via {}",
+            "{what}: {} - {} via {}",
             label(*a),
             label(*b),
             chain.join(" - ")
         ));
     }
     (pairs, problems)
+}
+
+/// Share of a place a room must hold for the place to count as lying in it.
+const IN_ROOM: f64 = 0.1;
+
+/// When a chain of places joins rooms `a` and `b` that no door joins, the rooms it walks
+/// through: the chain's places lie (at least [`IN_ROOM`] of each) in rooms that real doors
+/// join from `a` to `b` (the path is right, it runs through a third room drawn as parts of
+/// passages). `None` if the rooms the chain occupies hold no such door path.
+fn via_rooms(
+    model: &EnvironmentModel,
+    truth: &GroundTruth,
+    chain: &[usize],
+    (a, b): (usize, usize),
+) -> Option<Vec<String>> {
+    let occupied: BTreeSet<usize> = chain
+        .iter()
+        .flat_map(|&p| {
+            let r = &model.places[p].region;
+            (0..truth.rooms.len())
+                .filter(move |&k| truth.volume_in_room(k, r) >= IN_ROOM * r.volume())
+        })
+        .collect();
+    let doors = truth.door_pairs();
+    let mut from = BTreeMap::from([(a, a)]);
+    let mut queue = std::collections::VecDeque::from([a]);
+    while let Some(x) = queue.pop_front() {
+        for &y in &occupied {
+            let door = doors.contains(&(x.min(y), x.max(y)));
+            if door && !from.contains_key(&y) {
+                from.insert(y, x);
+                queue.push_back(y);
+            }
+        }
+    }
+    from.get(&b)?;
+    let mut path = vec![b];
+    while *path.last().unwrap() != a {
+        path.push(from[path.last().unwrap()]);
+    }
+    Some(
+        path[1..path.len() - 1]
+            .iter()
+            .rev()
+            .map(|r| format!("R{r} {}", truth.rooms[*r].name))
+            .collect(),
+    )
 }
 
 fn region_text(r: &Region) -> String {
@@ -309,19 +362,26 @@ fn identified_topology_matches_the_ground_truth_over_the_corpus() {
         threads()
     );
     eprintln!("seeds with a disagreement: {failed:?}");
-    // Hard failures: a door or hatch missed, a room without a place or split in pieces, a
-    // joining place that crosses a wall. "Joined without a door" through places of free space
-    // that straddle two rooms (a real path through a third room, drawn as one place) is a
-    // precision loss, held to a floor until identification stops making such places.
+    // Hard failures: a door or hatch missed, a room without a place, a joining place that
+    // crosses a wall, two rooms joined where the rooms the joining places lie in hold no door
+    // path between them. Two rooms joined through a third (doorway passages that meet inside
+    // it; a true path, drawn with no place of the third room on it) is a precision loss, held
+    // to a floor, and so is a room split into unconnected places.
     let hard: Vec<(u64, &String)> = results
         .iter()
         .flat_map(|r| r.problems.iter().map(move |p| (r.seed, p)))
         .filter(|(_, p)| {
-            let soft = p.starts_with("joined without a door") && !p.contains("crosses wall");
+            let soft = p.starts_with("joined through") && !p.contains("crosses wall");
             let header = p.ends_with(" borders");
             !soft && !header && !p.contains("is split into")
         })
         .collect();
+    let through = results
+        .iter()
+        .flat_map(|r| r.problems.iter())
+        .filter(|p| p.starts_with("joined through"))
+        .count();
+    eprintln!("room pairs joined through a third room (a true path): {through}");
     let split = results
         .iter()
         .flat_map(|r| r.problems.iter())
