@@ -115,6 +115,7 @@ impl Device for UdpDevice {
             ("stale_time".to_string(), s.stale_time),
             ("foreign_peer".to_string(), s.foreign_peer),
             ("sent".to_string(), s.sent),
+            ("resynced".to_string(), s.resynced),
         ]))
     }
 }

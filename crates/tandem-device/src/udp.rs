@@ -14,7 +14,8 @@ pub struct BridgeStats {
     pub malformed: u64,
     /// Dropped: larger than a pose packet.
     pub oversized: u64,
-    /// Dropped: sequence number lower than the last accepted one.
+    /// Dropped: sequence number before the last accepted one (serial-number order, so a
+    /// sequence that wraps past `u32::MAX` goes on).
     pub out_of_order: u64,
     /// Dropped: same sequence number as the last accepted one.
     pub duplicate: u64,
@@ -24,7 +25,16 @@ pub struct BridgeStats {
     pub foreign_peer: u64,
     /// Guidance packets sent.
     pub sent: u64,
+    /// Times the bridge re-anchored on a new stream: [`RESYNC_AFTER`] consecutive packets
+    /// dropped as out of order or stale but consistent among themselves (the device's clock
+    /// or sequence jumped, or one poisoned packet was accepted before them).
+    pub resynced: u64,
 }
+
+/// Consecutive self-consistent packets (sequence and timestamp increasing from one to the
+/// next) after which a stream the bridge was dropping is taken as the device's: at 1 kHz,
+/// 8 ms. A device that goes on sending sane packets is never locked out.
+pub const RESYNC_AFTER: u32 = 8;
 
 impl BridgeStats {
     /// All dropped packets.
@@ -38,6 +48,12 @@ impl BridgeStats {
     }
 }
 
+/// True if sequence number `a` comes after `b` in serial-number order (RFC 1982): within
+/// half the `u32` range ahead, so that a sequence wrapping past `u32::MAX` goes on.
+pub fn seq_after(a: u32, b: u32) -> bool {
+    a != b && a.wrapping_sub(b) < 1 << 31
+}
+
 /// The session side of the device bridge.
 #[derive(Debug)]
 pub struct UdpBridge {
@@ -45,6 +61,9 @@ pub struct UdpBridge {
     peer: Option<SocketAddr>,
     last_seq: Option<u32>,
     last_time: Option<u64>,
+    /// The stream of dropped packets that may take over: last sequence, last timestamp,
+    /// packets so far.
+    candidate: Option<(u32, u64, u32)>,
     stats: BridgeStats,
     buf: [u8; 2048],
 }
@@ -91,6 +110,7 @@ impl UdpBridge {
             peer: None,
             last_seq: None,
             last_time: None,
+            candidate: None,
             stats: BridgeStats::default(),
             buf: [0u8; 2048],
         })
@@ -152,27 +172,53 @@ impl UdpBridge {
             self.stats.foreign_peer += 1;
             return Received::Dropped(DropReason::ForeignPeer);
         }
-        if let Some(last) = self.last_seq {
-            if pkt.seq == last {
-                self.stats.duplicate += 1;
-                return Received::Dropped(DropReason::Duplicate(pkt.seq));
-            }
-            if pkt.seq < last {
-                self.stats.out_of_order += 1;
-                return Received::Dropped(DropReason::OutOfOrder { seq: pkt.seq, last });
-            }
-        }
-        if let Some(t) = self.last_time
-            && pkt.timestamp_ns <= t
+        if let Some(reason) = self.out_of_stream(&pkt)
+            && !self.takes_over(&pkt)
         {
-            self.stats.stale_time += 1;
-            return Received::Dropped(DropReason::StaleTime);
+            match reason {
+                DropReason::StaleTime => self.stats.stale_time += 1,
+                DropReason::Duplicate(_) => self.stats.duplicate += 1,
+                _ => self.stats.out_of_order += 1,
+            }
+            return Received::Dropped(reason);
         }
+        self.candidate = None;
         self.peer = Some(from);
         self.last_seq = Some(pkt.seq);
         self.last_time = Some(pkt.timestamp_ns);
         self.stats.accepted += 1;
         Received::Pose(pkt)
+    }
+
+    /// Why `pkt` does not follow the accepted stream, if it does not.
+    fn out_of_stream(&self, pkt: &PosePacket) -> Option<DropReason> {
+        if let Some(last) = self.last_seq {
+            if pkt.seq == last {
+                return Some(DropReason::Duplicate(pkt.seq));
+            }
+            if !seq_after(pkt.seq, last) {
+                return Some(DropReason::OutOfOrder { seq: pkt.seq, last });
+            }
+        }
+        match self.last_time {
+            Some(t) if pkt.timestamp_ns <= t => Some(DropReason::StaleTime),
+            _ => None,
+        }
+    }
+
+    /// Counts `pkt` into the candidate stream of dropped packets; true when that stream has
+    /// [`RESYNC_AFTER`] consistent packets and takes over (counted in `resynced`).
+    fn takes_over(&mut self, pkt: &PosePacket) -> bool {
+        let count = match self.candidate {
+            Some((seq, t, n)) if seq_after(pkt.seq, seq) && pkt.timestamp_ns > t => n + 1,
+            _ => 1,
+        };
+        self.candidate = Some((pkt.seq, pkt.timestamp_ns, count));
+        let over = count >= RESYNC_AFTER;
+        if over {
+            self.stats.resynced += 1;
+        }
+        over
     }
 
     /// Sends guidance to the device being served (no-op before the first valid pose).

@@ -100,3 +100,99 @@ fn bad_packets_are_dropped_and_counted_and_the_bridge_keeps_serving() {
     );
     assert_eq!(s.dropped(), 7);
 }
+
+/// Sends `packets` from `dev` and returns what the bridge made of each.
+fn feed(bridge: &mut UdpBridge, dev: &UdpSocket, packets: &[PosePacket]) -> Vec<Received> {
+    let addr = bridge.local_addr().unwrap();
+    packets
+        .iter()
+        .map(|p| {
+            dev.send_to(&p.encode(), addr).unwrap();
+            next(bridge)
+        })
+        .collect()
+}
+
+/// A 1 kHz stream of `n` poses from sequence `seq` and time `t` (ns).
+fn stream(seq: u32, t: u64, n: u32) -> Vec<PosePacket> {
+    (0..n)
+        .map(|k| pose(seq.wrapping_add(k), t + u64::from(k) * 1_000_000))
+        .collect()
+}
+
+/// Index of the first packet accepted, if any.
+fn first_pose(r: &[Received]) -> Option<usize> {
+    r.iter().position(|x| matches!(x, Received::Pose(_)))
+}
+
+fn bridge_and_device() -> (UdpBridge, UdpSocket) {
+    let bridge = UdpBridge::bind("127.0.0.1:0".parse().unwrap()).unwrap();
+    (bridge, UdpSocket::bind("127.0.0.1:0").unwrap())
+}
+
+#[test]
+fn a_poisoned_sequence_number_does_not_lock_the_device_out() {
+    let (mut bridge, dev) = bridge_and_device();
+    let sane = stream(10, 1_000_000_000, 5);
+    assert_eq!(first_pose(&feed(&mut bridge, &dev, &sane)), Some(0));
+    // A valid packet with sequence 0xFFFFFFFF is behind 14 in serial-number order: dropped,
+    // and the stream goes on.
+    let r = feed(&mut bridge, &dev, &[pose(u32::MAX, 1_005_500_000)]);
+    assert!(matches!(
+        r[0],
+        Received::Dropped(DropReason::OutOfOrder { .. })
+    ));
+    // One almost half the range ahead is accepted; the sane stream then takes over again.
+    let r = feed(&mut bridge, &dev, &[pose(0x7fff_0000, 1_006_000_000)]);
+    assert!(matches!(r[0], Received::Pose(_)));
+    let r = feed(&mut bridge, &dev, &stream(15, 1_007_000_000, 20));
+    let k = first_pose(&r).expect("the sane stream is taken back");
+    assert_eq!(k + 1, tandem_device::udp::RESYNC_AFTER as usize);
+    assert!(r[k..].iter().all(|x| matches!(x, Received::Pose(_))));
+    assert_eq!(bridge.stats().resynced, 1);
+}
+
+#[test]
+fn a_sequence_wrapping_past_u32_max_goes_on() {
+    let (mut bridge, dev) = bridge_and_device();
+    let r = feed(&mut bridge, &dev, &stream(u32::MAX - 2, 1_000_000_000, 6));
+    assert!(r.iter().all(|x| matches!(x, Received::Pose(_))), "{r:?}");
+    assert_eq!(bridge.stats().resynced, 0);
+}
+
+#[test]
+fn a_poisoned_or_jumping_timestamp_does_not_lock_the_device_out() {
+    let (mut bridge, dev) = bridge_and_device();
+    feed(&mut bridge, &dev, &stream(1, 1_000_000_000, 3));
+    // One packet stamped u64::MAX is accepted by the bridge (the session refuses it)...
+    let r = feed(&mut bridge, &dev, &[pose(4, u64::MAX)]);
+    assert!(matches!(r[0], Received::Pose(_)));
+    // ...and the sane stream that follows resumes within RESYNC_AFTER packets (8 ms).
+    let r = feed(&mut bridge, &dev, &stream(5, 1_004_000_000, 12));
+    assert_eq!(
+        first_pose(&r),
+        Some(tandem_device::udp::RESYNC_AFTER as usize - 1)
+    );
+    // A clock that jumps back 0.3 s and goes on from there is taken too.
+    let r = feed(&mut bridge, &dev, &stream(17, 716_000_000, 12));
+    assert_eq!(
+        first_pose(&r),
+        Some(tandem_device::udp::RESYNC_AFTER as usize - 1)
+    );
+    assert_eq!(bridge.stats().resynced, 2);
+    // Stray out-of-order packets alone never take over.
+    let mut mixed = Vec::new();
+    for k in 0..20u32 {
+        mixed.push(pose(29 + k, 729_000_000 + u64::from(k) * 1_000_000));
+        mixed.push(pose(3, 1_000 + u64::from(k))); // stale, inconsistent with the stream
+    }
+    let r = feed(&mut bridge, &dev, &mixed);
+    for (k, x) in r.iter().enumerate() {
+        assert_eq!(
+            matches!(x, Received::Pose(_)),
+            k % 2 == 0,
+            "packet {k}: {x:?}"
+        );
+    }
+    assert_eq!(bridge.stats().resynced, 2);
+}

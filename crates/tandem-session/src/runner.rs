@@ -14,7 +14,10 @@
 //! 3. tick the stack; give the output back to the device ([`Device::feedback`]: the UDP bridge
 //!    sends the guidance);
 //! 4. hand the tick to every sink in order (a sink may stop the session);
-//! 5. stop once the goal was reached `goal_linger_s` ago, or at `max_duration_s`.
+//! 5. stop once the goal was reached `goal_linger_s` ago, or at `max_duration_s`, or after
+//!    [`MAX_REJECTED_IN_A_ROW`] inputs in a row the stack refused (session time does not
+//!    advance on a refused input, so a device that sends only bad poses — a script gone
+//!    non-finite — would otherwise never reach `max_duration_s`).
 
 use crate::io::{TickInput, TickOutput};
 use crate::operator::SimulatedOperator;
@@ -22,6 +25,10 @@ use crate::stack::{SessionCounters, SessionError, SessionStack};
 use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Inputs in a row the stack may refuse before the session ends with
+/// [`EndReason::DeviceInvalid`] (10 s of a 1 kHz device).
+pub const MAX_REJECTED_IN_A_ROW: u64 = 10_000;
 
 /// The error a device or a sink reports (devices and sinks live in other crates).
 pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -119,11 +126,13 @@ pub enum EndReason {
     Sink,
     /// The device ended it, saying why.
     Device(String),
+    /// The stack refused [`MAX_REJECTED_IN_A_ROW`] inputs in a row.
+    DeviceInvalid,
 }
 
 impl EndReason {
     /// The name recorded in `session_end` and study manifests: `goal`, `duration`,
-    /// `interrupted`, `sink`, or the device's reason (e.g. `device-silent`).
+    /// `interrupted`, `sink`, `device-invalid`, or the device's reason (e.g. `device-silent`).
     pub fn as_str(&self) -> &str {
         match self {
             EndReason::Goal => "goal",
@@ -131,6 +140,7 @@ impl EndReason {
             EndReason::Interrupted => "interrupted",
             EndReason::Sink => "sink",
             EndReason::Device(why) => why,
+            EndReason::DeviceInvalid => "device-invalid",
         }
     }
 }
@@ -159,6 +169,7 @@ pub fn run_session<'s>(
     let mut out = TickOutput::default();
     let mut ticks = 0u64;
     let mut goal_at: Option<f64> = None;
+    let mut refused = 0u64;
     let ended_by = loop {
         if end.interrupt.is_some_and(|s| s.load(Ordering::SeqCst)) {
             break EndReason::Interrupted;
@@ -176,6 +187,10 @@ pub fn run_session<'s>(
             .map_err(SessionError::Device)?;
         if let Some(why) = after_tick(stack, sinks, end, &input, &out, &mut goal_at)? {
             break why;
+        }
+        refused = if out.accepted { 0 } else { refused + 1 };
+        if refused >= MAX_REJECTED_IN_A_ROW {
+            break EndReason::DeviceInvalid;
         }
     };
     Ok(RunOutcome {

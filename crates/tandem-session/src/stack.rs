@@ -81,6 +81,11 @@ pub struct SessionCounters {
     pub random_configurations: u64,
 }
 
+/// Inputs in a row refused for a time jump, each within the largest allowed step of the one
+/// before, after which the device's new clock is taken (the first of them is refused, the
+/// eighth accepted: 8 ms at 1 kHz). A device whose clock jumped ahead once is not locked out.
+pub const TIME_RESYNC_INPUTS: u32 = 8;
+
 /// The deterministic session state machine.
 pub struct SessionStack {
     model: Arc<EnvironmentModel>,
@@ -95,6 +100,9 @@ pub struct SessionStack {
     plan_index: u32,
     monitor: Option<ProcessMonitor>,
     last_time: Option<f64>,
+    /// Inputs refused in a row for a time jump, consistent among themselves: the last one's
+    /// time and their count (see [`TIME_RESYNC_INPUTS`]).
+    jumped: Option<(f64, u32)>,
     last_plan_time: f64,
     counters: SessionCounters,
     goal_reached: bool,
@@ -171,6 +179,7 @@ impl SessionStack {
             plan_index: 0,
             monitor: None,
             last_time: None,
+            jumped: None,
             last_plan_time: f64::NEG_INFINITY,
             counters: SessionCounters::default(),
             goal_reached: false,
@@ -239,6 +248,18 @@ impl SessionStack {
         out.obstacles.tick = input.tick;
     }
 
+    /// Counts an input refused for a time jump into the run of such inputs; true once the
+    /// run holds [`TIME_RESYNC_INPUTS`] inputs, each after the one before by no more than
+    /// the largest allowed step: the device's clock jumped ahead and goes on from there.
+    fn jumped_for_good(&mut self, t: f64) -> bool {
+        let n = match self.jumped {
+            Some((last, n)) if t > last && t - last <= self.config.max_time_jump_s => n + 1,
+            _ => 1,
+        };
+        self.jumped = Some((t, n));
+        n >= TIME_RESYNC_INPUTS
+    }
+
     fn validate(&self, input: &TickInput) -> Result<nalgebra::Isometry3<f64>, RejectReason> {
         let pose: Pose = input.pose.into();
         let finite_extra = input
@@ -257,7 +278,9 @@ impl SessionStack {
             if input.time <= last {
                 return Err(RejectReason::TimeBackwards);
             }
-            if input.time - last > self.config.max_time_jump_s {
+            if input.time - last > self.config.max_time_jump_s
+                && !self.jumped.is_some_and(|(_, n)| n >= TIME_RESYNC_INPUTS)
+            {
                 return Err(RejectReason::TimeJump);
             }
         }
@@ -271,13 +294,18 @@ impl SessionStack {
 
     /// Advances the stack by one input; fills `out` (cleared first; its buffers are reused).
     pub fn tick(&mut self, input: &TickInput, out: &mut TickOutput) {
-        let iso = match self.validate(input) {
+        let mut checked = self.validate(input);
+        if matches!(checked, Err(RejectReason::TimeJump)) && self.jumped_for_good(input.time) {
+            checked = self.validate(input); // the run takes over: checked without the jump
+        }
+        let iso = match checked {
             Ok(iso) => iso,
             Err(reason) => {
                 self.reject(input, reason, out);
                 return;
             }
         };
+        self.jumped = None;
         let t = input.time;
         self.last_time = Some(t);
         self.counters.accepted += 1;

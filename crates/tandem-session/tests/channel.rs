@@ -212,3 +212,79 @@ fn the_loop_ends_on_interrupt_and_when_recorded_inputs_run_out() {
         (EndReason::Interrupted, 0)
     );
 }
+
+#[test]
+fn a_device_that_sends_only_bad_poses_ends_the_session_as_invalid() {
+    let m = model("env1");
+    let (_, t) = run(&m, "cube", OperatorScript::default(), 1, 0.1);
+    let mut stack = SessionStack::new(Arc::clone(&m), "cube", SessionConfig::default(), 1).unwrap();
+    let first = t.inputs[0];
+    // One good pose, then NaN poses for ever: session time stops, so only this ends it.
+    let bad = (1u64..).map(move |k| {
+        let mut i = first;
+        i.tick = k;
+        i.time += k as f64 * 1e-3;
+        i.pose.position[1] = f64::NAN;
+        i
+    });
+    let mut device = RecordedInputs::new("nan", std::iter::once(first).chain(bad));
+    let end = EndConditions {
+        goal_linger_s: Some(0.0),
+        max_duration_s: 60.0,
+        interrupt: None,
+    };
+    let outcome = run_session(&mut stack, &mut device, &mut [], &end).unwrap();
+    assert_eq!(outcome.ended_by, EndReason::DeviceInvalid);
+    assert_eq!(outcome.ended_by.as_str(), "device-invalid");
+    assert_eq!(
+        outcome.ticks,
+        1 + tandem_session::runner::MAX_REJECTED_IN_A_ROW
+    );
+    assert_eq!(outcome.counters.accepted, 1);
+}
+
+#[test]
+fn a_clock_that_jumps_ahead_and_goes_on_is_taken_after_a_few_inputs() {
+    let m = model("env1");
+    let (_, t) = run(&m, "cube", OperatorScript::default(), 1, 1.0);
+    let cfg = SessionConfig::default();
+    let jump = 2.0 * cfg.max_time_jump_s;
+    let mut stack = SessionStack::new(Arc::clone(&m), "cube", cfg, 1).unwrap();
+    let mut out = TickOutput::default();
+    let mut accepted = Vec::new();
+    for (k, input) in t.inputs.iter().enumerate() {
+        let mut i = *input;
+        if k >= 100 {
+            i.time += jump;
+        }
+        stack.tick(&i, &mut out);
+        accepted.push(out.accepted);
+    }
+    assert!(accepted[..100].iter().all(|a| *a));
+    let resumed = tandem_session::stack::TIME_RESYNC_INPUTS as usize;
+    assert!(
+        accepted[100..99 + resumed].iter().all(|a| !*a),
+        "{:?}",
+        &accepted[95..115]
+    );
+    assert!(
+        accepted[99 + resumed..].iter().all(|a| *a),
+        "{:?}",
+        &accepted[95..115]
+    );
+    // A single stray jump (one bad timestamp) is refused and changes nothing after it.
+    let mut stack = SessionStack::new(Arc::clone(&m), "cube", SessionConfig::default(), 1).unwrap();
+    let mut n_refused = 0;
+    for (k, input) in t.inputs.iter().enumerate() {
+        let mut i = *input;
+        if k % 50 == 10 {
+            i.time += jump;
+        }
+        stack.tick(&i, &mut out);
+        n_refused += usize::from(!out.accepted);
+    }
+    assert_eq!(
+        n_refused,
+        (0..t.inputs.len()).filter(|k| k % 50 == 10).count()
+    );
+}
