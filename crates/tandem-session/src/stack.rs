@@ -279,7 +279,7 @@ impl SessionStack {
                 return Err(RejectReason::TimeBackwards);
             }
             if input.time - last > self.config.max_time_jump_s
-                && !self.jumped.is_some_and(|(_, n)| n >= TIME_RESYNC_INPUTS)
+                && self.jumped.is_none_or(|(_, n)| n < TIME_RESYNC_INPUTS)
             {
                 return Err(RejectReason::TimeJump);
             }
