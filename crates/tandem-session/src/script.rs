@@ -27,6 +27,7 @@
 //! blended with the guidance unless `ignore_guidance`.
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::ops::Range;
 use thiserror::Error;
 
@@ -117,64 +118,156 @@ fn loc(text: &str, span: Option<Range<usize>>) -> (usize, usize) {
     (l.line, l.column)
 }
 
+/// Where each value of a script is written (the spans of its `[operator]` keys and of each
+/// `[[intent]]`'s keys), so that a value error points at the value itself.
+#[derive(Default, Deserialize)]
+struct ValueSpans {
+    #[serde(default)]
+    operator: BTreeMap<String, toml::Spanned<toml::Value>>,
+    #[serde(default)]
+    intent: Vec<BTreeMap<String, toml::Spanned<toml::Value>>>,
+}
+
+/// Documented ranges of the hand model (what a person's hand can do, with room to spare).
+pub mod limits {
+    /// Largest hand speed, m/s.
+    pub const MAX_SPEED: f64 = 10.0;
+    /// Largest velocity noise, m/s.
+    pub const MAX_NOISE: f64 = 10.0;
+    /// Largest reaction delay, s.
+    pub const MAX_REACTION_DELAY: f64 = 2.0;
+    /// Largest rotation gain, rad/s per N·m.
+    pub const MAX_TURN_GAIN: f64 = 100.0;
+    /// Latest intent time, s (a day).
+    pub const MAX_TIME: f64 = 86_400.0;
+    /// Most scripted intents.
+    pub const MAX_INTENTS: usize = 10_000;
+}
+
+/// `Ok` if `v` is finite and in `[lo, hi]`.
+fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), String> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!("{name} must be in [{lo}, {hi}]{unit}, got {v}"))
+    }
+}
+
+impl OperatorParams {
+    /// Checks every parameter against its documented range ([`limits`]); the error names
+    /// the key.
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        use limits::*;
+        let p = self;
+        let checks: [(&'static str, f64, f64, f64, &str); 5] = [
+            ("compliance", p.compliance, 0.0, 1.0, ""),
+            (
+                "reaction_delay",
+                p.reaction_delay,
+                0.0,
+                MAX_REACTION_DELAY,
+                " s",
+            ),
+            ("speed", p.speed, 0.0, MAX_SPEED, " m/s"),
+            ("noise", p.noise, 0.0, MAX_NOISE, " m/s"),
+            (
+                "turn_gain",
+                p.turn_gain,
+                0.0,
+                MAX_TURN_GAIN,
+                " rad/s per N·m",
+            ),
+        ];
+        for (key, v, lo, hi, unit) in checks {
+            in_range(&format!("operator.{key}"), v, lo, hi, unit).map_err(|m| (key, m))?;
+        }
+        if p.speed <= 0.0 {
+            return Err((
+                "speed",
+                format!("operator.speed must be positive, got {}", p.speed),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl IntentSpec {
+    /// Checks the intent (`n` is its 1-based index); the error names the key.
+    fn check(&self, n: usize) -> Result<(), (&'static str, String)> {
+        use limits::MAX_TIME;
+        if self.from_time.is_none() && self.in_step.is_none() {
+            return Err(("", format!("intent {n}: needs `from_time` or `in_step`")));
+        }
+        if self.head_for_border.is_some() == self.head_for_place.is_some() {
+            return Err((
+                "",
+                format!("intent {n}: needs exactly one of `head_for_border`, `head_for_place`"),
+            ));
+        }
+        for (key, t) in [
+            ("from_time", self.from_time),
+            ("until_time", self.until_time),
+        ] {
+            if let Some(t) = t {
+                in_range(&format!("intent {n}: {key}"), t, 0.0, MAX_TIME, " s")
+                    .map_err(|m| (key, m))?;
+            }
+        }
+        if let (Some(a), Some(b)) = (self.from_time, self.until_time)
+            && b < a
+        {
+            return Err((
+                "until_time",
+                format!("intent {n}: until_time {b} is before from_time {a}"),
+            ));
+        }
+        if self.in_step == Some(0) {
+            return Err(("in_step", format!("intent {n}: in_step is 1-based, got 0")));
+        }
+        Ok(())
+    }
+}
+
 impl OperatorScript {
-    /// Parses and validates a script.
+    /// Parses and validates a script: every value finite and within its documented range
+    /// ([`limits`]), errors at the line and column of the value at fault.
     pub fn parse(file: &str, text: &str) -> Result<Self, ScriptError> {
-        let s: OperatorScript = toml::from_str(text).map_err(|e| {
-            let (line, column) = loc(text, e.span());
+        let error = |span: Option<Range<usize>>, message: String| {
+            let (line, column) = loc(text, span);
             ScriptError {
                 file: file.to_string(),
                 line,
                 column,
-                message: e.message().trim().to_string(),
+                message,
             }
-        })?;
-        let err = |message: String| ScriptError {
-            file: file.to_string(),
-            line: 1,
-            column: 1,
-            message,
         };
-        let p = &s.operator;
-        if !(0.0..=1.0).contains(&p.compliance) {
-            return Err(err(format!(
-                "operator.compliance must be in [0, 1], got {}",
-                p.compliance
-            )));
-        }
-        if !(p.reaction_delay.is_finite() && (0.0..=2.0).contains(&p.reaction_delay)) {
-            return Err(err(format!(
-                "operator.reaction_delay must be in [0, 2] s, got {}",
-                p.reaction_delay
-            )));
-        }
-        if !(p.speed.is_finite() && p.speed > 0.0) {
-            return Err(err(format!(
-                "operator.speed must be positive, got {}",
-                p.speed
-            )));
-        }
-        if !(p.noise.is_finite() && p.noise >= 0.0) {
-            return Err(err(format!("operator.noise must be >= 0, got {}", p.noise)));
+        let s: OperatorScript =
+            toml::from_str(text).map_err(|e| error(e.span(), e.message().trim().to_string()))?;
+        let spans: ValueSpans = toml::from_str(text).unwrap_or_default();
+        let at = |table: Option<&BTreeMap<String, toml::Spanned<toml::Value>>>, key: &str| {
+            let t = table?;
+            if key.is_empty() {
+                // The intent as a whole: its first value.
+                return t.values().map(|v| v.span()).min_by_key(|r| r.start);
+            }
+            t.get(key).map(|v| v.span())
+        };
+        s.operator
+            .check()
+            .map_err(|(key, m)| error(at(Some(&spans.operator), key), m))?;
+        if s.intent.len() > limits::MAX_INTENTS {
+            return Err(error(
+                None,
+                format!(
+                    "{} intents (at most {})",
+                    s.intent.len(),
+                    limits::MAX_INTENTS
+                ),
+            ));
         }
         for (i, it) in s.intent.iter().enumerate() {
-            let n = i + 1;
-            if it.from_time.is_none() && it.in_step.is_none() {
-                return Err(err(format!("intent {n}: needs `from_time` or `in_step`")));
-            }
-            if it.head_for_border.is_some() == it.head_for_place.is_some() {
-                return Err(err(format!(
-                    "intent {n}: needs exactly one of `head_for_border`, `head_for_place`"
-                )));
-            }
-            if let Some(t) = it.from_time
-                && !(t.is_finite() && t >= 0.0)
-            {
-                return Err(err(format!("intent {n}: from_time must be >= 0, got {t}")));
-            }
-            if it.in_step == Some(0) {
-                return Err(err(format!("intent {n}: in_step is 1-based, got 0")));
-            }
+            it.check(i + 1)
+                .map_err(|(key, m)| error(at(spans.intent.get(i), key), m))?;
         }
         Ok(s)
     }
