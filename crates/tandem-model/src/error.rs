@@ -1,5 +1,13 @@
-//! The one error type of the environment model.
+//! The error types of the environment model: [`ModelError`], the one error of reading a scene
+//! and building its model (every variant located in the scene file), and the typed errors
+//! of the steps it is made from: [`ShapeBuildError`] (a shape spec's geometry) and
+//! [`MeshLoadError`] (a mesh file as collision geometry). The errors of the leaf modules
+//! live with them: [`MeshError`] in [`crate::mesh`], [`PolygonError`] in [`crate::polygon`].
+//! The scene parser turns these into [`ModelError`]s at the line and column of the entry
+//! they are about.
 
+use crate::mesh::MeshError;
+use crate::polygon::PolygonError;
 use std::fmt;
 use thiserror::Error;
 
@@ -122,6 +130,99 @@ impl ModelError {
             | ModelError::Model { location, .. } => location,
         }
     }
+}
+
+/// Why a mesh file could not be turned into collision geometry.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum MeshLoadError {
+    /// The caller could not give the file's bytes (its message, e.g. the IO error).
+    #[error("{0}")]
+    Unavailable(String),
+    /// The bytes are not a usable mesh: parsing, scaling or checking it failed.
+    #[error(transparent)]
+    Invalid(#[from] MeshError),
+    /// parry refused the triangles (its reason).
+    #[error("cannot build the triangle mesh: {0}")]
+    TriMesh(String),
+}
+
+/// Why the geometry of a [`crate::shape::ShapeSpec`] could not be built. Fields a kind needs
+/// are checked by serde when the scene is read; these are the values serde cannot judge.
+#[derive(Clone, Debug, Error, PartialEq)]
+pub enum ShapeBuildError {
+    /// A length is zero, negative or not finite.
+    #[error("{kind}: `{field}` must be a positive number, got {value}")]
+    NotPositive {
+        /// The shape kind as written in scene files.
+        kind: &'static str,
+        /// The key.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A box half extent is zero, negative or not finite.
+    #[error("box half_extents must be positive, got {0:?}")]
+    BoxHalfExtents([f64; 3]),
+    /// A pierced wall's `size` is zero, negative or not finite.
+    #[error("pierced_wall size must be positive, got {0:?}")]
+    WallSize([f64; 2]),
+    /// A mesh `scale` is zero, negative or not finite.
+    #[error("mesh scale must be positive, got {0}")]
+    MeshScale(f64),
+    /// A convex shape with fewer than 4 points.
+    #[error("convex needs at least 4 points, got {0}")]
+    TooFewPoints(usize),
+    /// A convex shape with a NaN or infinite coordinate.
+    #[error("convex has a non-finite point")]
+    NonFinitePoint,
+    /// Convex points spanning no volume.
+    #[error("convex points are flat (zero volume)")]
+    Flat,
+    /// parry could not hull a convex part.
+    #[error("convex hull is degenerate (flat or too few points)")]
+    DegenerateHull,
+    /// A prism's profile is not usable.
+    #[error(transparent)]
+    Profile(#[from] PolygonError),
+    /// A pierced wall hole's profile is not usable.
+    #[error("{hole}: {error}")]
+    HoleProfile {
+        /// The hole's name, or `hole <n>` (1-based).
+        hole: String,
+        /// What is wrong with its profile.
+        error: PolygonError,
+    },
+    /// A pierced wall hole that is not convex.
+    #[error("{hole}: hole profiles must be convex")]
+    HoleNotConvex {
+        /// The hole's name, or `hole <n>`.
+        hole: String,
+    },
+    /// A pierced wall hole touching or crossing the wall's edge.
+    #[error("{hole}: hole reaches the edge of the wall")]
+    HoleAtEdge {
+        /// The hole's name, or `hole <n>`.
+        hole: String,
+    },
+    /// Two pierced wall holes whose x ranges overlap.
+    #[error("{left} and {right} overlap horizontally; holes must be side by side")]
+    HolesOverlap {
+        /// The hole further left.
+        left: String,
+        /// The hole it overlaps.
+        right: String,
+    },
+    /// The built shape has no finite bounds.
+    #[error("shape has no extent")]
+    NoExtent,
+    /// The mesh file could not be loaded or used.
+    #[error("mesh '{file}': {error}")]
+    Mesh {
+        /// The file name as written in the scene.
+        file: String,
+        /// Why.
+        error: MeshLoadError,
+    },
 }
 
 /// Result alias of this crate.

@@ -36,7 +36,7 @@
 use crate::environment::EnvironmentModel;
 use crate::ids::{ObstacleId, PlaceId};
 use crate::scene::ManipulatedObject;
-use crate::shape::{ConvexPart, PlacedPart, Shape, SurfaceMesh, aabb_overlap};
+use crate::shape::{ConvexPart, MeshLoadError, PlacedPart, Shape, SurfaceMesh, aabb_overlap};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use serde::{Deserialize, Serialize};
@@ -192,11 +192,15 @@ fn n_dot(n: &Vector3<f64>, p: &Vector3<f64>, mid: f64) -> f64 {
 }
 
 fn box_probe(half: f64) -> Option<Shape> {
-    let spec = crate::shape::ShapeSpec {
-        half_extents: Some([half; 3]),
-        ..crate::shape::ShapeSpec::of_kind("box")
+    let spec = crate::shape::ShapeSpec::Box {
+        half_extents: [half; 3],
     };
-    crate::shape::build_shape(&spec, &mut |_| Err(String::new())).ok()
+    crate::shape::build_shape(&spec, &mut |name| {
+        Err(MeshLoadError::Unavailable(format!(
+            "no mesh '{name}' for a box"
+        )))
+    })
+    .ok()
 }
 
 /// A unit vector perpendicular to `n`, chosen deterministically: the world axis least

@@ -3,7 +3,8 @@
 //! The environment representation of Cailhol et al. (IJIDeM 2015, §3.1, §4.2, Fig. 3–5):
 //!
 //! * **geometric layer** — [`obstacle`] (the paper's *Obstacle* / *Environment obstacle*),
-//!   [`shape`] (parry3d collision geometry), [`free_space`] (the octree *Free space* and its
+//!   [`shape`] (parry3d collision geometry, built from the 2D profiles of [`polygon`]),
+//!   [`free_space`] (the octree *Free space* and its
 //!   *Geometric cells*);
 //! * **semantic layer** — [`place`] (*Place* and its attributes) and
 //!   [`semantic_interpreter`] (*Semantic interpreter*: semantics → costs, eq. 1–3);
@@ -28,6 +29,7 @@ pub mod mesh;
 pub mod obstacle;
 pub mod place;
 pub mod place_identification;
+pub mod polygon;
 pub mod pose;
 pub mod rng;
 pub mod scene;

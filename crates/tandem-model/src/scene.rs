@@ -45,7 +45,7 @@
 //! mesh, non-finite, too many triangles, degenerate, bad `scale`…) are [`ModelError::Mesh`]
 //! errors located at the obstacle's `shape = {…}` value.
 
-use crate::error::{Location, ModelError, Result};
+use crate::error::{Location, MeshLoadError, ModelError, Result};
 use crate::ids::{ObjectId, ObstacleId};
 use crate::mesh::{TriangleMesh, parse_mesh};
 use crate::obstacle::{Motion, Obstacle, sweep_volume};
@@ -234,319 +234,83 @@ pub struct Scene {
     pub warnings: Vec<String>,
 }
 
+/// How far, metres, a box may reach past the workspace bounds and still count as inside it
+/// (absorbs the rounding of bounds and poses written as decimals).
+pub const WORKSPACE_TOLERANCE: f64 = 1e-9;
+
+/// True if the box `b` lies inside the `workspace` bounds, up to [`WORKSPACE_TOLERANCE`] on
+/// every side. The one workspace-containment test: an object's start and goal (its bounds at
+/// the pose), a declared place's region, a pose the planner checks
+/// ([`crate::environment::EnvironmentModel::inside_workspace`] and the planner's collision
+/// checker) and an operator's position (the session; a point is a box of zero size) all go
+/// through it. False when a bound is NaN.
+pub fn inside_workspace(workspace: &Aabb, b: &Aabb) -> bool {
+    (0..3).all(|k| {
+        b.mins[k] >= workspace.mins[k] - WORKSPACE_TOLERANCE
+            && b.maxs[k] <= workspace.maxs[k] + WORKSPACE_TOLERANCE
+    })
+}
+
 impl Scene {
     /// Parses and validates a scene from its text. `file` names it in errors; `resolve`
     /// returns the bytes of a mesh file given its path as written in the scene.
+    ///
+    /// The steps, one function or type each: the TOML is read (`parse_toml`: syntax, and
+    /// each shape kind's fields, by serde), the scene-wide settings validated (`Settings`),
+    /// every mesh file resolved once (`MeshFiles`), the entries built and checked in scene
+    /// order (`EntryBuilder`: the first faulty entry is the one reported), and the scene
+    /// digested (`digest`: the source text and the mesh bytes).
     pub fn parse(
         file: &str,
         text: &str,
         resolve: &mut dyn FnMut(&str) -> std::result::Result<Vec<u8>, String>,
     ) -> Result<Scene> {
-        let raw: SceneFile = toml::from_str(text).map_err(|e| ModelError::Syntax {
-            location: Location::from_offset(file, text, e.span().map(|s| s.start).unwrap_or(0)),
-            message: e.message().trim().to_string(),
-        })?;
-        let lines = crate::error::LineIndex::new(text);
-        let at =
-            |span: std::ops::Range<usize>| Location::from_index(file, text, &lines, span.start);
-        let invalid =
-            |location: Location, message: String| ModelError::Invalid { location, message };
-
-        let ws_loc = at(raw.workspace.span());
-        let ws = *raw.workspace.get_ref();
-        if !ws.is_valid() {
-            return Err(invalid(
-                ws_loc,
-                format!(
-                    "workspace needs finite min < max on every axis, got min {:?} max {:?}",
-                    ws.min, ws.max
-                ),
-            ));
-        }
-        let workspace = ws.aabb();
-        let max_extent = ws.extents().iter().cloned().fold(0.0, f64::max);
-        let min_cell = match &raw.octree {
-            Some(o) => {
-                let c = o.get_ref().min_cell;
-                if !c.is_finite() || c <= 0.0 || c > max_extent {
-                    return Err(invalid(
-                        at(o.span()),
-                        format!("octree.min_cell must be in (0, {max_extent}], got {c}"),
-                    ));
-                }
-                if max_extent / c > 1024.0 {
-                    return Err(invalid(
-                        at(o.span()),
-                        format!(
-                            "octree.min_cell {c} is too fine for a {max_extent} m workspace (more than 1024 cells per side)"
-                        ),
-                    ));
-                }
-                c
-            }
-            None => max_extent / 64.0,
+        let raw = parse_toml(file, text)?;
+        let at = Locator::new(file, text);
+        let settings = Settings::validate(&raw, &at)?;
+        let mut entries = EntryBuilder {
+            at,
+            workspace: settings.workspace,
+            meshes: MeshFiles::resolve(&raw, resolve),
+            names: Vec::new(),
         };
-        let identification = raw
-            .identification
-            .as_ref()
-            .map(|s| *s.get_ref())
-            .unwrap_or_default();
-        if let Some(idf) = &raw.identification {
-            let s = idf.get_ref();
-            for (k, v) in [("margin", s.margin), ("min_extent", s.min_extent)] {
-                if let Some(v) = v
-                    && (!v.is_finite() || v <= 0.0)
-                {
-                    return Err(invalid(
-                        at(idf.span()),
-                        format!("identification.{k} must be positive, got {v}"),
-                    ));
-                }
-            }
-        }
-
-        let mut meshes: Vec<(String, Vec<u8>)> = Vec::new();
-        let mut build = |spec: &Spanned<ShapeSpec>, owner: &str| -> Result<Shape> {
-            let loc = at(spec.span());
-            let mut loader = |name: &str| -> std::result::Result<TriangleMesh, String> {
-                let bytes = resolve(name)?;
-                let mesh = parse_mesh(name, &bytes).map_err(|e| e.to_string())?;
-                if !meshes.iter().any(|(n, _)| n == name) {
-                    meshes.push((name.to_string(), bytes));
-                }
-                Ok(mesh)
-            };
-            build_shape(spec.get_ref(), &mut loader).map_err(|e| match e {
-                ShapeBuildError::Invalid(m) => ModelError::Invalid {
-                    location: loc.clone(),
-                    message: format!("{owner}: {m}"),
-                },
-                ShapeBuildError::Mesh(mesh, message) => ModelError::Mesh {
-                    location: loc.clone(),
-                    mesh,
-                    message,
-                },
-            })
-        };
-
-        let mut names: Vec<(String, Location)> = Vec::new();
-        let mut check_name = |name: &str, loc: &Location, what: &str| -> Result<()> {
-            if name.trim().is_empty() {
-                return Err(ModelError::Invalid {
-                    location: loc.clone(),
-                    message: format!("{what} name must not be empty"),
-                });
-            }
-            if let Some((_, first)) = names.iter().find(|(n, _)| n == name) {
-                return Err(ModelError::Invalid {
-                    location: loc.clone(),
-                    message: format!("duplicate name '{name}' (first declared at {first})"),
-                });
-            }
-            names.push((name.to_string(), loc.clone()));
-            Ok(())
-        };
-
         let mut obstacles = Vec::new();
         let mut obstacle_locations = Vec::new();
         let mut warnings = Vec::new();
         for (i, o) in raw.obstacles.iter().enumerate() {
-            let loc = at(o.span());
-            let spec = o.get_ref();
-            check_name(&spec.name, &loc, "obstacle")?;
-            if !spec.pose.is_finite() {
-                return Err(invalid(
-                    loc,
-                    format!("obstacle '{}': pose is not finite", spec.name),
-                ));
-            }
-            let shape = build(&spec.shape, &format!("obstacle '{}'", spec.name))?;
-            if let Some(w) = open_mesh_warning(&at(spec.shape.span()), spec, &shape) {
-                warnings.push(w);
-            }
-            let pose = spec.pose.to_isometry();
-            let motion = match &spec.motion {
-                None => None,
-                Some(m) => {
-                    let mloc = at(m.span());
-                    let ms = m.get_ref();
-                    if ms.kind != "back_and_forth" {
-                        return Err(invalid(
-                            mloc,
-                            format!(
-                                "obstacle '{}': unknown motion kind '{}' (expected back_and_forth)",
-                                spec.name, ms.kind
-                            ),
-                        ));
-                    }
-                    if !ms.period.is_finite() || ms.period <= 0.0 {
-                        return Err(invalid(
-                            mloc,
-                            format!(
-                                "obstacle '{}': motion period must be positive, got {}",
-                                spec.name, ms.period
-                            ),
-                        ));
-                    }
-                    if !ms.phase.is_finite() || !(0.0..1.0).contains(&ms.phase) {
-                        return Err(invalid(
-                            mloc,
-                            format!(
-                                "obstacle '{}': motion phase must be in [0, 1), got {}",
-                                spec.name, ms.phase
-                            ),
-                        ));
-                    }
-                    if !ms.to.is_finite() {
-                        return Err(invalid(
-                            mloc,
-                            format!("obstacle '{}': motion target pose is not finite", spec.name),
-                        ));
-                    }
-                    Some(Motion::BackAndForth {
-                        from: pose,
-                        to: ms.to.to_isometry(),
-                        period: ms.period,
-                        phase: ms.phase,
-                    })
-                }
-            };
-            let sweep = match &motion {
-                Some(m) => Some(sweep_volume(&shape, m).ok_or_else(|| {
-                    invalid(
-                        loc.clone(),
-                        format!("obstacle '{}': its swept volume is degenerate", spec.name),
-                    )
-                })?),
-                None => None,
-            };
-            obstacles.push(Obstacle::new(
-                ObstacleId(i as u32),
-                spec.name.clone(),
-                shape,
-                pose,
-                motion,
-                sweep,
-            ));
-            obstacle_locations.push(loc);
+            let (obstacle, warning) = entries.obstacle(i, o)?;
+            obstacles.push(obstacle);
+            obstacle_locations.push(entries.at.at(o.span()));
+            warnings.extend(warning);
         }
-
-        let mut objects = Vec::new();
-        for (i, o) in raw.objects.iter().enumerate() {
-            let loc = at(o.span());
-            let spec = o.get_ref();
-            check_name(&spec.name, &loc, "object")?;
-            let shape = build(&spec.shape, &format!("object '{}'", spec.name))?;
-            if shape.surface.is_some() && shape.parts.is_empty() {
-                return Err(invalid(
-                    loc,
-                    format!(
-                        "object '{}': manipulated objects must be solids (box, prism, convex…), not surface meshes",
-                        spec.name
-                    ),
-                ));
-            }
-            for (what, p) in [("start", &spec.start), ("goal", &spec.goal)] {
-                let ploc = at(p.span());
-                let ps = p.get_ref();
-                if !ps.is_finite() {
-                    return Err(invalid(
-                        ploc,
-                        format!("object '{}': {what} pose is not finite", spec.name),
-                    ));
-                }
-                let iso = ps.to_isometry();
-                let b = shape.local_aabb.transform_by(&iso);
-                if (0..3).any(|k| b.mins[k] < workspace.mins[k] || b.maxs[k] > workspace.maxs[k]) {
-                    return Err(invalid(
-                        ploc,
-                        format!(
-                            "object '{}': {what} {:?} puts the object outside the workspace",
-                            spec.name, ps.position
-                        ),
-                    ));
-                }
-                for (ob, ospec) in obstacles.iter().zip(&raw.obstacles) {
-                    if let Some(why) = pose_conflict(ob, ospec.get_ref(), &shape, &iso) {
-                        return Err(invalid(
-                            ploc,
-                            format!("object '{}': {what} {:?} {why}", spec.name, ps.position),
-                        ));
-                    }
-                }
-            }
-            objects.push(ManipulatedObject {
-                id: ObjectId(i as u32),
-                name: spec.name.clone(),
-                shape,
-                shape_tag: spec.shape_tag.clone(),
-                start: spec.start.get_ref().to_isometry(),
-                goal: spec.goal.get_ref().to_isometry(),
-                location: loc,
-            });
-        }
+        let objects = (raw.objects.iter().enumerate())
+            .map(|(i, o)| entries.object(i, o, &obstacles, &raw.obstacles))
+            .collect::<Result<Vec<_>>>()?;
         if objects.is_empty() {
-            return Err(invalid(
-                Location::file_only(file),
-                "a scene needs at least one [[objects]] entry".to_string(),
-            ));
-        }
-
-        let mut places = Vec::new();
-        for p in &raw.places {
-            let loc = at(p.span());
-            let spec = p.get_ref();
-            check_name(&spec.name, &loc, "place")?;
-            if !spec.region.is_valid() {
-                return Err(invalid(
-                    loc,
-                    format!(
-                        "place '{}': region needs finite min < max, got min {:?} max {:?}",
-                        spec.name, spec.region.min, spec.region.max
-                    ),
-                ));
-            }
-            let r = &spec.region;
-            if (0..3).any(|k| r.min[k] < ws.min[k] - 1e-9 || r.max[k] > ws.max[k] + 1e-9) {
-                return Err(invalid(
-                    loc,
-                    format!(
-                        "place '{}': region reaches outside the workspace",
-                        spec.name
-                    ),
-                ));
-            }
-            places.push(DeclaredPlace {
-                spec: spec.clone(),
-                location: loc,
+            return Err(ModelError::Invalid {
+                location: Location::file_only(file),
+                message: "a scene needs at least one [[objects]] entry".to_string(),
             });
         }
-
-        meshes.sort_by(|a, b| a.0.cmp(&b.0));
-        let mut h = Sha256::new();
-        h.update(text.as_bytes());
-        for (n, b) in &meshes {
-            h.update(n.as_bytes());
-            h.update((b.len() as u64).to_le_bytes());
-            h.update(b);
-        }
-        let digest = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
-
+        let places = (raw.places.iter())
+            .map(|p| entries.place(p))
+            .collect::<Result<Vec<_>>>()?;
+        let meshes = entries.meshes.into_used();
         Ok(Scene {
             name: raw.name,
             description: raw.description,
             file: file.to_string(),
             source: text.to_string(),
-            digest,
+            digest: digest(text, &meshes),
             meshes,
-            workspace,
-            min_cell,
-            identification,
+            workspace: settings.workspace,
+            min_cell: settings.min_cell,
+            identification: settings.identification,
             obstacles,
             obstacle_locations,
             objects,
             places,
-            workspace_location: ws_loc,
+            workspace_location: settings.workspace_location,
             warnings,
         })
     }
@@ -558,17 +322,453 @@ impl Scene {
         })
     }
 
+    /// True if the point `p` lies inside the workspace ([`inside_workspace`] of a box of
+    /// zero size).
+    pub fn workspace_contains_point(&self, p: [f64; 3]) -> bool {
+        let p = nalgebra::Point3::from(p);
+        inside_workspace(&self.workspace, &Aabb::new(p, p))
+    }
+
     /// The object named `name`.
     pub fn object(&self, name: &str) -> Option<&crate::scene::ManipulatedObject> {
         self.objects.iter().find(|o| o.name == name)
     }
 }
 
+/// Step 1: the scene file as deserialized; a TOML or format error (unknown key, wrong type,
+/// a field missing or foreign to a shape's kind) is a [`ModelError::Syntax`] at its place.
+fn parse_toml(file: &str, text: &str) -> Result<SceneFile> {
+    toml::from_str(text).map_err(|e| ModelError::Syntax {
+        location: Location::from_offset(file, text, e.span().map(|s| s.start).unwrap_or(0)),
+        message: e.message().trim().to_string(),
+    })
+}
+
+/// Turns byte spans of the scene text into [`Location`]s.
+struct Locator<'a> {
+    file: &'a str,
+    text: &'a str,
+    lines: crate::error::LineIndex,
+}
+
+impl<'a> Locator<'a> {
+    fn new(file: &'a str, text: &'a str) -> Self {
+        Locator {
+            file,
+            text,
+            lines: crate::error::LineIndex::new(text),
+        }
+    }
+
+    /// Where `span` starts.
+    fn at(&self, span: std::ops::Range<usize>) -> Location {
+        Location::from_index(self.file, self.text, &self.lines, span.start)
+    }
+}
+
+/// An [`ModelError::Invalid`] error.
+fn invalid(location: Location, message: String) -> ModelError {
+    ModelError::Invalid { location, message }
+}
+
+/// Step 2: the scene-wide settings, validated.
+struct Settings {
+    workspace: Aabb,
+    workspace_location: Location,
+    min_cell: f64,
+    identification: IdentificationSpec,
+}
+
+impl Settings {
+    /// The workspace (finite, min < max), the octree cell (default: 1/64 of the largest
+    /// side) and the identification parameters (positive) of `raw`.
+    fn validate(raw: &SceneFile, at: &Locator) -> Result<Settings> {
+        let workspace_location = at.at(raw.workspace.span());
+        let ws = *raw.workspace.get_ref();
+        if !ws.is_valid() {
+            return Err(invalid(
+                workspace_location,
+                format!(
+                    "workspace needs finite min < max on every axis, got min {:?} max {:?}",
+                    ws.min, ws.max
+                ),
+            ));
+        }
+        let max_extent = ws.extents().iter().cloned().fold(0.0, f64::max);
+        let min_cell = match &raw.octree {
+            Some(o) => Self::min_cell(o, at, max_extent)?,
+            None => max_extent / 64.0,
+        };
+        let identification = match &raw.identification {
+            Some(idf) => Self::identification(idf, at)?,
+            None => IdentificationSpec::default(),
+        };
+        Ok(Settings {
+            workspace: ws.aabb(),
+            workspace_location,
+            min_cell,
+            identification,
+        })
+    }
+
+    /// `octree.min_cell`: in `(0, max_extent]`, at most 1024 cells per side.
+    fn min_cell(o: &Spanned<OctreeSpec>, at: &Locator, max_extent: f64) -> Result<f64> {
+        let c = o.get_ref().min_cell;
+        if !c.is_finite() || c <= 0.0 || c > max_extent {
+            return Err(invalid(
+                at.at(o.span()),
+                format!("octree.min_cell must be in (0, {max_extent}], got {c}"),
+            ));
+        }
+        if max_extent / c > 1024.0 {
+            return Err(invalid(
+                at.at(o.span()),
+                format!(
+                    "octree.min_cell {c} is too fine for a {max_extent} m workspace (more than 1024 cells per side)"
+                ),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// `[identification]`: the lengths given are positive.
+    fn identification(
+        idf: &Spanned<IdentificationSpec>,
+        at: &Locator,
+    ) -> Result<IdentificationSpec> {
+        let s = *idf.get_ref();
+        for (k, v) in [("margin", s.margin), ("min_extent", s.min_extent)] {
+            if let Some(v) = v
+                && (!v.is_finite() || v <= 0.0)
+            {
+                return Err(invalid(
+                    at.at(idf.span()),
+                    format!("identification.{k} must be positive, got {v}"),
+                ));
+            }
+        }
+        Ok(s)
+    }
+}
+
+/// Step 3: every mesh file the scene's shapes name, resolved and parsed once, in scene
+/// order. A failure is kept and reported by the first shape that uses the file, so that the
+/// first faulty entry in scene order is the one reported.
+struct MeshFiles {
+    files: Vec<(
+        String,
+        std::result::Result<(Vec<u8>, TriangleMesh), MeshLoadError>,
+    )>,
+}
+
+impl MeshFiles {
+    /// Resolves the mesh files of `raw`'s obstacles and objects through `resolve`.
+    fn resolve(
+        raw: &SceneFile,
+        resolve: &mut dyn FnMut(&str) -> std::result::Result<Vec<u8>, String>,
+    ) -> Self {
+        let shapes = (raw.obstacles.iter().map(|o| &o.get_ref().shape))
+            .chain(raw.objects.iter().map(|o| &o.get_ref().shape));
+        let mut files: Vec<(String, _)> = Vec::new();
+        for name in shapes.filter_map(|s| s.get_ref().mesh_file()) {
+            if files.iter().any(|(n, _)| n == name) {
+                continue;
+            }
+            let loaded = resolve(name)
+                .map_err(MeshLoadError::Unavailable)
+                .and_then(|bytes| {
+                    let mesh = parse_mesh(name, &bytes)?;
+                    Ok((bytes, mesh))
+                });
+            files.push((name.to_string(), loaded));
+        }
+        MeshFiles { files }
+    }
+
+    /// The mesh of file `name` (as written in the scene), or why there is none.
+    fn load(&self, name: &str) -> std::result::Result<TriangleMesh, MeshLoadError> {
+        match self.files.iter().find(|(n, _)| n == name) {
+            Some((_, Ok((_, mesh)))) => Ok(mesh.clone()),
+            Some((_, Err(e))) => Err(e.clone()),
+            None => Err(MeshLoadError::Unavailable(format!(
+                "'{name}' was not resolved"
+            ))),
+        }
+    }
+
+    /// The files loaded (name as written, bytes), sorted by name.
+    fn into_used(self) -> Vec<(String, Vec<u8>)> {
+        let mut used: Vec<(String, Vec<u8>)> = (self.files.into_iter())
+            .filter_map(|(n, r)| r.ok().map(|(bytes, _)| (n, bytes)))
+            .collect();
+        used.sort_by(|a, b| a.0.cmp(&b.0));
+        used
+    }
+}
+
+/// Step 4: builds and checks the entries (obstacles, objects, places) one by one.
+struct EntryBuilder<'a> {
+    at: Locator<'a>,
+    workspace: Aabb,
+    meshes: MeshFiles,
+    /// Every name declared so far, with where.
+    names: Vec<(String, Location)>,
+}
+
+impl EntryBuilder<'_> {
+    /// Checks that the `what` name `name` declared at `loc` is not empty and not taken.
+    fn name(&mut self, name: &str, loc: &Location, what: &str) -> Result<()> {
+        if name.trim().is_empty() {
+            return Err(invalid(
+                loc.clone(),
+                format!("{what} name must not be empty"),
+            ));
+        }
+        if let Some((_, first)) = self.names.iter().find(|(n, _)| n == name) {
+            return Err(invalid(
+                loc.clone(),
+                format!("duplicate name '{name}' (first declared at {first})"),
+            ));
+        }
+        self.names.push((name.to_string(), loc.clone()));
+        Ok(())
+    }
+
+    /// The geometry of `spec`, errors located at the spec and prefixed by `owner`.
+    fn shape(&self, spec: &Spanned<ShapeSpec>, owner: &str) -> Result<Shape> {
+        let location = self.at.at(spec.span());
+        build_shape(spec.get_ref(), &mut |name| self.meshes.load(name)).map_err(|e| match e {
+            ShapeBuildError::Mesh { file, error } => ModelError::Mesh {
+                location,
+                mesh: file,
+                message: error.to_string(),
+            },
+            e => invalid(location, format!("{owner}: {e}")),
+        })
+    }
+
+    /// Obstacle `i`: name, pose, shape, motion and swept volume checked; the warning for an
+    /// open mesh.
+    fn obstacle(
+        &mut self,
+        i: usize,
+        o: &Spanned<ObstacleSpec>,
+    ) -> Result<(Obstacle, Option<String>)> {
+        let loc = self.at.at(o.span());
+        let spec = o.get_ref();
+        self.name(&spec.name, &loc, "obstacle")?;
+        if !spec.pose.is_finite() {
+            return Err(invalid(
+                loc,
+                format!("obstacle '{}': pose is not finite", spec.name),
+            ));
+        }
+        let shape = self.shape(&spec.shape, &format!("obstacle '{}'", spec.name))?;
+        let warning = open_mesh_warning(&self.at.at(spec.shape.span()), spec, &shape);
+        let pose = spec.pose.to_isometry();
+        let motion = match &spec.motion {
+            None => None,
+            Some(m) => Some(checked_motion(
+                &spec.name,
+                pose,
+                m.get_ref(),
+                self.at.at(m.span()),
+            )?),
+        };
+        let sweep = match &motion {
+            Some(m) => Some(sweep_volume(&shape, m).ok_or_else(|| {
+                invalid(
+                    loc.clone(),
+                    format!("obstacle '{}': its swept volume is degenerate", spec.name),
+                )
+            })?),
+            None => None,
+        };
+        let obstacle = Obstacle::new(
+            ObstacleId(i as u32),
+            spec.name.clone(),
+            shape,
+            pose,
+            motion,
+            sweep,
+        );
+        Ok((obstacle, warning))
+    }
+
+    /// Object `i`: name and shape checked (a solid), start and goal checked against the
+    /// workspace and the `obstacles` (declared as `specs`).
+    fn object(
+        &mut self,
+        i: usize,
+        o: &Spanned<ObjectSpec>,
+        obstacles: &[Obstacle],
+        specs: &[Spanned<ObstacleSpec>],
+    ) -> Result<ManipulatedObject> {
+        let loc = self.at.at(o.span());
+        let spec = o.get_ref();
+        self.name(&spec.name, &loc, "object")?;
+        let shape = self.shape(&spec.shape, &format!("object '{}'", spec.name))?;
+        if shape.surface.is_some() && shape.parts.is_empty() {
+            return Err(invalid(
+                loc,
+                format!(
+                    "object '{}': manipulated objects must be solids (box, prism, convex…), not surface meshes",
+                    spec.name
+                ),
+            ));
+        }
+        for (what, p) in [("start", &spec.start), ("goal", &spec.goal)] {
+            self.check_pose(&spec.name, what, p, &shape, obstacles, specs)?;
+        }
+        Ok(ManipulatedObject {
+            id: ObjectId(i as u32),
+            name: spec.name.clone(),
+            shape,
+            shape_tag: spec.shape_tag.clone(),
+            start: spec.start.get_ref().to_isometry(),
+            goal: spec.goal.get_ref().to_isometry(),
+            location: loc,
+        })
+    }
+
+    /// The `what` pose (start or goal) `p` of object `name` of shape `shape`: finite, inside
+    /// the workspace, clear of every obstacle.
+    fn check_pose(
+        &self,
+        name: &str,
+        what: &str,
+        p: &Spanned<PoseSpec>,
+        shape: &Shape,
+        obstacles: &[Obstacle],
+        specs: &[Spanned<ObstacleSpec>],
+    ) -> Result<()> {
+        let ploc = self.at.at(p.span());
+        let ps = p.get_ref();
+        if !ps.is_finite() {
+            return Err(invalid(
+                ploc,
+                format!("object '{name}': {what} pose is not finite"),
+            ));
+        }
+        let iso = ps.to_isometry();
+        if !inside_workspace(&self.workspace, &shape.local_aabb.transform_by(&iso)) {
+            return Err(invalid(
+                ploc,
+                format!(
+                    "object '{name}': {what} {:?} puts the object outside the workspace",
+                    ps.position
+                ),
+            ));
+        }
+        for (ob, ospec) in obstacles.iter().zip(specs) {
+            if let Some(why) = pose_conflict(ob, ospec.get_ref(), shape, &iso) {
+                return Err(invalid(
+                    ploc,
+                    format!("object '{name}': {what} {:?} {why}", ps.position),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A declared place: name checked, region valid and inside the workspace.
+    fn place(&mut self, p: &Spanned<PlaceSpec>) -> Result<DeclaredPlace> {
+        let loc = self.at.at(p.span());
+        let spec = p.get_ref();
+        self.name(&spec.name, &loc, "place")?;
+        if !spec.region.is_valid() {
+            return Err(invalid(
+                loc,
+                format!(
+                    "place '{}': region needs finite min < max, got min {:?} max {:?}",
+                    spec.name, spec.region.min, spec.region.max
+                ),
+            ));
+        }
+        if !inside_workspace(&self.workspace, &spec.region.aabb()) {
+            return Err(invalid(
+                loc,
+                format!(
+                    "place '{}': region reaches outside the workspace",
+                    spec.name
+                ),
+            ));
+        }
+        Ok(DeclaredPlace {
+            spec: spec.clone(),
+            location: loc,
+        })
+    }
+}
+
+/// The motion `ms` (declared at `mloc`) of obstacle `name`, which starts at `pose`: a known
+/// kind, a positive period, a phase in `[0, 1)`, a finite target.
+fn checked_motion(
+    name: &str,
+    pose: Isometry3<f64>,
+    ms: &MotionSpec,
+    mloc: Location,
+) -> Result<Motion> {
+    if ms.kind != "back_and_forth" {
+        return Err(invalid(
+            mloc,
+            format!(
+                "obstacle '{name}': unknown motion kind '{}' (expected back_and_forth)",
+                ms.kind
+            ),
+        ));
+    }
+    if !ms.period.is_finite() || ms.period <= 0.0 {
+        return Err(invalid(
+            mloc,
+            format!(
+                "obstacle '{name}': motion period must be positive, got {}",
+                ms.period
+            ),
+        ));
+    }
+    if !ms.phase.is_finite() || !(0.0..1.0).contains(&ms.phase) {
+        return Err(invalid(
+            mloc,
+            format!(
+                "obstacle '{name}': motion phase must be in [0, 1), got {}",
+                ms.phase
+            ),
+        ));
+    }
+    if !ms.to.is_finite() {
+        return Err(invalid(
+            mloc,
+            format!("obstacle '{name}': motion target pose is not finite"),
+        ));
+    }
+    Ok(Motion::BackAndForth {
+        from: pose,
+        to: ms.to.to_isometry(),
+        period: ms.period,
+        phase: ms.phase,
+    })
+}
+
+/// Step 5: SHA-256 of the source text, then of every mesh file (name, length as u64 little
+/// endian, bytes; `meshes` sorted by name), hex. The text, not a re-serialisation: a scene's
+/// digest depends on its bytes only.
+fn digest(text: &str, meshes: &[(String, Vec<u8>)]) -> String {
+    let mut h = Sha256::new();
+    h.update(text.as_bytes());
+    for (n, b) in meshes {
+        h.update(n.as_bytes());
+        h.update((b.len() as u64).to_le_bytes());
+        h.update(b);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The warning for an obstacle whose mesh is open (not watertight or not consistently
 /// oriented, or enclosing no volume), `None` for any other obstacle.
 fn open_mesh_warning(loc: &Location, spec: &ObstacleSpec, shape: &Shape) -> Option<String> {
     let s = shape.surface.as_ref().filter(|s| !s.closed)?;
-    let file = spec.shape.get_ref().file.as_deref().unwrap_or("?");
+    let file = spec.shape.get_ref().mesh_file().unwrap_or("?");
     let what = if s.open_edges > 0 {
         format!(
             "is not closed ({} boundary or non-manifold edges)",
@@ -607,7 +807,7 @@ fn pose_conflict(
     Some(if inside {
         format!(
             "is inside the closed mesh '{}' of obstacle '{}'",
-            spec.shape.get_ref().file.as_deref().unwrap_or("?"),
+            spec.shape.get_ref().mesh_file().unwrap_or("?"),
             ob.name
         )
     } else {

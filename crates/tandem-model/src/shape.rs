@@ -12,37 +12,17 @@
 //! cross the surface lies wholly inside or wholly outside it, so one of its points decides. An **open** mesh stays
 //! a surface: its inside is free space.
 
+pub use crate::error::{MeshLoadError, ShapeBuildError};
 use crate::mesh::{TriangleMesh, prepare_mesh};
+pub use crate::polygon::{MAX_PROFILE_VERTICES, ProfileSpec};
+use crate::polygon::{is_convex, rect_minus_convex, triangulate};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::{Ray, RayCast};
 use parry3d_f64::shape::{SharedShape, TriMesh};
 use serde::{Deserialize, Serialize};
 
-/// A 2D polygon profile as written in scene files. Exactly one of the forms is given.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ProfileSpec {
-    /// Explicit vertices `[x, y]` (metres), counter-clockwise or clockwise.
-    pub points: Option<Vec<[f64; 2]>>,
-    /// A regular polygon with this many sides (3 = triangle, 4 = square, 5 = pentagon…).
-    pub regular: Option<u32>,
-    /// A star with this many branches.
-    pub star: Option<u32>,
-    /// A circle, approximated by a regular polygon with `segments` sides (default 48).
-    pub circle: Option<bool>,
-    /// Circumradius of a regular polygon, outer radius of a star, radius of a circle.
-    pub radius: Option<f64>,
-    /// Inner radius of a star.
-    pub inner_radius: Option<f64>,
-    /// Number of sides used to approximate a circle.
-    pub segments: Option<u32>,
-    /// Rotation of the profile about its centre, degrees.
-    #[serde(default)]
-    pub rotation_deg: f64,
-}
-
-/// A hole through a [`ShapeSpec`] of kind `pierced_wall`.
+/// A hole through a [`ShapeSpec::PiercedWall`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HoleSpec {
@@ -55,7 +35,9 @@ pub struct HoleSpec {
     pub profile: ProfileSpec,
 }
 
-/// A shape as written in scene files: `kind` selects which other fields apply.
+/// A shape as written in scene files: `kind` selects the variant, and serde checks that the
+/// table holds exactly that kind's fields (a missing field, or one of another kind, is a
+/// [`crate::ModelError::Syntax`] error at the shape's `{…}`).
 ///
 /// | kind | fields |
 /// |---|---|
@@ -65,52 +47,78 @@ pub struct HoleSpec {
 /// | `prism` | `profile`, `height` (extruded along local z, centred) |
 /// | `convex` | `points` (convex hull) |
 /// | `mesh` | `file` (OBJ or STL, relative to the scene file), optional `scale` (a closed mesh is a solid, an open one a surface) |
-/// | `pierced_wall` | `size = [w, h]` (local x, y), `thickness` (local z), `holes` |
+/// | `pierced_wall` | `size = [w, h]` (local x, y), `thickness` (local z), optional `holes` |
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ShapeSpec {
-    /// Which kind of shape.
-    pub kind: String,
-    /// Box half extents, metres.
-    pub half_extents: Option<[f64; 3]>,
-    /// Sphere or cylinder radius, metres.
-    pub radius: Option<f64>,
-    /// Cylinder half height, metres.
-    pub half_height: Option<f64>,
-    /// Prism profile.
-    pub profile: Option<ProfileSpec>,
-    /// Prism height, metres.
-    pub height: Option<f64>,
-    /// Convex hull points, metres.
-    pub points: Option<Vec<[f64; 3]>>,
-    /// Mesh file, relative to the scene file.
-    pub file: Option<String>,
-    /// Uniform scale applied to a mesh (default 1).
-    pub scale: Option<f64>,
-    /// Pierced wall size `[width, height]`, metres.
-    pub size: Option<[f64; 2]>,
-    /// Pierced wall thickness, metres.
-    pub thickness: Option<f64>,
-    /// Pierced wall holes.
-    pub holes: Option<Vec<HoleSpec>>,
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// An axis-aligned box centred on the origin.
+    Box {
+        /// Half extents, metres.
+        half_extents: [f64; 3],
+    },
+    /// A sphere centred on the origin.
+    Sphere {
+        /// Radius, metres.
+        radius: f64,
+    },
+    /// A cylinder along local z, centred on the origin.
+    Cylinder {
+        /// Radius, metres.
+        radius: f64,
+        /// Half height, metres.
+        half_height: f64,
+    },
+    /// A 2D profile extruded along local z, centred on the origin.
+    Prism {
+        /// The profile in local `x, y`.
+        profile: ProfileSpec,
+        /// Height, metres.
+        height: f64,
+    },
+    /// The convex hull of points.
+    Convex {
+        /// The points, metres.
+        points: Vec<[f64; 3]>,
+    },
+    /// A triangle mesh file.
+    Mesh {
+        /// OBJ or STL file, relative to the scene file.
+        file: String,
+        /// Uniform scale applied to the mesh (default 1).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        scale: Option<f64>,
+    },
+    /// A wall in the local `x, y` plane pierced by convex holes side by side.
+    PiercedWall {
+        /// `[width, height]` along local x and y, metres.
+        size: [f64; 2],
+        /// Thickness along local z, metres.
+        thickness: f64,
+        /// The holes (none: a plain wall).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        holes: Vec<HoleSpec>,
+    },
 }
 
 impl ShapeSpec {
-    /// A spec of `kind` with every field unset (fill in the ones the kind needs).
-    pub fn of_kind(kind: &str) -> Self {
-        ShapeSpec {
-            kind: kind.into(),
-            half_extents: None,
-            radius: None,
-            half_height: None,
-            profile: None,
-            height: None,
-            points: None,
-            file: None,
-            scale: None,
-            size: None,
-            thickness: None,
-            holes: None,
+    /// The kind as written in scene files (`box`, `pierced_wall`…).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ShapeSpec::Box { .. } => "box",
+            ShapeSpec::Sphere { .. } => "sphere",
+            ShapeSpec::Cylinder { .. } => "cylinder",
+            ShapeSpec::Prism { .. } => "prism",
+            ShapeSpec::Convex { .. } => "convex",
+            ShapeSpec::Mesh { .. } => "mesh",
+            ShapeSpec::PiercedWall { .. } => "pierced_wall",
+        }
+    }
+
+    /// The mesh file of a `mesh` spec, as written in the scene.
+    pub fn mesh_file(&self) -> Option<&str> {
+        match self {
+            ShapeSpec::Mesh { file, .. } => Some(file),
+            _ => None,
         }
     }
 }
@@ -472,248 +480,317 @@ pub fn aabb_overlap(a: &Aabb, b: &Aabb) -> bool {
     (0..3).all(|i| a.mins[i] <= b.maxs[i] && b.mins[i] <= a.maxs[i])
 }
 
-/// Most vertices a generated profile (regular polygon, star, circle) may have.
-pub const MAX_PROFILE_VERTICES: u32 = 1024;
+/// The mesh loader [`build_shape`] is given: a mesh file name as written in the scene to its
+/// triangles (the caller does the IO).
+pub type MeshLoader<'a> = dyn FnMut(&str) -> Result<TriangleMesh, MeshLoadError> + 'a;
 
-fn pos(name: &str, v: Option<f64>, what: &str) -> Result<f64, String> {
-    match v {
-        None => Err(format!("{name} needs `{what}`")),
-        Some(x) if !x.is_finite() || x <= 0.0 => Err(format!(
-            "{name}: `{what}` must be a positive number, got {x}"
-        )),
-        Some(x) => Ok(x),
-    }
+/// Builds the geometry of a spec. `load_mesh` turns a mesh file name into a mesh; its error
+/// comes back as [`ShapeBuildError::Mesh`] naming the file.
+pub fn build_shape(
+    spec: &ShapeSpec,
+    load_mesh: &mut MeshLoader<'_>,
+) -> Result<Shape, ShapeBuildError> {
+    let geometry = match spec {
+        ShapeSpec::Box { half_extents } => box_geometry(*half_extents)?,
+        ShapeSpec::Sphere { radius } => sphere_geometry(*radius)?,
+        ShapeSpec::Cylinder {
+            radius,
+            half_height,
+        } => cylinder_geometry(*radius, *half_height)?,
+        ShapeSpec::Prism { profile, height } => prism_geometry(profile, *height)?,
+        ShapeSpec::Convex { points } => convex_geometry(points)?,
+        ShapeSpec::Mesh { file, scale } => mesh_geometry(file, *scale, load_mesh)?,
+        ShapeSpec::PiercedWall {
+            size,
+            thickness,
+            holes,
+        } => pierced_wall_geometry(*size, *thickness, holes)?,
+    };
+    geometry.into_shape(spec.kind())
 }
 
-impl ProfileSpec {
-    /// The polygon (counter-clockwise) this profile denotes.
-    pub fn polygon(&self) -> Result<Vec<[f64; 2]>, String> {
-        let forms = [
-            self.points.is_some(),
-            self.regular.is_some(),
-            self.star.is_some(),
-            self.circle == Some(true),
-        ]
-        .iter()
-        .filter(|b| **b)
-        .count();
-        if forms != 1 {
-            return Err(
-                "a profile needs exactly one of `points`, `regular`, `star`, `circle = true`"
-                    .to_string(),
-            );
+/// What the builder of one kind makes: the [`Shape`] fields but its kind and bounds.
+#[derive(Default)]
+struct Geometry {
+    parts: Vec<ConvexPart>,
+    surface: Option<SurfaceMesh>,
+    profile: Option<Vec<[f64; 2]>>,
+    depth: Option<f64>,
+}
+
+impl Geometry {
+    /// Solid geometry of convex parts alone.
+    fn of_parts(parts: Vec<ConvexPart>) -> Self {
+        Geometry {
+            parts,
+            ..Default::default()
         }
-        let rot = self.rotation_deg.to_radians();
-        let ring = |n: u32, r: f64, phase: f64| -> Vec<[f64; 2]> {
-            (0..n)
-                .map(|k| {
-                    let a = phase + rot + std::f64::consts::TAU * k as f64 / n as f64;
-                    [r * a.cos(), r * a.sin()]
-                })
-                .collect()
-        };
-        let poly = if let Some(p) = &self.points {
-            p.clone()
-        } else if let Some(n) = self.regular {
-            if !(3..=MAX_PROFILE_VERTICES).contains(&n) {
-                return Err(format!(
-                    "a regular polygon needs 3 to {MAX_PROFILE_VERTICES} sides, got {n}"
-                ));
-            }
-            let r = pos("regular polygon", self.radius, "radius")?;
-            ring(n, r, std::f64::consts::FRAC_PI_2)
-        } else if let Some(n) = self.star {
-            if !(3..=MAX_PROFILE_VERTICES / 2).contains(&n) {
-                return Err(format!(
-                    "a star needs 3 to {} branches, got {n}",
-                    MAX_PROFILE_VERTICES / 2
-                ));
-            }
-            let r = pos("star", self.radius, "radius")?;
-            let ri = pos("star", self.inner_radius, "inner_radius")?;
-            if ri >= r {
-                return Err(format!(
-                    "star inner_radius {ri} must be smaller than radius {r}"
-                ));
-            }
-            let outer = ring(n, r, std::f64::consts::FRAC_PI_2);
-            let inner = ring(
-                n,
-                ri,
-                std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / n as f64,
-            );
-            outer
-                .into_iter()
-                .zip(inner)
-                .flat_map(|(a, b)| [a, b])
-                .collect()
-        } else {
-            let r = pos("circle", self.radius, "radius")?;
-            let n = self.segments.unwrap_or(48);
-            if !(8..=MAX_PROFILE_VERTICES).contains(&n) {
-                return Err(format!(
-                    "a circle needs 8 to {MAX_PROFILE_VERTICES} segments, got {n}"
-                ));
-            }
-            ring(n, r, 0.0)
-        };
-        normalize_polygon(poly)
     }
-}
 
-/// Checks a polygon (finite, ≥ 3 vertices, non-zero area, simple enough) and makes it
-/// counter-clockwise.
-pub fn normalize_polygon(mut poly: Vec<[f64; 2]>) -> Result<Vec<[f64; 2]>, String> {
-    if poly.len() < 3 {
-        return Err(format!(
-            "a polygon needs at least 3 vertices, got {}",
-            poly.len()
-        ));
-    }
-    if poly.len() > MAX_PROFILE_VERTICES as usize {
-        return Err(format!(
-            "a polygon may have at most {MAX_PROFILE_VERTICES} vertices, got {}",
-            poly.len()
-        ));
-    }
-    if poly.iter().any(|p| !p[0].is_finite() || !p[1].is_finite()) {
-        return Err("polygon has a non-finite vertex".to_string());
-    }
-    let a = signed_area(&poly);
-    if a.abs() < 1e-12 {
-        return Err("polygon is degenerate (zero area)".to_string());
-    }
-    if a < 0.0 {
-        poly.reverse();
-    }
-    Ok(poly)
-}
-
-/// Signed area (positive for counter-clockwise).
-pub fn signed_area(poly: &[[f64; 2]]) -> f64 {
-    let n = poly.len();
-    (0..n)
-        .map(|i| {
-            let a = poly[i];
-            let b = poly[(i + 1) % n];
-            a[0] * b[1] - b[0] * a[1]
+    /// The shape of `kind`, its bounds those of every part point and mesh vertex.
+    fn into_shape(self, kind: &str) -> Result<Shape, ShapeBuildError> {
+        let mut local_aabb = aabb_of(self.parts.iter().flat_map(|p| p.points.iter().copied()));
+        if let Some(s) = &self.surface {
+            for v in &s.mesh.vertices {
+                local_aabb.take_point(Point3::new(v[0], v[1], v[2]));
+            }
+        }
+        if local_aabb.extents().iter().any(|v| !v.is_finite()) {
+            return Err(ShapeBuildError::NoExtent);
+        }
+        Ok(Shape {
+            kind: kind.to_string(),
+            parts: self.parts,
+            surface: self.surface,
+            local_aabb,
+            profile: self.profile,
+            depth: self.depth,
         })
-        .sum::<f64>()
-        * 0.5
+    }
 }
 
-fn cross(o: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+/// `value` if it is finite and positive, else the error naming `kind` and `field`.
+fn positive(kind: &'static str, field: &'static str, value: f64) -> Result<f64, ShapeBuildError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ShapeBuildError::NotPositive { kind, field, value })
+    }
 }
 
-/// True for a convex counter-clockwise polygon.
-pub fn is_convex(poly: &[[f64; 2]]) -> bool {
-    let n = poly.len();
-    (0..n).all(|i| cross(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= -1e-12)
+/// `box`: one box part; its cross-section in local `x, y` is the profile.
+fn box_geometry(he: [f64; 3]) -> Result<Geometry, ShapeBuildError> {
+    if he.iter().any(|v| !v.is_finite() || *v <= 0.0) {
+        return Err(ShapeBuildError::BoxHalfExtents(he));
+    }
+    Ok(Geometry {
+        parts: vec![box_part(Vector3::zeros(), Vector3::from(he))],
+        surface: None,
+        profile: Some(vec![
+            [-he[0], -he[1]],
+            [he[0], -he[1]],
+            [he[0], he[1]],
+            [-he[0], he[1]],
+        ]),
+        depth: Some(2.0 * he[2]),
+    })
 }
 
-/// Ear-clipping triangulation of a simple counter-clockwise polygon.
-pub fn triangulate(poly: &[[f64; 2]]) -> Result<Vec<[[f64; 2]; 3]>, String> {
-    let mut idx: Vec<usize> = (0..poly.len()).collect();
-    let mut out = Vec::new();
-    let mut guard = 0;
-    while idx.len() > 3 {
-        guard += 1;
-        if guard > 10 * poly.len() * poly.len() + 10 {
-            return Err("polygon is not simple (self-intersecting)".to_string());
+/// `sphere`: one ball part, its hull points on 9 parallels × 16 meridians.
+fn sphere_geometry(radius: f64) -> Result<Geometry, ShapeBuildError> {
+    let r = positive("sphere", "radius", radius)?;
+    let mut pts = Vec::new();
+    for i in 0..=8 {
+        let th = std::f64::consts::PI * i as f64 / 8.0;
+        for j in 0..16 {
+            let ph = std::f64::consts::TAU * j as f64 / 16.0;
+            pts.push(Point3::new(
+                r * th.sin() * ph.cos(),
+                r * th.sin() * ph.sin(),
+                r * th.cos(),
+            ));
         }
-        let n = idx.len();
-        let mut clipped = false;
-        for i in 0..n {
-            let (a, b, c) = (
-                poly[idx[(i + n - 1) % n]],
-                poly[idx[i]],
-                poly[idx[(i + 1) % n]],
-            );
-            if cross(a, b, c) <= 1e-15 {
-                continue;
-            }
-            let inside = idx.iter().any(|&k| {
-                let p = poly[k];
-                if p == a || p == b || p == c {
-                    return false;
-                }
-                cross(a, b, p) >= 0.0 && cross(b, c, p) >= 0.0 && cross(c, a, p) >= 0.0
+    }
+    Ok(Geometry::of_parts(vec![ConvexPart {
+        shape: SharedShape::ball(r),
+        offset: Isometry3::identity(),
+        points: pts,
+        local_box: None,
+    }]))
+}
+
+/// `cylinder`: one parry cylinder turned onto local z; its profile a 32-gon.
+fn cylinder_geometry(radius: f64, half_height: f64) -> Result<Geometry, ShapeBuildError> {
+    let r = positive("cylinder", "radius", radius)?;
+    let hh = positive("cylinder", "half_height", half_height)?;
+    let n = 32;
+    let circle: Vec<[f64; 2]> = (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect();
+    let pts = prism_points(&circle, -hh, hh);
+    // parry's cylinder axis is y; turn it onto z.
+    let offset = Isometry3::from_parts(
+        Translation3::identity(),
+        UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+    );
+    Ok(Geometry {
+        parts: vec![ConvexPart {
+            shape: SharedShape::cylinder(hh, r),
+            offset,
+            points: pts,
+            local_box: None,
+        }],
+        surface: None,
+        profile: Some(circle),
+        depth: Some(2.0 * hh),
+    })
+}
+
+/// `prism`: one hull part for a convex profile, one per ear triangle otherwise.
+fn prism_geometry(profile: &ProfileSpec, height: f64) -> Result<Geometry, ShapeBuildError> {
+    let h = positive("prism", "height", height)?;
+    let poly = profile.polygon()?;
+    let slab = |ring: &[[f64; 2]]| hull_part(prism_points(ring, -h / 2.0, h / 2.0));
+    let parts = if is_convex(&poly) {
+        vec![slab(&poly)?]
+    } else {
+        triangulate(&poly)?
+            .iter()
+            .map(|t| slab(t))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    Ok(Geometry {
+        parts,
+        surface: None,
+        profile: Some(poly),
+        depth: Some(h),
+    })
+}
+
+/// `convex`: one hull part of at least 4 finite points spanning a volume.
+fn convex_geometry(points: &[[f64; 3]]) -> Result<Geometry, ShapeBuildError> {
+    if points.len() < 4 {
+        return Err(ShapeBuildError::TooFewPoints(points.len()));
+    }
+    if points.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(ShapeBuildError::NonFinitePoint);
+    }
+    let pts: Vec<Point3<f64>> = points
+        .iter()
+        .map(|p| Point3::new(p[0], p[1], p[2]))
+        .collect();
+    if aabb_of(pts.iter().copied()).extents().min() < 1e-9 {
+        return Err(ShapeBuildError::Flat);
+    }
+    Ok(Geometry::of_parts(vec![hull_part(pts)?]))
+}
+
+/// `mesh`: a surface, no convex parts.
+fn mesh_geometry(
+    file: &str,
+    scale: Option<f64>,
+    load_mesh: &mut MeshLoader<'_>,
+) -> Result<Geometry, ShapeBuildError> {
+    let scale = scale.unwrap_or(1.0);
+    if !scale.is_finite() || scale <= 0.0 {
+        return Err(ShapeBuildError::MeshScale(scale));
+    }
+    let mesh_error = |error| ShapeBuildError::Mesh {
+        file: file.to_string(),
+        error,
+    };
+    let mesh = load_mesh(file).map_err(mesh_error)?;
+    Ok(Geometry {
+        surface: Some(surface_mesh(mesh, scale).map_err(mesh_error)?),
+        ..Default::default()
+    })
+}
+
+/// A hole of a pierced wall, placed in the wall's `x, y`: its polygon, x range and label.
+struct WallHole {
+    poly: Vec<[f64; 2]>,
+    x_min: f64,
+    x_max: f64,
+    label: String,
+}
+
+/// `pierced_wall`: the wall cut at the middle between neighbouring holes into slabs, each
+/// slab minus its hole decomposed into convex pieces ([`rect_minus_convex`]); a wall without
+/// holes is one box.
+fn pierced_wall_geometry(
+    size: [f64; 2],
+    thickness: f64,
+    holes: &[HoleSpec],
+) -> Result<Geometry, ShapeBuildError> {
+    let [w, h] = size;
+    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+        return Err(ShapeBuildError::WallSize(size));
+    }
+    let t = positive("pierced_wall", "thickness", thickness)?;
+    let hs = wall_holes(w, h, holes)?;
+    let mut parts = Vec::new();
+    let mut x_lo = -w / 2.0;
+    for (i, hole) in hs.iter().enumerate() {
+        let x_hi = match hs.get(i + 1) {
+            Some(next) => 0.5 * (hole.x_max + next.x_min),
+            None => w / 2.0,
+        };
+        for piece in rect_minus_convex([[x_lo, -h / 2.0], [x_hi, h / 2.0]], &hole.poly) {
+            parts.push(hull_part(prism_points(&piece, -t / 2.0, t / 2.0))?);
+        }
+        x_lo = x_hi;
+    }
+    if hs.is_empty() {
+        parts.push(box_part(
+            Vector3::zeros(),
+            Vector3::new(w / 2.0, h / 2.0, t / 2.0),
+        ));
+    }
+    Ok(Geometry {
+        depth: Some(t),
+        ..Geometry::of_parts(parts)
+    })
+}
+
+/// The holes of a `w × h` pierced wall placed and checked (convex, inside the wall, side by
+/// side), sorted from left to right.
+fn wall_holes(w: f64, h: f64, holes: &[HoleSpec]) -> Result<Vec<WallHole>, ShapeBuildError> {
+    let mut hs = Vec::with_capacity(holes.len());
+    for (k, hole) in holes.iter().enumerate() {
+        let label = hole
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("hole {}", k + 1));
+        let poly = match hole.profile.polygon() {
+            Ok(poly) if is_convex(&poly) => poly,
+            Ok(_) => return Err(ShapeBuildError::HoleNotConvex { hole: label }),
+            Err(error) => return Err(ShapeBuildError::HoleProfile { hole: label, error }),
+        };
+        let poly: Vec<[f64; 2]> = poly
+            .iter()
+            .map(|p| [p[0] + hole.center[0], p[1] + hole.center[1]])
+            .collect();
+        let (x_min, x_max) = poly
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
+        let (y_min, y_max) = poly
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+        if x_min <= -w / 2.0 || x_max >= w / 2.0 || y_min <= -h / 2.0 || y_max >= h / 2.0 {
+            return Err(ShapeBuildError::HoleAtEdge { hole: label });
+        }
+        hs.push(WallHole {
+            poly,
+            x_min,
+            x_max,
+            label,
+        });
+    }
+    hs.sort_by(|a, b| a.x_min.total_cmp(&b.x_min));
+    for pair in hs.windows(2) {
+        if pair[1].x_min <= pair[0].x_max {
+            return Err(ShapeBuildError::HolesOverlap {
+                left: pair[0].label.clone(),
+                right: pair[1].label.clone(),
             });
-            if inside {
-                continue;
-            }
-            out.push([a, b, c]);
-            idx.remove(i);
-            clipped = true;
-            break;
-        }
-        if !clipped {
-            return Err("polygon is not simple (no ear found)".to_string());
         }
     }
-    out.push([poly[idx[0]], poly[idx[1]], poly[idx[2]]]);
-    Ok(out)
+    Ok(hs)
 }
 
-/// Clips a convex polygon by the half-plane `n · p <= d`.
-fn clip(poly: &[[f64; 2]], n: [f64; 2], d: f64) -> Vec<[f64; 2]> {
-    let side = |p: [f64; 2]| n[0] * p[0] + n[1] * p[1] - d;
-    let mut out = Vec::new();
-    for i in 0..poly.len() {
-        let a = poly[i];
-        let b = poly[(i + 1) % poly.len()];
-        let (sa, sb) = (side(a), side(b));
-        if sa <= 0.0 {
-            out.push(a);
-        }
-        if (sa < 0.0 && sb > 0.0) || (sa > 0.0 && sb < 0.0) {
-            let t = sa / (sa - sb);
-            out.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
-        }
-    }
-    out
-}
-
-/// Convex decomposition of `rect \ hole` for a convex counter-clockwise `hole` inside
-/// the rectangle: piece *i* holds the points outside edge *i* but inside every earlier edge.
-pub fn rect_minus_convex(rect: [[f64; 2]; 2], hole: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
-    let [lo, hi] = rect;
-    let mut remaining = vec![
-        [lo[0], lo[1]],
-        [hi[0], lo[1]],
-        [hi[0], hi[1]],
-        [lo[0], hi[1]],
-    ];
-    let mut pieces = Vec::new();
-    let n = hole.len();
-    for i in 0..n {
-        let a = hole[i];
-        let b = hole[(i + 1) % n];
-        // Outward normal of a CCW edge a->b is (dy, -dx).
-        let nrm = [b[1] - a[1], -(b[0] - a[0])];
-        let d = nrm[0] * a[0] + nrm[1] * a[1];
-        let outside = clip(&remaining, [-nrm[0], -nrm[1]], -d);
-        if outside.len() >= 3 && signed_area(&outside).abs() > 1e-12 {
-            pieces.push(outside);
-        }
-        remaining = clip(&remaining, nrm, d);
-        if remaining.len() < 3 {
-            break;
-        }
-    }
-    pieces
-}
-
+/// The points of the prism `poly × [z0, z1]`.
 fn prism_points(poly: &[[f64; 2]], z0: f64, z1: f64) -> Vec<Point3<f64>> {
     poly.iter()
         .flat_map(|p| [Point3::new(p[0], p[1], z0), Point3::new(p[0], p[1], z1)])
         .collect()
 }
 
-fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, String> {
-    let shape = SharedShape::convex_hull(&points)
-        .ok_or_else(|| "convex hull is degenerate (flat or too few points)".to_string())?;
+/// A convex part: the hull of `points`, in the shape frame.
+fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, ShapeBuildError> {
+    let shape = SharedShape::convex_hull(&points).ok_or(ShapeBuildError::DegenerateHull)?;
     Ok(ConvexPart {
         shape,
         offset: Isometry3::identity(),
@@ -726,15 +803,15 @@ fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, String> {
 /// `TriMesh` (BVH only: containment is decided by ray casts, see
 /// [`SurfaceMesh::contains_point`], so parry's pseudo-normals, whose hash maps cost more
 /// than the BVH on large meshes, are not computed).
-fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, String> {
-    let (mesh, topo) = prepare_mesh(mesh, scale).map_err(|err| err.to_string())?;
+fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, MeshLoadError> {
+    let (mesh, topo) = prepare_mesh(mesh, scale)?;
     let verts: Vec<Point3<f64>> = mesh
         .vertices
         .iter()
         .map(|v| Point3::new(v[0], v[1], v[2]))
         .collect();
     let tm = TriMesh::new(verts, mesh.triangles.clone())
-        .map_err(|err| format!("cannot build the triangle mesh: {err:?}"))?;
+        .map_err(|err| MeshLoadError::TriMesh(format!("{err:?}")))?;
     Ok(SurfaceMesh {
         shape: SharedShape::new(tm),
         mesh,
@@ -743,6 +820,7 @@ fn surface_mesh(mesh: TriangleMesh, scale: f64) -> Result<SurfaceMesh, String> {
     })
 }
 
+/// A box part of half extents `he` centred at `center` in the shape frame.
 fn box_part(center: Vector3<f64>, he: Vector3<f64>) -> ConvexPart {
     let lb = Aabb::new(Point3::from(center - he), Point3::from(center + he));
     ConvexPart {
@@ -753,6 +831,7 @@ fn box_part(center: Vector3<f64>, he: Vector3<f64>) -> ConvexPart {
     }
 }
 
+/// The bounds of `points` (invalid, i.e. infinite, when there are none).
 fn aabb_of(points: impl Iterator<Item = Point3<f64>>) -> Aabb {
     let mut a = Aabb::new_invalid();
     for p in points {
@@ -761,268 +840,33 @@ fn aabb_of(points: impl Iterator<Item = Point3<f64>>) -> Aabb {
     a
 }
 
-/// Builds the geometry of a spec. `load_mesh` turns a mesh file name into a mesh (the caller
-/// does the IO); its error is reported as a mesh error by the scene parser.
-pub fn build_shape(
-    spec: &ShapeSpec,
-    load_mesh: &mut dyn FnMut(&str) -> Result<TriangleMesh, String>,
-) -> Result<Shape, ShapeBuildError> {
-    let e = |m: String| ShapeBuildError::Invalid(m);
-    let mut profile = None;
-    let mut depth = None;
-    let mut surface = None;
-    let parts: Vec<ConvexPart> = match spec.kind.as_str() {
-        "box" => {
-            let he = spec
-                .half_extents
-                .ok_or_else(|| e("box needs `half_extents`".into()))?;
-            if he.iter().any(|v| !v.is_finite() || *v <= 0.0) {
-                return Err(e(format!("box half_extents must be positive, got {he:?}")));
-            }
-            profile = Some(vec![
-                [-he[0], -he[1]],
-                [he[0], -he[1]],
-                [he[0], he[1]],
-                [-he[0], he[1]],
-            ]);
-            depth = Some(2.0 * he[2]);
-            vec![box_part(Vector3::zeros(), Vector3::from(he))]
-        }
-        "sphere" => {
-            let r = pos("sphere", spec.radius, "radius").map_err(e)?;
-            let mut pts = Vec::new();
-            for i in 0..=8 {
-                let th = std::f64::consts::PI * i as f64 / 8.0;
-                for j in 0..16 {
-                    let ph = std::f64::consts::TAU * j as f64 / 16.0;
-                    pts.push(Point3::new(
-                        r * th.sin() * ph.cos(),
-                        r * th.sin() * ph.sin(),
-                        r * th.cos(),
-                    ));
-                }
-            }
-            vec![ConvexPart {
-                shape: SharedShape::ball(r),
-                offset: Isometry3::identity(),
-                points: pts,
-                local_box: None,
-            }]
-        }
-        "cylinder" => {
-            let r = pos("cylinder", spec.radius, "radius").map_err(e)?;
-            let hh = pos("cylinder", spec.half_height, "half_height").map_err(e)?;
-            let n = 32;
-            let circle: Vec<[f64; 2]> = (0..n)
-                .map(|k| {
-                    let a = std::f64::consts::TAU * k as f64 / n as f64;
-                    [r * a.cos(), r * a.sin()]
-                })
-                .collect();
-            let pts = prism_points(&circle, -hh, hh);
-            profile = Some(circle);
-            depth = Some(2.0 * hh);
-            // parry's cylinder axis is y; turn it onto z.
-            let offset = Isometry3::from_parts(
-                Translation3::identity(),
-                UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
-            );
-            vec![ConvexPart {
-                shape: SharedShape::cylinder(hh, r),
-                offset,
-                points: pts,
-                local_box: None,
-            }]
-        }
-        "prism" => {
-            let ps = spec
-                .profile
-                .as_ref()
-                .ok_or_else(|| e("prism needs `profile`".into()))?;
-            let h = pos("prism", spec.height, "height").map_err(e)?;
-            let poly = ps.polygon().map_err(e)?;
-            let parts = if is_convex(&poly) {
-                vec![hull_part(prism_points(&poly, -h / 2.0, h / 2.0)).map_err(e)?]
-            } else {
-                triangulate(&poly)
-                    .map_err(e)?
-                    .into_iter()
-                    .map(|t| hull_part(prism_points(&t, -h / 2.0, h / 2.0)))
-                    .collect::<Result<Vec<_>, _>>()
-                    .map_err(e)?
-            };
-            profile = Some(poly);
-            depth = Some(h);
-            parts
-        }
-        "convex" => {
-            let pts = spec
-                .points
-                .as_ref()
-                .ok_or_else(|| e("convex needs `points`".into()))?;
-            if pts.len() < 4 {
-                return Err(e(format!(
-                    "convex needs at least 4 points, got {}",
-                    pts.len()
-                )));
-            }
-            if pts.iter().flatten().any(|v| !v.is_finite()) {
-                return Err(e("convex has a non-finite point".into()));
-            }
-            let pts: Vec<Point3<f64>> = pts.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect();
-            let a = aabb_of(pts.iter().copied());
-            if a.extents().min() < 1e-9 {
-                return Err(e("convex points are flat (zero volume)".into()));
-            }
-            vec![hull_part(pts).map_err(e)?]
-        }
-        "mesh" => {
-            let file = spec
-                .file
-                .as_ref()
-                .ok_or_else(|| e("mesh needs `file`".into()))?;
-            let scale = spec.scale.unwrap_or(1.0);
-            if !scale.is_finite() || scale <= 0.0 {
-                return Err(e(format!("mesh scale must be positive, got {scale}")));
-            }
-            let mesh = load_mesh(file).map_err(|m| ShapeBuildError::Mesh(file.clone(), m))?;
-            surface = Some(
-                surface_mesh(mesh, scale).map_err(|m| ShapeBuildError::Mesh(file.clone(), m))?,
-            );
-            Vec::new()
-        }
-        "pierced_wall" => {
-            let [w, h] = spec
-                .size
-                .ok_or_else(|| e("pierced_wall needs `size = [width, height]`".into()))?;
-            if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
-                return Err(e(format!(
-                    "pierced_wall size must be positive, got {:?}",
-                    [w, h]
-                )));
-            }
-            let t = pos("pierced_wall", spec.thickness, "thickness").map_err(e)?;
-            let holes = spec.holes.clone().unwrap_or_default();
-            let mut hs: Vec<(Vec<[f64; 2]>, f64, f64, String)> = Vec::new();
-            for (k, hole) in holes.iter().enumerate() {
-                let label = hole
-                    .name
-                    .clone()
-                    .unwrap_or_else(|| format!("hole {}", k + 1));
-                let poly = hole
-                    .profile
-                    .polygon()
-                    .map_err(|m| e(format!("{label}: {m}")))?;
-                if !is_convex(&poly) {
-                    return Err(e(format!("{label}: hole profiles must be convex")));
-                }
-                let poly: Vec<[f64; 2]> = poly
-                    .iter()
-                    .map(|p| [p[0] + hole.center[0], p[1] + hole.center[1]])
-                    .collect();
-                let (xmin, xmax) = poly
-                    .iter()
-                    .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
-                let (ymin, ymax) = poly
-                    .iter()
-                    .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[1]), b.max(p[1])));
-                if xmin <= -w / 2.0 || xmax >= w / 2.0 || ymin <= -h / 2.0 || ymax >= h / 2.0 {
-                    return Err(e(format!("{label}: hole reaches the edge of the wall")));
-                }
-                hs.push((poly, xmin, xmax, label));
-            }
-            hs.sort_by(|a, b| a.1.total_cmp(&b.1));
-            for pair in hs.windows(2) {
-                if pair[1].1 <= pair[0].2 {
-                    return Err(e(format!(
-                        "{} and {} overlap horizontally; holes must be side by side",
-                        pair[0].3, pair[1].3
-                    )));
-                }
-            }
-            let mut parts = Vec::new();
-            let mut x_lo = -w / 2.0;
-            for i in 0..hs.len() {
-                let x_hi = if i + 1 < hs.len() {
-                    0.5 * (hs[i].2 + hs[i + 1].1)
-                } else {
-                    w / 2.0
-                };
-                for piece in rect_minus_convex([[x_lo, -h / 2.0], [x_hi, h / 2.0]], &hs[i].0) {
-                    parts.push(hull_part(prism_points(&piece, -t / 2.0, t / 2.0)).map_err(e)?);
-                }
-                x_lo = x_hi;
-            }
-            if hs.is_empty() {
-                parts.push(box_part(
-                    Vector3::zeros(),
-                    Vector3::new(w / 2.0, h / 2.0, t / 2.0),
-                ));
-            }
-            depth = Some(t);
-            parts
-        }
-        other => {
-            return Err(e(format!(
-                "unknown shape kind '{other}' (expected box, sphere, cylinder, prism, convex, mesh, pierced_wall)"
-            )));
-        }
-    };
-    let mut local_aabb = aabb_of(parts.iter().flat_map(|p| p.points.iter().copied()));
-    if let Some(s) = &surface {
-        for v in &s.mesh.vertices {
-            local_aabb.take_point(Point3::new(v[0], v[1], v[2]));
-        }
-    }
-    if local_aabb.extents().iter().any(|v| !v.is_finite()) {
-        return Err(e("shape has no extent".into()));
-    }
-    Ok(Shape {
-        kind: spec.kind.clone(),
-        parts,
-        surface,
-        local_aabb,
-        profile,
-        depth,
-    })
-}
-
-/// Why a shape could not be built.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ShapeBuildError {
-    /// The spec itself is wrong.
-    Invalid(String),
-    /// The mesh file (name, reason) could not be loaded.
-    Mesh(String, String),
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::polygon::signed_area;
 
-    fn no_mesh(_: &str) -> Result<TriangleMesh, String> {
-        Err("no meshes in this test".into())
+    fn no_mesh(_: &str) -> Result<TriangleMesh, MeshLoadError> {
+        Err(MeshLoadError::Unavailable("no meshes in this test".into()))
     }
 
-    fn spec(kind: &str) -> ShapeSpec {
-        ShapeSpec::of_kind(kind)
+    fn cube(half: [f64; 3]) -> Shape {
+        build_shape(&ShapeSpec::Box { half_extents: half }, &mut no_mesh).expect("box")
     }
 
     #[test]
     fn star_is_decomposed_and_collides_like_a_star() {
-        let mut s = spec("prism");
-        s.profile = Some(ProfileSpec {
-            star: Some(5),
-            radius: Some(1.0),
-            inner_radius: Some(0.4),
-            ..Default::default()
-        });
-        s.height = Some(0.2);
+        let s = ShapeSpec::Prism {
+            profile: ProfileSpec {
+                star: Some(5),
+                radius: Some(1.0),
+                inner_radius: Some(0.4),
+                ..Default::default()
+            },
+            height: 0.2,
+        };
         let star = build_shape(&s, &mut no_mesh).expect("star builds");
         assert_eq!(star.parts.len(), 8, "10-gon star -> 8 ear triangles");
-        let mut b = spec("box");
-        b.half_extents = Some([0.05, 0.05, 0.05]);
-        let probe = build_shape(&b, &mut no_mesh).expect("box");
+        let probe = cube([0.05, 0.05, 0.05]);
         let id = Isometry3::identity();
         // Centre is inside, a point between two branches (angle of an inner vertex, radius 0.7) is not.
         assert!(star.intersects(&id, &probe, &id));
@@ -1035,33 +879,32 @@ mod tests {
 
     #[test]
     fn pierced_wall_leaves_its_holes_open() {
-        let mut w = spec("pierced_wall");
-        w.size = Some([4.0, 2.0]);
-        w.thickness = Some(0.1);
-        w.holes = Some(vec![
-            HoleSpec {
-                name: Some("tri".into()),
-                center: [-1.0, 0.0],
-                profile: ProfileSpec {
-                    regular: Some(3),
-                    radius: Some(0.5),
-                    ..Default::default()
+        let w = ShapeSpec::PiercedWall {
+            size: [4.0, 2.0],
+            thickness: 0.1,
+            holes: vec![
+                HoleSpec {
+                    name: Some("tri".into()),
+                    center: [-1.0, 0.0],
+                    profile: ProfileSpec {
+                        regular: Some(3),
+                        radius: Some(0.5),
+                        ..Default::default()
+                    },
                 },
-            },
-            HoleSpec {
-                name: Some("round".into()),
-                center: [1.0, 0.0],
-                profile: ProfileSpec {
-                    circle: Some(true),
-                    radius: Some(0.4),
-                    ..Default::default()
+                HoleSpec {
+                    name: Some("round".into()),
+                    center: [1.0, 0.0],
+                    profile: ProfileSpec {
+                        circle: Some(true),
+                        radius: Some(0.4),
+                        ..Default::default()
+                    },
                 },
-            },
-        ]);
+            ],
+        };
         let wall = build_shape(&w, &mut no_mesh).expect("wall builds");
-        let mut b = spec("box");
-        b.half_extents = Some([0.1, 0.1, 0.3]);
-        let rod = build_shape(&b, &mut no_mesh).expect("box");
+        let rod = cube([0.1, 0.1, 0.3]);
         let id = Isometry3::identity();
         assert!(!wall.intersects(&id, &rod, &Isometry3::translation(1.0, 0.0, 0.0)));
         assert!(!wall.intersects(&id, &rod, &Isometry3::translation(-1.0, -0.05, 0.0)));
@@ -1088,33 +931,60 @@ mod tests {
 
     #[test]
     fn degenerate_shapes_are_rejected_with_reasons() {
-        let mut b = spec("box");
-        b.half_extents = Some([1.0, 0.0, 1.0]);
-        assert!(
-            matches!(build_shape(&b, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("positive"))
+        let b = ShapeSpec::Box {
+            half_extents: [1.0, 0.0, 1.0],
+        };
+        let e = build_shape(&b, &mut no_mesh).expect_err("flat box");
+        assert_eq!(e, ShapeBuildError::BoxHalfExtents([1.0, 0.0, 1.0]));
+        assert!(e.to_string().contains("positive"), "{e}");
+        let p = ShapeSpec::Prism {
+            height: 1.0,
+            profile: ProfileSpec {
+                points: Some(vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
+                ..Default::default()
+            },
+        };
+        let e = build_shape(&p, &mut no_mesh).expect_err("flat profile");
+        assert_eq!(
+            e,
+            ShapeBuildError::Profile(crate::polygon::PolygonError::ZeroArea)
         );
-        let mut p = spec("prism");
-        p.height = Some(1.0);
-        p.profile = Some(ProfileSpec {
-            points: Some(vec![[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]),
-            ..Default::default()
-        });
-        assert!(
-            matches!(build_shape(&p, &mut no_mesh), Err(ShapeBuildError::Invalid(m)) if m.contains("degenerate"))
+        assert!(e.to_string().contains("degenerate"), "{e}");
+        let c = ShapeSpec::Convex {
+            points: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [1.0, 1.0, 0.0]],
+        };
+        assert_eq!(
+            build_shape(&c, &mut no_mesh).err(),
+            Some(ShapeBuildError::Flat)
         );
-        let mut c = spec("convex");
-        c.points = Some(vec![
-            [0.0; 3],
-            [1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [1.0, 1.0, 0.0],
-        ]);
-        assert!(build_shape(&c, &mut no_mesh).is_err());
-        assert!(build_shape(&spec("blob"), &mut no_mesh).is_err());
-        let mut m = spec("mesh");
-        m.file = Some("x.obj".into());
-        assert!(
-            matches!(build_shape(&m, &mut no_mesh), Err(ShapeBuildError::Mesh(f, _)) if f == "x.obj")
+        let s = ShapeSpec::Sphere { radius: -1.0 };
+        let e = build_shape(&s, &mut no_mesh).expect_err("negative radius");
+        assert_eq!(
+            e.to_string(),
+            "sphere: `radius` must be a positive number, got -1"
         );
+        let m = ShapeSpec::Mesh {
+            file: "x.obj".into(),
+            scale: None,
+        };
+        assert!(
+            matches!(build_shape(&m, &mut no_mesh), Err(ShapeBuildError::Mesh { file, error: MeshLoadError::Unavailable(_) }) if file == "x.obj")
+        );
+    }
+
+    #[test]
+    fn each_kind_takes_its_own_fields_only() {
+        let parse = |t: &str| toml::from_str::<ShapeSpec>(t).map_err(|e| e.message().to_string());
+        assert_eq!(
+            parse("kind = \"sphere\"\nradius = 0.5"),
+            Ok(ShapeSpec::Sphere { radius: 0.5 })
+        );
+        let e = parse("kind = \"box\"").expect_err("no half_extents");
+        assert!(e.contains("missing field `half_extents`"), "{e}");
+        let e = parse("kind = \"sphere\"\nradius = 0.5\nhalf_extents = [1, 1, 1]")
+            .expect_err("a box field on a sphere");
+        assert!(e.contains("unknown field `half_extents`"), "{e}");
+        let e = parse("kind = \"blob\"").expect_err("unknown kind");
+        assert!(e.contains("unknown variant `blob`"), "{e}");
     }
 }

@@ -33,6 +33,9 @@ const CORPUS: &[&str] = &[
     "mesh_tiny_scale",
     "mesh_degenerate",
     "mesh_garbage",
+    "shape_missing_field",
+    "shape_foreign_field",
+    "shape_unknown_kind",
 ];
 
 fn dir() -> PathBuf {
@@ -131,6 +134,41 @@ fn every_bad_scene_is_rejected_where_and_how_expected() {
         }
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn shape_field_errors_point_at_the_shape_value() {
+    // Each kind's fields are checked by serde: a missing or foreign field is a syntax error
+    // at the shape's `{`, naming the field; an unknown kind is one at the kind's value.
+    for (name, at) in [
+        ("shape_missing_field", "{"),
+        ("shape_foreign_field", "{"),
+        ("shape_unknown_kind", "\"blob\""),
+    ] {
+        let path = dir().join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let e = parse_and_build(&path, &text).unwrap_err();
+        let (line, line_text) = text
+            .lines()
+            .enumerate()
+            .find(|(_, l)| l.contains("# <- error"))
+            .unwrap();
+        let column = line_text.find(at).unwrap() + 1;
+        assert!(matches!(e, ModelError::Syntax { .. }), "{name}: {e}");
+        assert_eq!(
+            (e.location().line, e.location().column),
+            (line + 1, column),
+            "{name}: {e}"
+        );
+    }
+    // The base of these files is good: with the shape fixed, the scene builds.
+    let path = dir().join("shape_foreign_field.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    parse_and_build(
+        &path,
+        &text.replace(", half_extents = [0.25, 0.25, 0.25]", ""),
+    )
+    .unwrap();
 }
 
 #[test]

@@ -10,9 +10,9 @@ use parry3d_f64::bounding_volume::Aabb;
 use std::path::Path;
 use tandem_model::environment::{BuildOptions, EnvironmentModel};
 use tandem_model::free_space::{CellClass, FreeSpace};
-use tandem_model::mesh::{MAX_MESH_TRIANGLES, MeshError, parse_mesh, prepare_mesh};
+use tandem_model::mesh::{MAX_MESH_TRIANGLES, MeshError, TriangleMesh, parse_mesh, prepare_mesh};
 use tandem_model::obstacle::Obstacle;
-use tandem_model::shape::{Shape, ShapeSpec, build_shape};
+use tandem_model::shape::{MeshLoadError, Shape, ShapeSpec, build_shape};
 use tandem_model::{ModelError, Scene, SeededRng};
 
 // ---------------------------------------------------------------------------------------
@@ -153,12 +153,12 @@ fn line_of(text: &str, needle: &str) -> usize {
     text.lines().position(|l| l.contains(needle)).unwrap() + 1
 }
 
+fn no_mesh(_: &str) -> Result<TriangleMesh, MeshLoadError> {
+    Err(MeshLoadError::Unavailable("no meshes".into()))
+}
+
 fn box_shape(he: [f64; 3]) -> Shape {
-    let spec = ShapeSpec {
-        half_extents: Some(he),
-        ..ShapeSpec::of_kind("box")
-    };
-    build_shape(&spec, &mut |_| Err("no meshes".into())).unwrap()
+    build_shape(&ShapeSpec::Box { half_extents: he }, &mut no_mesh).unwrap()
 }
 
 /// A five-branch star prism (eight convex parts).
@@ -168,7 +168,7 @@ height = 0.2
 profile = { star = 5, radius = 0.35, inner_radius = 0.15 }
 "#;
     let spec: ShapeSpec = toml::from_str(text).unwrap();
-    build_shape(&spec, &mut |_| Err("no meshes".into())).unwrap()
+    build_shape(&spec, &mut no_mesh).unwrap()
 }
 
 fn random_pose(rng: &mut SeededRng, lo: f64, hi: f64) -> Isometry3<f64> {

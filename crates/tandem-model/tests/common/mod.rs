@@ -57,11 +57,13 @@ pub fn bound_gap(a: &Region, b: &Region) -> f64 {
 
 /// A box shape with the given half extents.
 pub fn box_shape(he: [f64; 3]) -> tandem_model::shape::Shape {
-    let spec = tandem_model::shape::ShapeSpec {
-        half_extents: Some(he),
-        ..tandem_model::shape::ShapeSpec::of_kind("box")
-    };
-    tandem_model::shape::build_shape(&spec, &mut |_| Err("no meshes".into())).unwrap()
+    let spec = tandem_model::shape::ShapeSpec::Box { half_extents: he };
+    tandem_model::shape::build_shape(&spec, &mut |_| {
+        Err(tandem_model::shape::MeshLoadError::Unavailable(
+            "no meshes".into(),
+        ))
+    })
+    .unwrap()
 }
 
 /// A topological path found by brute force: the places crossed (names), its eq. 3 cost and
