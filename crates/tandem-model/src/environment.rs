@@ -219,9 +219,7 @@ impl EnvironmentModel {
 
     /// True if `shape` at `pose` lies inside the workspace.
     pub fn inside_workspace(&self, shape: &Shape, pose: &Isometry3<f64>) -> bool {
-        let b = shape.local_aabb.transform_by(pose);
-        let w = &self.scene.workspace;
-        (0..3).all(|k| b.mins[k] >= w.mins[k] - 1e-9 && b.maxs[k] <= w.maxs[k] + 1e-9)
+        crate::scene::inside_workspace(&self.scene.workspace, &shape.local_aabb.transform_by(pose))
     }
 
     /// The summary printed by `tandem scene check`.

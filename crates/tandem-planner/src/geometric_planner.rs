@@ -23,6 +23,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use serde::{Deserialize, Serialize};
 use tandem_model::border::Border;
 use tandem_model::pose::interpolate;
+use tandem_model::scene::inside_workspace;
 use tandem_model::shape::{ConvexPart, Shape};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
@@ -83,9 +84,7 @@ impl<'a> CollisionChecker<'a> {
     /// (an exact intersection test).
     #[inline]
     pub fn valid(&self, pose: &Isometry3<f64>) -> bool {
-        let b = self.world_aabb(pose);
-        let w = &self.model.scene.workspace;
-        (0..3).all(|k| b.mins[k] >= w.mins[k] - 1e-9 && b.maxs[k] <= w.maxs[k] + 1e-9)
+        inside_workspace(&self.model.scene.workspace, &self.world_aabb(pose))
             && !self.model.collides_at(self.shape, pose, self.time)
     }
 

@@ -261,9 +261,7 @@ impl SessionStack {
                 return Err(RejectReason::TimeJump);
             }
         }
-        let w = &self.model.scene.workspace;
-        let p = pose.position;
-        if (0..3).any(|k| p[k] < w.mins[k] || p[k] > w.maxs[k]) {
+        if !self.model.scene.workspace_contains_point(pose.position) {
             return Err(RejectReason::OutsideWorkspace);
         }
         Ok(iso)

@@ -223,9 +223,8 @@ pub fn inside_workspace_tight(
     shape: &tandem_model::shape::Shape,
     pose: &Isometry3<f64>,
 ) -> bool {
-    let w = &model.scene.workspace;
     shape.parts.iter().all(|p| {
         let b = p.shape.compute_aabb(&(pose * p.offset));
-        (0..3).all(|k| b.mins[k] >= w.mins[k] - 1e-9 && b.maxs[k] <= w.maxs[k] + 1e-9)
+        tandem_model::scene::inside_workspace(&model.scene.workspace, &b)
     })
 }
