@@ -54,18 +54,25 @@ pub fn seq_after(a: u32, b: u32) -> bool {
     a != b && a.wrapping_sub(b) < 1 << 31
 }
 
-/// The session side of the device bridge.
+/// The session side of the device bridge: a socket and its [`PacketFilter`].
 #[derive(Debug)]
 pub struct UdpBridge {
     socket: UdpSocket,
+    filter: PacketFilter,
+    buf: [u8; 2048],
+}
+
+/// What the bridge keeps of the stream it serves, and its counters: which datagrams are
+/// poses of that stream (no socket, no clock: a pure state machine, tested on its own).
+#[derive(Clone, Debug, Default)]
+pub struct PacketFilter {
     peer: Option<SocketAddr>,
     last_seq: Option<u32>,
     last_time: Option<u64>,
-    /// The stream of dropped packets that may take over: last sequence, last timestamp,
-    /// packets so far.
-    candidate: Option<(u32, u64, u32)>,
+    /// The stream of dropped packets that may take over: its peer, last sequence, last
+    /// timestamp, packets so far.
+    candidate: Option<(SocketAddr, u32, u64, u32)>,
     stats: BridgeStats,
-    buf: [u8; 2048],
 }
 
 /// What a receive produced.
@@ -107,11 +114,7 @@ impl UdpBridge {
         let socket = UdpSocket::bind(addr)?;
         Ok(UdpBridge {
             socket,
-            peer: None,
-            last_seq: None,
-            last_time: None,
-            candidate: None,
-            stats: BridgeStats::default(),
+            filter: PacketFilter::default(),
             buf: [0u8; 2048],
         })
     }
@@ -123,12 +126,12 @@ impl UdpBridge {
 
     /// Counters so far.
     pub fn stats(&self) -> BridgeStats {
-        self.stats
+        self.filter.stats
     }
 
     /// The device being served (the first peer that sent a valid pose).
     pub fn peer(&self) -> Option<SocketAddr> {
-        self.peer
+        self.filter.peer
     }
 
     /// Waits up to `timeout` for one datagram and classifies it.
@@ -147,15 +150,34 @@ impl UdpBridge {
             }
             Err(e) => return Err(e),
         };
-        Ok(self.classify(n, from))
+        Ok(self.filter.classify(&self.buf[..n], from))
     }
 
-    fn classify(&mut self, n: usize, from: SocketAddr) -> Received {
+    /// Sends guidance to the device being served (no-op before the first valid pose).
+    pub fn send(&mut self, g: &GuidancePacket) -> io::Result<()> {
+        if let Some(peer) = self.filter.peer {
+            self.socket.send_to(&g.encode(), peer)?;
+            self.filter.stats.sent += 1;
+        }
+        Ok(())
+    }
+}
+
+impl PacketFilter {
+    /// Counters so far.
+    pub fn stats(&self) -> BridgeStats {
+        self.stats
+    }
+
+    /// Classifies one datagram from `from`: a pose of the stream served, or dropped (and
+    /// counted). Never fails, whatever the bytes.
+    pub fn classify(&mut self, datagram: &[u8], from: SocketAddr) -> Received {
+        let n = datagram.len();
         if n > POSE_PACKET_LEN {
             self.stats.oversized += 1;
             return Received::Dropped(DropReason::Oversized(n));
         }
-        let pkt = match PosePacket::decode(&self.buf[..n]) {
+        let pkt = match PosePacket::decode(datagram) {
             Ok(p) => p,
             Err(ProtocolError::Length { .. })
             | Err(ProtocolError::Magic(_))
@@ -166,18 +188,19 @@ impl UdpBridge {
                 return Received::Dropped(DropReason::Malformed);
             }
         };
-        if let Some(p) = self.peer
-            && p != from
-        {
-            self.stats.foreign_peer += 1;
-            return Received::Dropped(DropReason::ForeignPeer);
-        }
-        if let Some(reason) = self.out_of_stream(&pkt)
-            && !self.takes_over(&pkt)
+        let foreign = self.peer.is_some_and(|p| p != from);
+        let refused = if foreign {
+            Some(DropReason::ForeignPeer)
+        } else {
+            self.out_of_stream(&pkt)
+        };
+        if let Some(reason) = refused
+            && !self.takes_over(&pkt, from)
         {
             match reason {
                 DropReason::StaleTime => self.stats.stale_time += 1,
                 DropReason::Duplicate(_) => self.stats.duplicate += 1,
+                DropReason::ForeignPeer => self.stats.foreign_peer += 1,
                 _ => self.stats.out_of_order += 1,
             }
             return Received::Dropped(reason);
@@ -206,27 +229,24 @@ impl UdpBridge {
         }
     }
 
-    /// Counts `pkt` into the candidate stream of dropped packets; true when that stream has
-    /// [`RESYNC_AFTER`] consistent packets and takes over (counted in `resynced`).
-    fn takes_over(&mut self, pkt: &PosePacket) -> bool {
+    /// Counts `pkt` from `from` into the candidate stream of dropped packets; true when that
+    /// stream has [`RESYNC_AFTER`] consistent packets in a row from one peer and takes over
+    /// (counted in `resynced`). A device restarted on another port is served again that way;
+    /// while the served device keeps sending, a second one never gets 8 packets in a row.
+    fn takes_over(&mut self, pkt: &PosePacket, from: SocketAddr) -> bool {
         let count = match self.candidate {
-            Some((seq, t, n)) if seq_after(pkt.seq, seq) && pkt.timestamp_ns > t => n + 1,
+            Some((peer, seq, t, n))
+                if peer == from && seq_after(pkt.seq, seq) && pkt.timestamp_ns > t =>
+            {
+                n + 1
+            }
             _ => 1,
         };
-        self.candidate = Some((pkt.seq, pkt.timestamp_ns, count));
+        self.candidate = Some((from, pkt.seq, pkt.timestamp_ns, count));
         let over = count >= RESYNC_AFTER;
         if over {
             self.stats.resynced += 1;
         }
         over
-    }
-
-    /// Sends guidance to the device being served (no-op before the first valid pose).
-    pub fn send(&mut self, g: &GuidancePacket) -> io::Result<()> {
-        if let Some(peer) = self.peer {
-            self.socket.send_to(&g.encode(), peer)?;
-            self.stats.sent += 1;
-        }
-        Ok(())
     }
 }
