@@ -4,6 +4,7 @@
 
 mod args;
 mod demo;
+mod exit;
 mod plan_cmd;
 mod record_tools;
 mod replay_cmd;
@@ -155,7 +156,7 @@ fn main() -> std::process::ExitCode {
         Ok(code) => std::process::ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::ExitCode::FAILURE
+            std::process::ExitCode::from(exit::ERROR)
         }
     }
 }
@@ -202,11 +203,10 @@ fn run_cli(cli: Cli) -> Result<u8> {
                 PlannerArg::Multilayer => tandem_planner::experiment::PlannerKind::Multilayer,
                 PlannerArg::Rrt => tandem_planner::experiment::PlannerKind::Rrt,
             };
-            print!(
-                "{}",
-                plan_cmd::plan_cmd(scene.as_deref(), &object, seed, kind, fit_aware, json)?
-            );
-            Ok(0)
+            let (text, success) =
+                plan_cmd::plan_cmd(scene.as_deref(), &object, seed, kind, fit_aware, json)?;
+            print!("{text}");
+            Ok(if success { exit::OK } else { exit::NO_PATH })
         }
         Some(Command::Experiment {
             file,
@@ -225,8 +225,9 @@ fn run_cli(cli: Cli) -> Result<u8> {
             let s2 = Arc::clone(&stop);
             ctrlc::set_handler(move || s2.store(true, Ordering::SeqCst))
                 .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
-            print!("{}", run::report_text(&run::run_cmd(&c, &stop)?));
-            Ok(0)
+            let report = run::run_cmd(&c, &stop)?;
+            print!("{}", run::report_text(&report));
+            Ok(exit::for_session_end(&report.ended_by))
         }
         Some(Command::Info { file, json }) => {
             print!("{}", record_tools::info_cmd(&file, json)?);
@@ -236,16 +237,21 @@ fn run_cli(cli: Cli) -> Result<u8> {
             Ok(0)
         }
         Some(Command::Recover { input, output }) => {
-            print!("{}", record_tools::recover_cmd(&input, &output)?);
-            Ok(0)
+            let (text, kept) = record_tools::recover_cmd(&input, &output)?;
+            print!("{text}");
+            Ok(if kept > 0 {
+                exit::OK
+            } else {
+                exit::NOTHING_RECOVERED
+            })
         }
         Some(Command::Replay(a)) => {
             let (text, identical) = replay_cmd::replay_cmd(&a)?;
             print!("{text}");
             Ok(if a.require_identical && !identical {
-                3
+                exit::DIVERGED
             } else {
-                0
+                exit::OK
             })
         }
         Some(Command::View(a)) => {

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tandem_model::SeededRng;
 use tandem_planner::experiment::{self, ExperimentCase, PlannerKind};
-use tandem_planner::{Plan, PlanRequest, PlannerConfig, SemanticPlanner};
+use tandem_planner::{Plan, PlanRequest, PlannerConfig, PlannerError, SemanticPlanner};
 
 /// What `tandem plan --json` prints.
 #[derive(serde::Serialize)]
@@ -33,7 +33,7 @@ pub struct PlanOut<'a> {
     pub path_length_m: f64,
 }
 
-/// `tandem plan`.
+/// `tandem plan`: the text, and whether a path was found.
 pub fn plan_cmd(
     scene: Option<&Path>,
     object: &str,
@@ -41,7 +41,7 @@ pub fn plan_cmd(
     planner: PlannerKind,
     fit_aware: bool,
     json: bool,
-) -> Result<String> {
+) -> Result<(String, bool)> {
     let scene = match scene {
         Some(p) => scene_io::load_scene(p)?,
         None => scene_io::default_scene()?,
@@ -66,13 +66,19 @@ pub fn plan_cmd(
     };
     let mut rng = SeededRng::new(seed);
     let t0 = Instant::now();
-    let plan: Plan = match planner {
+    let planned = match planner {
         PlannerKind::Multilayer => {
-            SemanticPlanner::new(&model, cfg.clone())?.plan(&PlanRequest::new(obj), &mut rng)?
+            SemanticPlanner::new(&model, cfg.clone())?.plan(&PlanRequest::new(obj), &mut rng)
         }
         PlannerKind::Rrt => {
-            tandem_planner::rrt_only::plan(&model, &cfg, &PlanRequest::new(obj), &mut rng)?
+            tandem_planner::rrt_only::plan(&model, &cfg, &PlanRequest::new(obj), &mut rng)
         }
+    };
+    let plan: Plan = match planned {
+        Ok(plan) => plan,
+        // No path is a result of planning, not a failure to run it.
+        Err(e @ PlannerError::NoTopologicalPath { .. }) => return Ok((no_path(&e, json)?, false)),
+        Err(e) => return Err(e.into()),
     };
     let ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut path = Vec::new();
@@ -83,7 +89,7 @@ pub fn plan_cmd(
         }
     }
     if json {
-        return Ok(serde_json::to_string_pretty(&PlanOut {
+        let text = serde_json::to_string_pretty(&PlanOut {
             planner: planner.name(),
             topological_path: path,
             steps: &plan.steps,
@@ -93,7 +99,8 @@ pub fn plan_cmd(
             success: plan.success,
             cost: plan.topological_path.cost,
             path_length_m: plan.path_length(),
-        })? + "\n");
+        })? + "\n";
+        return Ok((text, plan.success));
     }
     let mut s = format!(
         "{} plan for '{object}' in scene '{}' (seed {seed}{})\ntopological path: {}  (cost {:.3})\n",
@@ -136,7 +143,18 @@ pub fn plan_cmd(
         plan.path_length(),
         plan.success
     ));
-    Ok(s)
+    Ok((s, plan.success))
+}
+
+/// What `plan` prints when there is no path at all: the reason and `success: false`.
+fn no_path(e: &PlannerError, json: bool) -> Result<String> {
+    Ok(if json {
+        serde_json::to_string_pretty(
+            &serde_json::json!({ "success": false, "reason": e.to_string() }),
+        )? + "\n"
+    } else {
+        format!("{e}\nsuccess: false\n")
+    })
 }
 
 /// An experiment file (`experiments/*.toml`).

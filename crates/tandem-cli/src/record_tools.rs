@@ -53,11 +53,11 @@ pub fn info_cmd(path: &Path, json: bool) -> Result<String> {
     Ok(s)
 }
 
-/// `tandem recover IN OUT`.
-pub fn recover_cmd(input: &Path, output: &Path) -> Result<String> {
+/// `tandem recover IN OUT`: the summary, and how many messages were kept.
+pub fn recover_cmd(input: &Path, output: &Path) -> Result<(String, u64)> {
     let r = recover(input, output)
         .with_context(|| format!("recovering {} into {}", input.display(), output.display()))?;
-    Ok(format!(
+    let text = format!(
         "recovered {} messages up to session time {} into {} ({} attachments, {} metadata records){}\n",
         r.messages_kept,
         r.last_log_time_ns
@@ -68,5 +68,6 @@ pub fn recover_cmd(input: &Path, output: &Path) -> Result<String> {
         r.damage
             .as_ref()
             .map_or(String::new(), |d| format!("\ndamage found: {d}"))
-    ))
+    );
+    Ok((text, r.messages_kept))
 }

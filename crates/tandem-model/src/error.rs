@@ -11,6 +11,30 @@ use crate::polygon::PolygonError;
 use std::fmt;
 use thiserror::Error;
 
+/// Longest message an error built from a scene carries, in characters: a name or value
+/// echoed from the file cannot make it longer (a 1 MB name is cut, with its length).
+pub const MAX_MESSAGE_CHARS: usize = 1000;
+
+/// `text` as it may appear in a message to a terminal: control characters (ANSI escapes,
+/// carriage returns, NULs) escaped as `\u{1b}`, and cut after `max_chars` characters with
+/// the number of characters left out.
+pub fn sanitized(text: &str, max_chars: usize) -> String {
+    let mut out = String::new();
+    for (count, c) in text.chars().enumerate() {
+        if count == max_chars {
+            let rest = text.chars().count() - count;
+            out.push_str(&format!("… ({rest} more characters)"));
+            break;
+        }
+        if c.is_control() && c != '\n' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// Where in a scene file something is: file name, 1-based line and column.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Location {
@@ -150,8 +174,8 @@ pub enum MeshLoadError {
 /// are checked by serde when the scene is read; these are the values serde cannot judge.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ShapeBuildError {
-    /// A length is zero, negative or not finite.
-    #[error("{kind}: `{field}` must be a positive number, got {value}")]
+    /// A length is zero, negative, not finite or beyond [`crate::shape::MAX_SHAPE_LENGTH`].
+    #[error("{kind}: `{field}` must be a positive number of at most 1e9 m, got {value}")]
     NotPositive {
         /// The shape kind as written in scene files.
         kind: &'static str,
@@ -160,11 +184,11 @@ pub enum ShapeBuildError {
         /// The value given.
         value: f64,
     },
-    /// A box half extent is zero, negative or not finite.
-    #[error("box half_extents must be positive, got {0:?}")]
+    /// A box half extent is zero, negative, not finite or beyond the length bound.
+    #[error("box half_extents must be positive and at most 1e9 m, got {0:?}")]
     BoxHalfExtents([f64; 3]),
     /// A pierced wall's `size` is zero, negative or not finite.
-    #[error("pierced_wall size must be positive, got {0:?}")]
+    #[error("pierced_wall size must be positive and at most 1e9 m, got {0:?}")]
     WallSize([f64; 2]),
     /// A mesh `scale` is zero, negative or not finite.
     #[error("mesh scale must be positive, got {0}")]

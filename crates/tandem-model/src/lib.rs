@@ -23,6 +23,7 @@ pub mod border;
 pub mod environment;
 pub mod error;
 pub mod fit;
+pub mod fixed_array;
 pub mod free_space;
 pub mod ids;
 pub mod mesh;

@@ -11,8 +11,10 @@ use std::fmt;
 #[serde(deny_unknown_fields)]
 pub struct Region {
     /// Lower corner.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub min: [f64; 3],
     /// Upper corner.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub max: [f64; 3],
 }
 

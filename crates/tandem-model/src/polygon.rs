@@ -15,6 +15,7 @@ pub const MAX_PROFILE_VERTICES: u32 = 1024;
 #[serde(deny_unknown_fields)]
 pub struct ProfileSpec {
     /// Explicit vertices `[x, y]` (metres), counter-clockwise or clockwise.
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_vec_opt")]
     pub points: Option<Vec<[f64; 2]>>,
     /// A regular polygon with this many sides (3 = triangle, 4 = square, 5 = pentagon…).
     pub regular: Option<u32>,

@@ -78,9 +78,10 @@ impl Pose {
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
     /// Position, metres.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub position: [f64; 3],
     /// Roll, pitch, yaw in degrees (rotations about x, y, z, applied in that order).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact")]
     pub rotation_deg: [f64; 3],
 }
 

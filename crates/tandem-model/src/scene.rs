@@ -340,7 +340,7 @@ impl Scene {
 fn parse_toml(file: &str, text: &str) -> Result<SceneFile> {
     toml::from_str(text).map_err(|e| ModelError::Syntax {
         location: Location::from_offset(file, text, e.span().map(|s| s.start).unwrap_or(0)),
-        message: e.message().trim().to_string(),
+        message: crate::error::sanitized(e.message().trim(), crate::error::MAX_MESSAGE_CHARS),
     })
 }
 
@@ -366,8 +366,21 @@ impl<'a> Locator<'a> {
     }
 }
 
-/// An [`ModelError::Invalid`] error.
+/// Most obstacles a scene may hold (a whole generated building floor has a few thousand).
+pub const MAX_OBSTACLES: usize = 100_000;
+
+/// Most manipulated objects a scene may hold.
+pub const MAX_OBJECTS: usize = 1_000;
+
+/// Most declared places a scene may hold.
+pub const MAX_PLACES: usize = 10_000;
+
+/// Longest name of an obstacle, object or place, in characters.
+pub const MAX_NAME_CHARS: usize = 128;
+
+/// An [`ModelError::Invalid`] error (its message [`crate::error::sanitized`]).
 fn invalid(location: Location, message: String) -> ModelError {
+    let message = crate::error::sanitized(&message, crate::error::MAX_MESSAGE_CHARS);
     ModelError::Invalid { location, message }
 }
 
@@ -383,6 +396,7 @@ impl Settings {
     /// The workspace (finite, min < max), the octree cell (default: 1/64 of the largest
     /// side) and the identification parameters (positive) of `raw`.
     fn validate(raw: &SceneFile, at: &Locator) -> Result<Settings> {
+        Self::counts(raw, at)?;
         let workspace_location = at.at(raw.workspace.span());
         let ws = *raw.workspace.get_ref();
         if !ws.is_valid() {
@@ -409,6 +423,50 @@ impl Settings {
             min_cell,
             identification,
         })
+    }
+
+    /// At most [`MAX_OBSTACLES`] obstacles, [`MAX_OBJECTS`] objects, [`MAX_PLACES`] places;
+    /// a scene name of at most [`MAX_NAME_CHARS`] characters.
+    fn counts(raw: &SceneFile, at: &Locator) -> Result<()> {
+        for (what, n, max, first_over) in [
+            (
+                "obstacles",
+                raw.obstacles.len(),
+                MAX_OBSTACLES,
+                raw.obstacles.get(MAX_OBSTACLES).map(|o| o.span()),
+            ),
+            (
+                "objects",
+                raw.objects.len(),
+                MAX_OBJECTS,
+                raw.objects.get(MAX_OBJECTS).map(|o| o.span()),
+            ),
+            (
+                "places",
+                raw.places.len(),
+                MAX_PLACES,
+                raw.places.get(MAX_PLACES).map(|o| o.span()),
+            ),
+        ] {
+            if let Some(span) = first_over {
+                return Err(invalid(
+                    at.at(span),
+                    format!("a scene may hold at most {max} {what}, this one has {n}"),
+                ));
+            }
+        }
+        let len = raw.name.chars().count();
+        if len > MAX_NAME_CHARS || raw.name.chars().any(char::is_control) {
+            return Err(invalid(
+                Location::file_only(at.file),
+                format!(
+                    "scene name '{}' must be at most {MAX_NAME_CHARS} characters without \
+                     control characters (it has {len})",
+                    crate::error::sanitized(&raw.name, 40)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// `octree.min_cell`: in `(0, max_extent]`, at most 1024 cells per side.
@@ -522,6 +580,17 @@ impl EntryBuilder<'_> {
             return Err(invalid(
                 loc.clone(),
                 format!("{what} name must not be empty"),
+            ));
+        }
+        let len = name.chars().count();
+        if len > MAX_NAME_CHARS || name.chars().any(char::is_control) {
+            let shown = crate::error::sanitized(name, 40);
+            return Err(invalid(
+                loc.clone(),
+                format!(
+                    "{what} name '{shown}' must be at most {MAX_NAME_CHARS} characters \
+                     without control characters (it has {len})"
+                ),
             ));
         }
         if let Some((_, first)) = self.names.iter().find(|(n, _)| n == name) {

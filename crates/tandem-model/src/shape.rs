@@ -30,6 +30,7 @@ pub struct HoleSpec {
     #[serde(default)]
     pub name: Option<String>,
     /// Centre of the hole in the wall's local `x, y`.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub center: [f64; 2],
     /// The hole's outline (must be convex).
     pub profile: ProfileSpec,
@@ -54,6 +55,7 @@ pub enum ShapeSpec {
     /// An axis-aligned box centred on the origin.
     Box {
         /// Half extents, metres.
+        #[serde(deserialize_with = "crate::fixed_array::exact")]
         half_extents: [f64; 3],
     },
     /// A sphere centred on the origin.
@@ -78,6 +80,7 @@ pub enum ShapeSpec {
     /// The convex hull of points.
     Convex {
         /// The points, metres.
+        #[serde(deserialize_with = "crate::fixed_array::exact_vec")]
         points: Vec<[f64; 3]>,
     },
     /// A triangle mesh file.
@@ -91,6 +94,7 @@ pub enum ShapeSpec {
     /// A wall in the local `x, y` plane pierced by convex holes side by side.
     PiercedWall {
         /// `[width, height]` along local x and y, metres.
+        #[serde(deserialize_with = "crate::fixed_array::exact")]
         size: [f64; 2],
         /// Thickness along local z, metres.
         thickness: f64,
@@ -549,9 +553,19 @@ impl Geometry {
     }
 }
 
-/// `value` if it is finite and positive, else the error naming `kind` and `field`.
+/// Largest length a scene may give a shape (half extent, radius, height, size), metres: the
+/// bound of mesh coordinates ([`crate::mesh::MAX_MESH_COORDINATE`]). Far larger boxes lose the
+/// precision the collision tests need (a 1e300 box around the start was not seen).
+pub const MAX_SHAPE_LENGTH: f64 = crate::mesh::MAX_MESH_COORDINATE;
+
+/// A usable shape length: finite, positive, at most [`MAX_SHAPE_LENGTH`].
+fn is_length(v: f64) -> bool {
+    v.is_finite() && v > 0.0 && v <= MAX_SHAPE_LENGTH
+}
+
+/// `value` if it is a usable length ([`is_length`]), else the error naming `kind` and `field`.
 fn positive(kind: &'static str, field: &'static str, value: f64) -> Result<f64, ShapeBuildError> {
-    if value.is_finite() && value > 0.0 {
+    if is_length(value) {
         Ok(value)
     } else {
         Err(ShapeBuildError::NotPositive { kind, field, value })
@@ -560,7 +574,7 @@ fn positive(kind: &'static str, field: &'static str, value: f64) -> Result<f64, 
 
 /// `box`: one box part; its cross-section in local `x, y` is the profile.
 fn box_geometry(he: [f64; 3]) -> Result<Geometry, ShapeBuildError> {
-    if he.iter().any(|v| !v.is_finite() || *v <= 0.0) {
+    if !he.iter().all(|v| is_length(*v)) {
         return Err(ShapeBuildError::BoxHalfExtents(he));
     }
     Ok(Geometry {
@@ -706,7 +720,7 @@ fn pierced_wall_geometry(
     holes: &[HoleSpec],
 ) -> Result<Geometry, ShapeBuildError> {
     let [w, h] = size;
-    if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+    if !(is_length(w) && is_length(h)) {
         return Err(ShapeBuildError::WallSize(size));
     }
     let t = positive("pierced_wall", "thickness", thickness)?;
@@ -961,8 +975,11 @@ mod tests {
         let e = build_shape(&s, &mut no_mesh).expect_err("negative radius");
         assert_eq!(
             e.to_string(),
-            "sphere: `radius` must be a positive number, got -1"
+            "sphere: `radius` must be a positive number of at most 1e9 m, got -1"
         );
+        let s = ShapeSpec::Sphere { radius: 1e300 };
+        let e = build_shape(&s, &mut no_mesh).expect_err("huge radius");
+        assert!(e.to_string().contains("at most 1e9 m"), "{e}");
         let m = ShapeSpec::Mesh {
             file: "x.obj".into(),
             scale: None,

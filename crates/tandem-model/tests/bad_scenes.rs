@@ -36,6 +36,10 @@ const CORPUS: &[&str] = &[
     "shape_missing_field",
     "shape_foreign_field",
     "shape_unknown_kind",
+    "position_extra_element",
+    "huge_box",
+    "name_control_chars",
+    "name_too_long",
 ];
 
 fn dir() -> PathBuf {
@@ -112,6 +116,12 @@ fn every_bad_scene_is_rejected_where_and_how_expected() {
                         "{name}: kind {} (want {want_kind}): {msg}",
                         kind(&e)
                     ));
+                }
+                if msg.chars().any(|c| c.is_control() && c != '\n') {
+                    failures.push(format!("{name}: control character in {msg:?}"));
+                }
+                if msg.chars().count() > tandem_model::error::MAX_MESSAGE_CHARS + 200 {
+                    failures.push(format!("{name}: message of {} chars", msg.len()));
                 }
                 if !msg.contains(&fragment) {
                     failures.push(format!("{name}: message lacks '{fragment}': {msg}"));
@@ -251,4 +261,39 @@ fn odd_inputs_never_panic() {
         }));
         assert!(r.is_ok(), "panicked on {text:?}");
     }
+}
+
+#[test]
+fn counts_and_the_scene_name_are_bounded() {
+    use tandem_model::scene::{MAX_NAME_CHARS, MAX_OBJECTS};
+    let head = "name = \"x\"\n[workspace]\nmin = [0, 0, 0]\nmax = [4, 4, 4]\n";
+    let object = |i: usize| {
+        format!(
+            "[[objects]]\nname = \"o{i}\"\nshape = {{ kind = \"sphere\", radius = 0.1 }}\n\
+             start = {{ position = [1, 1, 1] }}\ngoal = {{ position = [3, 3, 3] }}\n"
+        )
+    };
+    let many: String = (0..=MAX_OBJECTS).map(object).collect();
+    let e = Scene::parse_str("many.toml", &format!("{head}{many}")).unwrap_err();
+    assert!(e.to_string().contains("at most 1000 objects"), "{e}");
+    // Reported at the first entry over the limit.
+    let first_over = 5 + 5 * MAX_OBJECTS;
+    assert_eq!(e.location().line, first_over, "{e}");
+
+    let long = "n".repeat(MAX_NAME_CHARS + 1);
+    let text = format!(
+        "{}{}",
+        head.replace("\"x\"", &format!("\"{long}\"")),
+        object(0)
+    );
+    let e = Scene::parse_str("long.toml", &text)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at most 128 characters"), "{e}");
+    assert!(e.len() < 300, "the long name is cut in the message: {e}");
+    let text = format!("{}{}", head.replace("\"x\"", "\"a\\u001b[2Jb\""), object(0));
+    let e = Scene::parse_str("ansi.toml", &text)
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains('\u{1b}') && e.contains("\\u{1b}[2J"), "{e:?}");
 }

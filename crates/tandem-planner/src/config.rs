@@ -128,6 +128,12 @@ impl Default for PlannerConfig {
     }
 }
 
+/// Largest RRT sample cap: about a minute of sampling in the worst scene.
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+/// Largest semantic cost a configuration may give (costs of the paper are 0–10).
+pub const MAX_COST: f64 = 1e6;
+
 impl PlannerConfig {
     /// Checks every value is in range.
     pub fn validate(&self) -> Result<(), PlannerError> {
@@ -165,6 +171,75 @@ impl PlannerConfig {
         if r.max_samples == 0 || self.rrt_only_max_samples == 0 {
             return bad("sample caps must be positive".into());
         }
+        if r.max_samples > MAX_SAMPLES || self.rrt_only_max_samples > MAX_SAMPLES {
+            return bad(format!(
+                "sample caps must be at most {MAX_SAMPLES} (one plan must end in bounded time), \
+                 got {} and {}",
+                r.max_samples, self.rrt_only_max_samples
+            ));
+        }
+        self.validate_costs()
+    }
+
+    /// Every cost finite, non-negative and at most [`MAX_COST`]: a NaN cost made every path
+    /// compare unordered (the coarse search never settled), a negative one a cycle to
+    /// exploit.
+    fn validate_costs(&self) -> Result<(), PlannerError> {
+        let c = &self.cost_model;
+        for (k, v) in [
+            ("complexity[0] (low)", c.complexity[0]),
+            ("complexity[1] (average)", c.complexity[1]),
+            ("complexity[2] (high)", c.complexity[2]),
+            ("complexity[3] (very high)", c.complexity[3]),
+            ("cluttered", c.cluttered),
+            ("shape_mismatch", c.shape_mismatch),
+        ] {
+            if !(v.is_finite() && (0.0..=MAX_COST).contains(&v)) {
+                return Err(PlannerError::InvalidConfig(format!(
+                    "cost_model.{k} must be a number in [0, {MAX_COST:e}], got {v}"
+                )));
+            }
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_valid() {
+        assert!(PlannerConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn costs_outside_their_range_are_refused_by_name() {
+        let setters: [(&str, fn(&mut CostModel, f64)); 3] = [
+            ("complexity[2]", |c, v| c.complexity[2] = v),
+            ("cluttered", |c, v| c.cluttered = v),
+            ("shape_mismatch", |c, v| c.shape_mismatch = v),
+        ];
+        for (name, set) in setters {
+            for v in [f64::NAN, -1.0, -1e308, f64::INFINITY, 1e300] {
+                let mut cfg = PlannerConfig::default();
+                set(&mut cfg.cost_model, v);
+                let e = cfg.validate().expect_err("refused").to_string();
+                assert!(e.contains(name), "{name} = {v}: {e}");
+            }
+            let mut cfg = PlannerConfig::default();
+            set(&mut cfg.cost_model, MAX_COST);
+            assert!(cfg.validate().is_ok(), "{name} = MAX_COST is allowed");
+        }
+    }
+
+    #[test]
+    fn sample_caps_are_bounded() {
+        let mut cfg = PlannerConfig::default();
+        cfg.rrt.max_samples = MAX_SAMPLES + 1;
+        assert!(cfg.validate().is_err());
+        cfg.rrt.max_samples = MAX_SAMPLES;
+        cfg.rrt_only_max_samples = u64::MAX;
+        assert!(cfg.validate().is_err());
     }
 }

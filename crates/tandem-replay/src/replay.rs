@@ -427,6 +427,16 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
             w.record_tick(&input, &out)?;
         }
     }
+    if ticks == 0 {
+        // "Bit-identical: 0 ticks" would read as a pass: nothing was compared.
+        return Err(ReplayError::Incomplete {
+            path: pstr,
+            detail: format!(
+                "no readable pose input: nothing to replay{}",
+                damage.map_or(String::new(), |d| format!(" ({d})"))
+            ),
+        });
+    }
     if let Some(w) = s.writer {
         let mut end = BTreeMap::new();
         end.insert("ticks".to_string(), ticks.to_string());

@@ -1,0 +1,64 @@
+//! The exit codes of `tandem`, all in one place; the README's table lists the same.
+//!
+//! A script driving Tandem (a study pipeline, a Slurm job) must tell "worked" from "ran but
+//! the result is not what was asked for" without parsing the output.
+
+/// The command did what was asked.
+pub const OK: u8 = 0;
+/// An error stopped the command (bad input, IO, an unreadable recording); the message on
+/// standard error says where and why.
+pub const ERROR: u8 = 1;
+/// The command line does not parse (clap exits with it itself: listed for the table).
+#[allow(dead_code)]
+pub const USAGE: u8 = 2;
+/// `replay --require-identical`: the replayed outputs differ from the recorded ones (or
+/// the recording is damaged).
+pub const DIVERGED: u8 = 3;
+/// `plan`: the planner found no path (`success: false`).
+pub const NO_PATH: u8 = 4;
+/// `recover`: nothing could be recovered (zero messages).
+pub const NOTHING_RECOVERED: u8 = 5;
+/// `run`: the session ended because the device failed (`device-silent`: no packet for too
+/// long; `device-invalid`: only refused inputs). The recording up to then is kept.
+pub const DEVICE_FAILED: u8 = 6;
+/// `run`, `study run`: interrupted (Ctrl-C); what was recorded is kept and closed.
+pub const INTERRUPTED: u8 = 130;
+
+/// The exit code of a session that ended for `ended_by` (`EndReason::as_str`).
+pub fn for_session_end(ended_by: &str) -> u8 {
+    match ended_by {
+        "interrupted" => INTERRUPTED,
+        e if e.starts_with("device-") => DEVICE_FAILED,
+        _ => OK,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn session_ends_map_to_codes() {
+        assert_eq!(for_session_end("goal"), OK);
+        assert_eq!(for_session_end("duration"), OK);
+        assert_eq!(for_session_end("interrupted"), INTERRUPTED);
+        assert_eq!(for_session_end("device-silent"), DEVICE_FAILED);
+        assert_eq!(for_session_end("device-invalid"), DEVICE_FAILED);
+    }
+
+    #[test]
+    fn codes_are_distinct() {
+        let mut all = [
+            OK,
+            ERROR,
+            USAGE,
+            DIVERGED,
+            NO_PATH,
+            NOTHING_RECOVERED,
+            DEVICE_FAILED,
+            INTERRUPTED,
+        ];
+        all.sort_unstable();
+        assert!(all.windows(2).all(|w| w[0] != w[1]));
+    }
+}

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Runs every fuzz target for N executions (default 10^7), each seeded with the project's own
+# files of its format; fails on the first crash, timeout (> 5 s) or allocation over 1 GB.
+# Prints the executions and the coverage reached per target.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RUNS="${1:-10000000}"
+TARGETS="${TARGETS:-scene_parse mesh_scene operator_script config_override study_file session_reader recover udp_packets}"
+seed() {
+    local t=$1 dir=fuzz/corpus/$1
+    mkdir -p "$dir"
+    case $t in
+        scene_parse) cp experiments/scenes/*.toml crates/tandem-model/tests/bad_scenes/*.toml "$dir/" ;;
+        mesh_scene) for m in experiments/scenes/meshes/* crates/tandem-model/tests/bad_scenes/*.obj; do
+                        { printf '\000\000\000\000\000\000\000\360\077'; cat "$m"; } > "$dir/$(basename "$m")"; done ;;
+        operator_script) cp experiments/scripts/*.toml "$dir/" ;;
+        config_override) printf '[trajectory]\nsession_capacity = 1000\n' > "$dir/capacity.toml"
+                         printf 'rate_hz = 500.0\n' > "$dir/rate.toml" ;;
+        study_file) cp experiments/studies/*.toml "$dir/" ;;
+        session_reader|recover) cp recordings/golden/*.mcap "$dir/" 2>/dev/null || true ;;
+        udp_packets) printf '\014\001\000\000\000\000\000\000\000\000\000\000\000' > "$dir/one.bin" ;;
+    esac
+}
+for t in $TARGETS; do
+    seed "$t"
+    echo "== $t: $RUNS runs"
+    cargo +nightly fuzz run "$t" "fuzz/corpus/$t" -- \
+        -runs="$RUNS" -timeout=5 -rss_limit_mb=1024 -max_len=65536 -print_final_stats=1 2>&1 \
+        | grep -E "^(stat::|#[0-9]+ *DONE|==|SUMMARY|Done)" || true
+    if ls fuzz/artifacts/"$t"/* >/dev/null 2>&1; then
+        echo "$t: crash or timeout, see fuzz/artifacts/$t/" >&2
+        exit 1
+    fi
+done
