@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every fuzz target for N executions (default 10^7), each seeded with the project's own
+# Runs every fuzz target (TARGETS="a b" for some) for N executions (default 10^7), each seeded with the project's own
 # files of its format; fails on the first crash, timeout (> 5 s) or allocation over 1 GB.
 # Prints the executions and the coverage reached per target.
 set -euo pipefail
@@ -21,14 +21,26 @@ seed() {
         udp_packets) printf '\014\001\000\000\000\000\000\000\000\000\000\000\000' > "$dir/one.bin" ;;
     esac
 }
+# What cargo-fuzz does (without a sanitizer: the code is safe Rust), so that only the nightly
+# toolchain is needed; `--target` keeps the flags off build scripts and proc macros.
+HOST="$(rustc -vV | sed -n 's/^host: //p')"
+export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4 \
+ -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
+ -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
+export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
+cargo +nightly build --manifest-path fuzz/Cargo.toml --release --target "$HOST" --bins
 for t in $TARGETS; do
     seed "$t"
+    mkdir -p "fuzz/artifacts/$t"
     echo "== $t: $RUNS runs"
-    cargo +nightly fuzz run "$t" "fuzz/corpus/$t" -- \
-        -runs="$RUNS" -timeout=5 -rss_limit_mb=1024 -max_len=65536 -print_final_stats=1 2>&1 \
-        | grep -E "^(stat::|#[0-9]+ *DONE|==|SUMMARY|Done)" || true
-    if ls fuzz/artifacts/"$t"/* >/dev/null 2>&1; then
-        echo "$t: crash or timeout, see fuzz/artifacts/$t/" >&2
+    rc=0
+    "$CARGO_TARGET_DIR/$HOST/release/$t" "fuzz/corpus/$t" -runs="$RUNS" -timeout=5 \
+        -rss_limit_mb=1024 -max_len=65536 -print_final_stats=1 \
+        -artifact_prefix="fuzz/artifacts/$t/" > "fuzz/artifacts/$t.log" 2>&1 || rc=$?
+    grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^#[0-9]+ *DONE" "fuzz/artifacts/$t.log" || true
+    if [ "$rc" != 0 ] || ls fuzz/artifacts/"$t"/* >/dev/null 2>&1; then
+        tail -30 "fuzz/artifacts/$t.log" >&2
+        echo "$t: crash, timeout or out-of-memory (exit $rc), input in fuzz/artifacts/$t/" >&2
         exit 1
     fi
 done

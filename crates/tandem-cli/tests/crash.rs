@@ -116,7 +116,8 @@ fn ctrl_c_closes_the_file_properly() {
         .unwrap();
     assert!(st.success());
     let status = child.wait().unwrap();
-    assert!(status.success(), "exit {status:?}");
+    // 130: interrupted (README's exit codes), the recording closed and kept.
+    assert_eq!(status.code(), Some(130), "exit {status:?}");
     let i = info(&rec).unwrap();
     assert!(i.closed_cleanly, "{i}");
     let r = SessionReader::open(&rec).unwrap();

@@ -28,9 +28,6 @@ const CORPUS_SEEDS: u64 = 200;
 /// Floor under the share of model connections that are truth doors (0.987 when set; the
 /// rest are joins through a third room, see [`via_rooms`]).
 const MIN_PRECISION: f64 = 0.98;
-/// Ceiling on rooms whose places form two groups with no border between them (0 since
-/// borders join places through the free part of a face that furniture partly blocks).
-const MAX_SPLIT_ROOMS: usize = 0;
 /// Seeds of the fast validity test.
 const QUICK_SEEDS: u64 = 50;
 
@@ -389,8 +386,9 @@ fn identified_topology_matches_the_ground_truth_over_the_corpus() {
         .count();
     eprintln!("rooms split into unconnected groups: {split}");
     assert!(
-        split <= MAX_SPLIT_ROOMS,
-        "{split} rooms split into unconnected groups of places (at most {MAX_SPLIT_ROOMS})"
+        split == 0,
+        "{split} rooms split into unconnected groups of places (a room is one place, or its \
+         places are joined by borders)"
     );
     assert!(
         hard.is_empty(),
