@@ -329,6 +329,8 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 #[test]
+// `split <= MAX_SPLIT_ROOMS` stays written as a ceiling although the ceiling is 0 now.
+#[allow(clippy::absurd_extreme_comparisons)]
 fn identified_topology_matches_the_ground_truth_over_the_corpus() {
     let results = run_corpus();
     let (mut want, mut found, mut predicted, mut correct) = (0, 0, 0, 0);
