@@ -8,7 +8,11 @@
 //! The generic MCAP layer underneath (crash-safe writer, streaming reader, recovery, info) is
 //! the `tandem-mcap` crate, re-exported here so that `tandem_recording::Recorder` and friends
 //! keep working; see its documentation for the file layout and the crash-safety contract.
+//!
+//! [`scene_file`] reads a scene and its meshes from disk (with the limits on mesh paths and
+//! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
 
+pub mod scene_file;
 pub mod session;
 
 pub use tandem_mcap::*;
