@@ -153,12 +153,10 @@ pub fn replay_config(
         })?;
     match over {
         None => Ok(base),
-        Some(text) => base
-            .with_override(text)
-            .map_err(|detail| ReplayError::Config {
-                path: path.to_string(),
-                detail,
-            }),
+        Some(text) => base.with_override(text).map_err(|e| ReplayError::Config {
+            path: path.to_string(),
+            detail: e.to_string(),
+        }),
     }
 }
 

@@ -1,10 +1,61 @@
 //! Configuration of a session: every parameter of the planner stack, as data.
 
 use serde::{Deserialize, Serialize};
+use tandem_control::ControlError;
 use tandem_control::authority_controller::AuthorityConfig;
 use tandem_control::intent_predictor::IntentConfig;
 use tandem_control::trajectory::TrajectoryConfig;
-use tandem_planner::PlannerConfig;
+use tandem_planner::{PlannerConfig, PlannerError};
+
+/// Why a session configuration is refused.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// A value of the session itself is out of range.
+    #[error("{field} must be {expected}, got {value}")]
+    Value {
+        /// Field name.
+        field: &'static str,
+        /// The accepted range, in words.
+        expected: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The planner's part.
+    #[error("planner: {0}")]
+    Planner(#[source] PlannerError),
+    /// The authority controller's part.
+    #[error("authority: {0}")]
+    Authority(#[source] ControlError),
+    /// The intent predictor's part.
+    #[error("intent: {0}")]
+    Intent(#[source] ControlError),
+    /// The trajectory buffers' part.
+    #[error("trajectory: {0}")]
+    Trajectory(#[source] ControlError),
+    /// An override is not TOML, or not of the configuration's shape.
+    #[error("{0}")]
+    Override(#[from] toml::de::Error),
+    /// The configuration does not serialise to TOML (to apply an override on it).
+    #[error("{0}")]
+    Serialize(#[from] toml::ser::Error),
+}
+
+fn check(
+    ok: bool,
+    field: &'static str,
+    expected: &'static str,
+    value: f64,
+) -> Result<(), ConfigError> {
+    if ok {
+        Ok(())
+    } else {
+        Err(ConfigError::Value {
+            field,
+            expected,
+            value,
+        })
+    }
+}
 
 /// Everything a session stack is configured with. Recorded in `/session/info`; a replay can
 /// override any part of it with a TOML file of the same shape.
@@ -53,46 +104,32 @@ impl Default for SessionConfig {
 
 impl SessionConfig {
     /// Checks every part, naming the offending value.
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 100_000.0) {
-            return Err(format!(
-                "rate_hz must be in (0, 100000], got {}",
-                self.rate_hz
-            ));
-        }
-        if !(self.max_time_jump_s.is_finite() && self.max_time_jump_s > 0.0) {
-            return Err(format!(
-                "max_time_jump_s must be positive, got {}",
-                self.max_time_jump_s
-            ));
-        }
-        if !(self.replan_cooldown_s.is_finite() && self.replan_cooldown_s >= 0.0) {
-            return Err(format!(
-                "replan_cooldown_s must be >= 0, got {}",
-                self.replan_cooldown_s
-            ));
-        }
-        self.planner
-            .validate()
-            .map_err(|e| format!("planner: {e}"))?;
-        self.authority
-            .validate()
-            .map_err(|e| format!("authority: {e}"))?;
-        self.intent.validate().map_err(|e| format!("intent: {e}"))?;
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let r = self.rate_hz;
+        check(
+            r.is_finite() && r > 0.0 && r <= 100_000.0,
+            "rate_hz",
+            "in (0, 100000]",
+            r,
+        )?;
+        let j = self.max_time_jump_s;
+        check(j.is_finite() && j > 0.0, "max_time_jump_s", "positive", j)?;
+        let c = self.replan_cooldown_s;
+        check(c.is_finite() && c >= 0.0, "replan_cooldown_s", ">= 0", c)?;
+        self.planner.validate().map_err(ConfigError::Planner)?;
+        self.authority.validate().map_err(ConfigError::Authority)?;
+        self.intent.validate().map_err(ConfigError::Intent)?;
         self.trajectory
             .validate()
-            .map_err(|e| format!("trajectory: {e}"))?;
+            .map_err(ConfigError::Trajectory)?;
         Ok(())
     }
 
     /// Applies a TOML override (any subset of the fields, same shape) on top of `self`.
-    pub fn with_override(&self, toml_text: &str) -> Result<SessionConfig, String> {
-        let base = toml::Value::try_from(self).map_err(|e| e.to_string())?;
-        let over: toml::Value = toml::from_str(toml_text).map_err(|e| e.to_string())?;
-        let merged = merge(base, over);
-        let cfg: SessionConfig = merged
-            .try_into()
-            .map_err(|e: toml::de::Error| e.to_string())?;
+    pub fn with_override(&self, toml_text: &str) -> Result<SessionConfig, ConfigError> {
+        let base = toml::Value::try_from(self)?;
+        let over: toml::Value = toml::from_str(toml_text)?;
+        let cfg: SessionConfig = merge(base, over).try_into()?;
         cfg.validate()?;
         Ok(cfg)
     }

@@ -23,7 +23,7 @@ pub mod script;
 pub mod stack;
 pub mod trial;
 
-pub use config::SessionConfig;
+pub use config::{ConfigError, SessionConfig};
 pub use io::{TickInput, TickOutput};
 pub use operator::SimulatedOperator;
 pub use script::OperatorScript;

@@ -19,7 +19,7 @@
 //! Planning allocates (a few hundred microseconds, on plan ticks only); a steady tick does not:
 //! the output buffers are reused.
 
-use crate::config::SessionConfig;
+use crate::config::{ConfigError, SessionConfig};
 use crate::io::*;
 use std::sync::Arc;
 use tandem_control::authority_controller::{AuthorityController, AuthorityMode};
@@ -46,7 +46,7 @@ pub enum SessionError {
     },
     /// A configuration value is wrong.
     #[error("invalid session configuration: {0}")]
-    Config(String),
+    Config(#[from] crate::config::ConfigError),
     /// The device of a running session failed ([`crate::runner`]).
     #[error("device: {0}")]
     Device(#[source] crate::runner::BoxError),
@@ -127,7 +127,7 @@ impl SessionStack {
         config: SessionConfig,
         seed: u64,
     ) -> Result<Self, SessionError> {
-        config.validate().map_err(SessionError::Config)?;
+        config.validate()?;
         let Some(obj) = model.scene.objects.iter().position(|o| o.name == object) else {
             return Err(SessionError::UnknownObject {
                 scene: model.scene.name.clone(),
@@ -142,11 +142,11 @@ impl SessionStack {
             });
         };
         let authority = AuthorityController::new(config.authority.clone())
-            .map_err(|e| SessionError::Config(format!("authority: {e}")))?;
+            .map_err(|e| SessionError::Config(ConfigError::Authority(e)))?;
         let intent = IntentPredictor::new(config.intent.clone())
-            .map_err(|e| SessionError::Config(format!("intent: {e}")))?;
+            .map_err(|e| SessionError::Config(ConfigError::Intent(e)))?;
         let trajectory = Trajectory::new(config.trajectory.clone())
-            .map_err(|e| SessionError::Config(format!("trajectory: {e}")))?;
+            .map_err(|e| SessionError::Config(ConfigError::Trajectory(e)))?;
         let moving: Vec<usize> = model
             .scene
             .obstacles
@@ -158,7 +158,7 @@ impl SessionStack {
         // The object/hole fit tests are static: run them here, not in the first tick's plan.
         let fit_cache = {
             let planner = SemanticPlanner::new(&model, config.planner.clone())
-                .map_err(|e| SessionError::Config(format!("planner: {e}")))?;
+                .map_err(|e| SessionError::Config(ConfigError::Planner(e)))?;
             planner.prepare(&model.scene.objects[obj]);
             planner.into_cache()
         };

@@ -21,6 +21,6 @@ pub mod sequence;
 pub mod study;
 
 pub use manifest::{Manifest, TrialRecord, TrialStatus};
-pub use pattern::Pattern;
+pub use pattern::{Pattern, PatternError};
 pub use sequence::{PlannedTrial, trial_seed};
 pub use study::{Condition, Grouping, Order, Study, StudyError};

@@ -58,9 +58,152 @@ fn class_escape(c: char) -> Option<Vec<(char, char)>> {
     }
 }
 
+/// Why a participant id pattern does not compile.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PatternError {
+    /// A `\` with nothing after it.
+    #[error("pattern ends with a lone '\\'")]
+    LoneBackslash,
+    /// A `\` at the end of a class.
+    #[error("pattern ends inside a class")]
+    EndsInClass,
+    /// A class range whose end comes before its start.
+    #[error("bad range {lo}-{hi} in a class")]
+    BadRange {
+        /// Start of the range.
+        lo: char,
+        /// End of the range.
+        hi: char,
+    },
+    /// A `[` without its `]`.
+    #[error("unclosed '[' in the pattern")]
+    UnclosedClass,
+    /// A quantifier at the start of the pattern or after another quantifier.
+    #[error("quantifier '{0}' has nothing to repeat")]
+    NothingToRepeat(char),
+    /// `(`, `)` or `|`.
+    #[error("'{0}': groups and alternation are not supported (use classes and quantifiers)")]
+    Unsupported(char),
+    /// A `{` without its `}`.
+    #[error("unclosed '{{' in the pattern")]
+    UnclosedCount,
+    /// A repetition count that is not a number, or `{n,m}` with `m < n`.
+    #[error("bad repetition count '{{{0}}}'")]
+    BadCount(String),
+}
+
+/// The characters of a pattern being compiled, and the position reached.
+struct Cursor {
+    chars: Vec<char>,
+    i: usize,
+}
+
+impl Cursor {
+    fn peek(&self) -> Option<char> {
+        self.chars.get(self.i).copied()
+    }
+
+    fn next(&mut self) -> Option<char> {
+        let c = self.peek()?;
+        self.i += 1;
+        Some(c)
+    }
+
+    /// One atom, its first character `c` already taken.
+    fn atom(&mut self, c: char) -> Result<Atom, PatternError> {
+        Ok(match c {
+            '.' => Atom::Any,
+            '\\' => {
+                let e = self.next().ok_or(PatternError::LoneBackslash)?;
+                match class_escape(e) {
+                    Some(ranges) => Atom::Class {
+                        negated: false,
+                        ranges,
+                    },
+                    None => Atom::Char(e),
+                }
+            }
+            '[' => self.class()?,
+            '?' | '*' | '+' | '{' => return Err(PatternError::NothingToRepeat(c)),
+            '(' | ')' | '|' => return Err(PatternError::Unsupported(c)),
+            _ => Atom::Char(c),
+        })
+    }
+
+    /// A class, after its `[`.
+    fn class(&mut self) -> Result<Atom, PatternError> {
+        let negated = self.peek() == Some('^');
+        if negated {
+            self.i += 1;
+        }
+        let mut ranges = Vec::new();
+        while let Some(mut lo) = self.next() {
+            if lo == ']' && !ranges.is_empty() {
+                return Ok(Atom::Class { negated, ranges });
+            }
+            if lo == '\\' {
+                let e = self.next().ok_or(PatternError::EndsInClass)?;
+                if let Some(r) = class_escape(e) {
+                    ranges.extend(r);
+                    continue;
+                }
+                lo = e;
+            }
+            let hi = match (self.peek(), self.chars.get(self.i + 1)) {
+                (Some('-'), Some(&h)) if h != ']' => {
+                    self.i += 2;
+                    h
+                }
+                _ => lo,
+            };
+            if hi < lo {
+                return Err(PatternError::BadRange { lo, hi });
+            }
+            ranges.push((lo, hi));
+        }
+        Err(PatternError::UnclosedClass)
+    }
+
+    /// The quantifier after an atom, as (min, max); (1, 1) when there is none.
+    fn quantifier(&mut self) -> Result<(usize, Option<usize>), PatternError> {
+        let q = match self.peek() {
+            Some('?') => (0, Some(1)),
+            Some('*') => (0, None),
+            Some('+') => (1, None),
+            Some('{') => return self.count(),
+            _ => return Ok((1, Some(1))),
+        };
+        self.i += 1;
+        Ok(q)
+    }
+
+    /// A `{n}`, `{n,}` or `{n,m}` count, at its `{`.
+    fn count(&mut self) -> Result<(usize, Option<usize>), PatternError> {
+        let close = self.chars[self.i..]
+            .iter()
+            .position(|&c| c == '}')
+            .ok_or(PatternError::UnclosedCount)?;
+        let body: String = self.chars[self.i + 1..self.i + close].iter().collect();
+        self.i += close + 1;
+        let bad = || PatternError::BadCount(body.clone());
+        let num = |s: &str| s.trim().parse::<usize>().map_err(|_| bad());
+        match body.split_once(',') {
+            None => num(&body).map(|n| (n, Some(n))),
+            Some((a, b)) if b.trim().is_empty() => Ok((num(a)?, None)),
+            Some((a, b)) => {
+                let (a, b) = (num(a)?, num(b)?);
+                if b < a {
+                    return Err(bad());
+                }
+                Ok((a, Some(b)))
+            }
+        }
+    }
+}
+
 impl Pattern {
     /// Compiles `source`; the error says what is wrong.
-    pub fn parse(source: &str) -> Result<Pattern, String> {
+    pub fn parse(source: &str) -> Result<Pattern, PatternError> {
         let mut chars: Vec<char> = source.chars().collect();
         if chars.first() == Some(&'^') {
             chars.remove(0);
@@ -68,116 +211,11 @@ impl Pattern {
         if chars.last() == Some(&'$') && !(chars.len() >= 2 && chars[chars.len() - 2] == '\\') {
             chars.pop();
         }
+        let mut cursor = Cursor { chars, i: 0 };
         let mut pieces = Vec::new();
-        let mut i = 0;
-        while i < chars.len() {
-            let c = chars[i];
-            i += 1;
-            let atom = match c {
-                '.' => Atom::Any,
-                '\\' => {
-                    let e = *chars.get(i).ok_or("pattern ends with a lone '\\'")?;
-                    i += 1;
-                    match class_escape(e) {
-                        Some(ranges) => Atom::Class {
-                            negated: false,
-                            ranges,
-                        },
-                        None => Atom::Char(e),
-                    }
-                }
-                '[' => {
-                    let negated = chars.get(i) == Some(&'^');
-                    if negated {
-                        i += 1;
-                    }
-                    let mut ranges = Vec::new();
-                    let mut closed = false;
-                    while i < chars.len() {
-                        let mut lo = chars[i];
-                        i += 1;
-                        if lo == ']' && !ranges.is_empty() {
-                            closed = true;
-                            break;
-                        }
-                        if lo == '\\' {
-                            let e = *chars.get(i).ok_or("pattern ends inside a class")?;
-                            i += 1;
-                            if let Some(r) = class_escape(e) {
-                                ranges.extend(r);
-                                continue;
-                            }
-                            lo = e;
-                        }
-                        if chars.get(i) == Some(&'-') && chars.get(i + 1).is_some_and(|&h| h != ']')
-                        {
-                            let hi = chars[i + 1];
-                            i += 2;
-                            if hi < lo {
-                                return Err(format!("bad range {lo}-{hi} in a class"));
-                            }
-                            ranges.push((lo, hi));
-                        } else {
-                            ranges.push((lo, lo));
-                        }
-                    }
-                    if !closed {
-                        return Err("unclosed '[' in the pattern".into());
-                    }
-                    Atom::Class { negated, ranges }
-                }
-                '?' | '*' | '+' | '{' => {
-                    return Err(format!("quantifier '{c}' has nothing to repeat"));
-                }
-                '(' | ')' | '|' => {
-                    return Err(format!(
-                        "'{c}': groups and alternation are not supported (use classes and quantifiers)"
-                    ));
-                }
-                _ => Atom::Char(c),
-            };
-            let (min, max) = match chars.get(i) {
-                Some('?') => {
-                    i += 1;
-                    (0, Some(1))
-                }
-                Some('*') => {
-                    i += 1;
-                    (0, None)
-                }
-                Some('+') => {
-                    i += 1;
-                    (1, None)
-                }
-                Some('{') => {
-                    let close = chars[i..]
-                        .iter()
-                        .position(|&c| c == '}')
-                        .ok_or("unclosed '{' in the pattern")?;
-                    let body: String = chars[i + 1..i + close].iter().collect();
-                    i += close + 1;
-                    let num = |s: &str| {
-                        s.trim()
-                            .parse::<usize>()
-                            .map_err(|_| format!("bad repetition count '{{{body}}}'"))
-                    };
-                    match body.split_once(',') {
-                        None => {
-                            let n = num(&body)?;
-                            (n, Some(n))
-                        }
-                        Some((a, b)) if b.trim().is_empty() => (num(a)?, None),
-                        Some((a, b)) => {
-                            let (a, b) = (num(a)?, num(b)?);
-                            if b < a {
-                                return Err(format!("bad repetition count '{{{body}}}'"));
-                            }
-                            (a, Some(b))
-                        }
-                    }
-                }
-                _ => (1, Some(1)),
-            };
+        while let Some(c) = cursor.next() {
+            let atom = cursor.atom(c)?;
+            let (min, max) = cursor.quantifier()?;
             pieces.push(Piece { atom, min, max });
         }
         Ok(Pattern {
@@ -239,5 +277,15 @@ mod tests {
         for bad in ["[0-9", "P{2", "+P", "(P|Q)", "P[9-0]", "P{3,1}"] {
             assert!(Pattern::parse(bad).is_err(), "{bad}");
         }
+        assert_eq!(
+            Pattern::parse("P[9-0]").map_err(|e| e.to_string()),
+            Err("bad range 9-0 in a class".to_string())
+        );
+        assert_eq!(
+            Pattern::parse("P{3,1}").map_err(|e| e.to_string()),
+            Err("bad repetition count '{3,1}'".to_string())
+        );
+        assert_eq!(Pattern::parse(r"P\"), Err(PatternError::LoneBackslash));
+        assert_eq!(Pattern::parse("P{2"), Err(PatternError::UnclosedCount));
     }
 }

@@ -5,8 +5,9 @@
 
 use crate::pattern::Pattern;
 use serde::Deserialize;
-use std::path::{Component, Path, PathBuf};
-use tandem_model::{Location, Scene};
+use std::path::{Path, PathBuf};
+use tandem_model::Location;
+use tandem_recording::scene_file;
 use tandem_session::{OperatorScript, SessionConfig};
 use thiserror::Error;
 use toml::Spanned;
@@ -165,32 +166,6 @@ pub fn is_safe_name(s: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
-fn read_mesh(scene_dir: &Path, name: &str) -> Result<Vec<u8>, String> {
-    let rel = Path::new(name);
-    if rel.is_absolute()
-        || rel
-            .components()
-            .any(|c| matches!(c, Component::ParentDir | Component::Prefix(_)))
-    {
-        return Err(format!(
-            "mesh paths must be relative to the scene file and stay below it, got '{name}'"
-        ));
-    }
-    let path = scene_dir.join(rel);
-    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
-}
-
-/// Parses a scene file (for its objects) the way `tandem run` does.
-pub fn load_scene(path: &Path) -> Result<Scene, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    Scene::parse(&path.display().to_string(), &text, &mut |n| {
-        read_mesh(&dir, n)
-    })
-    .map_err(|e| e.to_string())
-}
-
 impl Study {
     /// Reads and validates a study file (scenes, objects and scripts included).
     pub fn load(path: &Path) -> Result<Study, StudyError> {
@@ -291,7 +266,7 @@ impl Study {
                 ));
             }
             let scene_path = base.join(c.scene.get_ref());
-            let scene = load_scene(&scene_path).map_err(|e| {
+            let scene = scene_file::load_scene(&scene_path).map_err(|e| {
                 invalid(
                     c.scene.span(),
                     format!("condition '{cname}': scene '{}': {e}", c.scene.get_ref()),
@@ -346,7 +321,7 @@ impl Study {
                             t.span(),
                             format!(
                                 "condition '{cname}': config: {}",
-                                e.trim().replace('\n', " ")
+                                e.to_string().trim().replace('\n', " ")
                             ),
                         )
                     })?;
