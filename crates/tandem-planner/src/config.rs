@@ -10,7 +10,8 @@ use tandem_model::CostModel;
 pub struct RrtConfig {
     /// Extension step (metres of the configuration metric, see `rotation_weight`).
     pub step_size: f64,
-    /// Probability of sampling the goal instead of a uniform configuration.
+    /// Probability of sampling the goal instead of a uniform configuration (RRT only:
+    /// RRT-Connect's second tree, grown from the goal, takes the place of a goal bias).
     pub goal_bias: f64,
     /// Cap on random configurations for one RRT run inside a place.
     pub max_samples: u64,

@@ -497,9 +497,10 @@ pub fn rrt_connect(
     max_samples: u64,
     rng: &mut SeededRng,
 ) -> RrtOutcome {
-    // No direct start–goal shortcut before sampling: as in `rrt`, the trees only grow toward
-    // random configurations, so random configurations are counted the same way in a
-    // cluttered place and in the RRT-only baseline.
+    // No direct start–goal shortcut before sampling: as in `rrt`, a path is only found by
+    // growing the trees from random configurations (the connecting tree grows toward the
+    // other tree's new vertex, which draws no sample), so random configurations are counted
+    // the same way in a cluttered place and in the RRT-only baseline.
     let w = cfg.rotation_weight;
     let mut a = Tree::new(*start, w);
     let mut b = Tree::new(*goal, w);
