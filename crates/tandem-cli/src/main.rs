@@ -5,6 +5,7 @@
 mod args;
 mod demo;
 mod plan_cmd;
+mod progress;
 mod record_tools;
 mod replay_cmd;
 mod run;

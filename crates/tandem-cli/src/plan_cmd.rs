@@ -3,10 +3,11 @@
 use crate::scene_io;
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
-use tandem_model::SeededRng;
+use tandem_model::{EnvironmentModel, SeededRng};
 use tandem_planner::experiment::{self, ExperimentCase, PlannerKind};
 use tandem_planner::{Plan, PlanRequest, PlannerConfig, SemanticPlanner};
 
@@ -194,6 +195,25 @@ pub fn experiment_cmd(
     out_override: Option<&Path>,
     threads: usize,
 ) -> Result<String> {
+    let (spec, cfg) = read_experiment(file)?;
+    let dir = file.parent().unwrap_or(Path::new("."));
+    let models = case_models(file, dir, &spec)?;
+    let cases = experiment_cases(&spec, &models, runs_override);
+    let per_case = run_cases(&cases, &cfg, threads)?;
+    let results: Vec<_> = cases
+        .iter()
+        .zip(per_case)
+        .map(|(c, runs)| experiment::aggregate(c, runs))
+        .collect();
+    let out: PathBuf = match out_override {
+        Some(o) => o.to_path_buf(),
+        None => dir.join(&spec.output),
+    };
+    write_experiment(&out, &spec, &results)
+}
+
+/// The experiment file and its planner configuration, checked.
+fn read_experiment(file: &Path) -> Result<(ExperimentFile, PlannerConfig)> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let spec: ExperimentFile = toml::from_str(&text).map_err(|e| {
@@ -207,7 +227,6 @@ pub fn experiment_cmd(
             file.display()
         );
     }
-    let dir = file.parent().unwrap_or(Path::new("."));
     let cfg: PlannerConfig = match &spec.planner {
         Some(v) => v.clone().try_into().map_err(|e: toml::de::Error| {
             anyhow::anyhow!("{}: [planner]: {}", file.display(), e.message())
@@ -215,6 +234,11 @@ pub fn experiment_cmd(
         None => PlannerConfig::default(),
     };
     cfg.validate()?;
+    Ok((spec, cfg))
+}
+
+/// The model of each case's scene (scenes relative to `dir`), its object checked.
+fn case_models(file: &Path, dir: &Path, spec: &ExperimentFile) -> Result<Vec<EnvironmentModel>> {
     let mut models = Vec::new();
     for c in &spec.case {
         let m = scene_io::build_model(scene_io::load_scene(&dir.join(&c.scene))?)?;
@@ -229,12 +253,18 @@ pub fn experiment_cmd(
         }
         models.push(m);
     }
-    // Every (case, planner) pair, then every run of each, as one job list; runs are
-    // independent and seeded, so threads only change the wall-clock time, not the results
-    // (which are gathered in run order).
+    Ok(models)
+}
+
+/// Every (planner, case) pair, in that order, with its number of runs.
+fn experiment_cases<'m>(
+    spec: &ExperimentFile,
+    models: &'m [EnvironmentModel],
+    runs_override: Option<u32>,
+) -> Vec<ExperimentCase<'m>> {
     let mut cases = Vec::new();
     for kind in &spec.planners {
-        for (c, m) in spec.case.iter().zip(&models) {
+        for (c, m) in spec.case.iter().zip(models) {
             let runs = runs_override.unwrap_or(match kind {
                 PlannerKind::Rrt => spec.rrt_runs.unwrap_or(spec.runs),
                 PlannerKind::Multilayer => spec.runs,
@@ -249,89 +279,94 @@ pub fn experiment_cmd(
             });
         }
     }
+    cases
+}
+
+/// A run's result slot, filled by the worker that ran it.
+type Slot = Mutex<Option<tandem_planner::Result<experiment::RunResult>>>;
+
+/// Runs every run of every case as one job list on `threads` workers, timing each run. Runs
+/// are independent and seeded, so threads only change the wall-clock time, not the results
+/// (which are gathered per case, in run order).
+fn run_cases(
+    cases: &[ExperimentCase<'_>],
+    cfg: &PlannerConfig,
+    threads: usize,
+) -> Result<Vec<Vec<experiment::RunResult>>> {
     let jobs: Vec<(usize, u32)> = cases
         .iter()
         .enumerate()
         .flat_map(|(i, c)| (0..c.runs).map(move |r| (i, r)))
         .collect();
-    let slots: Vec<std::sync::Mutex<Option<tandem_planner::Result<experiment::RunResult>>>> =
-        jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let t0 = Instant::now();
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let slots: Vec<Slot> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let done = AtomicUsize::new(0);
     let threads = threads.clamp(1, jobs.len().max(1));
     eprintln!(
         "{} runs of {} cases on {threads} thread(s)",
         jobs.len(),
         cases.len()
     );
+    let progress = crate::progress::Progress::new(jobs.len(), "run");
     std::thread::scope(|scope| {
         for _ in 0..threads {
             scope.spawn(|| {
                 loop {
-                    let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let j = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&(ci, run)) = jobs.get(j) else { break };
                     let case = &cases[ci];
-                    let mut timer = |f: &mut dyn FnMut()| {
-                        let t = Instant::now();
-                        f();
-                        Some(t.elapsed())
-                    };
-                    let r = experiment::run_one(case, &cfg, run, &mut timer);
-                    if let Ok(mut slot) = slots[j].lock() {
-                        *slot = Some(r);
-                    }
-                    let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                    // On a terminal one `\r` line; in a log one line per tenth of the runs.
-                    let (lead, tail) = if terminal {
-                        ("\r", "   ")
-                    } else if n.is_multiple_of((jobs.len() / 10).max(1)) || n == jobs.len() {
-                        ("", "\n")
-                    } else {
-                        continue;
-                    };
-                    let _ = write!(
-                        std::io::stderr().lock(),
-                        "{lead}[{n}/{}] {:<10} {:<10} {:<10} run {}/{}  ({:.1} s){tail}",
-                        jobs.len(),
-                        case.kind.name(),
-                        case.label,
-                        case.object,
-                        run + 1,
-                        case.runs,
-                        t0.elapsed().as_secs_f64()
-                    );
+                    let r = experiment::run_one(case, cfg, run, &mut timed);
+                    *slots[j].lock().unwrap_or_else(PoisonError::into_inner) = Some(r);
+                    let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress.done(n, || run_label(case, run));
                 }
             });
         }
     });
-    if terminal {
-        eprintln!();
-    }
+    progress.finish();
     let mut per_case: Vec<Vec<experiment::RunResult>> = cases.iter().map(|_| Vec::new()).collect();
     for (&(ci, _), slot) in jobs.iter().zip(slots) {
         let r = slot
             .into_inner()
-            .map_err(|_| anyhow::anyhow!("an experiment worker thread panicked"))?
+            .unwrap_or_else(PoisonError::into_inner)
             .ok_or_else(|| anyhow::anyhow!("an experiment run was not executed"))?;
         per_case[ci].push(r?);
     }
-    let results: Vec<_> = cases
-        .iter()
-        .zip(per_case)
-        .map(|(c, runs)| experiment::aggregate(c, runs))
-        .collect();
-    let out: PathBuf = match out_override {
-        Some(o) => o.to_path_buf(),
-        None => dir.join(&spec.output),
-    };
-    std::fs::create_dir_all(&out)?;
-    let csv = experiment::to_csv(&results);
-    let md = experiment::to_markdown(&results);
-    let svg = experiment::to_svg(&results, &spec.title);
+    Ok(per_case)
+}
+
+/// The wall-clock timer of one run.
+fn timed(f: &mut dyn FnMut()) -> Option<std::time::Duration> {
+    let t = Instant::now();
+    f();
+    Some(t.elapsed())
+}
+
+/// A run as the progress shows it.
+fn run_label(case: &ExperimentCase<'_>, run: u32) -> String {
+    format!(
+        "{:<10} {:<10} {:<10} run {}/{}",
+        case.kind.name(),
+        case.label,
+        case.object,
+        run + 1,
+        case.runs
+    )
+}
+
+/// Writes `<name>.csv`, `.md` and `.svg` into `out`; returns the Markdown table and the files
+/// written. Every rendering is made before anything is written.
+fn write_experiment(
+    out: &Path,
+    spec: &ExperimentFile,
+    results: &[experiment::CaseResult],
+) -> Result<String> {
+    let csv = tandem_report::experiment_csv(results)?;
+    let md = tandem_report::experiment_markdown(results);
+    let svg = tandem_report::experiment_svg(results, &spec.title)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let paths = [
-        (out.join(format!("{}.csv", spec.name)), csv.clone()),
+        (out.join(format!("{}.csv", spec.name)), csv),
         (out.join(format!("{}.md", spec.name)), md.clone()),
         (out.join(format!("{}.svg", spec.name)), svg),
     ];

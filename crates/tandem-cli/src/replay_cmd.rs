@@ -1,13 +1,13 @@
 //! `tandem replay` (one recording or a batch) and `tandem report merge`.
 
 use anyhow::{Context, Result, bail};
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use tandem_replay::batch::{
     MergeError, Shard, ShardReport, list_recordings, merge_reports, replay_batch, shard_file_name,
-    summary_csv, write_atomic,
+    write_atomic,
 };
 use tandem_replay::{ReplayOptions, replay_file};
+use tandem_report::summary_csv;
 
 /// Arguments of `tandem replay`.
 #[derive(Clone, Debug, clap::Args)]
@@ -77,17 +77,15 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     }
     let shard = match a.shard.as_deref() {
         None => Shard::ALL,
-        Some("slurm") => {
-            Shard::from_slurm_env(&|k| std::env::var(k).ok()).map_err(anyhow::Error::msg)?
-        }
+        Some("slurm") => Shard::from_slurm_env(&|k| std::env::var(k).ok())?,
         Some(s) if s.starts_with("slurm/") => {
             let n: u32 = s["slurm/".len()..]
                 .trim()
                 .parse()
                 .map_err(|_| anyhow::anyhow!("shard '{s}': N is not a number"))?;
-            Shard::from_slurm_array_id(&|k| std::env::var(k).ok(), n).map_err(anyhow::Error::msg)?
+            Shard::from_slurm_array_id(&|k| std::env::var(k).ok(), n)?
         }
-        Some(s) => Shard::parse(s).map_err(anyhow::Error::msg)?,
+        Some(s) => Shard::parse(s)?,
     };
     let list = list_recordings(&a.inputs)?;
     if list.is_empty() {
@@ -101,31 +99,11 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
         shard.n,
         a.threads
     );
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let progress = |done: usize, total: usize| {
-        let w = 30;
-        let filled = (done * w).checked_div(total).unwrap_or(w);
-        let mut e = std::io::stderr();
-        if !terminal {
-            // A log gets one line per tenth of the batch, not one endless `\r` line.
-            let tenth = (total / 10).max(1);
-            if done.is_multiple_of(tenth) || done == total {
-                let _ = writeln!(e, "replayed {done}/{total}");
-            }
-            return;
-        }
-        let _ = write!(
-            e,
-            "\r[{}{}] {done}/{total}",
-            "#".repeat(filled),
-            ".".repeat(w - filled)
-        );
-        if done == total {
-            let _ = writeln!(e);
-        }
-    };
+    let bar = crate::progress::Progress::new(selected, "replayed");
+    let progress = |done: usize, _total: usize| bar.done(done, String::new);
     let report = replay_batch(&list, shard, over.as_deref(), a.threads, &progress);
-    let csv = summary_csv(&report.rows);
+    bar.finish();
+    let csv = summary_csv(&report.rows)?;
     let identical = report.rows.iter().all(|r| r.bit_identical);
     match (&a.report, a.shard.is_some()) {
         (Some(r), true) => {
@@ -174,7 +152,7 @@ pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
         reports.push((f.display().to_string(), r));
     }
     let rows = merge_reports(reports)?;
-    let csv = summary_csv(&rows);
+    let csv = summary_csv(&rows)?;
     if let Some(o) = out {
         write_atomic(o, csv.as_bytes()).with_context(|| format!("cannot write {}", o.display()))?;
         return Ok(format!(

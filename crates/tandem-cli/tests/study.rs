@@ -264,7 +264,8 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
     for m in METRIC_COLUMNS {
         let svg = std::fs::read_to_string(out_dir.join(format!("{m}.svg"))).unwrap();
         assert!(
-            svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\"")
+            svg.starts_with("<svg ")
+                && svg.contains("xmlns=\"http://www.w3.org/2000/svg\"")
                 && svg.trim_end().ends_with("</svg>")
         );
         assert_eq!(

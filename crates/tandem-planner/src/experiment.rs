@@ -1,8 +1,7 @@
 //! Repeated planning runs and their aggregation (paper Fig. 10 and Fig. 14), as pure
 //! computation: no IO and no clock. Planning time is measured by the caller through a timer
 //! callback wrapping each run ([`run_case_timed`]); [`run_case`] records no time.
-//! Renderings (CSV, Markdown, SVG bar chart with error bars on a log axis) are returned as
-//! strings; the CLI writes the files.
+//! The results are plain data: their statistics, tables and chart are `tandem-report`'s.
 
 use crate::Result;
 use crate::config::PlannerConfig;
@@ -10,7 +9,6 @@ use crate::error::PlannerError;
 use crate::plan::Plan;
 use crate::semantic_planner::{PlanRequest, SemanticPlanner};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 use std::time::Duration;
 use tandem_model::{EnvironmentModel, SeededRng};
 
@@ -68,34 +66,6 @@ pub struct RunResult {
     pub time_ms: Option<f64>,
 }
 
-/// Mean and (sample) standard deviation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Stats {
-    /// Number of values.
-    pub n: usize,
-    /// Mean (0 when empty).
-    pub mean: f64,
-    /// Sample standard deviation (n − 1; 0 with fewer than two values).
-    pub std: f64,
-}
-
-impl Stats {
-    /// Stats of `values`.
-    pub fn of(values: &[f64]) -> Self {
-        let n = values.len();
-        if n == 0 {
-            return Stats::default();
-        }
-        let mean = values.iter().sum::<f64>() / n as f64;
-        let std = if n > 1 {
-            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-        } else {
-            0.0
-        };
-        Stats { n, mean, std }
-    }
-}
-
 /// The aggregate of one case.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CaseResult {
@@ -111,14 +81,32 @@ pub struct CaseResult {
     pub runs: u32,
     /// Fraction of successful runs.
     pub success_rate: f64,
-    /// Random configurations over all runs.
-    pub random_configurations: Stats,
-    /// Path length over successful runs, metres.
-    pub path_length: Stats,
-    /// Planning time over all runs, ms (when the caller timed them).
-    pub time_ms: Option<Stats>,
     /// Every run.
     pub per_run: Vec<RunResult>,
+}
+
+impl CaseResult {
+    /// Random configurations drawn by each run.
+    pub fn random_configurations(&self) -> Vec<f64> {
+        self.per_run
+            .iter()
+            .map(|r| r.random_configurations as f64)
+            .collect()
+    }
+
+    /// Path length of each successful run, metres.
+    pub fn path_lengths(&self) -> Vec<f64> {
+        self.per_run
+            .iter()
+            .filter(|r| r.success)
+            .map(|r| r.path_length)
+            .collect()
+    }
+
+    /// Planning time of each timed run, milliseconds (empty when the caller did not time).
+    pub fn times_ms(&self) -> Vec<f64> {
+        self.per_run.iter().filter_map(|r| r.time_ms).collect()
+    }
 }
 
 /// Plans once with the given planner and seed.
@@ -204,19 +192,9 @@ pub fn run_one(
     })
 }
 
-/// The statistics of a case from its runs (in run order; `case.runs` is reported as given).
+/// The result of a case from its runs (in run order; `case.runs` is reported as given).
 pub fn aggregate(case: &ExperimentCase<'_>, per_run: Vec<RunResult>) -> CaseResult {
     let n = per_run.len().max(1) as f64;
-    let rc: Vec<f64> = per_run
-        .iter()
-        .map(|r| r.random_configurations as f64)
-        .collect();
-    let pl: Vec<f64> = per_run
-        .iter()
-        .filter(|r| r.success)
-        .map(|r| r.path_length)
-        .collect();
-    let times: Vec<f64> = per_run.iter().filter_map(|r| r.time_ms).collect();
     CaseResult {
         label: case.label.clone(),
         scene: case.model.scene.name.clone(),
@@ -224,208 +202,6 @@ pub fn aggregate(case: &ExperimentCase<'_>, per_run: Vec<RunResult>) -> CaseResu
         kind: case.kind,
         runs: case.runs,
         success_rate: per_run.iter().filter(|r| r.success).count() as f64 / n,
-        random_configurations: Stats::of(&rc),
-        path_length: Stats::of(&pl),
-        time_ms: (!times.is_empty()).then(|| Stats::of(&times)),
         per_run,
     }
-}
-
-fn time_cells(t: &Option<Stats>) -> (String, String) {
-    match t {
-        Some(s) => (format!("{:.4}", s.mean), format!("{:.4}", s.std)),
-        None => (String::new(), String::new()),
-    }
-}
-
-/// CSV with one row per case.
-pub fn to_csv(results: &[CaseResult]) -> String {
-    let mut s = String::from(
-        "label,scene,object,planner,runs,success_rate,random_configurations_mean,random_configurations_std,path_length_mean,path_length_std,planning_time_ms_mean,planning_time_ms_std\n",
-    );
-    for r in results {
-        let (tm, ts) = time_cells(&r.time_ms);
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{:.4},{:.2},{:.2},{:.4},{:.4},{},{}",
-            r.label,
-            r.scene,
-            r.object,
-            r.kind.name(),
-            r.runs,
-            r.success_rate,
-            r.random_configurations.mean,
-            r.random_configurations.std,
-            r.path_length.mean,
-            r.path_length.std,
-            tm,
-            ts
-        );
-    }
-    s
-}
-
-/// A Markdown table with one row per case.
-pub fn to_markdown(results: &[CaseResult]) -> String {
-    let mut s = String::from(
-        "| case | scene | object | planner | runs | success | random configurations (mean ± std) | path length m (mean ± std) | time ms (mean ± std) |\n|---|---|---|---|---:|---:|---:|---:|---:|\n",
-    );
-    for r in results {
-        let time = match &r.time_ms {
-            Some(t) => format!("{:.3} ± {:.3}", t.mean, t.std),
-            None => "–".to_string(),
-        };
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {} | {} | {:.0}% | {:.1} ± {:.1} | {:.3} ± {:.3} | {} |",
-            r.label,
-            r.scene,
-            r.object,
-            r.kind.name(),
-            r.runs,
-            100.0 * r.success_rate,
-            r.random_configurations.mean,
-            r.random_configurations.std,
-            r.path_length.mean,
-            r.path_length.std,
-            time
-        );
-    }
-    s
-}
-
-fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
-/// An SVG bar chart of the mean number of random configurations per case with ±1 std error
-/// bars, on a logarithmic y axis (so both planners fit, as paper Fig. 10 / 14). Cases are
-/// grouped by label, one bar per planner kind.
-pub fn to_svg(results: &[CaseResult], title: &str) -> String {
-    let mut labels: Vec<&str> = Vec::new();
-    for r in results {
-        if !labels.contains(&r.label.as_str()) {
-            labels.push(&r.label);
-        }
-    }
-    let mut kinds: Vec<PlannerKind> = results.iter().map(|r| r.kind).collect();
-    kinds.sort();
-    kinds.dedup();
-    let (w, h) = (120.0 + 110.0 * labels.len().max(1) as f64, 420.0);
-    let (left, right, top, bottom) = (70.0, 20.0, 40.0, 70.0);
-    let plot_h = h - top - bottom;
-    let hi = results
-        .iter()
-        .map(|r| r.random_configurations.mean + r.random_configurations.std)
-        .fold(1.0_f64, f64::max);
-    let lo = results
-        .iter()
-        .map(|r| r.random_configurations.mean)
-        .filter(|v| *v > 0.0)
-        .fold(hi, f64::min);
-    let d_lo = lo.log10().floor().min(0.0);
-    let d_hi = hi.log10().ceil().max(d_lo + 1.0);
-    let y = |v: f64| {
-        let v = v.max(10f64.powf(d_lo));
-        top + plot_h * (1.0 - (v.log10() - d_lo) / (d_hi - d_lo))
-    };
-    let colors = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd"];
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{}</text>"#,
-        w / 2.0,
-        xml_escape(title)
-    );
-    let mut d = d_lo as i32;
-    while d <= d_hi as i32 {
-        let yy = y(10f64.powi(d));
-        let _ = writeln!(
-            s,
-            r##"<line x1="{left}" y1="{yy:.1}" x2="{:.1}" y2="{yy:.1}" stroke="#ddd"/><text x="{:.1}" y="{:.1}" text-anchor="end">1e{d}</text>"##,
-            w - right,
-            left - 6.0,
-            yy + 4.0
-        );
-        d += 1;
-    }
-    let _ = writeln!(
-        s,
-        r#"<line x1="{left}" y1="{top}" x2="{left}" y2="{:.1}" stroke="black"/><line x1="{left}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="black"/>"#,
-        top + plot_h,
-        top + plot_h,
-        w - right,
-        top + plot_h
-    );
-    let _ = writeln!(
-        s,
-        r#"<text transform="translate(16 {:.1}) rotate(-90)" text-anchor="middle">random configurations (log)</text>"#,
-        top + plot_h / 2.0
-    );
-    let group_w = (w - left - right) / labels.len().max(1) as f64;
-    let bar_w = (group_w * 0.7) / kinds.len().max(1) as f64;
-    for (gi, label) in labels.iter().enumerate() {
-        let gx = left + gi as f64 * group_w + group_w * 0.15;
-        for (ki, kind) in kinds.iter().enumerate() {
-            let Some(r) = results
-                .iter()
-                .find(|r| r.label == *label && r.kind == *kind)
-            else {
-                continue;
-            };
-            let st = &r.random_configurations;
-            let x = gx + ki as f64 * bar_w;
-            let yt = y(st.mean);
-            let _ = writeln!(
-                s,
-                r#"<rect x="{x:.1}" y="{yt:.1}" width="{:.1}" height="{:.1}" fill="{}"><title>{} {}: {:.1} ± {:.1}</title></rect>"#,
-                bar_w * 0.9,
-                (top + plot_h - yt).max(0.0),
-                colors[ki % colors.len()],
-                xml_escape(label),
-                kind.name(),
-                st.mean,
-                st.std
-            );
-            let cx = x + bar_w * 0.45;
-            let (e1, e2) = (y(st.mean + st.std), y(st.mean - st.std));
-            let _ = writeln!(
-                s,
-                r#"<line x1="{cx:.1}" y1="{e1:.1}" x2="{cx:.1}" y2="{e2:.1}" stroke="black"/><line x1="{:.1}" y1="{e1:.1}" x2="{:.1}" y2="{e1:.1}" stroke="black"/><line x1="{:.1}" y1="{e2:.1}" x2="{:.1}" y2="{e2:.1}" stroke="black"/>"#,
-                cx - 4.0,
-                cx + 4.0,
-                cx - 4.0,
-                cx + 4.0
-            );
-        }
-        let _ = writeln!(
-            s,
-            r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
-            gx + group_w * 0.35,
-            top + plot_h + 18.0,
-            xml_escape(label)
-        );
-    }
-    for (ki, kind) in kinds.iter().enumerate() {
-        let lx = left + 10.0 + 130.0 * ki as f64;
-        let ly = h - 18.0;
-        let _ = writeln!(
-            s,
-            r#"<rect x="{lx:.1}" y="{:.1}" width="12" height="12" fill="{}"/><text x="{:.1}" y="{ly:.1}">{}</text>"#,
-            ly - 10.0,
-            colors[ki % colors.len()],
-            lx + 16.0,
-            kind.name()
-        );
-    }
-    s.push_str("</svg>\n");
-    s
 }

@@ -12,7 +12,8 @@
 //! * [`local_planner`] — the guidance *Torsor* toward the next milestone (1 kHz haptic tick);
 //! * [`process_monitor`] — milestone / border / goal reaching (§3.2.4);
 //! * [`rrt_only`] — the baseline planner of §5 (RRT over the whole workspace);
-//! * [`experiment`] — aggregation of repeated runs and their CSV / Markdown / SVG renderings.
+//! * [`experiment`] — repeated seeded runs of a case and their results (plain data; the
+//!   tables and charts are `tandem-report`'s).
 //!
 //! **Determinism.** All randomness comes from a [`tandem_model::SeededRng`] passed in by the
 //! caller: the same seed gives the same plan bit for bit. The crate reads no clock, does no IO,

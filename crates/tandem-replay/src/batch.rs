@@ -5,12 +5,12 @@
 //! Each recording is replayed by one worker; results are stored by list index, so the summary
 //! is the same whatever the number of threads. A shard report carries what `report merge`
 //! needs to check the shards belong together: the digest of the full list, of the
-//! configuration override and the Tandem version.
+//! configuration override and the Tandem version. The summary CSV of the rows is
+//! `tandem-report`'s.
 
 use crate::replay::{ReplayOptions, replay_file};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
@@ -54,48 +54,92 @@ pub struct Shard {
     pub n: u32,
 }
 
+/// Why a shard specification (`K/N`, a Slurm task's environment) is refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    /// Not of the form `K/N`.
+    #[error("shard '{0}' is not K/N")]
+    NotKOverN(String),
+    /// `K` or `N` is not a number.
+    #[error("shard '{shard}': {which} is not a number")]
+    NotANumber {
+        /// The shard as given.
+        shard: String,
+        /// `K` or `N`.
+        which: &'static str,
+    },
+    /// Not `1 <= K <= N`.
+    #[error("shard {k}/{n}: need 1 <= K <= N")]
+    OutOfRange {
+        /// K.
+        k: u32,
+        /// N.
+        n: u32,
+    },
+    /// A Slurm variable is not set.
+    #[error("{0} is not set{hint}", hint = if *.0 == "SLURM_ARRAY_TASK_ID" { " (is this a Slurm job array task?)" } else { "" })]
+    Unset(&'static str),
+    /// A Slurm variable is not a number.
+    #[error("{name} '{value}' is not a number")]
+    NotANumberVar {
+        /// Variable.
+        name: &'static str,
+        /// Its value.
+        value: String,
+    },
+    /// `SLURM_ARRAY_TASK_ID` is outside `1..=N` with `--shard slurm/N`.
+    #[error(
+        "SLURM_ARRAY_TASK_ID {id} is not a shard of 1..{n}: with --shard slurm/{n} submit the array as --array=1-{n} (or a subset of it)"
+    )]
+    NotATask {
+        /// The task id.
+        id: u32,
+        /// N.
+        n: u32,
+    },
+}
+
+/// A Slurm variable as a number.
+fn slurm_var(get: &dyn Fn(&str) -> Option<String>, name: &'static str) -> Result<u32, ShardError> {
+    let raw = get(name).ok_or(ShardError::Unset(name))?;
+    raw.trim().parse().map_err(|_| ShardError::NotANumberVar {
+        name,
+        value: raw.clone(),
+    })
+}
+
 impl Shard {
     /// The whole list.
     pub const ALL: Shard = Shard { k: 1, n: 1 };
 
     /// Parses `K/N`.
-    pub fn parse(s: &str) -> Result<Shard, String> {
+    pub fn parse(s: &str) -> Result<Shard, ShardError> {
         let (k, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("shard '{s}' is not K/N"))?;
-        let k: u32 = k
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard '{s}': K is not a number"))?;
-        let n: u32 = n
-            .trim()
-            .parse()
-            .map_err(|_| format!("shard '{s}': N is not a number"))?;
-        Shard::new(k, n)
+            .ok_or_else(|| ShardError::NotKOverN(s.to_string()))?;
+        let number = |v: &str, which| {
+            v.trim().parse::<u32>().map_err(|_| ShardError::NotANumber {
+                shard: s.to_string(),
+                which,
+            })
+        };
+        Shard::new(number(k, "K")?, number(n, "N")?)
     }
 
     /// Checks `1 ≤ k ≤ n`.
-    pub fn new(k: u32, n: u32) -> Result<Shard, String> {
+    pub fn new(k: u32, n: u32) -> Result<Shard, ShardError> {
         if n == 0 || k == 0 || k > n {
-            return Err(format!("shard {k}/{n}: need 1 <= K <= N"));
+            return Err(ShardError::OutOfRange { k, n });
         }
         Ok(Shard { k, n })
     }
 
     /// The shard of a Slurm job array task: `SLURM_ARRAY_TASK_ID` (0- or 1-based, see
     /// `SLURM_ARRAY_TASK_MIN`) and `SLURM_ARRAY_TASK_COUNT`.
-    pub fn from_slurm_env(get: &dyn Fn(&str) -> Option<String>) -> Result<Shard, String> {
-        let id: u32 = get("SLURM_ARRAY_TASK_ID")
-            .ok_or("SLURM_ARRAY_TASK_ID is not set (is this a Slurm job array task?)")?
-            .parse()
-            .map_err(|_| "SLURM_ARRAY_TASK_ID is not a number".to_string())?;
-        let count: u32 = get("SLURM_ARRAY_TASK_COUNT")
-            .ok_or("SLURM_ARRAY_TASK_COUNT is not set")?
-            .parse()
-            .map_err(|_| "SLURM_ARRAY_TASK_COUNT is not a number".to_string())?;
-        let min: u32 = get("SLURM_ARRAY_TASK_MIN")
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0);
+    pub fn from_slurm_env(get: &dyn Fn(&str) -> Option<String>) -> Result<Shard, ShardError> {
+        let id = slurm_var(get, "SLURM_ARRAY_TASK_ID")?;
+        let count = slurm_var(get, "SLURM_ARRAY_TASK_COUNT")?;
+        let min = slurm_var(get, "SLURM_ARRAY_TASK_MIN").unwrap_or(0);
         Shard::new(id - min.min(id) + 1, count)
     }
 
@@ -107,17 +151,10 @@ impl Shard {
     pub fn from_slurm_array_id(
         get: &dyn Fn(&str) -> Option<String>,
         n: u32,
-    ) -> Result<Shard, String> {
-        let raw = get("SLURM_ARRAY_TASK_ID")
-            .ok_or("SLURM_ARRAY_TASK_ID is not set (is this a Slurm job array task?)")?;
-        let id: u32 = raw
-            .trim()
-            .parse()
-            .map_err(|_| format!("SLURM_ARRAY_TASK_ID '{raw}' is not a number"))?;
+    ) -> Result<Shard, ShardError> {
+        let id = slurm_var(get, "SLURM_ARRAY_TASK_ID")?;
         if id == 0 || id > n {
-            return Err(format!(
-                "SLURM_ARRAY_TASK_ID {id} is not a shard of 1..{n}: with --shard slurm/{n} submit the array as --array=1-{n} (or a subset of it)"
-            ));
+            return Err(ShardError::NotATask { id, n });
         }
         Shard::new(id, n)
     }
@@ -329,73 +366,6 @@ fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> Summa
         }
     }
     row
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
-}
-
-fn opt_f(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x:.6}"))
-}
-
-/// The summary CSV: one row per recording (by list index) plus a totals row.
-pub fn summary_csv(rows: &[SummaryRow]) -> String {
-    let mut s = String::from(
-        "recording,status,ticks,bit_identical,first_divergence_tick,goal_recorded,goal_replayed,time_to_goal_recorded_s,time_to_goal_replayed_s,replans_recorded,replans_replayed,random_configurations_recorded,random_configurations_replayed,max_force_difference_n,digest,error\n",
-    );
-    let mut rows: Vec<&SummaryRow> = rows.iter().collect();
-    rows.sort_by_key(|r| r.index);
-    for r in &rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{:.6},{},{}",
-            csv_field(&r.recording),
-            r.status,
-            r.ticks,
-            r.bit_identical,
-            r.first_divergence_tick
-                .map_or(String::new(), |t| t.to_string()),
-            r.goal_recorded,
-            r.goal_replayed,
-            opt_f(r.time_to_goal_recorded_s),
-            opt_f(r.time_to_goal_replayed_s),
-            r.replans_recorded,
-            r.replans_replayed,
-            r.random_configurations_recorded,
-            r.random_configurations_replayed,
-            r.max_force_difference_n,
-            r.digest,
-            csv_field(&r.error)
-        );
-    }
-    let n = rows.len();
-    let identical = rows.iter().filter(|r| r.bit_identical).count();
-    let errors = rows.iter().filter(|r| r.status == "error").count();
-    let _ = writeln!(
-        s,
-        "TOTAL ({n} recordings),{identical} identical / {} diverged / {errors} errors,{},{identical},,{},{},,,{},{},{},{},{:.6},,",
-        rows.iter().filter(|r| r.status == "diverged").count(),
-        rows.iter().map(|r| r.ticks).sum::<u64>(),
-        rows.iter().filter(|r| r.goal_recorded).count(),
-        rows.iter().filter(|r| r.goal_replayed).count(),
-        rows.iter().map(|r| r.replans_recorded).sum::<u64>(),
-        rows.iter().map(|r| r.replans_replayed).sum::<u64>(),
-        rows.iter()
-            .map(|r| r.random_configurations_recorded)
-            .sum::<u64>(),
-        rows.iter()
-            .map(|r| r.random_configurations_replayed)
-            .sum::<u64>(),
-        rows.iter()
-            .map(|r| r.max_force_difference_n)
-            .fold(0.0, f64::max),
-    );
-    s
 }
 
 /// Why shard reports do not merge.

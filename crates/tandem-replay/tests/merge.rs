@@ -2,9 +2,7 @@
 //! Slurm job array task takes.
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use tandem_replay::batch::{
-    MergeError, Shard, ShardReport, SummaryRow, merge_reports, summary_csv,
-};
+use tandem_replay::batch::{MergeError, Shard, ShardReport, SummaryRow, merge_reports};
 
 fn row(index: usize) -> SummaryRow {
     SummaryRow {
@@ -58,12 +56,12 @@ fn all(n: u32) -> Vec<(String, ShardReport)> {
 
 #[test]
 fn complete_shards_in_any_order_merge_into_the_single_machine_rows() {
-    let single = summary_csv(&(0..LEN).map(row).collect::<Vec<_>>());
+    let single: Vec<SummaryRow> = (0..LEN).map(row).collect();
     for n in [1, 2, 4, 7, 9] {
         let mut reports = all(n);
         reports.reverse();
         let rows = merge_reports(reports).unwrap();
-        assert_eq!(summary_csv(&rows), single, "N = {n}");
+        assert_eq!(rows, single, "N = {n}");
     }
 }
 
@@ -171,7 +169,8 @@ fn the_slurm_task_environment_gives_the_shard() {
     assert!(
         s(&[])
             .unwrap_err()
-            .contains("SLURM_ARRAY_TASK_ID is not set")
+            .to_string()
+            .contains("SLURM_ARRAY_TASK_ID is not set (is this a Slurm job array task?)")
     );
     // slurm/N: K is the task id itself, so a re-submitted task (--array=3: count 1, min 3)
     // still takes shard 3/4.
@@ -184,8 +183,12 @@ fn the_slurm_task_environment_gives_the_shard() {
         Shard::from_slurm_array_id(&env(&rerun), 4),
         Ok(Shard { k: 3, n: 4 })
     );
-    let e = Shard::from_slurm_array_id(&env(&zero), 4).unwrap_err();
+    let e = Shard::from_slurm_array_id(&env(&zero), 4)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("--array=1-4"), "{e}");
-    let e = Shard::from_slurm_array_id(&env(&[("SLURM_ARRAY_TASK_ID", "5")]), 4).unwrap_err();
+    let e = Shard::from_slurm_array_id(&env(&[("SLURM_ARRAY_TASK_ID", "5")]), 4)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("not a shard of 1..4"), "{e}");
 }

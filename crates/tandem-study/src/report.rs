@@ -5,11 +5,11 @@
 use crate::manifest::{self, Manifest, TrialStatus};
 use crate::study::Study;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::PoisonError;
 use tandem_recording::session::SessionReader;
 use tandem_replay::ReplayOptions;
+use tandem_report::{Bar, BarChart, CsvTable, Num, Stats, YScale};
 use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
@@ -43,6 +43,9 @@ pub enum ReportError {
         #[source]
         source: serde_json::Error,
     },
+    /// A table or a plot could not be rendered.
+    #[error(transparent)]
+    Render(#[from] tandem_report::ReportError),
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
@@ -131,36 +134,6 @@ pub struct TrialRow {
     pub metrics: TrialSummary,
 }
 
-/// Mean and standard deviation of the defined values of a metric.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct Stat {
-    /// Values defined.
-    pub n: usize,
-    /// Mean (None if n = 0).
-    pub mean: Option<f64>,
-    /// Sample standard deviation (None if n < 2).
-    pub sd: Option<f64>,
-}
-
-impl Stat {
-    /// Statistics of `values`.
-    pub fn of(values: &[f64]) -> Stat {
-        let n = values.len();
-        if n == 0 {
-            return Stat::default();
-        }
-        let mean = values.iter().sum::<f64>() / n as f64;
-        let sd = (n > 1).then(|| {
-            (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
-        });
-        Stat {
-            n,
-            mean: Some(mean),
-            sd,
-        }
-    }
-}
-
 /// A participant × condition cell: its trials' means.
 #[derive(Clone, Debug, Serialize)]
 pub struct Cell {
@@ -173,7 +146,7 @@ pub struct Cell {
     /// Trials that reached the goal.
     pub goals: usize,
     /// Per metric (same order as [`METRICS`]).
-    pub stats: Vec<Stat>,
+    pub stats: Vec<Stats>,
 }
 
 /// A whole study's report.
@@ -192,7 +165,7 @@ pub struct Report {
     /// Participant × condition cells.
     pub cells: Vec<Cell>,
     /// Per condition, per metric: statistics over the participants' means.
-    pub by_condition: Vec<(String, Vec<Stat>)>,
+    pub by_condition: Vec<(String, Vec<Stats>)>,
     /// Things the reader should know (incomplete participants, changed files…).
     pub notes: Vec<String>,
 }
@@ -364,7 +337,7 @@ pub fn build(
             let stats = METRICS
                 .iter()
                 .map(|m| {
-                    Stat::of(
+                    Stats::of(
                         &rows
                             .iter()
                             .filter_map(|t| (m.value)(&t.metrics))
@@ -386,7 +359,7 @@ pub fn build(
         .map(|c| {
             let stats = (0..METRICS.len())
                 .map(|k| {
-                    Stat::of(
+                    Stats::of(
                         &cells
                             .iter()
                             .filter(|cell| &cell.condition == c)
@@ -452,357 +425,248 @@ fn measure(
         .collect()
 }
 
-/// A number as CSV: shortest round-trip representation, empty if undefined.
-fn num(v: Option<f64>) -> String {
-    v.map_or(String::new(), |x| format!("{x}"))
-}
-
 fn md_num(v: Option<f64>) -> String {
     v.map_or("–".to_string(), |x| format!("{x:.3}"))
 }
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
+/// The fixed columns of a `trials.csv` row (the metrics follow).
+#[derive(Serialize)]
+struct TrialCsvRow<'a> {
+    participant: &'a str,
+    condition: &'a str,
+    trial: u32,
+    repetition: u32,
+    file: &'a str,
+    seed: u64,
+    ended_by: &'a str,
+    goal_reached: bool,
+}
+
+/// The fixed columns of a `summary.csv` row (mean and sd of each metric follow).
+#[derive(Serialize)]
+struct CellCsvRow<'a> {
+    participant: &'a str,
+    condition: &'a str,
+    trials: usize,
+    goals: usize,
+}
+
+/// A metric's unit in parentheses, with a leading space ("" if it has none).
+fn unit_suffix(m: &Metric) -> String {
+    if m.unit.is_empty() {
+        String::new()
     } else {
-        s.to_string()
+        format!(" ({})", m.unit)
     }
 }
 
+/// A Markdown table header: the first column, then one per metric.
+fn md_header(first: &str) -> String {
+    let mut s = format!("| {first} |");
+    for m in &METRICS {
+        s.push_str(&format!(" {}{} |", m.label, unit_suffix(m)));
+    }
+    s.push_str("\n|---|");
+    s.push_str(&"---:|".repeat(METRICS.len()));
+    s.push('\n');
+    s
+}
+
 impl Report {
-    /// `trials.csv`: one row per trial.
-    pub fn trials_csv(&self) -> String {
-        let mut s =
-            String::from("participant,condition,trial,repetition,file,seed,ended_by,goal_reached");
-        for m in &METRICS {
-            let _ = write!(s, ",{}", m.key);
-        }
-        s.push('\n');
+    /// `trials.csv`: one row per trial (metrics as shortest round-trip numbers, empty if
+    /// undefined).
+    pub fn trials_csv(&self) -> Result<String, ReportError> {
+        let fixed = [
+            "participant",
+            "condition",
+            "trial",
+            "repetition",
+            "file",
+            "seed",
+            "ended_by",
+            "goal_reached",
+        ];
+        let mut table = CsvTable::new(fixed.into_iter().chain(METRICS.iter().map(|m| m.key)))?;
         for t in &self.trials {
-            let _ = write!(
-                s,
-                "{},{},{},{},{},{},{},{}",
-                csv_field(&t.participant),
-                csv_field(&t.condition),
-                t.trial,
-                t.repetition,
-                csv_field(&t.file),
-                t.seed,
-                csv_field(&t.ended_by),
-                t.metrics.goal_reached
-            );
-            for m in &METRICS {
-                let _ = write!(s, ",{}", num((m.value)(&t.metrics)));
-            }
-            s.push('\n');
+            let row = TrialCsvRow {
+                participant: &t.participant,
+                condition: &t.condition,
+                trial: t.trial,
+                repetition: t.repetition,
+                file: &t.file,
+                seed: t.seed,
+                ended_by: &t.ended_by,
+                goal_reached: t.metrics.goal_reached,
+            };
+            let metrics: Vec<Option<Num>> = METRICS
+                .iter()
+                .map(|m| (m.value)(&t.metrics).map(Num))
+                .collect();
+            table.row(&(row, metrics))?;
         }
-        s
+        Ok(table.finish()?)
     }
 
     /// `summary.csv`: one row per participant × condition, mean and sd of each metric.
-    pub fn summary_csv(&self) -> String {
-        let mut s = String::from("participant,condition,trials,goals");
+    pub fn summary_csv(&self) -> Result<String, ReportError> {
+        let mut header: Vec<String> = ["participant", "condition", "trials", "goals"]
+            .map(String::from)
+            .to_vec();
         for m in &METRICS {
-            let _ = write!(s, ",{k}_mean,{k}_sd", k = m.key);
+            header.push(format!("{}_mean", m.key));
+            header.push(format!("{}_sd", m.key));
         }
-        s.push('\n');
+        let mut table = CsvTable::new(header)?;
         for c in &self.cells {
-            let _ = write!(
-                s,
-                "{},{},{},{}",
-                csv_field(&c.participant),
-                csv_field(&c.condition),
-                c.trials,
-                c.goals
-            );
-            for st in &c.stats {
-                let _ = write!(s, ",{},{}", num(st.mean), num(st.sd));
-            }
-            s.push('\n');
+            let row = CellCsvRow {
+                participant: &c.participant,
+                condition: &c.condition,
+                trials: c.trials,
+                goals: c.goals,
+            };
+            let stats: Vec<(Option<Num>, Option<Num>)> = c
+                .stats
+                .iter()
+                .map(|st| (st.mean.map(Num), st.sd.map(Num)))
+                .collect();
+            table.row(&(row, stats))?;
         }
-        s
+        Ok(table.finish()?)
     }
 
     /// `report.md`.
     pub fn markdown(&self) -> String {
         let mut s = format!("# Study `{}`\n\n", self.study);
         match &self.variant {
-            Some(v) => {
-                let _ = writeln!(s, "Metrics of the recordings **replayed with `{v}`**.\n");
-            }
+            Some(v) => s.push_str(&format!(
+                "Metrics of the recordings **replayed with `{v}`**.\n\n"
+            )),
             None => s.push_str("Metrics as recorded.\n\n"),
         }
-        let _ = writeln!(
-            s,
+        s.push_str(&format!(
             "{} participants, conditions: {}. Practice trials are excluded. Time to goal is \
-             averaged over the trials that reached it; sd is the sample standard deviation.\n",
+             averaged over the trials that reached it; sd is the sample standard deviation.\n\n",
             self.participants.len(),
             self.conditions.join(", ")
-        );
+        ));
         for n in &self.notes {
-            let _ = writeln!(s, "- **note**: {n}");
+            s.push_str(&format!("- **note**: {n}\n"));
         }
         if !self.notes.is_empty() {
             s.push('\n');
         }
-        let header = |s: &mut String, first: &str| {
-            let _ = write!(s, "| {first} |");
-            for m in &METRICS {
-                let unit = if m.unit.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({})", m.unit)
-                };
-                let _ = write!(s, " {}{unit} |", m.label);
-            }
-            s.push('\n');
-            s.push_str("|---|");
-            for _ in &METRICS {
-                s.push_str("---:|");
-            }
-            s.push('\n');
-        };
         s.push_str("## By condition (mean ± sd over participants)\n\n");
-        header(&mut s, "Condition");
+        s.push_str(&md_header("Condition"));
         for (c, stats) in &self.by_condition {
-            let _ = write!(s, "| {c} |");
+            s.push_str(&format!("| {c} |"));
             for st in stats {
                 let sd = st.sd.map_or(String::new(), |x| format!(" ± {x:.3}"));
-                let _ = write!(s, " {}{sd} |", md_num(st.mean));
+                s.push_str(&format!(" {}{sd} |", md_num(st.mean)));
             }
             s.push('\n');
         }
         s.push_str("\n## Participant × condition (mean over trials)\n\n");
-        header(&mut s, "Participant / condition (trials, goals)");
+        s.push_str(&md_header("Participant / condition (trials, goals)"));
         for c in &self.cells {
-            let _ = write!(
-                s,
+            s.push_str(&format!(
                 "| {} / {} ({}, {}) |",
                 c.participant, c.condition, c.trials, c.goals
-            );
+            ));
             for st in &c.stats {
-                let _ = write!(s, " {} |", md_num(st.mean));
+                s.push_str(&format!(" {} |", md_num(st.mean)));
             }
             s.push('\n');
         }
         s.push_str("\n## Trials\n\n");
-        header(&mut s, "Participant / trial / condition (ended by)");
+        s.push_str(&md_header("Participant / trial / condition (ended by)"));
         for t in &self.trials {
-            let _ = write!(
-                s,
+            s.push_str(&format!(
                 "| {} / {:02} / {} ({}) |",
                 t.participant, t.trial, t.condition, t.ended_by
-            );
+            ));
             for m in &METRICS {
-                let _ = write!(s, " {} |", md_num((m.value)(&t.metrics)));
+                s.push_str(&format!(" {} |", md_num((m.value)(&t.metrics))));
             }
             s.push('\n');
         }
         s.push_str("\n## Plots\n\n");
         for m in &METRICS {
-            let _ = writeln!(s, "![{}]({}.svg)", m.label, m.key);
+            s.push_str(&format!("![{}]({}.svg)\n", m.label, m.key));
         }
         s
     }
 
-    /// The SVG plot of metric `k` (index into [`METRICS`]): one bar per condition (mean over
-    /// participants), ± sd whiskers, one dot per participant mean.
-    pub fn svg(&self, k: usize) -> String {
+    /// The chart of metric `k` (index into [`METRICS`]): one bar per condition (mean over
+    /// participants) with ± sd whiskers, one dot per participant mean.
+    pub fn chart(&self, k: usize) -> BarChart {
         let m = &METRICS[k];
-        let (w, h) = (640.0f64, 400.0f64);
-        let (left, right, top, bottom) = (70.0, 20.0, 40.0, 60.0);
-        let pw = w - left - right;
-        let ph = h - top - bottom;
-        let mut vmax = 0.0f64;
-        for (_, stats) in &self.by_condition {
-            let st = stats[k];
-            vmax = vmax.max(st.mean.unwrap_or(0.0) + st.sd.unwrap_or(0.0));
-        }
-        for c in &self.cells {
-            vmax = vmax.max(c.stats[k].mean.unwrap_or(0.0));
-        }
-        let step = nice_step(if vmax > 0.0 { vmax } else { 1.0 } / 5.0);
-        let top_v = (vmax / step).ceil().max(1.0) * step;
-        let y = |v: f64| top + ph - (v / top_v) * ph;
-        let unit = if m.unit.is_empty() {
-            String::new()
-        } else {
-            format!(" ({})", m.unit)
-        };
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"12\">"
-        );
-        let _ = writeln!(s, "<rect width=\"{w}\" height=\"{h}\" fill=\"white\"/>");
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"15\">{}{} by condition — {}</text>",
-            w / 2.0,
-            xml(m.label),
-            xml(&unit),
-            xml(&self.study)
-        );
-        // Axis and grid.
-        let mut v = 0.0;
-        while v <= top_v + step * 1e-9 {
-            let yy = y(v);
-            let _ = writeln!(
-                s,
-                "<line x1=\"{left}\" y1=\"{yy:.2}\" x2=\"{:.2}\" y2=\"{yy:.2}\" stroke=\"#ddd\"/>",
-                left + pw
-            );
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.2}\" y=\"{:.2}\" text-anchor=\"end\">{}</text>",
-                left - 6.0,
-                yy + 4.0,
-                fmt_tick(v, step)
-            );
-            v += step;
-        }
-        let _ = writeln!(
-            s,
-            "<line x1=\"{left}\" y1=\"{top}\" x2=\"{left}\" y2=\"{:.2}\" stroke=\"black\"/>",
-            top + ph
-        );
-        let _ = writeln!(
-            s,
-            "<line x1=\"{left}\" y1=\"{:.2}\" x2=\"{:.2}\" y2=\"{:.2}\" stroke=\"black\"/>",
-            top + ph,
-            left + pw,
-            top + ph
-        );
-        let n = self.by_condition.len().max(1) as f64;
-        let slot = pw / n;
-        let colours = [
-            "#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#9c755f",
-        ];
-        let np = self.participants.len().max(1) as f64;
-        for (i, (c, stats)) in self.by_condition.iter().enumerate() {
-            let cx = left + slot * (i as f64 + 0.5);
-            let bw = slot * 0.5;
-            let st = stats[k];
-            if let Some(mean) = st.mean {
-                let _ = writeln!(
-                    s,
-                    "<rect x=\"{:.2}\" y=\"{:.2}\" width=\"{bw:.2}\" height=\"{:.2}\" fill=\"{}\" fill-opacity=\"0.6\"><title>{}: mean {mean}</title></rect>",
-                    cx - bw / 2.0,
-                    y(mean),
-                    (top + ph - y(mean)).max(0.0),
-                    colours[i % colours.len()],
-                    xml(c)
-                );
-                if let Some(sd) = st.sd {
-                    let (y0, y1) = (y((mean - sd).max(0.0)), y(mean + sd));
-                    let _ = writeln!(
-                        s,
-                        "<path d=\"M{cx:.2} {y0:.2} V{y1:.2} M{:.2} {y0:.2} H{:.2} M{:.2} {y1:.2} H{:.2}\" stroke=\"black\" fill=\"none\"/>",
-                        cx - 6.0,
-                        cx + 6.0,
-                        cx - 6.0,
-                        cx + 6.0
-                    );
-                }
-            }
-            if st.mean.is_none() {
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{cx:.2}\" y=\"{:.2}\" text-anchor=\"middle\" fill=\"#888\">no data</text>",
-                    top + ph - 6.0
-                );
-            }
-            for (pi, p) in self.participants.iter().enumerate() {
-                let Some(cell) = self
-                    .cells
+        let bars = self
+            .by_condition
+            .iter()
+            .enumerate()
+            .map(|(i, (c, stats))| Bar {
+                group: i,
+                series: 0,
+                mean: stats[k].mean,
+                sd: stats[k].sd,
+                points: self
+                    .participants
                     .iter()
-                    .find(|cell| &cell.participant == p && &cell.condition == c)
-                else {
-                    continue;
-                };
-                let Some(v) = cell.stats[k].mean else {
-                    continue;
-                };
-                let dx = (pi as f64 + 0.5) / np * bw * 0.8 - bw * 0.4;
-                let _ = writeln!(
-                    s,
-                    "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"3.5\" fill=\"black\" fill-opacity=\"0.75\"><title>{}: {v}</title></circle>",
-                    cx + dx,
-                    y(v),
-                    xml(p)
-                );
-            }
-            let _ = writeln!(
-                s,
-                "<text x=\"{cx:.2}\" y=\"{:.2}\" text-anchor=\"middle\">{}</text>",
-                top + ph + 18.0,
-                xml(c)
-            );
+                    .filter_map(|p| {
+                        let cell = self
+                            .cells
+                            .iter()
+                            .find(|cell| &cell.participant == p && &cell.condition == c)?;
+                        cell.stats[k].mean
+                    })
+                    .collect(),
+            })
+            .collect();
+        BarChart {
+            title: format!(
+                "{}{} by condition — {}",
+                m.label,
+                unit_suffix(m),
+                self.study
+            ),
+            x_label: "condition".into(),
+            y_label: format!("{}{}", m.label, unit_suffix(m)),
+            scale: YScale::Linear,
+            groups: self.by_condition.iter().map(|(c, _)| c.clone()).collect(),
+            series: vec!["mean over participants ± sd".into()],
+            bars,
+            points_label: Some("participant means".into()),
+            size: (640, 400),
         }
-        let _ = writeln!(
-            s,
-            "<text x=\"{:.2}\" y=\"{:.2}\" text-anchor=\"middle\" fill=\"#555\">bars: mean over participants ± sd; dots: participant means</text>",
-            w / 2.0,
-            h - 14.0
-        );
-        s.push_str("</svg>\n");
-        s
+    }
+
+    /// The SVG plot of metric `k` (see [`Report::chart`]).
+    pub fn svg(&self, k: usize) -> Result<String, ReportError> {
+        Ok(self.chart(k).to_svg()?)
     }
 
     /// Writes `trials.csv`, `summary.csv`, `report.md`, `report.json` and one
-    /// `<metric>.svg` per metric into `out`; returns the files written.
+    /// `<metric>.svg` per metric into `out`; returns the files written. Nothing is written
+    /// when any of them fails to render.
     pub fn write(&self, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
         std::fs::create_dir_all(out).map_err(io(out))?;
+        let json_path = out.join("report.json");
+        let json = serde_json::to_string_pretty(self).map_err(|source| ReportError::Json {
+            path: json_path.display().to_string(),
+            source,
+        })? + "\n";
         let mut files: Vec<(PathBuf, String)> = vec![
-            (out.join("trials.csv"), self.trials_csv()),
-            (out.join("summary.csv"), self.summary_csv()),
+            (out.join("trials.csv"), self.trials_csv()?),
+            (out.join("summary.csv"), self.summary_csv()?),
             (out.join("report.md"), self.markdown()),
-            (
-                out.join("report.json"),
-                serde_json::to_string_pretty(self).map_err(|source| ReportError::Json {
-                    path: out.join("report.json").display().to_string(),
-                    source,
-                })? + "\n",
-            ),
+            (json_path, json),
         ];
         for (k, m) in METRICS.iter().enumerate() {
-            files.push((out.join(format!("{}.svg", m.key)), self.svg(k)));
+            files.push((out.join(format!("{}.svg", m.key)), self.svg(k)?));
         }
         for (p, text) in &files {
             manifest::write_atomic(p, text.as_bytes()).map_err(io(p))?;
         }
         Ok(files.into_iter().map(|(p, _)| p).collect())
     }
-}
-
-fn nice_step(raw: f64) -> f64 {
-    let e = raw.log10().floor();
-    let base = 10f64.powf(e);
-    let f = raw / base;
-    let m = if f <= 1.0 {
-        1.0
-    } else if f <= 2.0 {
-        2.0
-    } else if f <= 5.0 {
-        5.0
-    } else {
-        10.0
-    };
-    m * base
-}
-
-fn fmt_tick(v: f64, step: f64) -> String {
-    let decimals = if step >= 1.0 {
-        0
-    } else {
-        (-step.log10().floor()) as usize
-    };
-    format!("{v:.decimals$}")
-}
-
-fn xml(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }

@@ -1,0 +1,28 @@
+//! # tandem-report — tables, statistics and charts of Tandem's reports
+//!
+//! One place for what the experiment runner (`tandem experiment`), the study report
+//! (`tandem study report`) and the batch replayer (`tandem replay DIR --report`) write:
+//!
+//! - [`CsvTable`]: CSV on the `csv` crate, serde rows under an explicit header, numbers as
+//!   [`Fixed`] decimals or shortest round-trip [`Num`]s;
+//! - [`Stats`]: mean and sample standard deviation;
+//! - [`BarChart`]: grouped bar charts with ±sd whiskers, dots, units and a legend, as SVG
+//!   (plotters' SVG backend, no fonts);
+//! - [`experiment`]: the tables and the figure of planning experiments (paper Fig. 10 / 14)
+//!   from the planner's results; [`batch`]: the batch replay summary.
+//!
+//! Renderings are returned as strings (or a [`ReportError`]); callers write the files.
+
+pub mod batch;
+pub mod chart;
+mod error;
+pub mod experiment;
+pub mod stats;
+pub mod table;
+
+pub use batch::summary_csv;
+pub use chart::{Bar, BarChart, YScale};
+pub use error::ReportError;
+pub use experiment::{CaseStats, experiment_csv, experiment_markdown, experiment_svg};
+pub use stats::Stats;
+pub use table::{CsvTable, Fixed, Num, header_of};
