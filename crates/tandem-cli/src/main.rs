@@ -6,6 +6,7 @@ mod args;
 mod demo;
 mod exit;
 mod plan_cmd;
+mod progress;
 mod record_tools;
 mod replay_cmd;
 mod run;

@@ -180,17 +180,23 @@ impl TrajectoryConfig {
             "velocity_window_s",
             || format!("must be finite and > 0, got {}", self.velocity_window_s),
         )?;
-        check(self.session_capacity >= 1, C, "session_capacity", || {
-            "must be ≥ 1, got 0".into()
-        })?;
-        check(self.step_capacity >= 1, C, "step_capacity", || {
-            "must be ≥ 1, got 0".into()
-        })?;
-        check(self.recent_capacity >= 2, C, "recent_capacity", || {
-            format!("must be ≥ 2, got {}", self.recent_capacity)
-        })
+        let m = MAX_RING_CAPACITY;
+        for (name, v, min) in [
+            ("session_capacity", self.session_capacity, 1),
+            ("step_capacity", self.step_capacity, 1),
+            ("recent_capacity", self.recent_capacity, 2),
+        ] {
+            check((min..=m).contains(&v), C, name, || {
+                format!("must be in [{min}, {m}], got {v}")
+            })?;
+        }
+        Ok(())
     }
 }
+
+/// Largest ring capacity, samples: an hour at 1 kHz and then some. The rings are allocated
+/// when the stack is built; 2^62 used to panic with "capacity overflow".
+pub const MAX_RING_CAPACITY: usize = 4_000_000;
 
 fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];

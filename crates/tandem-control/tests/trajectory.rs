@@ -152,3 +152,21 @@ fn invalid_config_is_rejected_with_a_clear_message() {
     let cfg: TrajectoryConfig = serde_json::from_str(r#"{"recent_capacity": 1}"#).unwrap();
     assert!(cfg.validate().is_err());
 }
+
+#[test]
+fn ring_capacities_are_bounded_before_anything_is_allocated() {
+    use tandem_control::trajectory::MAX_RING_CAPACITY;
+    let huge = 1usize << 62;
+    for set in [
+        |c: &mut TrajectoryConfig, v| c.session_capacity = v,
+        |c: &mut TrajectoryConfig, v| c.step_capacity = v,
+        |c: &mut TrajectoryConfig, v| c.recent_capacity = v,
+    ] {
+        let mut c = small();
+        set(&mut c, huge);
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("4000000"), "{e}");
+        set(&mut c, MAX_RING_CAPACITY);
+        assert!(c.validate().is_ok());
+    }
+}
