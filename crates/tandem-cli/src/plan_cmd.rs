@@ -232,8 +232,8 @@ pub fn experiment_cmd(
 
 /// The experiment file and its planner configuration, checked.
 fn read_experiment(file: &Path) -> Result<(ExperimentFile, PlannerConfig)> {
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let text = tandem_recording::scene_file::read_text(file)
+        .with_context(|| format!("cannot read {}", file.display()))?;
     let spec: ExperimentFile = toml::from_str(&text).map_err(|e| {
         let off = e.span().map(|s| s.start).unwrap_or(0);
         let loc = tandem_model::Location::from_offset(&file.display().to_string(), &text, off);

@@ -39,7 +39,7 @@ pub struct ReplayArgs {
 fn read_override(p: &Option<PathBuf>) -> Result<Option<String>> {
     p.as_ref()
         .map(|p| {
-            std::fs::read_to_string(p)
+            tandem_recording::scene_file::read_text(p)
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()

@@ -82,7 +82,7 @@ pub fn config_with(over: Option<(&str, &str)>, rate: Option<f64>) -> Result<Sess
 pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConfig> {
     let text = path
         .map(|p| {
-            std::fs::read_to_string(p)
+            tandem_recording::scene_file::read_text(p)
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()?;
@@ -94,7 +94,7 @@ pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConf
 pub fn load_script(path: Option<&Path>) -> Result<OperatorScript> {
     Ok(match path {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
+            let text = tandem_recording::scene_file::read_text(p)
                 .with_context(|| format!("cannot read script {}", p.display()))?;
             OperatorScript::parse(&p.display().to_string(), &text)?
         }

@@ -440,7 +440,7 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
     let study = Study::load(&a.study)?;
     let variant = match &a.replay_config {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
+            let text = tandem_recording::scene_file::read_text(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
             tandem_session::SessionConfig::default()
                 .with_override(&text)

@@ -162,3 +162,70 @@ fn a_device_that_goes_silent_ends_the_run_with_exit_6_and_keeps_the_recording() 
     let o = tandem().arg("info").arg(&rec).output().unwrap();
     assert_eq!(code(&o), 0, "{}", text(&o));
 }
+
+/// Runs `tandem args`, killed (and failed) if it has not ended within 20 s.
+fn run_bounded(args: &[&std::ffi::OsStr]) -> Output {
+    let mut child = tandem()
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            child.kill().unwrap();
+            panic!("tandem {args:?} did not end within 20 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+#[test]
+fn fifos_and_devices_given_as_inputs_are_refused_at_once() {
+    let d = tmp("exit-fifo");
+    let fifo = d.join("input.fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let zero = std::path::Path::new("/dev/zero");
+    let rec = d.join("never.mcap");
+    let cases: [Vec<&std::ffi::OsStr>; 5] = [
+        vec!["scene".as_ref(), "check".as_ref(), fifo.as_os_str()],
+        vec![
+            "run".as_ref(),
+            "--record".as_ref(),
+            rec.as_os_str(),
+            "--config".as_ref(),
+            fifo.as_os_str(),
+        ],
+        vec![
+            "run".as_ref(),
+            "--record".as_ref(),
+            rec.as_os_str(),
+            "--script".as_ref(),
+            zero.as_os_str(),
+        ],
+        vec![
+            "replay".as_ref(),
+            "recordings/golden/env1-fig11a.mcap".as_ref(),
+            "--config".as_ref(),
+            zero.as_os_str(),
+        ],
+        vec!["experiment".as_ref(), fifo.as_os_str()],
+    ];
+    for args in cases {
+        let o = run_bounded(&args);
+        assert_eq!(code(&o), 1, "{args:?}: {}", text(&o));
+        assert!(
+            text(&o).contains("not a regular file"),
+            "{args:?}: {}",
+            text(&o)
+        );
+    }
+}

@@ -20,6 +20,19 @@ pub enum FileKind {
     Scene,
     /// A mesh named by a scene, at most [`MAX_MESH_FILE_BYTES`].
     Mesh,
+    /// A configuration, operator script, experiment or study file, at most
+    /// [`MAX_TEXT_FILE_BYTES`].
+    Text,
+}
+
+/// Largest configuration, script, experiment or study file, bytes.
+pub const MAX_TEXT_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
+/// Reads a whole text file (configuration, script, experiment, study) with the limits of
+/// [`read_bounded`]; not UTF-8 is an error.
+pub fn read_text(path: &Path) -> Result<String, SceneFileError> {
+    String::from_utf8(read_bounded(path, FileKind::Text)?)
+        .map_err(|_| SceneFileError::NotUtf8(path.display().to_string()))
 }
 
 impl FileKind {
@@ -28,6 +41,7 @@ impl FileKind {
         match self {
             FileKind::Scene => MAX_SCENE_FILE_BYTES,
             FileKind::Mesh => MAX_MESH_FILE_BYTES,
+            FileKind::Text => MAX_TEXT_FILE_BYTES,
         }
     }
 
@@ -36,6 +50,7 @@ impl FileKind {
         match self {
             FileKind::Scene => "scene files",
             FileKind::Mesh => "mesh files",
+            FileKind::Text => "configuration, script, experiment and study files",
         }
     }
 
@@ -43,7 +58,7 @@ impl FileKind {
     const fn prefix(self) -> &'static str {
         match self {
             FileKind::Scene => "scene file ",
-            FileKind::Mesh => "",
+            FileKind::Mesh | FileKind::Text => "",
         }
     }
 }
@@ -87,7 +102,7 @@ pub enum SceneFileError {
         path: String,
     },
     /// The scene file is not UTF-8 text.
-    #[error("scene file {0} is not UTF-8")]
+    #[error("{0} is not UTF-8 text")]
     NotUtf8(String),
     /// The scene does not parse (with its file:line:column).
     #[error(transparent)]
