@@ -33,7 +33,9 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     // A sane 1 kHz stream from peer 0, starting after whatever came before.
-    let (mut seq, mut t) = (last.0.wrapping_add(1), last.1.wrapping_add(1_000_000));
+    // (A device whose clock is about to saturate is not sane: such a stream restarts at 1 ms.)
+    let t0 = if last.1 < u64::MAX / 2 { last.1 + 1_000_000 } else { 1_000_000 };
+    let (mut seq, mut t) = (last.0.wrapping_add(1), t0);
     let mut first_served = None;
     for i in 0..(4 * RESYNC_AFTER) {
         let pkt = PosePacket { seq, timestamp_ns: t, position: [0.5; 3], orientation: [0.0, 0.0, 0.0, 1.0], buttons: 0 };
@@ -43,7 +45,7 @@ fuzz_target!(|data: &[u8]| {
             panic!("a sane packet was dropped after the stream was served again");
         }
         seq = seq.wrapping_add(1);
-        t = t.saturating_add(1_000_000);
+        t += 1_000_000;
     }
     let served = first_served.expect("a sane stream is served again");
     assert!(served <= RESYNC_AFTER, "served only after {served} packets");
