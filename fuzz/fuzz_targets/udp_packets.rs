@@ -8,7 +8,10 @@ use tandem_device::PosePacket;
 use tandem_device::udp::{PacketFilter, RESYNC_AFTER, Received};
 
 fuzz_target!(|data: &[u8]| {
-    let peers: [SocketAddr; 2] = ["127.0.0.1:4000".parse().expect("addr"), "127.0.0.1:4001".parse().expect("addr")];
+    let peers: [SocketAddr; 2] = [
+        "127.0.0.1:4000".parse().expect("addr"),
+        "127.0.0.1:4001".parse().expect("addr"),
+    ];
     let mut f = PacketFilter::default();
     let mut last = (0u32, 0u64);
     // Records: [peer|len] then len bytes; a 64-byte record is patched into a valid packet
@@ -22,9 +25,15 @@ fuzz_target!(|data: &[u8]| {
         let datagram = if len >= 12 {
             let seq = u32::from_le_bytes(bytes[0..4].try_into().expect("4"));
             let t = u64::from_le_bytes(bytes[4..12].try_into().expect("8"));
-            PosePacket { seq, timestamp_ns: t, position: [0.5; 3], orientation: [0.0, 0.0, 0.0, 1.0], buttons: 0 }
-                .encode()
-                .to_vec()
+            PosePacket {
+                seq,
+                timestamp_ns: t,
+                position: [0.5; 3],
+                orientation: [0.0, 0.0, 0.0, 1.0],
+                buttons: 0,
+            }
+            .encode()
+            .to_vec()
         } else {
             bytes.to_vec()
         };
@@ -34,11 +43,21 @@ fuzz_target!(|data: &[u8]| {
     }
     // A sane 1 kHz stream from peer 0, starting after whatever came before.
     // (A device whose clock is about to saturate is not sane: such a stream restarts at 1 ms.)
-    let t0 = if last.1 < u64::MAX / 2 { last.1 + 1_000_000 } else { 1_000_000 };
+    let t0 = if last.1 < u64::MAX / 2 {
+        last.1 + 1_000_000
+    } else {
+        1_000_000
+    };
     let (mut seq, mut t) = (last.0.wrapping_add(1), t0);
     let mut first_served = None;
     for i in 0..(4 * RESYNC_AFTER) {
-        let pkt = PosePacket { seq, timestamp_ns: t, position: [0.5; 3], orientation: [0.0, 0.0, 0.0, 1.0], buttons: 0 };
+        let pkt = PosePacket {
+            seq,
+            timestamp_ns: t,
+            position: [0.5; 3],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+            buttons: 0,
+        };
         if matches!(f.classify(&pkt.encode(), peers[0]), Received::Pose(_)) {
             first_served.get_or_insert(i);
         } else if first_served.is_some() {
