@@ -124,7 +124,7 @@ pub enum ViewerError {
     #[error("no recording given")]
     NoInput,
     /// A recording could not be opened at all.
-    #[error("cannot open recording {path}: {source}")]
+    #[error("cannot open the recording: {source}")]
     Open {
         /// The recording.
         path: String,

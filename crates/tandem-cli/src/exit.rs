@@ -33,9 +33,57 @@ pub fn for_session_end(ended_by: &str) -> u8 {
     }
 }
 
+/// An error and its causes as one line, `outer: cause: root`, each cause written once:
+/// a cause whose text its parent already shows (errors that print their source *and* return
+/// it from `source()`) is not repeated.
+pub fn message(e: &anyhow::Error) -> String {
+    let mut line = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if line.contains(&text) {
+            continue;
+        }
+        if !line.is_empty() {
+            line.push_str(": ");
+        }
+        line.push_str(&text);
+    }
+    line
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An error that prints its source and also returns it, as `thiserror` makes them.
+    #[derive(Debug)]
+    struct Open {
+        source: std::io::Error,
+    }
+
+    impl std::fmt::Display for Open {
+        fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            write!(f, "cannot open recording r.mcap: {}", self.source)
+        }
+    }
+
+    impl std::error::Error for Open {
+        fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+            Some(&self.source)
+        }
+    }
+
+    #[test]
+    fn a_cause_is_written_once() {
+        let io = std::io::Error::other("not an MCAP file");
+        let e = anyhow::Error::new(Open { source: io }).context("tandem view");
+        assert_eq!(
+            message(&e),
+            "tandem view: cannot open recording r.mcap: not an MCAP file"
+        );
+        let plain = anyhow::anyhow!("root").context("middle").context("top");
+        assert_eq!(message(&plain), "top: middle: root");
+    }
 
     #[test]
     fn session_ends_map_to_codes() {

@@ -156,7 +156,7 @@ fn main() -> std::process::ExitCode {
     match run_cli(Cli::parse()) {
         Ok(code) => std::process::ExitCode::from(code),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", exit::message(&e));
             std::process::ExitCode::from(exit::ERROR)
         }
     }

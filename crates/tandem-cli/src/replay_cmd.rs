@@ -8,6 +8,7 @@ use tandem_replay::batch::{
 };
 use tandem_replay::{ReplayOptions, replay_file};
 use tandem_report::summary_csv;
+use tandem_session::ConfigOverride;
 
 /// Arguments of `tandem replay`.
 #[derive(Clone, Debug, clap::Args)]
@@ -36,10 +37,11 @@ pub struct ReplayArgs {
     pub require_identical: bool,
 }
 
-fn read_override(p: &Option<PathBuf>) -> Result<Option<String>> {
+fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
     p.as_ref()
         .map(|p| {
             tandem_recording::scene_file::read_text(p)
+                .map(|text| ConfigOverride::new(p.display().to_string(), text))
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()
@@ -101,7 +103,7 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     );
     let bar = crate::progress::Progress::new(selected, "replayed");
     let progress = |done: usize, _total: usize| bar.done(done, String::new);
-    let report = replay_batch(&list, shard, over.as_deref(), a.threads, &progress);
+    let report = replay_batch(&list, shard, over.as_ref(), a.threads, &progress);
     bar.finish();
     let csv = summary_csv(&report.rows)?;
     let identical = report.rows.iter().all(|r| r.bit_identical);

@@ -66,9 +66,7 @@ pub fn load_scene(path: Option<&Path>) -> Result<(Scene, Arc<EnvironmentModel>)>
 pub fn config_with(over: Option<(&str, &str)>, rate: Option<f64>) -> Result<SessionConfig> {
     let mut cfg = SessionConfig::default();
     if let Some((name, text)) = over {
-        cfg = cfg
-            .with_override(text)
-            .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+        cfg = cfg.with_override(&tandem_session::ConfigOverride::new(name, text))?;
     }
     if let Some(r) = rate {
         cfg.rate_hz = r;

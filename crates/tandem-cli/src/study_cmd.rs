@@ -344,7 +344,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             Ok(rep) => rep,
             Err(e) => {
                 rec.status = TrialStatus::Interrupted;
-                rec.ended_by = Some(format!("error: {e:#}"));
+                rec.ended_by = Some(format!("error: {}", crate::exit::message(&e)));
                 m.set_record(rec);
                 m.save(&mpath, now_unix_s())?;
                 return Err(e.context(format!("trial {} ({}) failed", next.index, next.condition)));
@@ -442,10 +442,9 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
         Some(p) => {
             let text = tandem_recording::scene_file::read_text(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
-            tandem_session::SessionConfig::default()
-                .with_override(&text)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-            Some((text, p.display().to_string()))
+            let over = tandem_session::ConfigOverride::new(p.display().to_string(), text);
+            tandem_session::SessionConfig::default().with_override(&over)?;
+            Some(over)
         }
         None => None,
     };
@@ -462,12 +461,7 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
         a.recordings.join(&study.id).join(name)
     });
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let report = tandem_study::report::build(
-        &study,
-        &a.recordings,
-        variant.as_ref().map(|(t, n)| (t.as_str(), n.as_str())),
-        threads,
-    )?;
+    let report = tandem_study::report::build(&study, &a.recordings, variant.as_ref(), threads)?;
     let files = report.write(&out)?;
     let md = report.markdown();
     let by_condition: String = md

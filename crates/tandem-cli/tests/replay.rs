@@ -51,7 +51,7 @@ fn a_changed_cost_model_diverges_at_the_first_plan_with_another_topological_path
     let rep = replay_file(
         &a,
         &ReplayOptions {
-            config_override: Some(over.to_string()),
+            config_override: Some(tandem_session::ConfigOverride::new("v.toml", over)),
             out: None,
         },
     )

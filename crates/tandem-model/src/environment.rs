@@ -279,7 +279,7 @@ fn declared_places(scene: &Scene) -> Vec<Place> {
         .map(|(i, d)| Place {
             id: PlaceId(i as u32),
             name: d.spec.name.clone(),
-            region: d.spec.region,
+            region: *d.spec.region.get_ref(),
             complexity: d.spec.complexity,
             shape: d.spec.shape.clone(),
             tags: d.spec.tags.clone(),

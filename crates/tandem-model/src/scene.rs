@@ -74,7 +74,7 @@ pub struct SceneFile {
     pub octree: Option<Spanned<OctreeSpec>>,
     /// Place identification parameters.
     #[serde(default)]
-    pub identification: Option<Spanned<IdentificationSpec>>,
+    pub identification: Option<IdentificationTable>,
     /// Obstacles.
     #[serde(default)]
     pub obstacles: Vec<Spanned<ObstacleSpec>>,
@@ -87,11 +87,22 @@ pub struct SceneFile {
 }
 
 /// `[octree]`: free-space decomposition parameters.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OctreeSpec {
-    /// Smallest cell side, metres: cells are split until they are no larger.
-    pub min_cell: f64,
+    /// Smallest cell side, metres: cells are split until they are no larger (its span
+    /// locates errors about it).
+    pub min_cell: Spanned<f64>,
+}
+
+/// `[identification]` as written: each value with its span (errors point at it).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IdentificationTable {
+    /// See [`IdentificationSpec::margin`].
+    pub margin: Option<Spanned<f64>>,
+    /// See [`IdentificationSpec::min_extent`].
+    pub min_extent: Option<Spanned<f64>>,
 }
 
 /// `[identification]`: automatic place identification parameters.
@@ -158,8 +169,8 @@ pub struct ObjectSpec {
 pub struct PlaceSpec {
     /// Unique name (`P1`…).
     pub name: String,
-    /// The region.
-    pub region: Region,
+    /// The region (its span locates errors about it).
+    pub region: Spanned<Region>,
     /// Complexity.
     pub complexity: Complexity,
     /// Optional shape tag.
@@ -471,16 +482,17 @@ impl Settings {
 
     /// `octree.min_cell`: in `(0, max_extent]`, at most 1024 cells per side.
     fn min_cell(o: &Spanned<OctreeSpec>, at: &Locator, max_extent: f64) -> Result<f64> {
-        let c = o.get_ref().min_cell;
+        let c = *o.get_ref().min_cell.get_ref();
+        let span = o.get_ref().min_cell.span();
         if !c.is_finite() || c <= 0.0 || c > max_extent {
             return Err(invalid(
-                at.at(o.span()),
+                at.at(span.clone()),
                 format!("octree.min_cell must be in (0, {max_extent}], got {c}"),
             ));
         }
         if max_extent / c > 1024.0 {
             return Err(invalid(
-                at.at(o.span()),
+                at.at(span),
                 format!(
                     "octree.min_cell {c} is too fine for a {max_extent} m workspace (more than 1024 cells per side)"
                 ),
@@ -490,22 +502,21 @@ impl Settings {
     }
 
     /// `[identification]`: the lengths given are positive.
-    fn identification(
-        idf: &Spanned<IdentificationSpec>,
-        at: &Locator,
-    ) -> Result<IdentificationSpec> {
-        let s = *idf.get_ref();
-        for (k, v) in [("margin", s.margin), ("min_extent", s.min_extent)] {
+    fn identification(idf: &IdentificationTable, at: &Locator) -> Result<IdentificationSpec> {
+        for (k, v) in [("margin", &idf.margin), ("min_extent", &idf.min_extent)] {
             if let Some(v) = v
-                && (!v.is_finite() || v <= 0.0)
+                && (!v.get_ref().is_finite() || *v.get_ref() <= 0.0)
             {
                 return Err(invalid(
-                    at.at(idf.span()),
-                    format!("identification.{k} must be positive, got {v}"),
+                    at.at(v.span()),
+                    format!("identification.{k} must be positive, got {}", v.get_ref()),
                 ));
             }
         }
-        Ok(s)
+        Ok(IdentificationSpec {
+            margin: idf.margin.as_ref().map(|v| *v.get_ref()),
+            min_extent: idf.min_extent.as_ref().map(|v| *v.get_ref()),
+        })
     }
 }
 
@@ -745,18 +756,20 @@ impl EntryBuilder<'_> {
         let loc = self.at.at(p.span());
         let spec = p.get_ref();
         self.name(&spec.name, &loc, "place")?;
-        if !spec.region.is_valid() {
+        let region = spec.region.get_ref();
+        let rloc = self.at.at(spec.region.span());
+        if !region.is_valid() {
             return Err(invalid(
-                loc,
+                rloc,
                 format!(
                     "place '{}': region needs finite min < max, got min {:?} max {:?}",
-                    spec.name, spec.region.min, spec.region.max
+                    spec.name, region.min, region.max
                 ),
             ));
         }
-        if !inside_workspace(&self.workspace, &spec.region.aabb()) {
+        if !inside_workspace(&self.workspace, &region.aabb()) {
             return Err(invalid(
-                loc,
+                rloc,
                 format!(
                     "place '{}': region reaches outside the workspace",
                     spec.name

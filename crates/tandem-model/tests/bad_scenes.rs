@@ -40,6 +40,9 @@ const CORPUS: &[&str] = &[
     "huge_box",
     "name_control_chars",
     "name_too_long",
+    "place_region_nan",
+    "octree_min_cell_negative",
+    "identification_margin_negative",
 ];
 
 fn dir() -> PathBuf {

@@ -397,10 +397,14 @@ impl SessionReader {
         if version != Some(u64::from(SCHEMA_VERSION)) {
             return Err(RecordingError::Schema {
                 path: path.to_path_buf(),
-                detail: format!(
-                    "recording has session schema version {}, this Tandem reads version {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)",
-                    version.map_or("?".to_string(), |v| v.to_string())
-                ),
+                detail: match version {
+                    Some(v) => format!(
+                        "recording has session schema version {v}, this Tandem reads version {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)"
+                    ),
+                    None => format!(
+                        "its /session/info has no schema_version (an unsigned integer; this Tandem reads version {SCHEMA_VERSION}): not a session written by Tandem, or damaged"
+                    ),
+                },
             });
         }
         let info = m.decode::<SessionInfo>()?;

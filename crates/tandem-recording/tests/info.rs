@@ -73,3 +73,42 @@ fn info_on_damaged_file_says_what_and_suggests_recover() {
         "{e}"
     );
 }
+
+/// A minimal MCAP whose only message is a `/session/info` with `json`.
+fn write_info_only(path: &std::path::Path, json: &str) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    let mut w = mcap::Writer::new(file).unwrap();
+    let schema = w
+        .add_schema("tandem.SessionInfo", "jsonschema", b"{}")
+        .unwrap();
+    let ch = w
+        .add_channel(schema, "/session/info", "json", &Default::default())
+        .unwrap();
+    let header = mcap::records::MessageHeader {
+        channel_id: ch,
+        sequence: 0,
+        log_time: 0,
+        publish_time: 0,
+    };
+    w.write_to_known_channel(&header, json.as_bytes()).unwrap();
+    w.finish().unwrap();
+}
+
+#[test]
+fn a_session_info_without_or_with_another_schema_version_says_which() {
+    let dir = tmp_dir("info-schema");
+    let path = dir.join("r.mcap");
+    write_info_only(&path, r#"{"tandem_version": "0.1.0"}"#);
+    let e = tandem_recording::session::SessionReader::open(&path)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("no schema_version"), "{e}");
+    assert!(!e.contains('?'), "{e}");
+    write_info_only(&path, r#"{"schema_version": 99}"#);
+    let e = tandem_recording::session::SessionReader::open(&path)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("schema version 99"), "{e}");
+}

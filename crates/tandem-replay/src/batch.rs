@@ -14,6 +14,7 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
+use tandem_session::ConfigOverride;
 
 /// Every `*.mcap` file below `roots` (files given directly are kept), sorted, deduplicated.
 pub fn list_recordings(roots: &[PathBuf]) -> std::io::Result<Vec<PathBuf>> {
@@ -254,7 +255,7 @@ pub fn config_digest(text: Option<&str>) -> String {
 pub fn replay_batch(
     list: &[PathBuf],
     shard: Shard,
-    config_override: Option<&str>,
+    config_override: Option<&ConfigOverride>,
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> ShardReport {
@@ -299,7 +300,7 @@ pub fn replay_batch(
         tandem_version: env!("CARGO_PKG_VERSION").to_string(),
         list_digest: list_digest(list),
         list_len: list.len(),
-        config_digest: config_digest(config_override),
+        config_digest: config_digest(config_override.map(|o| o.text.as_str())),
         shard,
         rows,
     }
@@ -328,9 +329,9 @@ fn error_row(index: usize, path: &Path) -> SummaryRow {
     }
 }
 
-fn replay_row(index: usize, path: &Path, config_override: Option<&str>) -> SummaryRow {
+fn replay_row(index: usize, path: &Path, config_override: Option<&ConfigOverride>) -> SummaryRow {
     let opts = ReplayOptions {
-        config_override: config_override.map(str::to_string),
+        config_override: config_override.cloned(),
         out: None,
     };
     let mut row = error_row(index, path);

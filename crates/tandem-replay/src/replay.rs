@@ -13,7 +13,7 @@ use tandem_recording::session::{
 use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::digest::OutputDigest;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
-use tandem_session::{SessionConfig, SessionError, SessionStack, TickOutput};
+use tandem_session::{ConfigOverride, SessionConfig, SessionError, SessionStack, TickOutput};
 use thiserror::Error;
 
 /// Why a replay could not run.
@@ -45,6 +45,15 @@ pub enum ReplayError {
         path: String,
         /// What is wrong.
         detail: String,
+    },
+    /// The configuration override does not apply on the recorded configuration (the error
+    /// names the override's file, line and column).
+    #[error("configuration override {error} (replaying {path})")]
+    Override {
+        /// The recording.
+        path: String,
+        /// What is wrong, where in the override.
+        error: tandem_session::ConfigError,
     },
     /// A recorded message does not decode.
     #[error("{path}: tick {tick}: {topic}: {source}")]
@@ -98,7 +107,7 @@ impl ReplayError {
 #[derive(Clone, Debug, Default)]
 pub struct ReplayOptions {
     /// A TOML override of the session configuration (same shape as `SessionConfig`).
-    pub config_override: Option<String>,
+    pub config_override: Option<ConfigOverride>,
     /// Write the replayed session to this file.
     pub out: Option<std::path::PathBuf>,
 }
@@ -143,7 +152,7 @@ pub fn rebuild_scene(reader: &SessionReader, path: &str) -> Result<Scene, Replay
 /// The configuration a replay runs with.
 pub fn replay_config(
     info: &SessionInfo,
-    over: Option<&str>,
+    over: Option<&ConfigOverride>,
     path: &str,
 ) -> Result<SessionConfig, ReplayError> {
     let base: SessionConfig =
@@ -153,10 +162,12 @@ pub fn replay_config(
         })?;
     match over {
         None => Ok(base),
-        Some(text) => base.with_override(text).map_err(|e| ReplayError::Config {
-            path: path.to_string(),
-            detail: e.to_string(),
-        }),
+        Some(o) => base
+            .with_override(o)
+            .map_err(|error| ReplayError::Override {
+                path: path.to_string(),
+                error,
+            }),
     }
 }
 
@@ -318,7 +329,7 @@ fn open_session(path: &Path, pstr: &str, opts: &ReplayOptions) -> Result<Session
             }
         })?,
     );
-    let config = replay_config(&info, opts.config_override.as_deref(), pstr)?;
+    let config = replay_config(&info, opts.config_override.as_ref(), pstr)?;
     let stack = SessionStack::new(Arc::clone(&model), &info.object, config.clone(), info.seed)
         .map_err(|e| ReplayError::Config {
             path: pstr.to_string(),

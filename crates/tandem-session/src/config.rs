@@ -38,6 +38,29 @@ pub enum ConfigError {
     /// The configuration does not serialise to TOML (to apply an override on it).
     #[error("{0}")]
     Serialize(#[from] toml::ser::Error),
+    /// An override is not of the configuration's shape (unknown key, wrong type, an array
+    /// of tables for a table).
+    #[error("{0}")]
+    Shape(String),
+    /// An error located in an override file (`file:line:column`, or the file alone).
+    #[error("{location}: {error}")]
+    At {
+        /// Where.
+        location: String,
+        /// What.
+        error: Box<ConfigError>,
+    },
+}
+
+impl ConfigError {
+    /// The error without its location in an override file (for callers that locate it
+    /// themselves).
+    pub fn unlocated(&self) -> &ConfigError {
+        match self {
+            ConfigError::At { error, .. } => error.unlocated(),
+            e => e,
+        }
+    }
 }
 
 fn check(
@@ -125,17 +148,18 @@ impl SessionConfig {
         Ok(())
     }
 
-    /// Applies a TOML override (any subset of the fields, same shape) on top of `self`.
-    pub fn with_override(&self, toml_text: &str) -> Result<SessionConfig, ConfigError> {
-        let base = toml::Value::try_from(self)?;
-        let over: toml::Value = toml::from_str(toml_text)?;
-        let cfg: SessionConfig = merge(base, over).try_into()?;
-        cfg.validate()?;
-        Ok(cfg)
+    /// Applies an override (any subset of the fields, same shape) on top of `self`, validated;
+    /// errors name the override's file, line and column.
+    pub fn with_override(
+        &self,
+        over: &crate::config_override::ConfigOverride,
+    ) -> Result<SessionConfig, ConfigError> {
+        over.apply(self)
     }
 }
 
-fn merge(base: toml::Value, over: toml::Value) -> toml::Value {
+/// `over`'s values on top of `base`'s, table by table.
+pub(crate) fn merge(base: toml::Value, over: toml::Value) -> toml::Value {
     match (base, over) {
         (toml::Value::Table(mut b), toml::Value::Table(o)) => {
             for (k, v) in o {

@@ -14,6 +14,7 @@
 
 pub mod channel;
 pub mod config;
+pub mod config_override;
 pub mod digest;
 pub mod io;
 pub mod lossless;
@@ -24,6 +25,7 @@ pub mod stack;
 pub mod trial;
 
 pub use config::{ConfigError, SessionConfig};
+pub use config_override::ConfigOverride;
 pub use io::{TickInput, TickOutput};
 pub use operator::SimulatedOperator;
 pub use script::OperatorScript;

@@ -10,9 +10,9 @@ use std::sync::PoisonError;
 use tandem_recording::session::SessionReader;
 use tandem_replay::ReplayOptions;
 use tandem_report::{Bar, BarChart, CsvTable, Num, Stats, YScale};
-use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
+use tandem_session::{ConfigOverride, TickOutput};
 
 /// Why the report could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -237,12 +237,12 @@ struct Job {
 }
 
 /// Builds the report: every finished, non-practice trial of every participant under
-/// `root/<study>/`; with `variant` (a configuration override, TOML text, and its name) every
+/// `root/<study>/`; with `variant` (a configuration override) every
 /// recording is replayed with it on `threads` workers and the replayed metrics are used.
 pub fn build(
     study: &Study,
     root: &Path,
-    variant: Option<(&str, &str)>,
+    variant: Option<&ConfigOverride>,
     threads: usize,
 ) -> Result<Report, ReportError> {
     let found = manifests(study, root)?;
@@ -308,7 +308,7 @@ pub fn build(
             });
         }
     }
-    let measured = measure(&jobs, variant.map(|v| v.0), threads);
+    let measured = measure(&jobs, variant, threads);
     let mut trials = Vec::new();
     for (j, r) in jobs.into_iter().zip(measured) {
         trials.push(TrialRow {
@@ -373,7 +373,7 @@ pub fn build(
         .collect();
     Ok(Report {
         study: study.id.clone(),
-        variant: variant.map(|v| v.1.to_string()),
+        variant: variant.map(|v| v.file.clone()),
         conditions,
         participants,
         trials,
@@ -385,15 +385,15 @@ pub fn build(
 
 fn measure(
     jobs: &[Job],
-    variant: Option<&str>,
+    variant: Option<&ConfigOverride>,
     threads: usize,
 ) -> Vec<Result<TrialSummary, ReportError>> {
     let one = |j: &Job| -> Result<TrialSummary, ReportError> {
         match variant {
             None => recorded_metrics(&j.path),
-            Some(text) => {
+            Some(over) => {
                 let opts = ReplayOptions {
-                    config_override: Some(text.to_string()),
+                    config_override: Some(over.clone()),
                     out: None,
                 };
                 tandem_replay::replay_file(&j.path, &opts)

@@ -8,7 +8,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use tandem_model::Location;
 use tandem_recording::scene_file;
-use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
 use thiserror::Error;
 use toml::Spanned;
 
@@ -23,14 +23,9 @@ pub enum StudyError {
         /// What is wrong.
         message: String,
     },
-    /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Io {
-        /// The file.
-        path: String,
-        /// The error.
-        source: std::io::Error,
-    },
+    /// The study file could not be read (missing, not a regular file, too large, not UTF-8).
+    #[error(transparent)]
+    File(#[from] scene_file::SceneFileError),
     /// A participant id is not accepted by the study.
     #[error("{0}")]
     Participant(String),
@@ -169,14 +164,7 @@ pub fn is_safe_name(s: &str) -> bool {
 impl Study {
     /// Reads and validates a study file (scenes, objects and scripts included).
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let bytes = std::fs::read(path).map_err(|source| StudyError::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
-        let text = String::from_utf8(bytes).map_err(|_| StudyError::Invalid {
-            location: Location::file_only(&path.display().to_string()),
-            message: "the study file is not UTF-8".into(),
-        })?;
+        let text = scene_file::read_text(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
         Study::parse(&path.display().to_string(), &text, base, path)
     }
@@ -291,14 +279,8 @@ impl Study {
             let script = match &c.script {
                 Some(s) => {
                     let p = base.join(s.get_ref());
-                    let t = std::fs::read_to_string(&p).map_err(|e| {
-                        invalid(
-                            s.span(),
-                            format!(
-                                "condition '{cname}': cannot read script {}: {e}",
-                                p.display()
-                            ),
-                        )
+                    let t = scene_file::read_text(&p).map_err(|e| {
+                        invalid(s.span(), format!("condition '{cname}': script: {e}"))
                     })?;
                     OperatorScript::parse(&p.display().to_string(), &t).map_err(|e| {
                         invalid(s.span(), format!("condition '{cname}': script: {e}"))
@@ -316,12 +298,14 @@ impl Study {
                     let text = toml::to_string(t.get_ref()).map_err(|e| {
                         invalid(t.span(), format!("condition '{cname}': config: {e}"))
                     })?;
-                    let cfg = SessionConfig::default().with_override(&text).map_err(|e| {
+                    // Located at the condition's `config` table: the text is re-serialised.
+                    let over = ConfigOverride::new(format!("condition '{cname}' config"), &*text);
+                    let cfg = SessionConfig::default().with_override(&over).map_err(|e| {
                         invalid(
                             t.span(),
                             format!(
                                 "condition '{cname}': config: {}",
-                                e.to_string().trim().replace('\n', " ")
+                                e.unlocated().to_string().trim().replace('\n', " ")
                             ),
                         )
                     })?;

@@ -1,0 +1,96 @@
+//! Error messages a user can act on (issue 15's examples), from the real binary: they name
+//! the file the fault is in, at the line and column of the offending value, and write each
+//! cause once.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// Runs `tandem args`, expects exit 1, returns standard error.
+fn fails(args: &[&std::ffi::OsStr]) -> String {
+    let o = tandem().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    err
+}
+
+fn golden() -> std::path::PathBuf {
+    repo().join("recordings/golden/env1-fig11a.mcap")
+}
+
+fn replay_with(d: &Path, name: &str, text: &str) -> String {
+    let c = d.join(name);
+    std::fs::write(&c, text).unwrap();
+    fails(&[
+        "replay".as_ref(),
+        golden().as_os_str(),
+        "--config".as_ref(),
+        c.as_os_str(),
+    ])
+}
+
+#[test]
+fn replay_config_errors_name_the_config_file_at_the_value() {
+    let d = tmp("errors-config");
+    let e = replay_with(&d, "a.toml", "# variant\n[[planner]]\nfoo = 1\n");
+    assert!(e.contains("a.toml:2:1: `planner` is a table"), "{e}");
+    assert!(e.contains("not [[planner]]"), "{e}");
+    assert!(!e.contains("formula"), "lists another table's fields: {e}");
+    let e = replay_with(&d, "b.toml", "[planner]\ntheta_d = 0.1\nfoo = 1\n");
+    assert!(e.contains("b.toml:3:1: unknown field `foo`"), "{e}");
+    let e = replay_with(
+        &d,
+        "c.toml",
+        "rate_hz = 500.0\n[planner.gains]\nd_p = -1.0\n",
+    );
+    assert!(e.contains("c.toml:3:7:") && e.contains("gains.d_p"), "{e}");
+    let e = replay_with(
+        &d,
+        "d.toml",
+        "[trajectory]\nsession_capacity = 4611686018427387904\n",
+    );
+    assert!(
+        e.contains("d.toml:2:20:") && e.contains("session_capacity"),
+        "{e}"
+    );
+    // The recording is named after the fault, as context, not as its place.
+    assert!(
+        !e.starts_with(&format!("error: {}", golden().display())),
+        "{e}"
+    );
+}
+
+#[test]
+fn run_config_errors_point_at_the_value() {
+    let d = tmp("errors-run-config");
+    let c = d.join("v.toml");
+    std::fs::write(&c, "\n[intent]\nfoo = 2\n").unwrap();
+    let rec = d.join("r.mcap");
+    let e = fails(&[
+        "run".as_ref(),
+        "--config".as_ref(),
+        c.as_os_str(),
+        "--duration".as_ref(),
+        "0.1".as_ref(),
+        "--record".as_ref(),
+        rec.as_os_str(),
+    ]);
+    assert!(e.contains("v.toml:3:1: unknown field `foo`"), "{e}");
+}
+
+#[test]
+fn view_writes_each_cause_once() {
+    let d = tmp("errors-view");
+    let bad = d.join("bad.mcap");
+    std::fs::write(&bad, "foo\n").unwrap();
+    let out = d.join("x.rrd");
+    let e = fails(&[
+        "view".as_ref(),
+        bad.as_os_str(),
+        "--save".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert_eq!(e.matches("not an MCAP file").count(), 1, "{e}");
+    assert_eq!(e.matches("bad.mcap").count(), 1, "{e}");
+}
