@@ -232,24 +232,30 @@ impl Pattern {
     /// True if the whole of `id` matches.
     pub fn matches(&self, id: &str) -> bool {
         let chars: Vec<char> = id.chars().collect();
-        match_from(&self.pieces, &chars)
+        match_all(&self.pieces, &chars)
     }
 }
 
-fn match_from(pieces: &[Piece], s: &[char]) -> bool {
-    let Some((p, rest)) = pieces.split_first() else {
-        return s.is_empty();
-    };
-    // Longest run of characters the atom accepts, capped by max.
-    let cap = p.max.unwrap_or(usize::MAX).min(s.len());
-    let mut run = 0;
-    while run < cap && p.atom.matches(s[run]) {
-        run += 1;
+/// Whether `pieces` match the whole of `s`, by dynamic programming over (piece, position):
+/// `O(pieces × len²)` whatever the pattern (a backtracking matcher is exponential on
+/// `.*.*.*x`).
+fn match_all(pieces: &[Piece], s: &[char]) -> bool {
+    // `rest[i]`: the pieces after the current one match `s[i..]`.
+    let mut rest: Vec<bool> = (0..=s.len()).map(|i| i == s.len()).collect();
+    for p in pieces.iter().rev() {
+        let here: Vec<bool> = (0..=s.len())
+            .map(|i| {
+                let cap = p.max.unwrap_or(usize::MAX).min(s.len() - i);
+                let run = s[i..i + cap]
+                    .iter()
+                    .take_while(|&&c| p.atom.matches(c))
+                    .count();
+                run >= p.min && (p.min..=run).any(|k| rest[i + k])
+            })
+            .collect();
+        rest = here;
     }
-    if run < p.min {
-        return false;
-    }
-    (p.min..=run).rev().any(|k| match_from(rest, &s[k..]))
+    rest[0]
 }
 
 #[cfg(test)]
@@ -270,6 +276,17 @@ mod tests {
         assert!(Pattern::parse("a.*z").expect("valid").matches("abcz"));
         assert!(Pattern::parse("[^/]+").expect("valid").matches("ok"));
         assert!(!Pattern::parse("[^/]+").expect("valid").matches("a/b"));
+    }
+
+    #[test]
+    fn many_stars_match_in_polynomial_time() {
+        // Exponential for a backtracking matcher (hours); a few milliseconds here.
+        let p = Pattern::parse(&".*".repeat(30)).expect("valid");
+        let id = "a".repeat(60);
+        assert!(p.matches(&id));
+        let q = Pattern::parse(&format!("{}x", ".*".repeat(30))).expect("valid");
+        assert!(!q.matches(&id));
+        assert!(q.matches(&format!("{id}x")));
     }
 
     #[test]
