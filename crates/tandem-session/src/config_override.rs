@@ -212,6 +212,12 @@ mod tests {
         let e = refused("rate_hz = 500.0\n[planner.gains]\nk_p = 10.0\nd_p = -1.0\n");
         assert!(e.starts_with("v.toml:4:7:"), "{e}");
         assert!(e.contains("gains.d_p"), "{e}");
+        // Issue 15's hang: a tick every 1e300 s never ends a `--duration` run.
+        let e = refused("rate_hz = 1e-300\n");
+        assert!(
+            e.starts_with("v.toml:1:11: rate_hz must be in [1, 100000]"),
+            "{e}"
+        );
         let e = refused("[trajectory]\nsession_capacity = 4611686018427387904\n");
         assert!(e.starts_with("v.toml:2:"), "{e}");
     }
