@@ -760,6 +760,7 @@ impl State {
     /// only released if the whole chunk decodes: a damaged chunk contributes nothing.
     fn handle_chunk(&mut self, body: &[u8], offset: u64) -> std::result::Result<(), Damage> {
         let chunk = |d: Damage| Damage::Chunk(Box::new(d));
+        uncompressed_records_fit(body).map_err(chunk)?;
         let limit = MAX_CHUNK_UNCOMPRESSED_BYTES.max(body.len() + OPCODE_LEN_SIZE as usize);
         let mut lin = LinearReader::new_with_options(
             LinearReaderOptions::default()
@@ -818,6 +819,49 @@ impl State {
         self.pending.extend(staged);
         Ok(())
     }
+}
+
+/// Every record of an uncompressed chunk fits in the chunk's records (`mcap` 0.26's linear
+/// reader subtracts a record's length from what is left of the chunk without checking: an
+/// overflow panic with overflow checks on, found by the `session_reader` fuzzer). Other
+/// faults of the chunk are left to the reader, which reports them.
+fn uncompressed_records_fit(body: &[u8]) -> std::result::Result<(), Damage> {
+    let u64_at = |i: usize| {
+        body.get(i..i.checked_add(8)?)
+            .and_then(|b| <[u8; 8]>::try_from(b).ok())
+            .map(u64::from_le_bytes)
+    };
+    // Chunk body: start and end times, uncompressed size (u64 each), CRC (u32), compression
+    // (u32 length + text), records length (u64), records.
+    let compression_len = body
+        .get(28..32)
+        .and_then(|b| <[u8; 4]>::try_from(b).ok())
+        .map(u32::from_le_bytes);
+    if compression_len != Some(0) {
+        return Ok(());
+    }
+    let Some(records_len) = u64_at(32) else {
+        return Ok(());
+    };
+    let present = body.get(40..).unwrap_or_default();
+    let records = &present[..present
+        .len()
+        .min(usize::try_from(records_len).unwrap_or(usize::MAX))];
+    let mut pos = 0usize;
+    while let Some(head) = records.get(pos..pos + OPCODE_LEN_SIZE as usize) {
+        let len = u64::from_le_bytes(<[u8; 8]>::try_from(&head[1..]).unwrap_or_default());
+        let available = (records.len() - pos - OPCODE_LEN_SIZE as usize) as u64;
+        if len > available {
+            return Err(Damage::RecordCut {
+                record: opcode_name(head[0]),
+                opcode: head[0],
+                claims: len,
+                available,
+            });
+        }
+        pos += OPCODE_LEN_SIZE as usize + len as usize;
+    }
+    Ok(())
 }
 
 /// Reads until `buf` is full or EOF; returns the number of bytes read.

@@ -306,3 +306,23 @@ fn recover_refuses_to_overwrite_input() {
     assert!(recover(&p, &p).is_err());
     assert!(info(&p).unwrap().closed_cleanly, "input untouched");
 }
+
+/// Every input the fuzzers crashed on (`tests/fuzz_crashes/`, named by target): read to the end
+/// as the fuzz target does, an error or the ticks it holds, never a panic.
+#[test]
+fn inputs_the_fuzzers_crashed_on_are_errors_not_panics() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz_crashes");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        n += 1;
+        if let Ok(mut r) = tandem_recording::session::SessionReader::open(&path) {
+            let mut ticks = 0;
+            while let Ok(Some(_)) = r.next_tick() {
+                ticks += 1;
+                assert!(ticks < 100_000, "{}", path.display());
+            }
+        }
+    }
+    assert!(n >= 1, "the crash corpus is in {}", dir.display());
+}
