@@ -23,6 +23,7 @@ use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::shape::{Cuboid, SharedShape};
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
+use std::ops::Range;
 
 /// Class of a geometric cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -71,8 +72,9 @@ pub struct FreeSpace {
     max_depth: u8,
     /// Depth at which each axis reaches the minimum cell size.
     depths: [u8; 3],
+    /// The tree; a node's box is not stored but derived from the root on the way down
+    /// ([`child_box`]), which halves the memory a build touches.
     nodes: Vec<Node>,
-    node_boxes: Vec<Aabb>,
     leaves: Vec<GeometricCell>,
 }
 
@@ -105,7 +107,6 @@ impl FreeSpace {
             max_depth,
             depths,
             nodes: vec![Node::Leaf(0)],
-            node_boxes: vec![*workspace],
             leaves: Vec::new(),
         };
         let mut fixed = Vec::new();
@@ -117,52 +118,57 @@ impl FreeSpace {
                 (Some(_), None) => {}
             }
         }
-        let fixed_ix: Vec<usize> = (0..fixed.len()).collect();
-        let moving_ix: Vec<usize> = (0..moving.len()).collect();
-        fs.split(0, 0, &fixed, &moving, &fixed_ix, &moving_ix);
+        let mut stack = Candidates {
+            fixed: (0..fixed.len()).collect(),
+            moving: (0..moving.len()).collect(),
+        };
+        let parts = Parts {
+            fixed: &fixed,
+            moving: &moving,
+        };
+        let all = (0..fixed.len(), 0..moving.len());
+        fs.split(0, *workspace, 0, &parts, &mut stack, all);
         fs
     }
 
+    /// Classifies node `node` at `depth` against the candidate parts `cand` (ranges of
+    /// `stack`: the parts that touched its parent) and splits it if it is mixed. The parts
+    /// touching this node are pushed on `stack` for its children and popped after them, so the
+    /// recursion allocates nothing per node.
     fn split(
         &mut self,
         node: usize,
+        aabb: Aabb,
         depth: u8,
-        fixed: &[PreparedPart],
-        moving: &[PreparedPart],
-        fixed_cand: &[usize],
-        moving_cand: &[usize],
+        parts: &Parts<'_, '_>,
+        stack: &mut Candidates,
+        cand: (Range<usize>, Range<usize>),
     ) {
-        let aabb = self.node_boxes[node];
         // Cells are tested slightly shrunk so that cells merely touching an obstacle's face
         // (sharing a boundary plane) count as free.
         let probe = shrink(&aabb, 1e-9);
-        let f_hit: Vec<usize> = fixed_cand
-            .iter()
-            .copied()
-            .filter(|&i| fixed[i].intersects(&probe))
-            .collect();
-        let mut moving_next: Vec<usize> = Vec::new();
+        let marks = (stack.fixed.len(), stack.moving.len());
+        let f_hit = push_hits(&mut stack.fixed, cand.0, parts.fixed, &probe);
+        let mut m_hit = marks.1..marks.1;
         let class = if !f_hit.is_empty() {
-            if depth >= self.max_depth || f_hit.iter().any(|&i| fixed[i].contains(&aabb)) {
+            if depth >= self.max_depth
+                || stack.fixed[f_hit.clone()]
+                    .iter()
+                    .any(|&i| parts.fixed[i].contains(&aabb))
+            {
                 Some(CellClass::Fixed)
             } else {
-                moving_next = moving_cand
-                    .iter()
-                    .copied()
-                    .filter(|&i| moving[i].intersects(&probe))
-                    .collect();
+                m_hit = push_hits(&mut stack.moving, cand.1, parts.moving, &probe);
                 None
             }
         } else {
-            moving_next = moving_cand
-                .iter()
-                .copied()
-                .filter(|&i| moving[i].intersects(&probe))
-                .collect();
-            if moving_next.is_empty() {
+            m_hit = push_hits(&mut stack.moving, cand.1, parts.moving, &probe);
+            if m_hit.is_empty() {
                 Some(CellClass::Free)
             } else if depth >= self.max_depth
-                || moving_next.iter().any(|&i| moving[i].contains(&aabb))
+                || stack.moving[m_hit.clone()]
+                    .iter()
+                    .any(|&i| parts.moving[i].contains(&aabb))
             {
                 Some(CellClass::Moving)
             } else {
@@ -173,24 +179,39 @@ impl FreeSpace {
             let li = self.leaves.len() as u32;
             self.leaves.push(GeometricCell { aabb, class, depth });
             self.nodes[node] = Node::Leaf(li);
-            return;
+        } else {
+            self.split_children(node, &aabb, depth, parts, stack, (f_hit, m_hit));
         }
+        stack.fixed.truncate(marks.0);
+        stack.moving.truncate(marks.1);
+    }
+
+    /// Splits mixed node `node` into its children and classifies each.
+    fn split_children(
+        &mut self,
+        node: usize,
+        aabb: &Aabb,
+        depth: u8,
+        parts: &Parts<'_, '_>,
+        stack: &mut Candidates,
+        hits: (Range<usize>, Range<usize>),
+    ) {
         let first = self.nodes.len() as u32;
         self.nodes[node] = Node::Inner(first);
         let (axes, count) = self.split_axes(depth);
         let axes = &axes[..count];
-        for k in 0..1usize << count {
-            self.nodes.push(Node::Leaf(0));
-            self.node_boxes.push(child_box(&aabb, axes, k));
-        }
-        for k in 0..1usize << count {
+        let children = 1usize << count;
+        self.nodes
+            .resize(self.nodes.len() + children, Node::Leaf(0));
+        for k in 0..children {
+            let child = child_box(aabb, axes, k);
             self.split(
                 first as usize + k,
+                child,
                 depth + 1,
-                fixed,
-                moving,
-                &f_hit,
-                &moving_next,
+                parts,
+                stack,
+                hits.clone(),
             );
         }
     }
@@ -204,11 +225,6 @@ impl FreeSpace {
             count += 1;
         }
         (axes, count)
-    }
-
-    /// How many children a node at `depth` has.
-    fn child_count(&self, depth: u8) -> usize {
-        1 << (0..3).filter(|&i| depth < self.depths[i]).count()
     }
 
     /// The workspace box at the root.
@@ -258,16 +274,20 @@ impl FreeSpace {
         }
         let mut n = 0usize;
         let mut depth = 0u8;
+        let mut b = self.root;
         loop {
             match self.nodes[n] {
                 Node::Leaf(l) => return Some(l as usize),
                 Node::Inner(first) => {
-                    let c = self.node_boxes[n].center();
-                    let k = (0..3)
-                        .filter(|&i| depth < self.depths[i])
+                    let c = b.center();
+                    let (axes, count) = self.split_axes(depth);
+                    let axes = &axes[..count];
+                    let k = axes
+                        .iter()
                         .enumerate()
-                        .map(|(bit, i)| usize::from(p[i] >= c[i]) << bit)
+                        .map(|(bit, &i)| usize::from(p[i] >= c[i]) << bit)
                         .sum::<usize>();
+                    b = child_box(&b, axes, k);
                     n = first as usize + k;
                     depth += 1;
                 }
@@ -299,7 +319,7 @@ impl FreeSpace {
                         slab.maxs[k] -= eps;
                     }
                 }
-                self.collect_overlapping(0, 0, &slab, &mut out);
+                self.collect_overlapping(0, self.root, 0, &slab, &mut out);
             }
         }
         out.retain(|&l| l != cell);
@@ -308,15 +328,26 @@ impl FreeSpace {
         out
     }
 
-    fn collect_overlapping(&self, n: usize, depth: u8, q: &Aabb, out: &mut Vec<CellIndex>) {
-        if !aabb_overlap_strict(&self.node_boxes[n], q) {
+    /// Pushes the leaves under node `n` (box `b`, at `depth`) that overlap `q`.
+    fn collect_overlapping(
+        &self,
+        n: usize,
+        b: Aabb,
+        depth: u8,
+        q: &Aabb,
+        out: &mut Vec<CellIndex>,
+    ) {
+        if !aabb_overlap_strict(&b, q) {
             return;
         }
         match self.nodes[n] {
             Node::Leaf(l) => out.push(l as usize),
             Node::Inner(first) => {
-                for k in 0..self.child_count(depth) {
-                    self.collect_overlapping(first as usize + k, depth + 1, q, out);
+                let (axes, count) = self.split_axes(depth);
+                let axes = &axes[..count];
+                for k in 0..1usize << count {
+                    let child = child_box(&b, axes, k);
+                    self.collect_overlapping(first as usize + k, child, depth + 1, q, out);
                 }
             }
         }
@@ -325,7 +356,7 @@ impl FreeSpace {
     /// Leaves overlapping box `q` (positive volume), sorted by index.
     pub fn cells_in(&self, q: &Aabb) -> Vec<CellIndex> {
         let mut out = Vec::new();
-        self.collect_overlapping(0, 0, q, &mut out);
+        self.collect_overlapping(0, self.root, 0, q, &mut out);
         out.sort_unstable();
         out
     }
@@ -370,6 +401,36 @@ fn child_box(aabb: &Aabb, axes: &[usize], k: usize) -> Aabb {
         }
     }
     b
+}
+
+/// The prepared parts of the fixed obstacles and of the moving obstacles' sweeps.
+struct Parts<'p, 'a> {
+    fixed: &'p [PreparedPart<'a>],
+    moving: &'p [PreparedPart<'a>],
+}
+
+/// The recursion's stacks of candidate part indices: each node's hits are pushed above its
+/// parent's and popped when its subtree is done.
+struct Candidates {
+    fixed: Vec<usize>,
+    moving: Vec<usize>,
+}
+
+/// Pushes the parts of `stack[cand]` that touch `probe` and returns where they now lie.
+fn push_hits(
+    stack: &mut Vec<usize>,
+    cand: Range<usize>,
+    parts: &[PreparedPart<'_>],
+    probe: &Aabb,
+) -> Range<usize> {
+    let start = stack.len();
+    for j in cand {
+        let i = stack[j];
+        if parts[i].intersects(probe) {
+            stack.push(i);
+        }
+    }
+    start..stack.len()
 }
 
 /// One convex part (or triangle-mesh surface) of an obstacle, placed in the world once, with

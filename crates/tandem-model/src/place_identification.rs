@@ -249,11 +249,11 @@ const ORDERS: [[usize; 3]; 6] = [
 
 /// The maximal box grown from `seed` along `order`, each face pushed while `ok` holds for the
 /// next layer.
-fn grow_while(
+fn grow_while<F: Fn(&GBox) -> bool + ?Sized>(
     n: &[usize; 3],
     seed: [usize; 3],
     order: [usize; 3],
-    ok: &dyn Fn(&GBox) -> bool,
+    ok: &F,
 ) -> GBox {
     let mut b = GBox::cell(seed);
     for &axis in &order {
@@ -269,8 +269,59 @@ fn grow_while(
     b
 }
 
+/// The maximal open box grown from `seed` along `order`: the same box as
+/// `grow_while(…, is_open)`, found with O(log n) prefix-sum queries per face instead of one
+/// per layer. A slab of k layers beyond a face is open only if every thinner one is, so the
+/// thickest open slab is found by doubling k, then bisecting.
 fn grow(grid: &Grid, seed: [usize; 3], order: [usize; 3]) -> GBox {
-    grow_while(&grid.n, seed, order, &|t| grid.is_open(t))
+    let mut b = GBox::cell(seed);
+    for &axis in &order {
+        for upper in [false, true] {
+            let room = if upper {
+                grid.n[axis] - b.hi[axis]
+            } else {
+                b.lo[axis]
+            };
+            let k = thickest_open_slab(grid, &b, axis, upper, room);
+            if upper {
+                b.hi[axis] += k;
+            } else {
+                b.lo[axis] -= k;
+            }
+        }
+    }
+    b
+}
+
+/// The most layers (at most `room`) beyond face (`axis`, `upper`) of `b` that are all open.
+fn thickest_open_slab(grid: &Grid, b: &GBox, axis: usize, upper: bool, room: usize) -> usize {
+    let open = |k: usize| {
+        let mut t = *b;
+        if upper {
+            t.lo[axis] = b.hi[axis];
+            t.hi[axis] = b.hi[axis] + k;
+        } else {
+            t.hi[axis] = b.lo[axis];
+            t.lo[axis] = b.lo[axis] - k;
+        }
+        grid.is_open(&t)
+    };
+    // Invariant: `good` layers are open; `bad` layers are not (or `bad` > room).
+    let (mut good, mut bad) = (0, 1);
+    while bad <= room && open(bad) {
+        good = bad;
+        bad *= 2;
+    }
+    bad = bad.min(room + 1);
+    while bad - good > 1 {
+        let mid = good + (bad - good) / 2;
+        if open(mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    good
 }
 
 /// Labels the 6-connected components of the cells where `member` holds; returns the label of
@@ -733,6 +784,40 @@ mod tests {
             lo: [2, 0, 0],
             hi: [4, 4, 3]
         }));
+    }
+
+    #[test]
+    fn grow_by_bisection_finds_the_box_of_layer_by_layer_growth() {
+        // Random grids from 0 to 60 % blocked, every open cell a seed, every order: the
+        // doubling-and-bisection search must stop at the same face as one layer at a time.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for round in 0..24 {
+            let n = [
+                3 + (next() % 9) as usize,
+                2 + (next() % 8) as usize,
+                1 + (next() % 6) as usize,
+            ];
+            let len = n[0] * n[1] * n[2];
+            let percent = (round % 4) * 20;
+            let open: Vec<bool> = (0..len).map(|_| next() % 100 >= percent).collect();
+            let g = Grid::new(n, open);
+            for i in (0..len).filter(|&i| g.open[i]) {
+                for o in ORDERS {
+                    let slow = grow_while(&g.n, g.coords(i), o, &|t| g.is_open(t));
+                    assert_eq!(
+                        grow(&g, g.coords(i), o),
+                        slow,
+                        "grid {n:?}, seed {i}, order {o:?}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
