@@ -96,6 +96,15 @@ enum Command {
     },
     /// Re-run the planner stack against recordings and compare.
     Replay(replay_cmd::ReplayArgs),
+    /// Fit a participant model to a recording: compliance, reaction delay, speed, noise, turn
+    /// gain, own intents and route, with the fit's quality.
+    Fit {
+        /// The recording.
+        file: PathBuf,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
     /// Show recordings in Rerun: save an .rrd, spawn a viewer, or stream to one.
     View(view_cmd::ViewArgs),
     /// Studies: trial sequences per participant, and their reports.
@@ -254,6 +263,10 @@ fn run_cli(cli: Cli) -> Result<u8> {
             } else {
                 exit::OK
             })
+        }
+        Some(Command::Fit { file, json }) => {
+            println!("{}", replay_cmd::fit_cmd(&file, json)?);
+            Ok(exit::OK)
         }
         Some(Command::View(a)) => {
             print!("{}", view_cmd::view_cmd(&a)?);

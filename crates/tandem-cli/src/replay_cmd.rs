@@ -6,7 +6,7 @@ use tandem_replay::batch::{
     MergeError, Shard, ShardReport, list_recordings, merge_reports, replay_batch, shard_file_name,
     write_atomic,
 };
-use tandem_replay::{ReplayOptions, replay_file};
+use tandem_replay::{ReplayOptions, fit_file, replay_file};
 use tandem_report::summary_csv;
 use tandem_session::ConfigOverride;
 
@@ -164,4 +164,14 @@ pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
         ));
     }
     Ok(csv)
+}
+
+/// Runs `tandem fit`: the fitted participant as text or JSON.
+pub fn fit_cmd(file: &Path, json: bool) -> Result<String> {
+    let report = fit_file(file)?;
+    Ok(if json {
+        serde_json::to_string_pretty(&report).context("cannot write the fit as JSON")?
+    } else {
+        report.to_text().trim_end().to_string()
+    })
 }

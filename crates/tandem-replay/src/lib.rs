@@ -10,8 +10,10 @@
 //! with a result independent of the thread count, in deterministic shards.
 
 pub mod batch;
+pub mod fit;
 pub mod replay;
 pub mod report;
 
+pub use fit::{FitReport, fit_file};
 pub use replay::{ReplayError, ReplayOptions, replay_file};
 pub use report::ReplayReport;

@@ -68,6 +68,14 @@ pub enum ReplayError {
         #[source]
         source: serde_json::Error,
     },
+    /// The participant model does not fit the recording (too short, too noisy, no guidance).
+    #[error("{path}: {source}")]
+    Fit {
+        /// File.
+        path: String,
+        /// Why.
+        source: tandem_session::participant::FitError,
+    },
     /// A replayed message does not serialise (never one of Tandem's own types).
     #[error("{path}: tick {tick}: a replayed message does not serialise: {source}")]
     Encode {

@@ -19,6 +19,7 @@ pub mod digest;
 pub mod io;
 pub mod lossless;
 pub mod operator;
+pub mod participant;
 pub mod runner;
 pub mod script;
 pub mod stack;

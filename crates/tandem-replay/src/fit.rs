@@ -1,0 +1,146 @@
+//! `tandem fit`: the participant model of a recording ([`tandem_session::participant`]),
+//! read from the recorded poses and guidance in the recording's own scene.
+
+use crate::replay::{ReplayError, rebuild_scene, replay_config};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+use tandem_model::{BuildOptions, EnvironmentModel};
+use tandem_recording::session::SessionReader;
+use tandem_session::TickOutput;
+use tandem_session::channel::TickDecoder;
+use tandem_session::participant::{
+    FitOptions, FitSample, FittedTarget, ParticipantFit, fit_participant,
+};
+
+/// A recording's fitted participant.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitReport {
+    /// The recording.
+    pub recording: String,
+    /// Its scene.
+    pub scene: String,
+    /// Its object.
+    pub object: String,
+    /// Ticks read.
+    pub ticks: usize,
+    /// Session time they span, s.
+    pub duration_s: f64,
+    /// Where the recording is damaged, when the fit used what came before.
+    pub damage: Option<String>,
+    /// The fit.
+    pub fit: ParticipantFit,
+}
+
+/// Fits the participant of the recording at `path`. A damaged tail is cut off (the fit uses
+/// the ticks before it and says so).
+pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
+    let pstr = path.display().to_string();
+    let mut reader = SessionReader::open(path)?;
+    let info = reader.info().clone();
+    let scene = rebuild_scene(&reader, &pstr)?;
+    let model = EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
+        ReplayError::Scene {
+            path: pstr.clone(),
+            source,
+        }
+    })?;
+    let config = replay_config(&info, None, &pstr)?;
+    let mut decoder = TickDecoder::new(None);
+    let mut out = TickOutput::default();
+    let mut samples = Vec::new();
+    let mut damage = None;
+    loop {
+        let rt = match reader.next_tick() {
+            Ok(Some(rt)) => rt,
+            Ok(None) => break,
+            Err(e) => {
+                damage = Some(e.to_string());
+                break;
+            }
+        };
+        rt.decode(&mut decoder, &mut out)
+            .map_err(|e| ReplayError::decode(&pstr, e))?;
+        // Only accepted inputs moved the session (a refused pose has no guidance answer).
+        if let (Some(input), true) = (rt.input, out.accepted) {
+            samples.push(FitSample {
+                time: input.time,
+                pose: input.pose,
+                force: out.guidance.force,
+                torque: out.guidance.torque,
+            });
+        }
+    }
+    let opts = FitOptions {
+        force_limit: config.planner.force_limit,
+        ..FitOptions::default()
+    };
+    let fit = fit_participant(&model, &samples, &opts).map_err(|source| ReplayError::Fit {
+        path: pstr.clone(),
+        source,
+    })?;
+    let duration_s = match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) => b.time - a.time,
+        _ => 0.0,
+    };
+    Ok(FitReport {
+        recording: pstr,
+        scene: info.scene_name,
+        object: info.object,
+        ticks: samples.len(),
+        duration_s,
+        damage,
+        fit,
+    })
+}
+
+impl FitReport {
+    /// The report as text for a terminal.
+    pub fn to_text(&self) -> String {
+        let f = &self.fit;
+        let p = &f.params;
+        let q = &f.quality;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "Participant fit of {} ({} / {}): {} ticks, {:.2} s",
+            self.recording, self.scene, self.object, self.ticks, self.duration_s
+        );
+        if let Some(d) = &self.damage {
+            let _ = writeln!(s, "  damaged after the ticks used: {d}");
+        }
+        let _ = writeln!(
+            s,
+            "  compliance {:.3}  reaction delay {:.3} s  speed {:.3} m/s  noise {:.4} m/s  turn gain {:.3} rad/s/(N·m)  (gain {:.3} m/s)",
+            p.compliance, p.reaction_delay, p.speed, p.noise, p.turn_gain, f.gain
+        );
+        let _ = writeln!(
+            s,
+            "  fit quality: R² of velocity {:.3}, residual RMS {:.4} m/s per axis, {} samples",
+            q.r2_velocity, q.residual_rms, q.samples
+        );
+        let _ = writeln!(s, "  route: {}", f.route.join(" -> "));
+        for i in &f.intents {
+            let target = match &i.target {
+                FittedTarget::Border(b) => format!("border {b}"),
+                FittedTarget::Place(p) => format!("place {p}"),
+            };
+            let _ = writeln!(
+                s,
+                "  own intent {:.3}–{:.3} s: heads for {target} at {:.3} m/s{}",
+                i.from_time,
+                i.until_time,
+                i.speed,
+                if i.ignore_guidance {
+                    ", ignoring the guidance"
+                } else {
+                    ""
+                }
+            );
+        }
+        for w in &q.warnings {
+            let _ = writeln!(s, "  warning: {w}");
+        }
+        s
+    }
+}

@@ -1,0 +1,781 @@
+//! The participant model fitted from a recording: what the hand did, in the terms of the
+//! [`SimulatedOperator`](crate::SimulatedOperator)'s hand model, so that a fitted participant
+//! can drive a session again (closed-loop counterfactual replay).
+//!
+//! # Model
+//! With `g(t)` the guidance force sent at tick `t` (the applied, α-weighted force), `F` the
+//! device's force limit and `D` the reaction delay in ticks, the hand's velocity at tick `i` is
+//!
+//! * following: `v_i = k · g_{i−D} / F + ε` with `k = compliance · speed` (the gain), and
+//! * during an own intent (the hand heads for a target of its own, a border or a place
+//!   centre `c`): `v_i = 0.7 · speed · u_i + 0.3 · k · g_{i−D} / F + ε`, or
+//!   `v_i = speed · u_i + ε` when it ignores the guidance, with `u_i` the unit vector from
+//!   the hand to `c`;
+//!
+//! with `ε ~ N(0, noise²)` per axis, and the angular velocity `ω_i = turn_gain · τ_{i−D}`.
+//!
+//! # Estimators
+//! 1. **Velocities** by finite differences of the recorded poses (positions, and the rotation
+//!    between successive orientations), at the recording's median tick interval.
+//! 2. **Noise level** first, independently of the rest: the velocity noise is white while
+//!    the hand's own motion is smooth at 1 kHz, so `σ = 1.4826 · MAD(Δv) / √2` over the
+//!    tick-to-tick velocity differences of every axis.
+//! 3. **Delay and gain** by least squares of `v_i` on `g_{i−D} / F`, for every delay `D` up to
+//!    [`FitOptions::max_delay_s`] (coarse steps, then every tick around the best): the delay
+//!    is the one with the least residual (the cross-correlation peak), the gain its slope.
+//! 4. **Own intents**: ticks whose residual, averaged over a 50 ms window, stands above the
+//!    noise (`4 σ / √w` and 10 % of the gain) belong to the hand's own motion; runs of at
+//!    least 0.1 s are the intents. The gain and delay are re-fitted on the other ticks (three
+//!    rounds). For each intent, every border and place centre of the model is tried as the
+//!    target, with and without the guidance term; the target, the mode and `speed` are the
+//!    least-squares best.
+//! 5. **Compliance** `= k / speed` when at least one intent gave the speed. Without one,
+//!    speed and compliance are not separable (only their product moves the hand): compliance
+//!    1 is assumed and a warning says so.
+//! 6. **Turn gain** by least squares of `ω_i` on `τ_{i−D}` outside intents that ignore the
+//!    guidance.
+//! 7. **Fit quality**: `R²` of the velocity predicted by the whole model, and the residual RMS.
+//! 8. **Route**: the places the hand passed through, in order (a place is left when the hand
+//!    is no longer inside it).
+//!
+//! Everything is a deterministic function of the samples (no RNG, no clock).
+
+use crate::io::PoseMsg;
+use crate::script::{IntentSpec, OperatorParams, OperatorScript};
+use nalgebra::{UnitQuaternion, Vector3};
+use serde::Serialize;
+use std::ops::Range;
+use tandem_model::EnvironmentModel;
+use thiserror::Error;
+
+/// One tick of a recording as the fit sees it: the pose the device sent and the guidance the
+/// stack answered with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitSample {
+    /// Session time, s.
+    pub time: f64,
+    /// The device pose.
+    pub pose: PoseMsg,
+    /// Guidance force applied, N.
+    pub force: [f64; 3],
+    /// Guidance torque applied, N·m.
+    pub torque: [f64; 3],
+}
+
+/// Settings of a fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitOptions {
+    /// The device's force limit, N (the session configuration's `planner.force_limit`).
+    pub force_limit: f64,
+    /// Longest reaction delay considered, s.
+    pub max_delay_s: f64,
+    /// Shortest recording that can be fitted, s.
+    pub min_duration_s: f64,
+    /// Below this `R²` of the velocity prediction the recording is too noisy to fit.
+    pub min_r2: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        FitOptions {
+            force_limit: 10.0,
+            max_delay_s: 0.5,
+            min_duration_s: 1.0,
+            min_r2: 0.1,
+        }
+    }
+}
+
+/// Why a recording cannot be fitted.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum FitError {
+    /// Too few ticks or too short a time.
+    #[error(
+        "too short to fit: {ticks} ticks over {duration_s:.3} s (at least {needed_s} s of poses are needed)"
+    )]
+    TooShort {
+        /// Ticks given.
+        ticks: usize,
+        /// Session time they span, s.
+        duration_s: f64,
+        /// The minimum, s.
+        needed_s: f64,
+    },
+    /// A sample holds a non-finite value, or time does not advance.
+    #[error("tick {index} (t = {time} s): {what}")]
+    BadSample {
+        /// Index of the sample.
+        index: usize,
+        /// Its time.
+        time: f64,
+        /// What is wrong.
+        what: &'static str,
+    },
+    /// The guidance never acted, so nothing tells how the hand follows it.
+    #[error("the guidance force is zero throughout: compliance and delay cannot be fitted")]
+    NoGuidance,
+    /// The model explains too little of the hand's motion.
+    #[error(
+        "too noisy to fit: the fitted model explains R² = {r2:.3} of the hand's velocity (at least {min_r2} needed)"
+    )]
+    TooNoisy {
+        /// The fit's R².
+        r2: f64,
+        /// The threshold.
+        min_r2: f64,
+    },
+}
+
+/// What an own intent headed for.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FittedTarget {
+    /// A border, by label.
+    Border(String),
+    /// A place, by name.
+    Place(String),
+}
+
+/// One of the hand's own intents, found in the recording.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FittedIntent {
+    /// Session time of its first tick, s.
+    pub from_time: f64,
+    /// Session time of its last tick, s.
+    pub until_time: f64,
+    /// Where the hand headed.
+    pub target: FittedTarget,
+    /// The guidance played no part while it lasted.
+    pub ignore_guidance: bool,
+    /// Hand speed toward the target, m/s.
+    pub speed: f64,
+}
+
+/// How well the model explains the recording.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FitQuality {
+    /// Velocity samples used.
+    pub samples: usize,
+    /// `R²` of the velocity predicted by the fitted model.
+    pub r2_velocity: f64,
+    /// RMS of the velocity residual per axis, m/s.
+    pub residual_rms: f64,
+    /// Whether an own intent gave the speed apart from the compliance.
+    pub speed_identified: bool,
+    /// What the fit had to assume or could not tell.
+    pub warnings: Vec<String>,
+}
+
+/// A participant model fitted from a recording.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParticipantFit {
+    /// Hand parameters in the simulated operator's terms (`seed` 0).
+    pub params: FittedParams,
+    /// `compliance · speed`: hand speed at a saturated guidance force, m/s.
+    pub gain: f64,
+    /// The hand's own intents, in time order.
+    pub intents: Vec<FittedIntent>,
+    /// The places the hand passed through, in order.
+    pub route: Vec<String>,
+    /// Fit quality.
+    pub quality: FitQuality,
+}
+
+/// The fitted hand parameters (the fields of [`OperatorParams`] a fit can tell).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FittedParams {
+    /// Fraction of the guidance followed.
+    pub compliance: f64,
+    /// Reaction delay, s.
+    pub reaction_delay: f64,
+    /// Hand speed at full guidance or toward an own target, m/s.
+    pub speed: f64,
+    /// Velocity noise per axis, m/s.
+    pub noise: f64,
+    /// Rotation gain, rad/s per N·m.
+    pub turn_gain: f64,
+}
+
+impl ParticipantFit {
+    /// The fitted participant as an operator script: its parameters (noise seed `seed`) and
+    /// its intents, each from its first tick until its last.
+    pub fn to_script(&self, seed: u64) -> OperatorScript {
+        let p = &self.params;
+        OperatorScript {
+            operator: OperatorParams {
+                compliance: p.compliance,
+                reaction_delay: p.reaction_delay,
+                speed: p.speed,
+                noise: p.noise,
+                seed,
+                turn_gain: p.turn_gain,
+            },
+            intent: self
+                .intents
+                .iter()
+                .map(|i| IntentSpec {
+                    from_time: Some(i.from_time),
+                    in_step: None,
+                    until_time: Some(i.until_time),
+                    head_for_border: match &i.target {
+                        FittedTarget::Border(b) => Some(b.clone()),
+                        FittedTarget::Place(_) => None,
+                    },
+                    head_for_place: match &i.target {
+                        FittedTarget::Place(p) => Some(p.clone()),
+                        FittedTarget::Border(_) => None,
+                    },
+                    ignore_guidance: i.ignore_guidance,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Ticks of a 50 ms window at interval `dt` (at least 1).
+fn window_ticks(dt: f64, seconds: f64) -> usize {
+    ((seconds / dt).round() as usize).max(1)
+}
+
+/// The samples as velocities: per step `i` (from sample `i` to `i + 1`) the linear and angular
+/// velocity, and the tick interval.
+struct Kinematics {
+    dt: f64,
+    v: Vec<Vector3<f64>>,
+    w: Vec<Vector3<f64>>,
+    /// Felt force per step, divided by the force limit.
+    g: Vec<Vector3<f64>>,
+    torque: Vec<Vector3<f64>>,
+    pos: Vec<Vector3<f64>>,
+    time: Vec<f64>,
+}
+
+fn check(samples: &[FitSample], opts: &FitOptions) -> Result<f64, FitError> {
+    let duration = match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) => b.time - a.time,
+        _ => 0.0,
+    };
+    if samples.len() < 10 || duration.is_nan() || duration < opts.min_duration_s {
+        return Err(FitError::TooShort {
+            ticks: samples.len(),
+            duration_s: duration.max(0.0),
+            needed_s: opts.min_duration_s,
+        });
+    }
+    for (index, s) in samples.iter().enumerate() {
+        let finite = s.time.is_finite()
+            && s.pose.position.iter().all(|x| x.is_finite())
+            && s.pose.orientation.iter().all(|x| x.is_finite())
+            && s.force.iter().chain(&s.torque).all(|x| x.is_finite());
+        if !finite {
+            return Err(FitError::BadSample {
+                index,
+                time: s.time,
+                what: "a non-finite pose, time or guidance",
+            });
+        }
+        // Both times are finite here (checked above, in order).
+        if index > 0 && s.time <= samples[index - 1].time {
+            return Err(FitError::BadSample {
+                index,
+                time: s.time,
+                what: "session time does not advance",
+            });
+        }
+    }
+    let mut steps: Vec<f64> = samples.windows(2).map(|w| w[1].time - w[0].time).collect();
+    Ok(median(&mut steps))
+}
+
+fn kinematics(samples: &[FitSample], opts: &FitOptions) -> Result<Kinematics, FitError> {
+    let dt = check(samples, opts)?;
+    let limit = opts.force_limit.max(1e-9);
+    let quat = |p: &PoseMsg| {
+        let [x, y, z, w] = p.orientation;
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z))
+    };
+    let mut k = Kinematics {
+        dt,
+        v: Vec::new(),
+        w: Vec::new(),
+        g: Vec::new(),
+        torque: Vec::new(),
+        pos: Vec::new(),
+        time: Vec::new(),
+    };
+    for pair in samples.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let pa = Vector3::from(a.pose.position);
+        k.v.push((Vector3::from(b.pose.position) - pa) / dt);
+        k.w.push((quat(&b.pose) * quat(&a.pose).inverse()).scaled_axis() / dt);
+        k.g.push(Vector3::from(a.force) / limit);
+        k.torque.push(Vector3::from(a.torque));
+        k.pos.push(pa);
+        k.time.push(a.time);
+    }
+    Ok(k)
+}
+
+fn median(xs: &mut [f64]) -> f64 {
+    if xs.is_empty() {
+        return 0.0;
+    }
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+/// `σ = 1.4826 · MAD(Δv) / √2` over every axis of the tick-to-tick velocity changes.
+fn noise_level(v: &[Vector3<f64>]) -> f64 {
+    let mut d: Vec<f64> = v
+        .windows(2)
+        .flat_map(|w| (0..3).map(move |i| w[1][i] - w[0][i]))
+        .collect();
+    let m = median(&mut d);
+    let mut dev: Vec<f64> = d.iter().map(|x| (x - m).abs()).collect();
+    1.4826 * median(&mut dev) / std::f64::consts::SQRT_2
+}
+
+/// The felt force at step `i` with a delay of `lag` steps (zero before the first tick).
+fn felt(g: &[Vector3<f64>], i: usize, lag: usize) -> Vector3<f64> {
+    if i >= lag {
+        g[i - lag]
+    } else {
+        Vector3::zeros()
+    }
+}
+
+/// Least-squares gain of `v` on the felt force at `lag` over the steps `use_step` keeps, and
+/// its residual sum of squares.
+fn gain_at(k: &Kinematics, lag: usize, use_step: &[bool]) -> (f64, f64) {
+    let (mut vg, mut gg, mut vv) = (0.0, 0.0, 0.0);
+    for i in (0..k.v.len()).filter(|&i| use_step[i]) {
+        let f = felt(&k.g, i, lag);
+        vg += k.v[i].dot(&f);
+        gg += f.norm_squared();
+        vv += k.v[i].norm_squared();
+    }
+    if gg <= 0.0 {
+        return (0.0, vv);
+    }
+    let gain = vg / gg;
+    (gain, vv - gain * vg)
+}
+
+/// The delay (in steps) with the least residual, coarse then fine, and its gain.
+fn delay_and_gain(k: &Kinematics, max_lag: usize, use_step: &[bool]) -> (usize, f64) {
+    let coarse = (max_lag / 40).max(1);
+    let best = |lags: &mut dyn Iterator<Item = usize>| {
+        lags.map(|lag| (lag, gain_at(k, lag, use_step)))
+            .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(a.0.cmp(&b.0)))
+            .map(|(lag, (gain, _))| (lag, gain))
+            .unwrap_or((0, 0.0))
+    };
+    let (rough, _) = best(&mut (0..=max_lag).step_by(coarse));
+    let lo = rough.saturating_sub(coarse);
+    let hi = (rough + coarse).min(max_lag);
+    best(&mut (lo..=hi))
+}
+
+/// Steps whose residual, averaged over a window, stands above the noise: the hand's own
+/// motion. Runs shorter than `min_run` are dropped, gaps shorter than `window` filled.
+fn own_motion(k: &Kinematics, lag: usize, gain: f64, sigma: f64) -> Vec<bool> {
+    let n = k.v.len();
+    let w = window_ticks(k.dt, 0.05);
+    let r: Vec<Vector3<f64>> = (0..n).map(|i| k.v[i] - felt(&k.g, i, lag) * gain).collect();
+    let mut prefix = vec![Vector3::zeros(); n + 1];
+    for i in 0..n {
+        prefix[i + 1] = prefix[i] + r[i];
+    }
+    let threshold = (4.0 * sigma / (w as f64).sqrt())
+        .max(0.1 * gain.abs())
+        .max(1e-6);
+    let mut own: Vec<bool> = (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(w / 2), (i + w / 2 + 1).min(n));
+            ((prefix[b] - prefix[a]) / (b - a) as f64).norm() > threshold
+        })
+        .collect();
+    fill_gaps(&mut own, w);
+    drop_short_runs(&mut own, window_ticks(k.dt, 0.1));
+    own
+}
+
+/// A first guess of the steps where the hand follows the guidance, before any gain is known:
+/// over a 50 ms window, the hand is still (its mean velocity within the noise), or it moves
+/// along the guidance felt (cosine above 0.9). Moving with no guidance, or across it, is the
+/// hand's own motion.
+fn initial_follow(k: &Kinematics, sigma: f64) -> Vec<bool> {
+    let n = k.v.len();
+    let w = window_ticks(k.dt, 0.05);
+    let sums = |x: &[Vector3<f64>]| {
+        let mut p = vec![Vector3::zeros(); n + 1];
+        for i in 0..n {
+            p[i + 1] = p[i] + x[i];
+        }
+        p
+    };
+    let (pv, pg) = (sums(&k.v), sums(&k.g));
+    let still = 3.0 * sigma / (w as f64).sqrt();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(w / 2), (i + w / 2 + 1).min(n));
+            let len = (b - a) as f64;
+            let (v, g) = ((pv[b] - pv[a]) / len, (pg[b] - pg[a]) / len);
+            if v.norm() <= still {
+                true
+            } else if g.norm() <= 1e-12 {
+                false
+            } else {
+                v.dot(&g) / (v.norm() * g.norm()) > 0.9
+            }
+        })
+        .collect()
+}
+
+/// Runs of `true` as index ranges.
+fn runs(flags: &[bool]) -> Vec<Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &f) in flags.iter().chain(std::iter::once(&false)).enumerate() {
+        match (f, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                out.push(s..i);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn fill_gaps(flags: &mut [bool], max_gap: usize) {
+    let r = runs(flags);
+    for pair in r.windows(2) {
+        if pair[1].start - pair[0].end <= max_gap {
+            flags[pair[0].end..pair[1].start].fill(true);
+        }
+    }
+}
+
+fn drop_short_runs(flags: &mut [bool], min_len: usize) {
+    for run in runs(flags) {
+        if run.len() < min_len {
+            flags[run].fill(false);
+        }
+    }
+}
+
+/// The candidate targets of an intent: every border centre and place centre.
+fn targets(model: &EnvironmentModel) -> Vec<(FittedTarget, Vector3<f64>)> {
+    let borders = model.borders.iter().map(|b| {
+        (
+            FittedTarget::Border(b.label.clone()),
+            Vector3::from(b.center),
+        )
+    });
+    let places = model.places.iter().map(|p| {
+        (
+            FittedTarget::Place(p.name.clone()),
+            Vector3::from(p.region.center()),
+        )
+    });
+    borders.chain(places).collect()
+}
+
+/// The best target, mode and speed of the intent over `steps`: (target, ignore, speed, sse).
+fn fit_intent(
+    k: &Kinematics,
+    steps: Range<usize>,
+    lag: usize,
+    gain: f64,
+    candidates: &[(FittedTarget, Vector3<f64>)],
+) -> Option<(FittedTarget, bool, f64, f64)> {
+    let mut best: Option<(FittedTarget, bool, f64, f64)> = None;
+    for (target, centre) in candidates {
+        for ignore in [false, true] {
+            let (a, follow) = if ignore { (1.0, 0.0) } else { (0.7, 0.3) };
+            let (mut vu, mut uu) = (0.0, 0.0);
+            let rest: Vec<(Vector3<f64>, Vector3<f64>)> = steps
+                .clone()
+                .map(|i| {
+                    let to = centre - k.pos[i];
+                    let u = if to.norm() > 1e-9 {
+                        to / to.norm()
+                    } else {
+                        Vector3::zeros()
+                    };
+                    (k.v[i] - felt(&k.g, i, lag) * (gain * follow), u * a)
+                })
+                .collect();
+            for (r, u) in &rest {
+                vu += r.dot(u);
+                uu += u.norm_squared();
+            }
+            if uu <= 0.0 {
+                continue;
+            }
+            let speed = (vu / uu).max(0.0);
+            let sse: f64 = rest
+                .iter()
+                .map(|(r, u)| (r - u * speed).norm_squared())
+                .sum();
+            if best.as_ref().is_none_or(|b| sse < b.3) {
+                best = Some((target.clone(), ignore, speed, sse));
+            }
+        }
+    }
+    best
+}
+
+/// The velocity an intent toward `centre` predicts at step `i`.
+fn intent_velocity(
+    k: &Kinematics,
+    i: usize,
+    centre: &Vector3<f64>,
+    (ignore, speed): (bool, f64),
+    (lag, gain): (usize, f64),
+) -> Vector3<f64> {
+    let (a, follow) = if ignore { (1.0, 0.0) } else { (0.7, 0.3) };
+    let to = centre - k.pos[i];
+    let u = if to.norm() > 1e-9 {
+        to / to.norm()
+    } else {
+        Vector3::zeros()
+    };
+    u * (a * speed) + felt(&k.g, i, lag) * (gain * follow)
+}
+
+/// Moves each end of an intent's run (the 50 ms detection window blurs them) to the step
+/// that best splits following from the intent: the least squared error of the two models
+/// within one window of the detected end.
+fn refine_run(
+    k: &Kinematics,
+    run: Range<usize>,
+    fitted: &(FittedTarget, bool, f64, f64),
+    (lag, gain): (usize, f64),
+    candidates: &[(FittedTarget, Vector3<f64>)],
+) -> Range<usize> {
+    let Some((_, centre)) = candidates.iter().find(|(t, _)| *t == fitted.0) else {
+        return run;
+    };
+    let w = window_ticks(k.dt, 0.05);
+    let n = k.v.len();
+    let err = |i: usize, intent: bool| {
+        let model = if intent {
+            intent_velocity(k, i, centre, (fitted.1, fitted.2), (lag, gain))
+        } else {
+            felt(&k.g, i, lag) * gain
+        };
+        (k.v[i] - model).norm_squared()
+    };
+    // Split point `b` of [lo, hi): steps before it follow `before`, the rest `!before`.
+    let split = |lo: usize, hi: usize, before_intent: bool| {
+        (lo..=hi)
+            .map(|b| {
+                let cost: f64 = (lo..hi).map(|i| err(i, (i < b) == before_intent)).sum();
+                (b, cost)
+            })
+            .min_by(|x, y| x.1.total_cmp(&y.1).then(x.0.cmp(&y.0)))
+            .map_or(lo, |(b, _)| b)
+    };
+    let start = split(
+        run.start.saturating_sub(w),
+        (run.start + w).min(run.end),
+        false,
+    );
+    let end = split(
+        run.end.saturating_sub(w).max(start),
+        (run.end + w).min(n),
+        true,
+    );
+    if end > start { start..end } else { run }
+}
+
+/// Fits the participant model to `samples` (one per tick, in order) in `model`'s scene.
+pub fn fit_participant(
+    model: &EnvironmentModel,
+    samples: &[FitSample],
+    opts: &FitOptions,
+) -> Result<ParticipantFit, FitError> {
+    let k = kinematics(samples, opts)?;
+    if k.g.iter().all(|g| g.norm_squared() == 0.0) {
+        return Err(FitError::NoGuidance);
+    }
+    let sigma = noise_level(&k.v);
+    let max_lag = ((opts.max_delay_s / k.dt).round() as usize).min(k.v.len() / 2);
+    let mut follow = initial_follow(&k, sigma);
+    let (mut lag, mut gain) = (0, 0.0);
+    let mut own = Vec::new();
+    for _ in 0..3 {
+        (lag, gain) = delay_and_gain(&k, max_lag, &follow);
+        own = own_motion(&k, lag, gain, sigma);
+        follow = own.iter().map(|o| !o).collect();
+    }
+    let candidates = targets(model);
+    let intents: Vec<(Range<usize>, FittedIntent)> = runs(&own)
+        .into_iter()
+        .filter_map(|r| {
+            let first = fit_intent(&k, r.clone(), lag, gain, &candidates)?;
+            let r = refine_run(&k, r, &first, (lag, gain), &candidates);
+            let (target, ignore_guidance, speed, _) =
+                fit_intent(&k, r.clone(), lag, gain, &candidates)?;
+            let intent = FittedIntent {
+                from_time: k.time[r.start],
+                until_time: k.time[r.end - 1],
+                target,
+                ignore_guidance,
+                speed,
+            };
+            Some((r, intent))
+        })
+        .collect();
+    finish(
+        model,
+        samples,
+        &k,
+        opts,
+        Parts {
+            lag,
+            gain,
+            sigma,
+            intents,
+        },
+    )
+}
+
+/// The estimates [`finish`] turns into a [`ParticipantFit`].
+struct Parts {
+    lag: usize,
+    gain: f64,
+    sigma: f64,
+    /// Each intent with the steps it spans.
+    intents: Vec<(Range<usize>, FittedIntent)>,
+}
+
+fn finish(
+    model: &EnvironmentModel,
+    samples: &[FitSample],
+    k: &Kinematics,
+    opts: &FitOptions,
+    p: Parts,
+) -> Result<ParticipantFit, FitError> {
+    let mut warnings = Vec::new();
+    let speed_identified = !p.intents.is_empty();
+    let speed = if speed_identified {
+        let weighted: f64 = p
+            .intents
+            .iter()
+            .map(|(r, i)| i.speed * r.len() as f64)
+            .sum();
+        let total: f64 = p.intents.iter().map(|(r, _)| r.len() as f64).sum();
+        weighted / total
+    } else {
+        warnings.push(
+            "no own intent in the recording: speed and compliance cannot be told apart (only their product, the gain, moves the hand); compliance 1 assumed".to_string(),
+        );
+        p.gain
+    };
+    let compliance = if speed > 0.0 {
+        (p.gain / speed).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let predicted = predict(k, &p, model);
+    let (r2, rms) = r2_and_rms(&k.v, &predicted);
+    if r2.is_nan() || r2 < opts.min_r2 {
+        return Err(FitError::TooNoisy {
+            r2,
+            min_r2: opts.min_r2,
+        });
+    }
+    let turn_gain = turn_gain(k, p.lag, &p.intents);
+    if turn_gain.is_none() {
+        warnings.push("no guidance torque: turn gain not identified (0 assumed)".to_string());
+    }
+    Ok(ParticipantFit {
+        params: FittedParams {
+            compliance,
+            reaction_delay: p.lag as f64 * k.dt,
+            speed,
+            noise: p.sigma,
+            turn_gain: turn_gain.unwrap_or(0.0),
+        },
+        gain: p.gain,
+        intents: p.intents.into_iter().map(|(_, i)| i).collect(),
+        route: route(model, samples),
+        quality: FitQuality {
+            samples: k.v.len(),
+            r2_velocity: r2,
+            residual_rms: rms,
+            speed_identified,
+            warnings,
+        },
+    })
+}
+
+/// The velocity the fitted model predicts at every step.
+fn predict(k: &Kinematics, p: &Parts, model: &EnvironmentModel) -> Vec<Vector3<f64>> {
+    let mut out: Vec<Vector3<f64>> = (0..k.v.len())
+        .map(|i| felt(&k.g, i, p.lag) * p.gain)
+        .collect();
+    let centres = targets(model);
+    for (run, intent) in &p.intents {
+        let Some((_, centre)) = centres.iter().find(|(t, _)| *t == intent.target) else {
+            continue;
+        };
+        for i in run.clone() {
+            let mode = (intent.ignore_guidance, intent.speed);
+            out[i] = intent_velocity(k, i, centre, mode, (p.lag, p.gain));
+        }
+    }
+    out
+}
+
+/// `R²` of `predicted` against `v` (about the mean velocity) and the residual RMS per axis.
+fn r2_and_rms(v: &[Vector3<f64>], predicted: &[Vector3<f64>]) -> (f64, f64) {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<Vector3<f64>>() / n;
+    let sst: f64 = v.iter().map(|x| (x - mean).norm_squared()).sum();
+    let sse: f64 = v
+        .iter()
+        .zip(predicted)
+        .map(|(a, b)| (a - b).norm_squared())
+        .sum();
+    let r2 = if sst > 0.0 { 1.0 - sse / sst } else { 0.0 };
+    (r2, (sse / (3.0 * n)).sqrt())
+}
+
+/// Least-squares turn gain outside intents that ignore the guidance; `None` without torque.
+fn turn_gain(k: &Kinematics, lag: usize, intents: &[(Range<usize>, FittedIntent)]) -> Option<f64> {
+    let ignoring: Vec<&Range<usize>> = intents
+        .iter()
+        .filter(|(_, i)| i.ignore_guidance)
+        .map(|(r, _)| r)
+        .collect();
+    let (mut wt, mut tt) = (0.0, 0.0);
+    for i in (0..k.w.len()).filter(|i| !ignoring.iter().any(|r| r.contains(i))) {
+        let t = felt(&k.torque, i, lag);
+        wt += k.w[i].dot(&t);
+        tt += t.norm_squared();
+    }
+    (tt > 0.0).then(|| wt / tt)
+}
+
+/// The places the hand passed through, in order: the place it is in is kept while it stays
+/// inside; on leaving it, the lowest-id place containing the hand is next.
+fn route(model: &EnvironmentModel, samples: &[FitSample]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut current = None;
+    for s in samples {
+        let inside = model.places_containing(&s.pose.position);
+        if current.is_some_and(|c| inside.contains(&c)) {
+            continue;
+        }
+        if let Some(&next) = inside.first() {
+            current = Some(next);
+            out.push(model.places[next.0 as usize].name.clone());
+        }
+    }
+    out
+}
