@@ -6,6 +6,7 @@ use tandem_replay::batch::{
     MergeError, Shard, ShardReport, list_recordings, merge_reports, replay_batch, shard_file_name,
     write_atomic,
 };
+use tandem_replay::closed_loop::{ClosedLoopOptions, closed_loop_file};
 use tandem_replay::{ReplayOptions, fit_file, replay_file};
 use tandem_report::summary_csv;
 use tandem_session::ConfigOverride;
@@ -35,6 +36,10 @@ pub struct ReplayArgs {
     /// Exit with status 3 unless every replay is bit-identical.
     #[arg(long)]
     pub require_identical: bool,
+    /// Closed loop: the participant fitted from the recording drives the (changed) stack,
+    /// instead of the recorded poses; the report compares recorded and counterfactual trials.
+    #[arg(long, conflicts_with_all = ["shard", "require_identical"])]
+    pub closed_loop: bool,
 }
 
 fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
@@ -51,6 +56,12 @@ fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
 pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     let over = read_override(&a.config)?;
     let single = a.inputs.len() == 1 && a.inputs[0].is_file() && a.shard.is_none();
+    if a.closed_loop {
+        if !single {
+            bail!("--closed-loop replays one recording (a batch of them is not supported yet)");
+        }
+        return closed_loop_cmd(a, over).map(|text| (text, true));
+    }
     if single {
         let rep = replay_file(
             &a.inputs[0],
@@ -174,4 +185,31 @@ pub fn fit_cmd(file: &Path, json: bool) -> Result<String> {
     } else {
         report.to_text().trim_end().to_string()
     })
+}
+
+/// `tandem replay REC --closed-loop`: the counterfactual report (Markdown on the terminal;
+/// `--report` as `.md` or JSON).
+fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<String> {
+    let opts = ClosedLoopOptions {
+        config_override: over,
+        out: a.out.clone(),
+    };
+    let rep = closed_loop_file(&a.inputs[0], &opts)?;
+    let md = rep.to_markdown();
+    if let Some(r) = &a.report {
+        let bytes = if r.extension().is_some_and(|e| e == "md") {
+            md.clone().into_bytes()
+        } else {
+            serde_json::to_vec_pretty(&rep)?
+        };
+        write_atomic(r, &bytes).with_context(|| format!("cannot write {}", r.display()))?;
+    }
+    let mut text = md;
+    if let Some(o) = &a.out {
+        text.push_str(&format!(
+            "\ncounterfactual session written to {}\n",
+            o.display()
+        ));
+    }
+    Ok(text)
 }

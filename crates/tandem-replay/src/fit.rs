@@ -10,7 +10,7 @@ use tandem_recording::session::SessionReader;
 use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
 use tandem_session::participant::{
-    FitOptions, FitSample, FittedTarget, ParticipantFit, fit_participant,
+    FitOptions, FitSample, FittedTarget, IntentEnd, ParticipantFit, fit_participant,
 };
 
 /// A recording's fitted participant.
@@ -68,6 +68,7 @@ pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
                 pose: input.pose,
                 force: out.guidance.force,
                 torque: out.guidance.torque,
+                plan: out.topological_plan.is_some(),
             });
         }
     }
@@ -127,9 +128,15 @@ impl FitReport {
             };
             let _ = writeln!(
                 s,
-                "  own intent {:.3}–{:.3} s: heads for {target} at {:.3} m/s{}",
+                "  own intent {:.3}–{:.3} s ({}): heads for {target} at {:.3} m/s{}",
                 i.from_time,
-                i.until_time,
+                i.last_time,
+                match i.ended {
+                    IntentEnd::Reached => "until it reached it",
+                    IntentEnd::Replanned => "until the session re-planned",
+                    IntentEnd::GaveUp => "then gave it up",
+                    IntentEnd::RecordingEnd => "until the recording ends",
+                },
                 i.speed,
                 if i.ignore_guidance {
                     ", ignoring the guidance"

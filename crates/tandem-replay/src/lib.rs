@@ -10,6 +10,7 @@
 //! with a result independent of the thread count, in deterministic shards.
 
 pub mod batch;
+pub mod closed_loop;
 pub mod fit;
 pub mod replay;
 pub mod report;

@@ -60,6 +60,8 @@ pub struct FitSample {
     pub force: [f64; 3],
     /// Guidance torque applied, N·m.
     pub torque: [f64; 3],
+    /// The stack made a new plan at this tick.
+    pub plan: bool,
 }
 
 /// Settings of a fit.
@@ -142,13 +144,30 @@ pub struct FittedIntent {
     /// Session time of its first tick, s.
     pub from_time: f64,
     /// Session time of its last tick, s.
-    pub until_time: f64,
+    pub last_time: f64,
+    /// How it ended.
+    pub ended: IntentEnd,
     /// Where the hand headed.
     pub target: FittedTarget,
     /// The guidance played no part while it lasted.
     pub ignore_guidance: bool,
     /// Hand speed toward the target, m/s.
     pub speed: f64,
+}
+
+/// How an own intent ended, which says how long a fitted participant keeps it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntentEnd {
+    /// The hand reached the target: kept until it is reached.
+    Reached,
+    /// The session re-planned (within 50 ms of its end): kept until the session re-plans
+    /// through the target or the hand reaches it.
+    Replanned,
+    /// Neither: the participant gave up; kept until the same time.
+    GaveUp,
+    /// The recording ends during it.
+    RecordingEnd,
 }
 
 /// How well the model explains the recording.
@@ -216,7 +235,7 @@ impl ParticipantFit {
                 .map(|i| IntentSpec {
                     from_time: Some(i.from_time),
                     in_step: None,
-                    until_time: Some(i.until_time),
+                    until_time: (i.ended == IntentEnd::GaveUp).then_some(i.last_time),
                     head_for_border: match &i.target {
                         FittedTarget::Border(b) => Some(b.clone()),
                         FittedTarget::Place(_) => None,
@@ -592,6 +611,40 @@ fn refine_run(
     if end > start { start..end } else { run }
 }
 
+/// How the intent over steps `run` ended: at its target, at a re-plan, at the recording's
+/// end, or none of these.
+fn intent_end(
+    model: &EnvironmentModel,
+    samples: &[FitSample],
+    run: &Range<usize>,
+    target: &FittedTarget,
+    dt: f64,
+) -> IntentEnd {
+    // Step i goes from sample i to sample i + 1: the hand's position after the last step.
+    let after = run.end;
+    if after + 1 >= samples.len() {
+        return IntentEnd::RecordingEnd;
+    }
+    let region = match target {
+        FittedTarget::Border(b) => model
+            .borders
+            .iter()
+            .find(|x| &x.label == b)
+            .map(|x| x.region),
+        FittedTarget::Place(p) => model.place_named(p).map(|x| x.region),
+    };
+    if region.is_some_and(|r| r.contains(&samples[after].pose.position)) {
+        return IntentEnd::Reached;
+    }
+    let w = window_ticks(dt, 0.05);
+    let near = after.saturating_sub(w)..(after + w + 1).min(samples.len());
+    if samples[near].iter().any(|s| s.plan) {
+        IntentEnd::Replanned
+    } else {
+        IntentEnd::GaveUp
+    }
+}
+
 /// Fits the participant model to `samples` (one per tick, in order) in `model`'s scene.
 pub fn fit_participant(
     model: &EnvironmentModel,
@@ -620,9 +673,11 @@ pub fn fit_participant(
             let r = refine_run(&k, r, &first, (lag, gain), &candidates);
             let (target, ignore_guidance, speed, _) =
                 fit_intent(&k, r.clone(), lag, gain, &candidates)?;
+            let ended = intent_end(model, samples, &r, &target, k.dt);
             let intent = FittedIntent {
                 from_time: k.time[r.start],
-                until_time: k.time[r.end - 1],
+                last_time: k.time[r.end - 1],
+                ended,
                 target,
                 ignore_guidance,
                 speed,

@@ -37,6 +37,7 @@ fn trial(
             pose: i.pose,
             force: o.guidance.force,
             torque: o.guidance.torque,
+            plan: o.topological_plan.is_some(),
         });
         ControlFlow::Continue(())
     })

@@ -1,0 +1,197 @@
+//! Closed-loop counterfactual replay (issue 16) from the real binary: the participant fitted
+//! from a recording drives the stack again. With no change it reproduces the recorded trial;
+//! a variant that should help (a cost model that plans the route the participant chose)
+//! removes the re-plan and reaches the goal sooner; one that should hurt (no intent
+//! re-planning: the planner never follows the participant) reaches it later; it is
+//! deterministic, writes a normal recording marked as a counterfactual, and its digest for
+//! the golden recording is pinned (`TANDEM_BLESS=1` to regenerate, with the reason).
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod common;
+use common::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// `tandem replay REC --closed-loop [--config C] --report R.json [--out O]` → the report.
+fn closed_loop(rec: &Path, dir: &Path, name: &str, config: Option<&str>, out: bool) -> Value {
+    let report = dir.join(format!("{name}.json"));
+    let mut cmd = tandem();
+    cmd.arg("replay")
+        .arg(rec)
+        .arg("--closed-loop")
+        .arg("--report")
+        .arg(&report);
+    if let Some(text) = config {
+        let c = dir.join(format!("{name}.toml"));
+        std::fs::write(&c, text).unwrap();
+        cmd.arg("--config").arg(c);
+    }
+    if out {
+        cmd.arg("--out").arg(dir.join(format!("{name}.mcap")));
+    }
+    let o = cmd.output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap()
+}
+
+/// A full fig. 11 a trial: the operator prefers the narrow passage P6 and makes the session
+/// re-plan through it.
+fn fig11a(dir: &Path) -> PathBuf {
+    let rec = dir.join("fig11a.mcap");
+    let script = repo().join("experiments/scripts/env1-fig11a-narrow-passage.toml");
+    let o = tandem()
+        .args(["run", "--duration", "60", "--script"])
+        .arg(script)
+        .arg("--record")
+        .arg(&rec)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    rec
+}
+
+fn time_to_goal(trial: &Value) -> f64 {
+    trial["time_to_goal_s"].as_f64().unwrap()
+}
+
+#[test]
+fn closed_loop_reproduces_helps_and_hurts_as_it_should() {
+    let d = tmp("closed-loop");
+    let rec = fig11a(&d);
+    let same = closed_loop(&rec, &d, "same", None, true);
+    let (r, c) = (&same["recorded"], &same["counterfactual"]);
+    assert_eq!(r["replans"], 1, "{same}");
+    assert_eq!(c["goal_reached"], true, "{same}");
+    assert_eq!(c["topological_paths"], r["topological_paths"], "{same}");
+    let rel = (time_to_goal(c) - time_to_goal(r)).abs() / time_to_goal(r);
+    assert!(
+        rel <= 0.1,
+        "time to goal {} vs {}",
+        time_to_goal(c),
+        time_to_goal(r)
+    );
+    assert!(same["parting"].is_null(), "{}", same["parting"]);
+
+    // Helps: very high places cost as much as high ones, so the planner takes the narrow
+    // passage the participant wanted from the start.
+    let help = closed_loop(
+        &rec,
+        &d,
+        "help",
+        Some("[planner.cost_model]\ncomplexity = [0.0, 0.5, 1.0, 1.0]\n"),
+        false,
+    );
+    let c = &help["counterfactual"];
+    assert_eq!(c["replans"], 0, "{help}");
+    assert_eq!(c["topological_paths"][0][1], "P6", "{help}");
+    assert!(time_to_goal(c) < time_to_goal(r), "{help}");
+    assert!(!help["parting"].is_null());
+
+    // Hurts: the session never re-plans from the participant's intent.
+    let hurt = closed_loop(&rec, &d, "hurt", Some("intent_replanning = false\n"), false);
+    let c = &hurt["counterfactual"];
+    assert_eq!(c["replans"], 0, "{hurt}");
+    assert!(time_to_goal(c) > time_to_goal(r), "{hurt}");
+    assert!(
+        c["time_exploring_s"].as_f64().unwrap() > r["time_exploring_s"].as_f64().unwrap(),
+        "{hurt}"
+    );
+
+    // Deterministic, and the counterfactual is a normal recording naming its source.
+    let again = closed_loop(&rec, &d, "again", None, false);
+    assert_eq!(
+        again["counterfactual"]["digest"],
+        same["counterfactual"]["digest"]
+    );
+    let cf = d.join("same.mcap");
+    let o = tandem()
+        .arg("info")
+        .arg(&cf)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let info = String::from_utf8_lossy(&o.stdout);
+    assert!(info.contains("fitted-participant"), "{info}");
+    assert!(info.contains("counterfactual_of"), "{info}");
+    let o = tandem()
+        .arg("replay")
+        .arg(&cf)
+        .arg("--require-identical")
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
+
+#[test]
+fn pinned_counterfactual_of_the_golden_recording() {
+    let d = tmp("closed-loop-golden");
+    let golden = repo().join("recordings/golden/env1-fig11a.mcap");
+    let rep = closed_loop(&golden, &d, "golden", None, false);
+    let digest = rep["counterfactual"]["digest"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let path = repo().join("crates/tandem-cli/tests/golden/env1-fig11a-closed-loop.digest");
+    if std::env::var_os("TANDEM_BLESS").is_some() {
+        std::fs::write(&path, format!("{digest}\n")).unwrap();
+    }
+    let pinned = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| panic!("missing {}; run with TANDEM_BLESS=1 once", path.display()));
+    assert_eq!(
+        digest,
+        pinned.trim(),
+        "the counterfactual of the golden recording changed"
+    );
+}
+
+#[test]
+fn closed_loop_of_what_cannot_be_fitted_is_an_error() {
+    let d = tmp("closed-loop-bad");
+    let rec = d.join("short.mcap");
+    let o = tandem()
+        .args(["run", "--duration", "0.2", "--record"])
+        .arg(&rec)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let o = tandem()
+        .arg("replay")
+        .arg(&rec)
+        .arg("--closed-loop")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("too short to fit"), "{err}");
+    // A variant the recorded configuration does not take is named, not a panic.
+    let c = d.join("bad.toml");
+    std::fs::write(&c, "[planner]\nforce_limit = -1.0\n").unwrap();
+    let golden = repo().join("recordings/golden/env1-fig11a.mcap");
+    let o = tandem()
+        .arg("replay")
+        .arg(&golden)
+        .arg("--closed-loop")
+        .arg("--config")
+        .arg(&c)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("bad.toml:2"), "{err}");
+}
