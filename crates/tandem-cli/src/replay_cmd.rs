@@ -3,12 +3,12 @@
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use tandem_replay::batch::{
-    MergeError, Shard, ShardReport, list_recordings, merge_reports, replay_batch, shard_file_name,
-    write_atomic,
+    MergeError, Shard, ShardReport, SummaryRow, closed_loop_batch, list_recordings, merge_reports,
+    replay_batch, shard_file_name, write_atomic,
 };
 use tandem_replay::closed_loop::{ClosedLoopOptions, closed_loop_file};
 use tandem_replay::{ReplayOptions, fit_file, replay_file};
-use tandem_report::summary_csv;
+use tandem_report::{counterfactual_csv, counterfactual_markdown, summary_csv};
 use tandem_session::ConfigOverride;
 
 /// Arguments of `tandem replay`.
@@ -38,7 +38,7 @@ pub struct ReplayArgs {
     pub require_identical: bool,
     /// Closed loop: the participant fitted from the recording drives the (changed) stack,
     /// instead of the recorded poses; the report compares recorded and counterfactual trials.
-    #[arg(long, conflicts_with_all = ["shard", "require_identical"])]
+    #[arg(long, conflicts_with = "require_identical")]
     pub closed_loop: bool,
 }
 
@@ -56,10 +56,7 @@ fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
 pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     let over = read_override(&a.config)?;
     let single = a.inputs.len() == 1 && a.inputs[0].is_file() && a.shard.is_none();
-    if a.closed_loop {
-        if !single {
-            bail!("--closed-loop replays one recording (a batch of them is not supported yet)");
-        }
+    if a.closed_loop && single {
         return closed_loop_cmd(a, over).map(|text| (text, true));
     }
     if single {
@@ -114,10 +111,24 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     );
     let bar = crate::progress::Progress::new(selected, "replayed");
     let progress = |done: usize, _total: usize| bar.done(done, String::new);
-    let report = replay_batch(&list, shard, over.as_ref(), a.threads, &progress);
+    let batch = if a.closed_loop {
+        closed_loop_batch
+    } else {
+        replay_batch
+    };
+    let report = batch(&list, shard, over.as_ref(), a.threads, &progress);
     bar.finish();
-    let csv = summary_csv(&report.rows)?;
+    let csv = batch_csv(&report.rows, a.closed_loop)?;
     let identical = report.rows.iter().all(|r| r.bit_identical);
+    if a.closed_loop && a.shard.is_none() {
+        let md = counterfactual_markdown(&report.rows);
+        if let Some(r) = &a.report {
+            let path = r.with_extension("md");
+            write_atomic(&path, md.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        eprint!("{md}");
+    }
     match (&a.report, a.shard.is_some()) {
         (Some(r), true) => {
             let name = shard_file_name(r, shard);
@@ -164,8 +175,18 @@ pub fn merge_cmd(dir: &Path, out: Option<&Path>) -> Result<String> {
         })?;
         reports.push((f.display().to_string(), r));
     }
+    let closed_loop = reports.first().is_some_and(|r| r.1.mode == "closed-loop");
     let rows = merge_reports(reports)?;
-    let csv = summary_csv(&rows)?;
+    let csv = batch_csv(&rows, closed_loop)?;
+    if closed_loop {
+        let md = counterfactual_markdown(&rows);
+        if let Some(o) = out {
+            let path = o.with_extension("md");
+            write_atomic(&path, md.as_bytes())
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        eprint!("{md}");
+    }
     if let Some(o) = out {
         write_atomic(o, csv.as_bytes()).with_context(|| format!("cannot write {}", o.display()))?;
         return Ok(format!(
@@ -212,4 +233,13 @@ fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<Strin
         ));
     }
     Ok(text)
+}
+
+/// The summary CSV of a batch: the replay summary, or recorded against counterfactual.
+fn batch_csv(rows: &[SummaryRow], closed_loop: bool) -> Result<String> {
+    Ok(if closed_loop {
+        counterfactual_csv(rows)?
+    } else {
+        summary_csv(rows)?
+    })
 }

@@ -195,3 +195,79 @@ fn closed_loop_of_what_cannot_be_fitted_is_an_error() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("bad.toml:2"), "{err}");
 }
+
+/// `tandem replay DIR --closed-loop …` → (CSV, Markdown written next to it).
+fn closed_loop_batch(dir: &Path, extra: &[&str], report: &Path) -> String {
+    let o = tandem()
+        .arg("replay")
+        .arg(dir)
+        .arg("--closed-loop")
+        .arg("--report")
+        .arg(report)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+#[test]
+fn closed_loop_batches_by_condition_independent_of_threads_and_shards() {
+    let d = tmp("closed-loop-batch");
+    let recs = d.join("recs");
+    std::fs::create_dir_all(&recs).unwrap();
+    for (name, condition, seed) in [("a1", "A", "1"), ("a2", "A", "2"), ("b1", "B", "3")] {
+        let o = tandem()
+            .args(["run", "--duration", "1.5", "--seed", seed, "--label"])
+            .arg(format!("condition={condition}"))
+            .arg("--record")
+            .arg(recs.join(format!("{name}.mcap")))
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let one = closed_loop_batch(&recs, &["--threads", "1"], &d.join("one.csv"));
+    let two = closed_loop_batch(&recs, &["--threads", "2"], &d.join("two.csv"));
+    let csv = std::fs::read_to_string(d.join("one.csv")).unwrap();
+    assert_eq!(csv, std::fs::read_to_string(d.join("two.csv")).unwrap());
+    assert_eq!(one.replace("one.csv", ""), two.replace("two.csv", ""));
+    assert_eq!(csv.lines().count(), 4, "{csv}");
+    assert!(
+        csv.lines().nth(1).unwrap().contains("a1.mcap,A,,ok,"),
+        "{csv}"
+    );
+    let md = std::fs::read_to_string(d.join("one.md")).unwrap();
+    assert!(md.contains("## A: 2 recordings"), "{md}");
+    assert!(md.contains("## B: 1 recordings"), "{md}");
+    assert!(md.contains("| path length | 2 |"), "{md}");
+    // Shards merge into the same summary.
+    let shards = d.join("shards");
+    for k in ["1/2", "2/2"] {
+        closed_loop_batch(&recs, &["--shard", k], &shards.join("s.csv"));
+    }
+    let o = tandem()
+        .args(["report", "merge"])
+        .arg(&shards)
+        .arg("--out")
+        .arg(d.join("merged.csv"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(d.join("merged.csv")).unwrap(), csv);
+    assert_eq!(std::fs::read_to_string(d.join("merged.md")).unwrap(), md);
+}

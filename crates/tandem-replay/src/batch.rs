@@ -8,6 +8,7 @@
 //! configuration override and the Tandem version. The summary CSV of the rows is
 //! `tandem-report`'s.
 
+use crate::closed_loop::{ClosedLoopOptions, TrialMetrics, closed_loop_file};
 use crate::replay::{ReplayOptions, replay_file};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -172,7 +173,7 @@ impl Shard {
 }
 
 /// One row of the batch summary.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SummaryRow {
     /// Index in the full sorted list.
     pub index: usize,
@@ -208,6 +209,61 @@ pub struct SummaryRow {
     pub digest: String,
     /// Error message.
     pub error: String,
+    /// A closed-loop batch's comparison (`None` in an open-loop batch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopRow>,
+}
+
+/// The trial metrics a closed-loop batch compares.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RowMetrics {
+    /// Goal reached.
+    pub goal_reached: bool,
+    /// Time to goal, s.
+    pub time_to_goal_s: Option<f64>,
+    /// Path length, m.
+    pub path_length_m: f64,
+    /// Re-plans.
+    pub replans: u64,
+    /// Mean authority weight.
+    pub mean_alpha: f64,
+    /// Time in exploring mode, s.
+    pub time_exploring_s: f64,
+    /// Largest guidance force, N.
+    pub peak_force_n: f64,
+}
+
+impl From<&TrialMetrics> for RowMetrics {
+    fn from(m: &TrialMetrics) -> Self {
+        let s = &m.summary;
+        RowMetrics {
+            goal_reached: s.goal_reached,
+            time_to_goal_s: s.time_to_goal_s,
+            path_length_m: s.path_length_m,
+            replans: s.replans,
+            mean_alpha: s.mean_alpha,
+            time_exploring_s: s.time_exploring_s,
+            peak_force_n: m.peak_force_n,
+        }
+    }
+}
+
+/// One recording of a closed-loop batch: recorded against counterfactual.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClosedLoopRow {
+    /// The recording's `condition` label (a study's), empty without one.
+    pub condition: String,
+    /// The recording's `participant` label, empty without one.
+    pub participant: String,
+    /// The recorded trial.
+    pub recorded: RowMetrics,
+    /// The counterfactual trial.
+    pub counterfactual: RowMetrics,
+    /// Session time of the first plan where they part (`None`: same plans, or the
+    /// counterfactual made fewer).
+    pub parted_at_s: Option<f64>,
+    /// The fit's R² of the hand's velocity.
+    pub fit_r2: f64,
 }
 
 /// A shard's report (what `report merge` joins).
@@ -225,6 +281,9 @@ pub struct ShardReport {
     pub config_digest: String,
     /// Which shard.
     pub shard: Shard,
+    /// `open-loop` (recorded inputs) or `closed-loop` (fitted participants).
+    #[serde(default = "open_loop")]
+    pub mode: String,
     /// Rows of this shard, by index.
     pub rows: Vec<SummaryRow>,
 }
@@ -250,6 +309,10 @@ pub fn config_digest(text: Option<&str>) -> String {
     hex(Sha256::digest(text.unwrap_or("").as_bytes()))
 }
 
+fn open_loop() -> String {
+    "open-loop".to_string()
+}
+
 /// Replays `shard` of `list` on `threads` workers; `progress(done, total)` is called after
 /// each recording.
 pub fn replay_batch(
@@ -259,7 +322,54 @@ pub fn replay_batch(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> ShardReport {
-    let items = shard.select(list);
+    let rows = rows_on_threads(&shard.select(list), threads, progress, &|index, path| {
+        replay_row(index, path, config_override)
+    });
+    shard_report(list, shard, config_override, open_loop(), rows)
+}
+
+/// Closed-loop replays of `shard` of `list` (each recording's fitted participant drives the
+/// stack with the override), on `threads` workers, like [`replay_batch`].
+pub fn closed_loop_batch(
+    list: &[PathBuf],
+    shard: Shard,
+    config_override: Option<&ConfigOverride>,
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> ShardReport {
+    let rows = rows_on_threads(&shard.select(list), threads, progress, &|index, path| {
+        closed_loop_row(index, path, config_override)
+    });
+    shard_report(list, shard, config_override, "closed-loop".into(), rows)
+}
+
+fn shard_report(
+    list: &[PathBuf],
+    shard: Shard,
+    config_override: Option<&ConfigOverride>,
+    mode: String,
+    rows: Vec<SummaryRow>,
+) -> ShardReport {
+    ShardReport {
+        format: "tandem-shard-report/1".to_string(),
+        tandem_version: env!("CARGO_PKG_VERSION").to_string(),
+        list_digest: list_digest(list),
+        list_len: list.len(),
+        config_digest: config_digest(config_override.map(|o| o.text.as_str())),
+        shard,
+        mode,
+        rows,
+    }
+}
+
+/// The row of every item, made by `row` on `threads` workers and stored by item, so the
+/// result does not depend on the thread count.
+fn rows_on_threads(
+    items: &[(usize, PathBuf)],
+    threads: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    row: &(dyn Fn(usize, &Path) -> SummaryRow + Sync),
+) -> Vec<SummaryRow> {
     let total = items.len();
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -274,8 +384,8 @@ pub fn replay_batch(
                         break;
                     }
                     let (index, path) = &items[j];
-                    let row = replay_row(*index, path, config_override);
-                    results.lock().unwrap_or_else(PoisonError::into_inner)[j] = Some(row);
+                    let r = row(*index, path);
+                    results.lock().unwrap_or_else(PoisonError::into_inner)[j] = Some(r);
                     let d = done.fetch_add(1, Ordering::SeqCst) + 1;
                     progress(d, total);
                 }
@@ -283,27 +393,57 @@ pub fn replay_batch(
         }
     });
     // Every item has its row: one whose worker died is an error row, never a missing one.
-    let rows = results
+    results
         .into_inner()
         .unwrap_or_else(PoisonError::into_inner)
         .into_iter()
-        .zip(&items)
-        .map(|(row, (index, path))| {
-            row.unwrap_or_else(|| SummaryRow {
+        .zip(items)
+        .map(|(r, (index, path))| {
+            r.unwrap_or_else(|| SummaryRow {
                 error: "the worker replaying it stopped".to_string(),
                 ..error_row(*index, path)
             })
         })
-        .collect();
-    ShardReport {
-        format: "tandem-shard-report/1".to_string(),
-        tandem_version: env!("CARGO_PKG_VERSION").to_string(),
-        list_digest: list_digest(list),
-        list_len: list.len(),
-        config_digest: config_digest(config_override.map(|o| o.text.as_str())),
-        shard,
-        rows,
+        .collect()
+}
+
+fn closed_loop_row(
+    index: usize,
+    path: &Path,
+    config_override: Option<&ConfigOverride>,
+) -> SummaryRow {
+    let opts = ClosedLoopOptions {
+        config_override: config_override.cloned(),
+        out: None,
+    };
+    let mut row = error_row(index, path);
+    match closed_loop_file(path, &opts) {
+        Err(e) => row.error = e.to_string(),
+        Ok(r) => {
+            let (rec, cf) = (&r.recorded.summary, &r.counterfactual.summary);
+            row.status = "ok".into();
+            row.ticks = cf.ticks;
+            row.goal_recorded = rec.goal_reached;
+            row.goal_replayed = cf.goal_reached;
+            row.time_to_goal_recorded_s = rec.time_to_goal_s;
+            row.time_to_goal_replayed_s = cf.time_to_goal_s;
+            row.replans_recorded = rec.replans;
+            row.replans_replayed = cf.replans;
+            row.random_configurations_recorded = rec.random_configurations;
+            row.random_configurations_replayed = cf.random_configurations;
+            row.digest = cf.digest.clone();
+            row.error = r.fit.damage.clone().unwrap_or_default();
+            row.closed_loop = Some(ClosedLoopRow {
+                condition: r.labels.get("condition").cloned().unwrap_or_default(),
+                participant: r.labels.get("participant").cloned().unwrap_or_default(),
+                recorded: RowMetrics::from(&r.recorded),
+                counterfactual: RowMetrics::from(&r.counterfactual),
+                parted_at_s: r.parting.as_ref().and_then(|p| p.time_s),
+                fit_r2: r.fit.fit.quality.r2_velocity,
+            });
+        }
     }
+    row
 }
 
 /// The row of a recording that could not be replayed (its `error` still empty).
@@ -326,6 +466,7 @@ fn error_row(index: usize, path: &Path) -> SummaryRow {
         max_force_difference_n: 0.0,
         digest: String::new(),
         error: String::new(),
+        closed_loop: None,
     }
 }
 
@@ -457,6 +598,7 @@ pub fn merge_reports(
                 &reference.tandem_version,
                 &r.tandem_version,
             ),
+            ("mode", &reference.mode, &r.mode),
         ] {
             if a != b {
                 return Err(MergeError::Mismatch {

@@ -64,6 +64,8 @@ pub struct CounterfactualReport {
     pub recording: String,
     /// Whether a configuration override was applied.
     pub config_overridden: bool,
+    /// The recording's labels (a study's participant, condition, …).
+    pub labels: BTreeMap<String, String>,
     /// The fitted participant that drove the counterfactual.
     pub fit: FitReport,
     /// The recorded trial.
@@ -261,6 +263,7 @@ pub fn closed_loop_file(
     Ok(CounterfactualReport {
         recording: pstr,
         config_overridden: opts.config_override.is_some(),
+        labels: info.labels.clone(),
         fit,
         parting: parting(&recorded_plans, &cf_plans),
         recorded,

@@ -23,6 +23,7 @@ fn row(index: usize) -> SummaryRow {
         max_force_difference_n: 0.0,
         digest: format!("d{index}"),
         error: String::new(),
+        closed_loop: None,
     }
 }
 
@@ -45,6 +46,7 @@ fn shard(k: u32, n: u32) -> (String, ShardReport) {
             list_len: LEN,
             config_digest: "config-a".into(),
             shard: s,
+            mode: "open-loop".into(),
             rows,
         },
     )
@@ -100,6 +102,25 @@ fn a_shard_from_another_tandem_version_is_refused_naming_it() {
         "{msg}"
     );
     assert!(msg.contains("0.2.0") && msg.contains("0.1.0"), "{msg}");
+}
+
+#[test]
+fn an_open_loop_shard_does_not_merge_with_closed_loop_ones() {
+    let mut reports = all(3);
+    for r in &mut reports[1..] {
+        r.1.mode = "closed-loop".into();
+    }
+    let e = merge_reports(reports).unwrap_err();
+    assert!(
+        matches!(e, MergeError::Mismatch { ref what, .. } if what == "mode"),
+        "{e:?}"
+    );
+    // A shard report written before the mode existed reads as open loop.
+    let json = serde_json::to_value(&all(1)[0].1).unwrap();
+    let mut old = json.as_object().unwrap().clone();
+    old.remove("mode");
+    let back: ShardReport = serde_json::from_value(old.into()).unwrap();
+    assert_eq!(back.mode, "open-loop");
 }
 
 #[test]

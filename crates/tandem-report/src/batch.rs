@@ -143,6 +143,7 @@ mod tests {
             } else {
                 String::new()
             },
+            closed_loop: None,
         }
     }
 

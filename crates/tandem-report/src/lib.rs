@@ -15,6 +15,7 @@
 
 pub mod batch;
 pub mod chart;
+pub mod counterfactual;
 mod error;
 pub mod experiment;
 pub mod stats;
@@ -22,6 +23,7 @@ pub mod table;
 
 pub use batch::summary_csv;
 pub use chart::{Bar, BarChart, YScale};
+pub use counterfactual::{counterfactual_csv, counterfactual_markdown};
 pub use error::ReportError;
 pub use experiment::{CaseStats, experiment_csv, experiment_markdown, experiment_svg};
 pub use stats::Stats;

@@ -1,0 +1,247 @@
+//! The closed-loop batch summary (`tandem replay DIR --closed-loop --report summary.csv`): one
+//! CSV row per recording (recorded and counterfactual metrics side by side), and a Markdown
+//! summary with, per condition, the mean change of each metric (counterfactual − recorded)
+//! and its 95 % confidence interval.
+//!
+//! The interval is Student's t: `mean ± t(0.975, n − 1) · sd / √n` over the recordings of a
+//! condition that have the metric on both sides (time to goal only when both reached it).
+//! The t quantiles are a table (n − 1 up to 30, then the normal 1.96): a statistics crate
+//! would be a dependency for 31 numbers.
+
+use crate::ReportError;
+use crate::stats::Stats;
+use crate::table::{CsvTable, Fixed};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use tandem_replay::batch::{RowMetrics, SummaryRow};
+
+/// One recording's CSV row.
+#[derive(Serialize)]
+struct Row<'a> {
+    recording: &'a str,
+    condition: &'a str,
+    participant: &'a str,
+    status: &'a str,
+    fit_r2: Option<Fixed<4>>,
+    goal_recorded: Option<bool>,
+    goal_counterfactual: Option<bool>,
+    time_to_goal_recorded_s: Option<Fixed<4>>,
+    time_to_goal_counterfactual_s: Option<Fixed<4>>,
+    path_length_recorded_m: Option<Fixed<4>>,
+    path_length_counterfactual_m: Option<Fixed<4>>,
+    replans_recorded: Option<u64>,
+    replans_counterfactual: Option<u64>,
+    mean_alpha_recorded: Option<Fixed<4>>,
+    mean_alpha_counterfactual: Option<Fixed<4>>,
+    time_exploring_recorded_s: Option<Fixed<4>>,
+    time_exploring_counterfactual_s: Option<Fixed<4>>,
+    peak_force_recorded_n: Option<Fixed<4>>,
+    peak_force_counterfactual_n: Option<Fixed<4>>,
+    parted_at_s: Option<Fixed<4>>,
+    error: &'a str,
+}
+
+impl<'a> Row<'a> {
+    fn of(r: &'a SummaryRow) -> Self {
+        let c = r.closed_loop.as_ref();
+        let (rec, cf) = (c.map(|c| &c.recorded), c.map(|c| &c.counterfactual));
+        let f = |m: Option<&RowMetrics>, get: fn(&RowMetrics) -> f64| m.map(|m| Fixed(get(m)));
+        Row {
+            recording: &r.recording,
+            condition: c.map_or("", |c| c.condition.as_str()),
+            participant: c.map_or("", |c| c.participant.as_str()),
+            status: &r.status,
+            fit_r2: c.map(|c| Fixed(c.fit_r2)),
+            goal_recorded: rec.map(|m| m.goal_reached),
+            goal_counterfactual: cf.map(|m| m.goal_reached),
+            time_to_goal_recorded_s: rec.and_then(|m| m.time_to_goal_s).map(Fixed),
+            time_to_goal_counterfactual_s: cf.and_then(|m| m.time_to_goal_s).map(Fixed),
+            path_length_recorded_m: f(rec, |m| m.path_length_m),
+            path_length_counterfactual_m: f(cf, |m| m.path_length_m),
+            replans_recorded: rec.map(|m| m.replans),
+            replans_counterfactual: cf.map(|m| m.replans),
+            mean_alpha_recorded: f(rec, |m| m.mean_alpha),
+            mean_alpha_counterfactual: f(cf, |m| m.mean_alpha),
+            time_exploring_recorded_s: f(rec, |m| m.time_exploring_s),
+            time_exploring_counterfactual_s: f(cf, |m| m.time_exploring_s),
+            peak_force_recorded_n: f(rec, |m| m.peak_force_n),
+            peak_force_counterfactual_n: f(cf, |m| m.peak_force_n),
+            parted_at_s: c.and_then(|c| c.parted_at_s).map(Fixed),
+            error: &r.error,
+        }
+    }
+}
+
+/// The CSV: one row per recording, by list index.
+pub fn counterfactual_csv(rows: &[SummaryRow]) -> Result<String, ReportError> {
+    let mut rows: Vec<&SummaryRow> = rows.iter().collect();
+    rows.sort_by_key(|r| r.index);
+    let header = crate::header_of(&Row::of(&SummaryRow::default()))?;
+    let mut table = CsvTable::new(header.split(','))?;
+    for r in rows {
+        table.row(&Row::of(r))?;
+    }
+    table.finish()
+}
+
+/// `t(0.975, df)` for df = 1…30; beyond, the normal quantile.
+fn t975(df: usize) -> f64 {
+    const T: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
+    ];
+    T.get(df.wrapping_sub(1)).copied().unwrap_or(1.96)
+}
+
+/// Mean change and the half-width of its 95 % interval (`None` with fewer than two values).
+fn change(values: &[f64]) -> (Stats, Option<f64>) {
+    let s = Stats::of(values);
+    let half = s.sd.map(|sd| t975(s.n - 1) * sd / (s.n as f64).sqrt());
+    (s, half)
+}
+
+/// The metrics compared: name, unit, and the value of one side when it is defined.
+type Metric = (&'static str, &'static str, fn(&RowMetrics) -> Option<f64>);
+
+const METRICS: [Metric; 6] = [
+    ("time to goal", "s", |m| m.time_to_goal_s),
+    ("path length", "m", |m| Some(m.path_length_m)),
+    ("re-plans", "", |m| Some(m.replans as f64)),
+    ("mean α", "", |m| Some(m.mean_alpha)),
+    ("time exploring", "s", |m| Some(m.time_exploring_s)),
+    ("peak force", "N", |m| Some(m.peak_force_n)),
+];
+
+/// The Markdown summary: per condition, goals reached on each side and the mean change of
+/// every metric with its 95 % confidence interval.
+pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
+    let mut by_condition: BTreeMap<&str, Vec<&SummaryRow>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.closed_loop.is_some()) {
+        let c = r.closed_loop.as_ref().map_or("", |c| c.condition.as_str());
+        by_condition.entry(c).or_default().push(r);
+    }
+    let failed = rows.iter().filter(|r| r.closed_loop.is_none()).count();
+    let mut s = String::from("# Closed-loop counterfactual summary\n\n");
+    let _ = writeln!(
+        s,
+        "{} recordings replayed closed loop, {failed} could not be (see the CSV's error column). Changes are counterfactual − recorded, mean ± 95 % confidence interval (Student's t).\n",
+        rows.len() - failed
+    );
+    for (condition, rs) in by_condition {
+        let name = if condition.is_empty() {
+            "(no condition label)"
+        } else {
+            condition
+        };
+        let cl: Vec<_> = rs.iter().filter_map(|r| r.closed_loop.as_ref()).collect();
+        let goals = |side: fn(&tandem_replay::batch::ClosedLoopRow) -> bool| {
+            cl.iter().filter(|c| side(c)).count()
+        };
+        let _ = writeln!(
+            s,
+            "## {name}: {} recordings, goal reached {} recorded / {} counterfactual\n",
+            cl.len(),
+            goals(|c| c.recorded.goal_reached),
+            goals(|c| c.counterfactual.goal_reached)
+        );
+        let _ = writeln!(
+            s,
+            "| metric | n | recorded mean | counterfactual mean | change | 95 % CI |\n|---|---|---|---|---|---|"
+        );
+        for (metric, unit, get) in METRICS {
+            let pairs: Vec<(f64, f64)> = cl
+                .iter()
+                .filter_map(|c| Some((get(&c.recorded)?, get(&c.counterfactual)?)))
+                .collect();
+            let diffs: Vec<f64> = pairs.iter().map(|(a, b)| b - a).collect();
+            let mean = |v: Vec<f64>| Stats::of(&v).mean;
+            let fmt = |x: Option<f64>| {
+                x.map_or("-".to_string(), |x| {
+                    format!("{x:.3} {unit}").trim_end().to_string()
+                })
+            };
+            let (d, half) = change(&diffs);
+            let ci = match (d.mean, half) {
+                (Some(m), Some(h)) => format!("[{:.3}, {:.3}]", m - h, m + h),
+                _ => "-".to_string(),
+            };
+            let _ = writeln!(
+                s,
+                "| {metric} | {} | {} | {} | {} | {ci} |",
+                d.n,
+                fmt(mean(pairs.iter().map(|p| p.0).collect())),
+                fmt(mean(pairs.iter().map(|p| p.1).collect())),
+                fmt(d.mean)
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use tandem_replay::batch::ClosedLoopRow;
+
+    fn row(index: usize, condition: &str, ttg: (f64, f64)) -> SummaryRow {
+        let m = |t: f64| RowMetrics {
+            goal_reached: true,
+            time_to_goal_s: Some(t),
+            path_length_m: 2.0 * t,
+            replans: 1,
+            ..RowMetrics::default()
+        };
+        SummaryRow {
+            index,
+            recording: format!("r{index}.mcap"),
+            status: "ok".into(),
+            closed_loop: Some(ClosedLoopRow {
+                condition: condition.into(),
+                recorded: m(ttg.0),
+                counterfactual: m(ttg.1),
+                ..ClosedLoopRow::default()
+            }),
+            ..SummaryRow::default()
+        }
+    }
+
+    #[test]
+    fn per_condition_mean_change_with_a_t_interval() {
+        // Changes -1, -2, -3: mean -2, sd 1, n 3: half-width t(0.975, 2) / sqrt(3) = 2.484.
+        let rows = [
+            row(0, "a", (10.0, 9.0)),
+            row(1, "a", (10.0, 8.0)),
+            row(2, "a", (10.0, 7.0)),
+            row(3, "b", (5.0, 6.0)),
+        ];
+        let md = counterfactual_markdown(&rows);
+        assert!(md.contains("## a: 3 recordings"), "{md}");
+        assert!(
+            md.contains("| time to goal | 3 | 10.000 s | 8.000 s | -2.000 s | [-4.484, 0.484] |"),
+            "{md}"
+        );
+        assert!(md.contains("## b: 1 recordings"), "{md}");
+        assert!(
+            md.contains("| time to goal | 1 | 5.000 s | 6.000 s | 1.000 s | - |"),
+            "{md}"
+        );
+        let csv = counterfactual_csv(&rows).unwrap();
+        assert_eq!(csv.lines().count(), 5);
+        assert!(
+            csv.lines().nth(1).unwrap().starts_with("r0.mcap,a,,ok,"),
+            "{csv}"
+        );
+    }
+
+    #[test]
+    fn t_quantiles() {
+        assert_eq!(t975(1), 12.706);
+        assert_eq!(t975(30), 2.042);
+        assert_eq!(t975(31), 1.96);
+        assert_eq!(t975(0), 1.96);
+    }
+}
