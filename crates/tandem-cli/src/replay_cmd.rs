@@ -67,16 +67,8 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
                 out: a.out.clone(),
             },
         )?;
-        let md = rep.to_markdown();
-        if let Some(r) = &a.report {
-            let bytes = if r.extension().is_some_and(|e| e == "md") {
-                md.clone().into_bytes()
-            } else {
-                serde_json::to_vec_pretty(&rep)?
-            };
-            write_atomic(r, &bytes).with_context(|| format!("cannot write {}", r.display()))?;
-        }
-        let mut text = md;
+        let mut text = rep.to_markdown();
+        write_report(a.report.as_deref(), &text, &rep)?;
         if let Some(o) = &a.out {
             text.push_str(&format!("\nreplayed session written to {}\n", o.display()));
         }
@@ -216,16 +208,8 @@ fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<Strin
         out: a.out.clone(),
     };
     let rep = closed_loop_file(&a.inputs[0], &opts)?;
-    let md = rep.to_markdown();
-    if let Some(r) = &a.report {
-        let bytes = if r.extension().is_some_and(|e| e == "md") {
-            md.clone().into_bytes()
-        } else {
-            serde_json::to_vec_pretty(&rep)?
-        };
-        write_atomic(r, &bytes).with_context(|| format!("cannot write {}", r.display()))?;
-    }
-    let mut text = md;
+    let mut text = rep.to_markdown();
+    write_report(a.report.as_deref(), &text, &rep)?;
     if let Some(o) = &a.out {
         text.push_str(&format!(
             "\ncounterfactual session written to {}\n",
@@ -242,4 +226,18 @@ fn batch_csv(rows: &[SummaryRow], closed_loop: bool) -> Result<String> {
     } else {
         summary_csv(rows)?
     })
+}
+
+/// Writes a single recording's report to `path`: the Markdown `md` for a `.md` file, else
+/// `report` as JSON.
+fn write_report(path: Option<&Path>, md: &str, report: &impl serde::Serialize) -> Result<()> {
+    let Some(r) = path else {
+        return Ok(());
+    };
+    let bytes = if r.extension().is_some_and(|e| e == "md") {
+        md.as_bytes().to_vec()
+    } else {
+        serde_json::to_vec_pretty(report)?
+    };
+    write_atomic(r, &bytes).with_context(|| format!("cannot write {}", r.display()))
 }

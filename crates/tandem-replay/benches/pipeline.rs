@@ -173,4 +173,28 @@ fn main() {
             kib / 1024.0
         );
     }
+    fit_and_closed_loop(&long, ticks);
+}
+
+/// The participant fit and the closed-loop replay of the long recording (in process).
+fn fit_and_closed_loop(long: &Path, ticks: u64) {
+    let t = Instant::now();
+    let fit = tandem_replay::fit_file(long).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    let p = fit.fit.params;
+    println!(
+        "participant fit: {secs:.2} s for {ticks} ticks (compliance {:.3} of 0.3, speed {:.3} of 0.4, noise {:.4} of 0.05, R² {:.3})",
+        p.compliance, p.speed, p.noise, fit.fit.quality.r2_velocity
+    );
+    let t = Instant::now();
+    let cf = tandem_replay::closed_loop::closed_loop_file(long, &Default::default()).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    let s = &cf.counterfactual.summary;
+    println!(
+        "closed-loop replay (fit included): {secs:.2} s for {} ticks ({:.0} s of session) = {:.0}x real time, ended by {}",
+        s.ticks,
+        s.duration_s,
+        s.duration_s / secs,
+        cf.ended_by
+    );
 }

@@ -11,18 +11,16 @@
 //! The counterfactual is deterministic: the session seed is the recording's, and so is the
 //! fitted participant's noise seed.
 
-use crate::fit::{FitReport, fit_file};
-use crate::replay::{ReplayError, rebuild_scene, replay_config};
+use crate::fit::{FitReport, fit_samples, open, read_ticks};
+use crate::replay::{ReplayError, attachments};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SessionInfo, SessionReader, SessionRecorder};
-use tandem_session::channel::TickDecoder;
 use tandem_session::runner::{EndConditions, FnSink, TickSink, run_session};
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionStack, SimulatedOperator, TickOutput};
@@ -119,23 +117,6 @@ impl Metrics {
     }
 }
 
-/// The recorded trial's metrics and plans.
-fn recorded_metrics(path: &Path, pstr: &str) -> Result<(TrialMetrics, Plans), ReplayError> {
-    let mut reader = SessionReader::open(path)?;
-    let mut decoder = TickDecoder::new(None);
-    let mut metrics = Metrics::new(reader.info().rate_hz);
-    let mut out = TickOutput::default();
-    // A damaged tail ends the recorded trial where it is cut (the fit says so too).
-    while let Ok(Some(rt)) = reader.next_tick() {
-        rt.decode(&mut decoder, &mut out)
-            .map_err(|e| ReplayError::decode(pstr, e))?;
-        if let Some(input) = rt.input {
-            metrics.add(&input, &out);
-        }
-    }
-    Ok(metrics.finish())
-}
-
 /// The first plan the two trials do not share.
 fn parting(recorded: &Plans, counterfactual: &Plans) -> Option<Parting> {
     let n = recorded.len().max(counterfactual.len());
@@ -169,31 +150,6 @@ fn parting(recorded: &Plans, counterfactual: &Plans) -> Option<Parting> {
     })
 }
 
-/// The recording's model and the configuration the counterfactual runs with.
-fn setup(
-    path: &Path,
-    pstr: &str,
-    opts: &ClosedLoopOptions,
-) -> Result<
-    (
-        SessionReader,
-        Arc<EnvironmentModel>,
-        tandem_session::SessionConfig,
-    ),
-    ReplayError,
-> {
-    let reader = SessionReader::open(path)?;
-    let scene = rebuild_scene(&reader, pstr)?;
-    let model = EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
-        ReplayError::Scene {
-            path: pstr.to_string(),
-            source,
-        }
-    })?;
-    let config = replay_config(reader.info(), opts.config_override.as_ref(), pstr)?;
-    Ok((reader, Arc::new(model), config))
-}
-
 /// Replays the recording at `path` closed loop: its fitted participant drives the current
 /// stack (with the variant configuration), until the goal or twice the recorded duration.
 pub fn closed_loop_file(
@@ -201,10 +157,16 @@ pub fn closed_loop_file(
     opts: &ClosedLoopOptions,
 ) -> Result<CounterfactualReport, ReplayError> {
     let pstr = path.display().to_string();
-    let fit = fit_file(path)?;
-    let (recorded, recorded_plans) = recorded_metrics(path, &pstr)?;
-    let (reader, model, config) = setup(path, &pstr, opts)?;
-    let info = reader.info().clone();
+    let mut o = open(path, &pstr, opts.config_override.as_ref())?;
+    // One pass: the recorded trial's metrics and the fit's samples (a damaged tail ends the
+    // recorded trial where it is cut; the fit says so).
+    let mut metrics = Metrics::new(o.info.rate_hz);
+    let (samples, damage) = read_ticks(&mut o.reader, &pstr, None, &mut |i, out| {
+        metrics.add(i, out)
+    })?;
+    let (recorded, recorded_plans) = metrics.finish();
+    let fit = fit_samples(&o, &pstr, &samples, damage)?;
+    let (reader, model, config, info) = (o.reader, o.model, o.config, o.info);
     let config_err = |detail: String| ReplayError::Config {
         path: pstr.clone(),
         detail,
@@ -297,18 +259,11 @@ fn counterfactual_writer(
     out_info
         .labels
         .insert("counterfactual".into(), "closed-loop".into());
-    let mut atts: Vec<(String, Vec<u8>)> = reader
-        .raw()
-        .attachments()
-        .iter()
-        .map(|a| (a.name.clone(), a.data.clone()))
-        .collect();
-    atts.sort();
     Ok(SessionRecorder::create(
         out,
         RecorderOptions::new(),
         &out_info,
-        &atts,
+        &attachments(reader),
     )?)
 }
 

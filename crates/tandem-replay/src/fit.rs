@@ -5,10 +5,19 @@ use crate::replay::{ReplayError, rebuild_scene, replay_config};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::session::SessionReader;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
+use tandem_session::channel::{OutputChannel, TickDecoder};
+use tandem_session::{ConfigOverride, SessionConfig, TickInput};
+
+/// The channels a fit decodes.
+const FIT_CHANNELS: [OutputChannel; 3] = [
+    OutputChannel::Guidance,
+    OutputChannel::Events,
+    OutputChannel::TopologicalPlan,
+];
 use tandem_session::participant::{
     FitOptions, FitSample, FittedTarget, IntentEnd, ParticipantFit, fit_participant,
 };
@@ -32,37 +41,68 @@ pub struct FitReport {
     pub fit: ParticipantFit,
 }
 
-/// Fits the participant of the recording at `path`. A damaged tail is cut off (the fit uses
-/// the ticks before it and says so).
-pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
-    let pstr = path.display().to_string();
-    let mut reader = SessionReader::open(path)?;
+/// A recording opened for a fit: its reader, info, model and recorded configuration.
+pub(crate) struct Opened {
+    pub reader: SessionReader,
+    pub info: tandem_recording::session::SessionInfo,
+    pub model: Arc<EnvironmentModel>,
+    pub config: SessionConfig,
+}
+
+/// Opens the recording at `path` and rebuilds its model and configuration (`over` applied).
+pub(crate) fn open(
+    path: &Path,
+    pstr: &str,
+    over: Option<&ConfigOverride>,
+) -> Result<Opened, ReplayError> {
+    let reader = SessionReader::open(path)?;
     let info = reader.info().clone();
-    let scene = rebuild_scene(&reader, &pstr)?;
+    let scene = rebuild_scene(&reader, pstr)?;
     let model = EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
         ReplayError::Scene {
-            path: pstr.clone(),
+            path: pstr.to_string(),
             source,
         }
     })?;
-    let config = replay_config(&info, None, &pstr)?;
+    let config = replay_config(&info, over, pstr)?;
+    Ok(Opened {
+        reader,
+        info,
+        model: Arc::new(model),
+        config,
+    })
+}
+
+/// Reads every tick of `reader` (stopping at damage, which is returned), decoding the
+/// channels `only` names (all when `None`), and hands each to `tick`; returns the fit samples
+/// (the accepted inputs with the guidance answering them).
+pub(crate) fn read_ticks(
+    reader: &mut SessionReader,
+    pstr: &str,
+    only: Option<&[OutputChannel]>,
+    tick: &mut dyn FnMut(&TickInput, &TickOutput),
+) -> Result<(Vec<FitSample>, Option<String>), ReplayError> {
     let mut decoder = TickDecoder::new(None);
     let mut out = TickOutput::default();
     let mut samples = Vec::new();
-    let mut damage = None;
     loop {
         let rt = match reader.next_tick() {
             Ok(Some(rt)) => rt,
-            Ok(None) => break,
-            Err(e) => {
-                damage = Some(e.to_string());
-                break;
-            }
+            Ok(None) => return Ok((samples, None)),
+            Err(e) => return Ok((samples, Some(e.to_string()))),
         };
-        rt.decode(&mut decoder, &mut out)
-            .map_err(|e| ReplayError::decode(&pstr, e))?;
+        let wanted = rt
+            .messages()
+            .filter(|(topic, _)| only.is_none_or(|o| o.iter().any(|c| c.topic() == *topic)));
+        decoder
+            .decode(rt.tick, rt.input.as_ref(), wanted, &mut out)
+            .map_err(|e| ReplayError::decode(pstr, e))?;
+        let Some(input) = rt.input else {
+            continue;
+        };
+        tick(&input, &out);
         // Only accepted inputs moved the session (a refused pose has no guidance answer).
-        if let (Some(input), true) = (rt.input, out.accepted) {
+        if out.accepted {
             samples.push(FitSample {
                 time: input.time,
                 pose: input.pose,
@@ -72,12 +112,21 @@ pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
             });
         }
     }
+}
+
+/// Fits `samples` read from `o`'s recording into a report.
+pub(crate) fn fit_samples(
+    o: &Opened,
+    pstr: &str,
+    samples: &[FitSample],
+    damage: Option<String>,
+) -> Result<FitReport, ReplayError> {
     let opts = FitOptions {
-        force_limit: config.planner.force_limit,
+        force_limit: o.config.planner.force_limit,
         ..FitOptions::default()
     };
-    let fit = fit_participant(&model, &samples, &opts).map_err(|source| ReplayError::Fit {
-        path: pstr.clone(),
+    let fit = fit_participant(&o.model, samples, &opts).map_err(|source| ReplayError::Fit {
+        path: pstr.to_string(),
         source,
     })?;
     let duration_s = match (samples.first(), samples.last()) {
@@ -85,14 +134,25 @@ pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
         _ => 0.0,
     };
     Ok(FitReport {
-        recording: pstr,
-        scene: info.scene_name,
-        object: info.object,
+        recording: pstr.to_string(),
+        scene: o.info.scene_name.clone(),
+        object: o.info.object.clone(),
         ticks: samples.len(),
         duration_s,
         damage,
         fit,
     })
+}
+
+/// Fits the participant of the recording at `path`. A damaged tail is cut off (the fit uses
+/// the ticks before it and says so).
+pub fn fit_file(path: &Path) -> Result<FitReport, ReplayError> {
+    let pstr = path.display().to_string();
+    let mut o = open(path, &pstr, None)?;
+    // Only what the fit reads: the guidance, the events (whether the input was accepted) and
+    // the plans; the other channels are the bulk of a tick's bytes.
+    let (samples, damage) = read_ticks(&mut o.reader, &pstr, Some(&FIT_CHANNELS), &mut |_, _| {})?;
+    fit_samples(&o, &pstr, &samples, damage)
 }
 
 impl FitReport {

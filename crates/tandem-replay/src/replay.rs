@@ -373,6 +373,17 @@ fn replay_writer(
     })?;
     out_info.tandem_version = env!("CARGO_PKG_VERSION").to_string();
     out_info.labels.insert("replay_of".into(), pstr.to_string());
+    Ok(SessionRecorder::create(
+        out,
+        RecorderOptions::new(),
+        &out_info,
+        &attachments(reader),
+    )?)
+}
+
+/// The recording's attachments (scene and meshes), sorted by name, to copy into a recording
+/// derived from it.
+pub fn attachments(reader: &SessionReader) -> Vec<(String, Vec<u8>)> {
     let mut atts: Vec<(String, Vec<u8>)> = reader
         .raw()
         .attachments()
@@ -380,12 +391,7 @@ fn replay_writer(
         .map(|a| (a.name.clone(), a.data.clone()))
         .collect();
     atts.sort();
-    Ok(SessionRecorder::create(
-        out,
-        RecorderOptions::new(),
-        &out_info,
-        &atts,
-    )?)
+    atts
 }
 
 /// Replays one recording.
