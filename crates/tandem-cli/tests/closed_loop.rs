@@ -136,6 +136,21 @@ fn closed_loop_reproduces_helps_and_hurts_as_it_should() {
         "{}",
         String::from_utf8_lossy(&o.stdout)
     );
+    let rrd = d.join("same.rrd");
+    let o = tandem()
+        .arg("view")
+        .arg(&cf)
+        .arg("--save")
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
 }
 
 #[test]
