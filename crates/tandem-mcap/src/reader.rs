@@ -821,9 +821,10 @@ impl State {
     }
 }
 
-/// Every record of an uncompressed chunk fits in the chunk's records (`mcap` 0.26's linear
-/// reader subtracts a record's length from what is left of the chunk without checking: an
-/// overflow panic with overflow checks on, found by the `session_reader` fuzzer). Other
+/// Every record of an uncompressed chunk fits in the chunk's records, headers included
+/// (`mcap` 0.26's linear reader subtracts a record's length from what is left of the chunk
+/// without checking: an overflow panic with overflow checks on, found twice by the
+/// `session_reader` fuzzer). Other
 /// faults of the chunk are left to the reader, which reports them.
 fn uncompressed_records_fit(body: &[u8]) -> std::result::Result<(), Damage> {
     let u64_at = |i: usize| {
@@ -860,6 +861,16 @@ fn uncompressed_records_fit(body: &[u8]) -> std::result::Result<(), Damage> {
             });
         }
         pos += OPCODE_LEN_SIZE as usize + len as usize;
+    }
+    // Fewer bytes left than a record header: the reader would take the header from past the
+    // chunk's records and underflow the same way (found by the fuzzer too).
+    if let Some(&opcode) = records.get(pos) {
+        return Err(Damage::RecordCut {
+            record: opcode_name(opcode),
+            opcode,
+            claims: OPCODE_LEN_SIZE,
+            available: (records.len() - pos) as u64,
+        });
     }
     Ok(())
 }
