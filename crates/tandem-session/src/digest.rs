@@ -1,12 +1,16 @@
-//! A fingerprint of an output stream: SHA-256 over every output message's JSON, in tick order
+//! A fingerprint of an output stream: XXH3-128 over every output message's JSON, in tick order
 //! and, within a tick, in the channel order of [`OutputChannel::ALL`]
 //! ([`TickOutput::messages`]). The recorder writes the same JSON, so a recording's digest can
 //! be recomputed from the file and compared with a replay's.
+//!
+//! The digest guards against accidents (a change that alters outputs), not adversaries, so a
+//! fast non-cryptographic hash does: XXH3 runs at memory speed where SHA-256 took 41 % of a
+//! whole-process replay (issue 17). 128 bits make an accidental collision out of reach.
 
 use crate::channel::OutputChannel;
 use crate::io::TickOutput;
 use serde::Serialize;
-use sha2::{Digest, Sha256};
+use xxhash_rust::xxh3::Xxh3Default;
 
 /// Output topics in digest order (the topics of [`OutputChannel::ALL`]).
 pub const OUTPUT_TOPICS: [&str; OutputChannel::COUNT] = {
@@ -22,7 +26,7 @@ pub const OUTPUT_TOPICS: [&str; OutputChannel::COUNT] = {
 /// Running digest of an output stream.
 #[derive(Clone, Default)]
 pub struct OutputDigest {
-    hasher: Sha256,
+    hasher: Xxh3Default,
     messages: u64,
     scratch: Vec<u8>,
 }
@@ -43,9 +47,9 @@ impl OutputDigest {
 
     /// Adds one message of `topic` given as its JSON bytes.
     pub fn add_json(&mut self, topic: &str, json: &[u8]) {
-        self.hasher.update((topic.len() as u32).to_le_bytes());
+        self.hasher.update(&(topic.len() as u32).to_le_bytes());
         self.hasher.update(topic.as_bytes());
-        self.hasher.update((json.len() as u64).to_le_bytes());
+        self.hasher.update(&(json.len() as u64).to_le_bytes());
         self.hasher.update(json);
         self.messages += 1;
     }
@@ -78,11 +82,6 @@ impl OutputDigest {
 
     /// The hex digest so far.
     pub fn hex(&self) -> String {
-        self.hasher
-            .clone()
-            .finalize()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect()
+        format!("{:032x}", self.hasher.digest128())
     }
 }
