@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SessionInfo, SessionReader, SessionRecorder};
+use tandem_session::io::EventKind;
 use tandem_session::runner::{EndConditions, FnSink, TickSink, run_session};
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionStack, SimulatedOperator, TickOutput};
@@ -42,6 +43,8 @@ pub struct TrialMetrics {
     pub summary: TrialSummary,
     /// Largest guidance force felt, N.
     pub peak_force_n: f64,
+    /// Plans that failed (`plan_failed` events): a variant that cannot plan shows here.
+    pub failed_plans: u64,
 }
 
 /// The first plan where the counterfactual parts from the recording.
@@ -83,6 +86,7 @@ type Plans = Vec<(f64, Vec<String>)>;
 struct Metrics {
     summary: SummaryBuilder,
     peak_force: f64,
+    failed_plans: u64,
     plans: Plans,
 }
 
@@ -91,6 +95,7 @@ impl Metrics {
         Metrics {
             summary: SummaryBuilder::new(rate_hz),
             peak_force: 0.0,
+            failed_plans: 0,
             plans: Vec::new(),
         }
     }
@@ -102,6 +107,11 @@ impl Metrics {
         if norm.is_finite() {
             self.peak_force = self.peak_force.max(norm);
         }
+        self.failed_plans += out
+            .events
+            .iter()
+            .filter(|e| matches!(e.event, EventKind::PlanFailed { .. }))
+            .count() as u64;
         if let Some(p) = &out.topological_plan {
             let path = p.steps.iter().map(|s| s.place_name.clone()).collect();
             self.plans.push((out.time, path));
@@ -112,6 +122,7 @@ impl Metrics {
         let metrics = TrialMetrics {
             summary: self.summary.finish(),
             peak_force_n: self.peak_force,
+            failed_plans: self.failed_plans,
         };
         (metrics, self.plans)
     }
@@ -313,6 +324,11 @@ impl CounterfactualReport {
                 format!("{:.3} m", cs.path_length_m),
             ),
             ("re-plans", rs.replans.to_string(), cs.replans.to_string()),
+            (
+                "failed plans",
+                r.failed_plans.to_string(),
+                c.failed_plans.to_string(),
+            ),
             (
                 "mean α",
                 format!("{:.3}", rs.mean_alpha),
