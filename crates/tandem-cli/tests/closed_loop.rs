@@ -29,13 +29,7 @@ fn closed_loop(rec: &Path, dir: &Path, name: &str, config: Option<&str>, out: bo
     if out {
         cmd.arg("--out").arg(dir.join(format!("{name}.mcap")));
     }
-    let o = cmd.output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    ok(&cmd.output().unwrap());
     serde_json::from_slice(&std::fs::read(report).unwrap()).unwrap()
 }
 
@@ -44,18 +38,9 @@ fn closed_loop(rec: &Path, dir: &Path, name: &str, config: Option<&str>, out: bo
 fn fig11a(dir: &Path) -> PathBuf {
     let rec = dir.join("fig11a.mcap");
     let script = repo().join("experiments/scripts/env1-fig11a-narrow-passage.toml");
-    let o = tandem()
-        .args(["run", "--duration", "60", "--script"])
-        .arg(script)
-        .arg("--record")
-        .arg(&rec)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    sim_run(
+        &rec,
+        &["--duration", "60", "--script", script.to_str().unwrap()],
     );
     rec
 }
@@ -114,42 +99,28 @@ fn closed_loop_reproduces_helps_and_hurts_as_it_should() {
         same["counterfactual"]["digest"]
     );
     let cf = d.join("same.mcap");
-    let o = tandem()
+    let info = ok(&tandem()
         .arg("info")
         .arg(&cf)
         .arg("--json")
         .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0));
-    let info = String::from_utf8_lossy(&o.stdout);
+        .unwrap());
     assert!(info.contains("fitted-participant"), "{info}");
     assert!(info.contains("counterfactual_of"), "{info}");
-    let o = tandem()
+    let replay = tandem()
         .arg("replay")
         .arg(&cf)
         .arg("--require-identical")
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stdout)
-    );
+        .output();
+    ok(&replay.unwrap());
     let rrd = d.join("same.rrd");
-    let o = tandem()
+    ok(&tandem()
         .arg("view")
         .arg(&cf)
         .arg("--save")
         .arg(&rrd)
         .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+        .unwrap());
     assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
 }
 
@@ -179,12 +150,7 @@ fn pinned_counterfactual_of_the_golden_recording() {
 fn closed_loop_of_what_cannot_be_fitted_is_an_error() {
     let d = tmp("closed-loop-bad");
     let rec = d.join("short.mcap");
-    let o = tandem()
-        .args(["run", "--duration", "0.2", "--record"])
-        .arg(&rec)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0));
+    sim_run(&rec, &["--duration", "0.2"]);
     let o = tandem()
         .arg("replay")
         .arg(&rec)
@@ -213,22 +179,13 @@ fn closed_loop_of_what_cannot_be_fitted_is_an_error() {
 
 /// `tandem replay DIR --closed-loop …` → (CSV, Markdown written next to it).
 fn closed_loop_batch(dir: &Path, extra: &[&str], report: &Path) -> String {
-    let o = tandem()
-        .arg("replay")
+    let mut cmd = tandem();
+    cmd.arg("replay")
         .arg(dir)
         .arg("--closed-loop")
         .arg("--report")
-        .arg(report)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).to_string()
+        .arg(report);
+    ok(&cmd.args(extra).output().unwrap())
 }
 
 #[test]
@@ -237,18 +194,11 @@ fn closed_loop_batches_by_condition_independent_of_threads_and_shards() {
     let recs = d.join("recs");
     std::fs::create_dir_all(&recs).unwrap();
     for (name, condition, seed) in [("a1", "A", "1"), ("a2", "A", "2"), ("b1", "B", "3")] {
-        let o = tandem()
-            .args(["run", "--duration", "1.5", "--seed", seed, "--label"])
-            .arg(format!("condition={condition}"))
-            .arg("--record")
-            .arg(recs.join(format!("{name}.mcap")))
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
+        let rec = recs.join(format!("{name}.mcap"));
+        let label = format!("condition={condition}");
+        sim_run(
+            &rec,
+            &["--duration", "1.5", "--seed", seed, "--label", &label],
         );
     }
     let one = closed_loop_batch(&recs, &["--threads", "1"], &d.join("one.csv"));
@@ -270,19 +220,9 @@ fn closed_loop_batches_by_condition_independent_of_threads_and_shards() {
     for k in ["1/2", "2/2"] {
         closed_loop_batch(&recs, &["--shard", k], &shards.join("s.csv"));
     }
-    let o = tandem()
-        .args(["report", "merge"])
-        .arg(&shards)
-        .arg("--out")
-        .arg(d.join("merged.csv"))
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let mut merge = tandem();
+    merge.args(["report", "merge"]).arg(&shards).arg("--out");
+    ok(&merge.arg(d.join("merged.csv")).output().unwrap());
     assert_eq!(std::fs::read_to_string(d.join("merged.csv")).unwrap(), csv);
     assert_eq!(std::fs::read_to_string(d.join("merged.md")).unwrap(), md);
 }

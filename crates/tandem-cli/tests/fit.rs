@@ -49,17 +49,7 @@ fn fit_reads_back_the_golden_operator() {
 fn a_recording_too_short_to_fit_is_an_error() {
     let d = tmp("fit-short");
     let rec = d.join("short.mcap");
-    let o = tandem()
-        .args(["run", "--duration", "0.2", "--record"])
-        .arg(&rec)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    sim_run(&rec, &["--duration", "0.2"]);
     let o = tandem().arg("fit").arg(&rec).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
