@@ -29,6 +29,14 @@ pub enum RecordingError {
         detail: String,
     },
 
+    /// The recorder can write no more: it was finished, or its writer thread stopped (it
+    /// panicked, or an error it met was already returned).
+    #[error("{path}: the recorder's writer has stopped; nothing more can be written")]
+    WriterStopped {
+        /// The file (`<writer>` for a caller-supplied writer).
+        path: PathBuf,
+    },
+
     /// [`RecorderOptions`](crate::RecorderOptions) hold a value that is not allowed.
     #[error("invalid recorder options: {0}")]
     InvalidOptions(String),

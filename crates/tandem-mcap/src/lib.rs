@@ -39,6 +39,17 @@
 //! file is a sequence of complete records plus at most one torn record at the end. [`recover`]
 //! turns such a file into a valid indexed MCAP.
 //!
+//! The interval is checked by the part of the recorder that owns the file. By default that part
+//! runs on a writer thread ([`RecorderOptions::writer_thread`]): the recording thread serialises
+//! each message into a pooled buffer and enqueues it, and chunk compression and file writes
+//! happen on the writer thread, which handles the queue in order and decides chunk boundaries on
+//! log times alone, so the file's bytes are those of the inline mode. What a SIGKILL can lose
+//! then grows by what is still queued: in the steady state the writer thread is at most one poll
+//! ([`WRITER_POLL`], 0.5 ms) plus the time to write one tick behind; if the disk stalls, the
+//! queue holds at most [`WRITER_QUEUE_LEN`] commands and then blocks the recording thread
+//! (nothing is dropped). [`Recorder::flush`], attachments, metadata and topic registration wait
+//! for the writer thread, so after they return the file holds everything written before them.
+//!
 //! # Reading
 //!
 //! [`RecordingReader`] streams messages in file order with memory bounded by the largest chunk,
@@ -49,11 +60,13 @@
 //! `ros2 bag info`.
 
 mod error;
+mod file_writer;
 mod info;
 mod reader;
 mod recover;
 mod summary;
 mod writer;
+mod writer_thread;
 
 pub use error::{Damage, RecordingError, Result};
 pub use info::{AttachmentInfo, MetadataInfo, RecordingInfo, TopicInfo, info};
@@ -67,6 +80,7 @@ pub use writer::{
     Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, MAX_CHUNK_BYTES,
     MAX_CHUNK_INTERVAL_NS, Recorder, RecorderOptions, Topic, Untyped, library_identifier,
 };
+pub use writer_thread::{POLL as WRITER_POLL, QUEUE_LEN as WRITER_QUEUE_LEN};
 
 /// MCAP message encoding of every Tandem channel.
 pub const MESSAGE_ENCODING: &str = "json";

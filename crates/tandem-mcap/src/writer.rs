@@ -1,6 +1,7 @@
 //! Writing recordings: [`RecorderOptions`], [`Recorder`], [`Topic`].
 
 use std::{
+    borrow::Cow,
     collections::BTreeMap,
     fs::File,
     io::{BufWriter, Seek, Write},
@@ -13,9 +14,9 @@ use mcap::records::{MessageHeader, Metadata};
 use schemars::JsonSchema;
 use serde::Serialize;
 
-use crate::{
-    MESSAGE_ENCODING, RecordingError, Result, SCHEMA_ENCODING, error::RecordingError as E,
-};
+use crate::file_writer::{FileWriter, Op, Reply};
+use crate::writer_thread::WriterThread;
+use crate::{Result, error::RecordingError as E};
 
 /// Default chunk interval: 250 ms of session time.
 pub const DEFAULT_CHUNK_INTERVAL_NS: u64 = 250_000_000;
@@ -72,6 +73,7 @@ pub struct RecorderOptions {
     chunk_interval_ns: u64,
     compression: Option<Compression>,
     profile: String,
+    writer_thread: bool,
 }
 
 impl Default for RecorderOptions {
@@ -80,12 +82,13 @@ impl Default for RecorderOptions {
             chunk_interval_ns: DEFAULT_CHUNK_INTERVAL_NS,
             compression: Some(Compression::Zstd),
             profile: DEFAULT_PROFILE.to_string(),
+            writer_thread: true,
         }
     }
 }
 
 impl RecorderOptions {
-    /// Defaults: 250 ms chunk interval, zstd, profile `"tandem"`.
+    /// Defaults: 250 ms chunk interval, zstd, profile `"tandem"`, writer thread on.
     pub fn new() -> Self {
         Self::default()
     }
@@ -107,6 +110,19 @@ impl RecorderOptions {
     pub fn profile(mut self, profile: impl Into<String>) -> Self {
         self.profile = profile.into();
         self
+    }
+
+    /// Compress and write on a writer thread (the default), so the recording thread only
+    /// serialises; `false` does everything on the caller's thread, so that the file is up to
+    /// date when each call returns. The file's bytes are the same either way.
+    pub fn writer_thread(mut self, on: bool) -> Self {
+        self.writer_thread = on;
+        self
+    }
+
+    /// Whether compression and writes run on a writer thread.
+    pub fn get_writer_thread(&self) -> bool {
+        self.writer_thread
     }
 
     /// The configured chunk interval in ns.
@@ -218,19 +234,30 @@ struct Registered {
     schema_json: Vec<u8>,
 }
 
+/// Where the file-owning half of a recorder runs.
+enum Backend<W: Write + Seek> {
+    /// On the caller's thread.
+    Inline(Box<FileWriter<W>>),
+    /// On the writer thread.
+    Thread(WriterThread<W>),
+    /// After `finish`.
+    Finished,
+}
+
 /// Writes one session recording as MCAP.
 ///
 /// See the [crate docs](crate) for the file layout and the crash-safety contract. Call
 /// [`finish`](Self::finish) to close the file and see errors; a recorder dropped without it
-/// still writes the summary and footer (best effort, errors ignored).
+/// still writes the summary and footer (best effort, errors ignored). By default chunk
+/// compression and file writes run on a writer thread ([`RecorderOptions::writer_thread`]):
+/// a write serialises the message into a pooled buffer and enqueues it; an error the writer
+/// thread meets is returned by a later call.
 pub struct Recorder<W: Write + Seek> {
     id: u64,
     path: PathBuf,
     options: RecorderOptions,
-    writer: mcap::Writer<W>,
+    backend: Backend<W>,
     topics: BTreeMap<String, Registered>,
-    /// Log time of the first message in the currently open chunk, if one is open.
-    chunk_start_ns: Option<u64>,
     scratch: Vec<u8>,
     messages_written: u64,
 }
@@ -241,37 +268,41 @@ impl Recorder<BufWriter<File>> {
         let path = path.as_ref();
         options.validate()?;
         let file = File::create(path).map_err(|e| E::io(path, "create", e))?;
-        let mut rec = Self::new(BufWriter::with_capacity(256 * 1024, file), options)?;
-        rec.path = path.to_path_buf();
-        Ok(rec)
+        Self::start(
+            BufWriter::with_capacity(256 * 1024, file),
+            options,
+            path.to_path_buf(),
+        )
     }
 }
 
-impl<W: Write + Seek> Recorder<W> {
+impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// Starts a recording on `writer` (the MCAP magic and header are written immediately).
     pub fn new(writer: W, options: RecorderOptions) -> Result<Self> {
+        Self::start(writer, options, PathBuf::from("<writer>"))
+    }
+
+    fn start(writer: W, options: RecorderOptions, path: PathBuf) -> Result<Self> {
         options.validate()?;
-        let path = PathBuf::from("<writer>");
-        let mut writer = options
-            .mcap_options()
-            .create(writer)
-            .map_err(|source| E::Write {
-                path: path.clone(),
-                what: "MCAP header".to_string(),
-                source,
-            })?;
-        writer.flush().map_err(|source| E::Write {
+        let header_err = |source| E::Write {
             path: path.clone(),
             what: "MCAP header".to_string(),
             source,
-        })?;
+        };
+        let mut writer = options.mcap_options().create(writer).map_err(header_err)?;
+        writer.flush().map_err(header_err)?;
+        let file = FileWriter::new(path.clone(), options.chunk_interval_ns, writer);
+        let backend = if options.writer_thread {
+            Backend::Thread(WriterThread::spawn(path.clone(), file)?)
+        } else {
+            Backend::Inline(Box::new(file))
+        };
         Ok(Self {
             id: NEXT_RECORDER_ID.fetch_add(1, Ordering::Relaxed),
             path,
             options,
-            writer,
+            backend,
             topics: BTreeMap::new(),
-            chunk_start_ns: None,
             scratch: Vec::with_capacity(1024),
             messages_written: 0,
         })
@@ -287,9 +318,19 @@ impl<W: Write + Seek> Recorder<W> {
         self.messages_written
     }
 
-    fn write_err(&self, what: String) -> impl FnOnce(mcap::McapError) -> RecordingError + use<W> {
-        let path = self.path.clone();
-        move |source| E::Write { path, what, source }
+    /// Runs an op with a reply: inline with `inline`, or on the writer thread as `op`.
+    fn call<T>(
+        &mut self,
+        inline: impl FnOnce(&mut FileWriter<W>) -> Result<T>,
+        op: impl FnOnce(Reply<T>) -> Op,
+    ) -> Result<T> {
+        match &mut self.backend {
+            Backend::Inline(file) => inline(file),
+            Backend::Thread(thread) => thread.call(op),
+            Backend::Finished => Err(E::WriterStopped {
+                path: self.path.clone(),
+            }),
+        }
     }
 
     /// Registers `topic` with the JSON Schema of `T` under `schema_name`.
@@ -320,41 +361,21 @@ impl<W: Write + Seek> Recorder<W> {
             schema_name: schema_name.to_string(),
             source,
         })?;
-        if let Some(existing) = self.topics.get(topic) {
-            if existing.schema_name == schema_name && existing.schema_json == schema_json {
-                return Ok(Topic {
-                    recorder_id: self.id,
-                    channel_id: existing.channel_id,
+        let channel_id = match self.topics.get(topic) {
+            Some(existing)
+                if existing.schema_name == schema_name && existing.schema_json == schema_json =>
+            {
+                existing.channel_id
+            }
+            Some(existing) => {
+                return Err(E::TopicConflict {
                     topic: topic.to_string(),
-                    schema_name: schema_name.to_string(),
-                    _type: PhantomData,
+                    existing: existing.schema_name.clone(),
+                    requested: schema_name.to_string(),
                 });
             }
-            return Err(E::TopicConflict {
-                topic: topic.to_string(),
-                existing: existing.schema_name.clone(),
-                requested: schema_name.to_string(),
-            });
-        }
-        let err = self.write_err(format!("schema {schema_name} for topic {topic}"));
-        let schema_id = self
-            .writer
-            .add_schema(schema_name, SCHEMA_ENCODING, &schema_json)
-            .map_err(err)?;
-        let err = self.write_err(format!("channel for topic {topic}"));
-        let channel_id = self
-            .writer
-            .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
-            .map_err(err)?;
-        self.close_chunk(format!("channel for topic {topic}"))?;
-        self.topics.insert(
-            topic.to_string(),
-            Registered {
-                channel_id,
-                schema_name: schema_name.to_string(),
-                schema_json,
-            },
-        );
+            None => self.add_topic(topic, schema_name, schema_json)?,
+        };
         Ok(Topic {
             recorder_id: self.id,
             channel_id,
@@ -364,17 +385,40 @@ impl<W: Write + Seek> Recorder<W> {
         })
     }
 
-    /// Closes the open chunk (if any) and flushes the underlying writer, so everything written so
-    /// far is in the file (handed to the OS; no `fsync`).
-    pub fn flush(&mut self) -> Result<()> {
-        self.close_chunk("flush".to_string())
+    fn add_topic(&mut self, topic: &str, schema_name: &str, schema_json: Vec<u8>) -> Result<u16> {
+        let (t, s, j) = (
+            topic.to_string(),
+            schema_name.to_string(),
+            schema_json.clone(),
+        );
+        let channel_id = self.call(
+            |f| f.register(topic, schema_name, &schema_json),
+            |reply| Op::Register {
+                topic: t,
+                schema_name: s,
+                schema_json: j,
+                reply,
+            },
+        )?;
+        self.topics.insert(
+            topic.to_string(),
+            Registered {
+                channel_id,
+                schema_name: schema_name.to_string(),
+                schema_json,
+            },
+        );
+        Ok(channel_id)
     }
 
-    fn close_chunk(&mut self, what: String) -> Result<()> {
-        let err = self.write_err(what);
-        self.writer.flush().map_err(err)?;
-        self.chunk_start_ns = None;
-        Ok(())
+    /// Closes the open chunk (if any) and flushes the underlying writer, so everything written so
+    /// far is in the file (handed to the OS; no `fsync`). With the writer thread, this waits
+    /// until the thread has written everything queued before it.
+    pub fn flush(&mut self) -> Result<()> {
+        self.call(
+            |f| f.close_chunk("flush".to_string()),
+            |reply| Op::Flush { reply },
+        )
     }
 
     /// Tells the recorder that session time has reached `now_ns` without writing anything.
@@ -382,14 +426,13 @@ impl<W: Write + Seek> Recorder<W> {
     /// Closes and flushes the open chunk if it has been open for at least the chunk interval, so
     /// the crash-safety contract holds even when no message follows. Call it once per tick.
     pub fn advance(&mut self, now_ns: u64) -> Result<()> {
-        // Session time going backwards (should not happen) also closes the chunk, so the
-        // contract cannot silently stretch.
-        if let Some(start) = self.chunk_start_ns
-            && (now_ns < start || now_ns - start >= self.options.chunk_interval_ns)
-        {
-            self.close_chunk(format!("chunk closed at session time {now_ns} ns"))?;
+        match &mut self.backend {
+            Backend::Inline(file) => file.advance(now_ns),
+            Backend::Thread(thread) => thread.send(Op::Advance(now_ns)),
+            Backend::Finished => Err(E::WriterStopped {
+                path: self.path.clone(),
+            }),
         }
-        Ok(())
     }
 
     /// Writes `value` on `topic` at session time `log_time_ns` (also used as publish time).
@@ -434,28 +477,34 @@ impl<W: Write + Seek> Recorder<W> {
                 topic: topic.topic.clone(),
             });
         }
-        self.advance(log_time_ns)?;
-        self.scratch.clear();
-        serde_json::to_writer(&mut self.scratch, value).map_err(|source| E::Serialize {
-            topic: topic.topic.clone(),
-            schema_name: topic.schema_name.clone(),
-            source,
-        })?;
         let header = MessageHeader {
             channel_id: topic.channel_id,
             sequence: tick as u32,
             log_time: log_time_ns,
             publish_time: log_time_ns,
         };
-        if let Err(source) = self.writer.write_to_known_channel(&header, &self.scratch) {
-            return Err(E::Write {
-                path: self.path.clone(),
-                what: format!("message on topic {} at {log_time_ns} ns", topic.topic),
-                source,
-            });
-        }
-        if self.chunk_start_ns.is_none() {
-            self.chunk_start_ns = Some(log_time_ns);
+        let mut data = match &self.backend {
+            Backend::Thread(thread) => thread.buffer(),
+            _ => std::mem::take(&mut self.scratch),
+        };
+        data.clear();
+        serde_json::to_writer(&mut data, value).map_err(|source| E::Serialize {
+            topic: topic.topic.clone(),
+            schema_name: topic.schema_name.clone(),
+            source,
+        })?;
+        match &mut self.backend {
+            Backend::Inline(file) => {
+                let r = file.message(&header, &data);
+                self.scratch = data;
+                r?;
+            }
+            Backend::Thread(thread) => thread.send(Op::Message { header, data })?,
+            Backend::Finished => {
+                return Err(E::WriterStopped {
+                    path: self.path.clone(),
+                });
+            }
         }
         self.messages_written += 1;
         Ok(())
@@ -471,44 +520,57 @@ impl<W: Write + Seek> Recorder<W> {
         bytes: &[u8],
         log_time_ns: u64,
     ) -> Result<()> {
-        let err = self.write_err(format!("attachment {name}"));
-        self.writer
-            .attach(&mcap::Attachment {
-                log_time: log_time_ns,
-                create_time: log_time_ns,
-                name: name.to_string(),
-                media_type: media_type.to_string(),
-                data: std::borrow::Cow::Borrowed(bytes),
-            })
-            .map_err(err)?;
-        self.close_chunk(format!("attachment {name}"))
+        self.call(
+            |f| {
+                f.attach(&attachment(
+                    name,
+                    media_type,
+                    Cow::Borrowed(bytes),
+                    log_time_ns,
+                ))
+            },
+            |reply| Op::Attach {
+                attachment: attachment(name, media_type, Cow::Owned(bytes.to_vec()), log_time_ns),
+                reply,
+            },
+        )
     }
 
     /// Writes a metadata record named `name`. Closes the open chunk and flushes.
     pub fn metadata(&mut self, name: &str, metadata: BTreeMap<String, String>) -> Result<()> {
-        let err = self.write_err(format!("metadata {name}"));
-        self.writer
-            .write_metadata(&Metadata {
-                name: name.to_string(),
-                metadata,
-            })
-            .map_err(err)?;
-        self.close_chunk(format!("metadata {name}"))
+        let metadata = Metadata {
+            name: name.to_string(),
+            metadata,
+        };
+        let m = metadata.clone();
+        self.call(|f| f.metadata(&m), |reply| Op::Metadata { metadata, reply })
     }
 
     /// Closes the last chunk, writes the summary section (indexes, statistics) and footer,
     /// flushes, and returns the underlying writer.
-    pub fn finish(self) -> Result<W> {
-        let Self {
-            mut writer, path, ..
-        } = self;
-        writer.finish().map_err(|source| E::Write {
-            path: path.clone(),
-            what: "summary and footer".to_string(),
-            source,
-        })?;
-        let mut inner = writer.into_inner();
-        inner.flush().map_err(|e| E::io(path, "flush", e))?;
-        Ok(inner)
+    pub fn finish(mut self) -> Result<W> {
+        match std::mem::replace(&mut self.backend, Backend::Finished) {
+            Backend::Inline(file) => file.finish(),
+            Backend::Thread(thread) => thread.finish(),
+            Backend::Finished => Err(E::WriterStopped {
+                path: self.path.clone(),
+            }),
+        }
+    }
+}
+
+/// An attachment record logged and created at `log_time_ns`.
+fn attachment<'a>(
+    name: &str,
+    media_type: &str,
+    data: Cow<'a, [u8]>,
+    log_time_ns: u64,
+) -> mcap::Attachment<'a> {
+    mcap::Attachment {
+        log_time: log_time_ns,
+        create_time: log_time_ns,
+        name: name.to_string(),
+        media_type: media_type.to_string(),
+        data,
     }
 }

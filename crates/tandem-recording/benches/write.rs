@@ -33,7 +33,7 @@ fn pose(tick: u64) -> DevicePose {
     }
 }
 
-fn record<W: std::io::Write + std::io::Seek>(w: W, c: Option<Compression>) -> W {
+fn record<W: std::io::Write + std::io::Seek + Send + 'static>(w: W, c: Option<Compression>) -> W {
     let mut rec = Recorder::new(w, RecorderOptions::new().compression(c)).unwrap();
     let topic = rec
         .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")

@@ -249,7 +249,7 @@ impl SessionRecorder<std::io::BufWriter<std::fs::File>> {
     }
 }
 
-impl<W: Write + Seek> SessionRecorder<W> {
+impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
     /// Starts a session recording on an open recorder.
     pub fn start(
         mut rec: Recorder<W>,
@@ -501,7 +501,7 @@ pub fn digest_outputs(tick: &RecordedTick, digest: &mut OutputDigest) {
     }
 }
 
-impl<W: Write + Seek> TickSink for SessionRecorder<W> {
+impl<W: Write + Seek + Send + 'static> TickSink for SessionRecorder<W> {
     fn on_tick(
         &mut self,
         input: &TickInput,

@@ -1,11 +1,19 @@
 //! The chunk-interval crash-safety contract, checked on the bytes actually on disk while the
-//! recorder is still open (a copy of the partial file stands in for a SIGKILLed process).
+//! recorder is still open (a copy of the partial file stands in for a SIGKILLed process). The
+//! SIGKILL of a real session, with the writer thread, is `tandem-cli/tests/crash.rs`.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 mod common;
 
 use common::*;
 use tandem_recording::{Recorder, RecorderOptions, RecordingError, RecordingReader, info, recover};
+
+/// The inline mode: the file is up to date when each call returns, so a copy taken between
+/// calls is what a SIGKILL at that point leaves. The writer thread writes the same bytes
+/// (`writer_thread.rs`), later by at most what is queued.
+fn inline() -> RecorderOptions {
+    RecorderOptions::new().writer_thread(false)
+}
 
 /// Reads a crashed copy: returns the (log_time, tick) of every message before the damage and the
 /// final error.
@@ -27,8 +35,7 @@ fn read_partial(path: &std::path::Path) -> (Vec<(u64, u64)>, Option<RecordingErr
 fn check_interval(interval_ns: u64, name: &str) {
     let dir = tmp_dir(name);
     let path = dir.join("live.mcap");
-    let mut rec =
-        Recorder::create(&path, RecorderOptions::new().chunk_interval_ns(interval_ns)).unwrap();
+    let mut rec = Recorder::create(&path, inline().chunk_interval_ns(interval_ns)).unwrap();
     let pose_t = rec
         .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")
         .unwrap();
@@ -111,7 +118,7 @@ fn max_interval_is_honoured_on_disk() {
 fn advance_closes_chunk_without_new_messages() {
     let dir = tmp_dir("crash_advance");
     let path = dir.join("live.mcap");
-    let mut rec = Recorder::create(&path, RecorderOptions::new()).unwrap();
+    let mut rec = Recorder::create(&path, inline()).unwrap();
     let t = rec
         .register_topic::<TrialEvent>("/trial/events", "tandem.TrialEvent.v1")
         .unwrap();
@@ -138,6 +145,7 @@ fn advance_closes_chunk_without_new_messages() {
 fn attachments_and_metadata_are_flushed_at_once() {
     let dir = tmp_dir("crash_attach");
     let path = dir.join("live.mcap");
+    // The default mode: attach and metadata wait for the writer thread.
     let mut rec = Recorder::create(&path, RecorderOptions::new()).unwrap();
     rec.attach("scene.json", "application/json", b"{}", 0)
         .unwrap();

@@ -1,7 +1,8 @@
 //! Recording and replay benchmarks (a bench command printing figures):
-//! `cargo bench -p tandem-replay --bench pipeline [-- --minutes M]`.
+//! `cargo bench -p tandem-replay --bench pipeline [-- --minutes M] [--paced-seconds S]`.
 //!
-//! * recording overhead per tick (median, p99) and write throughput (messages/s);
+//! * recording overhead per tick on the recording thread (median, p99), paced at 1 kHz for S
+//!   seconds (default 30) as a live session, and unpaced with the write throughput;
 //! * size of an M-minute 1 kHz session (default 10);
 //! * replay speed as a multiple of real time, and peak memory (VmHWM of a child process)
 //!   replaying a short recording and one 10× longer.
@@ -31,8 +32,15 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
 }
 
 /// Records `ticks` ticks of a wandering operator (it never settles: compliance 0.3 and noise)
-/// to `path`; returns per-tick record times (µs) and messages written.
-fn record(path: &Path, ticks: u64) -> (Vec<f64>, u64) {
+/// to `path`, as fast as possible or, `paced`, at 1 kHz of wall time as a live session does
+/// (the writer thread then keeps up, as it must in a trial); returns per-tick record times (µs)
+/// on the recording thread and messages written.
+fn record(path: &Path, ticks: u64, paced: bool) -> (Vec<f64>, u64) {
+    record_with(path, ticks, paced, RecorderOptions::new())
+}
+
+/// [`record`] with the given recorder options.
+fn record_with(path: &Path, ticks: u64, paced: bool, options: RecorderOptions) -> (Vec<f64>, u64) {
     let (m, scene) = model();
     let cfg = SessionConfig::default();
     let script = OperatorScript::parse(
@@ -57,7 +65,7 @@ fn record(path: &Path, ticks: u64) -> (Vec<f64>, u64) {
     };
     let mut rec = SessionRecorder::create(
         path,
-        RecorderOptions::new(),
+        options,
         &info,
         &[(
             "scene/env1.toml".to_string(),
@@ -73,7 +81,12 @@ fn record(path: &Path, ticks: u64) -> (Vec<f64>, u64) {
     let mut input = op.first_input();
     let mut times = Vec::with_capacity(ticks as usize);
     let mut messages = 0u64;
-    for _ in 0..ticks {
+    let start = Instant::now();
+    for i in 0..ticks {
+        if paced {
+            let due = start + std::time::Duration::from_micros(i * 1000);
+            std::thread::sleep(due.saturating_duration_since(Instant::now()));
+        }
         stack.tick(&input, &mut out);
         let t = Instant::now();
         rec.record_tick(&input, &out).unwrap();
@@ -123,16 +136,35 @@ fn main() {
 
     let long = dir.join("long.mcap");
     let ticks = (minutes * 60_000.0) as u64;
+    let paced_s: f64 = args
+        .iter()
+        .position(|a| a == "--paced-seconds")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(30.0);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("recording thread, {paced_s} s paced at 1 kHz as a live session ({cores} cores):");
+    for (mode, writer_thread) in [("writer thread", true), ("inline (before)", false)] {
+        let opts = RecorderOptions::new().writer_thread(writer_thread);
+        let n = (paced_s * 1000.0) as u64;
+        let (mut paced, _) = record_with(&dir.join("paced.mcap"), n, true, opts);
+        println!(
+            "  {mode:<16} overhead per tick: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs",
+            pct(&mut paced, 0.5),
+            pct(&mut paced, 0.99),
+            pct(&mut paced, 1.0)
+        );
+    }
     let t0 = Instant::now();
-    let (mut times, messages) = record(&long, ticks);
+    let (mut times, messages) = record(&long, ticks, false);
     let wall = t0.elapsed().as_secs_f64();
     let size = std::fs::metadata(&long).unwrap().len();
     let rec_total: f64 = times.iter().sum::<f64>() * 1e-6;
     println!(
-        "recording, {minutes} min at 1 kHz ({ticks} ticks, {messages} messages, zstd chunks of 250 ms):"
+        "recording, {minutes} min at 1 kHz as fast as possible ({ticks} ticks, {messages} messages, zstd chunks of 250 ms):"
     );
     println!(
-        "  overhead per tick: p50 {:.2} µs, p99 {:.2} µs",
+        "  overhead per tick: p50 {:.2} µs, p99 {:.2} µs (unpaced: includes waiting for a full queue)",
         pct(&mut times, 0.5),
         pct(&mut times, 0.99)
     );
@@ -148,7 +180,7 @@ fn main() {
 
     let short = dir.join("short.mcap");
     let short_ticks = ticks / 10;
-    record(&short, short_ticks);
+    record(&short, short_ticks, false);
     let exe = std::env::current_exe().unwrap();
     println!("replay (child process each):");
     for (name, path, n) in [("short", &short, short_ticks), ("10x longer", &long, ticks)] {
