@@ -87,11 +87,28 @@ impl RawMessage {
 
     /// The full 64-bit tick, read from the payload's `"tick"` field (the authoritative value;
     /// `sequence` only holds its low 32 bits). `None` if the payload has no such field.
+    ///
+    /// Tandem messages start with it (`{"tick":N,`), which is read without parsing the rest of
+    /// the payload (a replay asks this of every message); any other payload is parsed.
     pub fn tick(&self) -> Option<u64> {
-        serde_json::from_slice::<TickOnly>(&self.data)
-            .ok()
-            .map(|t| t.tick)
+        leading_tick(&self.data).or_else(|| {
+            serde_json::from_slice::<TickOnly>(&self.data)
+                .ok()
+                .map(|t| t.tick)
+        })
     }
+}
+
+/// The tick of a payload that starts with `{"tick":N,` or `{"tick":N}` (N a JSON integer
+/// that fits a `u64`), without looking further.
+fn leading_tick(data: &[u8]) -> Option<u64> {
+    let rest = data.strip_prefix(br#"{"tick":"#)?;
+    let digits = rest.iter().take_while(|b| b.is_ascii_digit()).count();
+    let leading_zero = digits > 1 && rest[0] == b'0';
+    if digits == 0 || leading_zero || !matches!(rest.get(digits), Some(b',' | b'}')) {
+        return None;
+    }
+    std::str::from_utf8(&rest[..digits]).ok()?.parse().ok()
 }
 
 /// An attachment read from a recording.
@@ -887,4 +904,47 @@ pub(crate) fn read_fully(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<u
         }
     }
     Ok(n)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parsed(data: &[u8]) -> Option<u64> {
+        serde_json::from_slice::<TickOnly>(data)
+            .ok()
+            .map(|t| t.tick)
+    }
+
+    #[test]
+    fn the_leading_tick_is_the_parsed_tick_or_nothing() {
+        let cases: [&[u8]; 14] = [
+            br#"{"tick":0,"time":0.0}"#,
+            br#"{"tick":7}"#,
+            br#"{"tick":18446744073709551615,"a":1}"#,
+            br#"{"tick":18446744073709551616,"a":1}"#,
+            br#"{"tick":012,"a":1}"#,
+            br#"{"tick":-1,"a":1}"#,
+            br#"{"tick":1.5,"a":1}"#,
+            br#"{"tick":1e3,"a":1}"#,
+            br#"{"tick": 3,"a":1}"#,
+            br#"{"time":0.0,"tick":9}"#,
+            br#"{"tick":"4"}"#,
+            br#"{"tick":}"#,
+            br#"{"tick":42"#,
+            br#""#,
+        ];
+        for data in cases {
+            let fast = leading_tick(data);
+            // Whenever the fast path answers, the full parse agrees with it.
+            if let Some(t) = fast {
+                assert_eq!(parsed(data), Some(t), "{}", String::from_utf8_lossy(data));
+            }
+        }
+        assert_eq!(leading_tick(br#"{"tick":7}"#), Some(7));
+        assert_eq!(leading_tick(br#"{"tick":012,"a":1}"#), None);
+        assert_eq!(leading_tick(br#"{"tick":1.5,"a":1}"#), None);
+        assert_eq!(leading_tick(br#"{"tick":18446744073709551616}"#), None);
+        assert_eq!(leading_tick(br#"{"tick":42"#), None);
+    }
 }
