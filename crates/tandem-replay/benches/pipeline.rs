@@ -36,11 +36,17 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
 /// (the writer thread then keeps up, as it must in a trial); returns per-tick record times (µs)
 /// on the recording thread and messages written.
 fn record(path: &Path, ticks: u64, paced: bool) -> (Vec<f64>, u64) {
-    record_with(path, ticks, paced, RecorderOptions::new())
+    record_with(path, ticks, paced, Some(RecorderOptions::new()))
 }
 
-/// [`record`] with the given recorder options.
-fn record_with(path: &Path, ticks: u64, paced: bool, options: RecorderOptions) -> (Vec<f64>, u64) {
+/// [`record`] with the given recorder options; `None` only serialises the tick's messages to
+/// JSON in a reused buffer (the floor of any JSON recorder).
+fn record_with(
+    path: &Path,
+    ticks: u64,
+    paced: bool,
+    options: Option<RecorderOptions>,
+) -> (Vec<f64>, u64) {
     let (m, scene) = model();
     let cfg = SessionConfig::default();
     let script = OperatorScript::parse(
@@ -63,16 +69,19 @@ fn record_with(path: &Path, ticks: u64, paced: bool, options: RecorderOptions) -
         script: Some(serde_json::to_value(&script).unwrap()),
         labels: Default::default(),
     };
-    let mut rec = SessionRecorder::create(
-        path,
-        options,
-        &info,
-        &[(
-            "scene/env1.toml".to_string(),
-            scene.source.as_bytes().to_vec(),
-        )],
-    )
-    .unwrap();
+    let mut json = Vec::with_capacity(64 * 1024);
+    let mut rec = options.map(|options| {
+        SessionRecorder::create(
+            path,
+            options,
+            &info,
+            &[(
+                "scene/env1.toml".to_string(),
+                scene.source.as_bytes().to_vec(),
+            )],
+        )
+        .unwrap()
+    });
     let mut stack = SessionStack::new(Arc::clone(&m), "cube", cfg.clone(), 1).unwrap();
     let mut op =
         SimulatedOperator::new(&m, "cube", &script, 1, cfg.rate_hz, cfg.planner.force_limit)
@@ -89,12 +98,23 @@ fn record_with(path: &Path, ticks: u64, paced: bool, options: RecorderOptions) -
         }
         stack.tick(&input, &mut out);
         let t = Instant::now();
-        rec.record_tick(&input, &out).unwrap();
+        match &mut rec {
+            Some(rec) => rec.record_tick(&input, &out).unwrap(),
+            None => {
+                json.clear();
+                serde_json::to_writer(&mut json, &input).unwrap();
+                for m in out.messages() {
+                    serde_json::to_writer(&mut json, &m).unwrap();
+                }
+            }
+        }
         times.push(t.elapsed().as_secs_f64() * 1e6);
         messages += 5 + out.events.len() as u64 + u64::from(out.topological_plan.is_some()) * 2;
         input = op.next_input(&out);
     }
-    rec.finish(Default::default()).unwrap();
+    if let Some(rec) = rec {
+        rec.finish(Default::default()).unwrap();
+    }
     (times, messages)
 }
 
@@ -144,8 +164,14 @@ fn main() {
         .unwrap_or(30.0);
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("recording thread, {paced_s} s paced at 1 kHz as a live session ({cores} cores):");
-    for (mode, writer_thread) in [("writer thread", true), ("inline (before)", false)] {
-        let opts = RecorderOptions::new().writer_thread(writer_thread);
+    for (mode, opts) in [
+        ("writer thread", Some(RecorderOptions::new())),
+        (
+            "inline (before)",
+            Some(RecorderOptions::new().writer_thread(false)),
+        ),
+        ("JSON only", None),
+    ] {
         let n = (paced_s * 1000.0) as u64;
         let (mut paced, _) = record_with(&dir.join("paced.mcap"), n, true, opts);
         println!(
