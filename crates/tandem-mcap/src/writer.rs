@@ -318,6 +318,13 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         self.messages_written
     }
 
+    /// The error of a finished recorder.
+    fn stopped(&self) -> crate::RecordingError {
+        E::WriterStopped {
+            path: self.path.clone(),
+        }
+    }
+
     /// Runs an op with a reply: inline with `inline`, or on the writer thread as `op`.
     fn call<T>(
         &mut self,
@@ -327,9 +334,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         match &mut self.backend {
             Backend::Inline(file) => inline(file),
             Backend::Thread(thread) => thread.call(op),
-            Backend::Finished => Err(E::WriterStopped {
-                path: self.path.clone(),
-            }),
+            Backend::Finished => Err(self.stopped()),
         }
     }
 
@@ -429,9 +434,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         match &mut self.backend {
             Backend::Inline(file) => file.advance(now_ns),
             Backend::Thread(thread) => thread.send(Op::Advance(now_ns)),
-            Backend::Finished => Err(E::WriterStopped {
-                path: self.path.clone(),
-            }),
+            Backend::Finished => Err(self.stopped()),
         }
     }
 
@@ -487,7 +490,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             Backend::Thread(thread) => thread.buffer(),
             _ => std::mem::take(&mut self.scratch),
         };
-        data.clear();
+        data.clear(); // the inline scratch holds the previous message
         serde_json::to_writer(&mut data, value).map_err(|source| E::Serialize {
             topic: topic.topic.clone(),
             schema_name: topic.schema_name.clone(),
@@ -500,11 +503,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 r?;
             }
             Backend::Thread(thread) => thread.send(Op::Message { header, data })?,
-            Backend::Finished => {
-                return Err(E::WriterStopped {
-                    path: self.path.clone(),
-                });
-            }
+            Backend::Finished => return Err(self.stopped()),
         }
         self.messages_written += 1;
         Ok(())
@@ -552,9 +551,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         match std::mem::replace(&mut self.backend, Backend::Finished) {
             Backend::Inline(file) => file.finish(),
             Backend::Thread(thread) => thread.finish(),
-            Backend::Finished => Err(E::WriterStopped {
-                path: self.path.clone(),
-            }),
+            Backend::Finished => Err(self.stopped()),
         }
     }
 }
