@@ -76,6 +76,13 @@ enum Command {
         /// Worker threads (runs are seeded and independent: results do not depend on it).
         #[arg(long, default_value_t = default_threads())]
         threads: usize,
+        /// Also write the runs as OMPL benchmark logs (for `ompl_benchmark_statistics` and
+        /// Planner Arena). OMPL holds one problem per log: one log per case, this file when
+        /// the experiment has one case, else OUT-<label>.<ext> beside it per case. Host and
+        /// date are fixed (UNKNOWN, 1970-01-01T00:00:00): the times are the only figures
+        /// that change from one run of the experiment to the next.
+        #[arg(long, value_name = "OUT.log")]
+        ompl_log: Option<PathBuf>,
     },
     /// Run a session and record it to MCAP.
     Run(run::RunCmd),
@@ -223,10 +230,15 @@ fn run_cli(cli: Cli) -> Result<u8> {
             runs,
             out,
             threads,
+            ompl_log,
         }) => {
+            let outputs = plan_cmd::ExperimentOutputs {
+                out: out.as_deref(),
+                ompl_log: ompl_log.as_deref(),
+            };
             print!(
                 "{}",
-                plan_cmd::experiment_cmd(&file, runs, out.as_deref(), threads)?
+                plan_cmd::experiment_cmd(&file, runs, outputs, threads)?
             );
             Ok(0)
         }

@@ -206,11 +206,20 @@ pub struct CaseSpec {
     pub object: String,
 }
 
+/// Where `tandem experiment` writes besides its defaults.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ExperimentOutputs<'a> {
+    /// Output folder (default: the file's `output`).
+    pub out: Option<&'a Path>,
+    /// OMPL benchmark log(s) (`--ompl-log`).
+    pub ompl_log: Option<&'a Path>,
+}
+
 /// `tandem experiment FILE`.
 pub fn experiment_cmd(
     file: &Path,
     runs_override: Option<u32>,
-    out_override: Option<&Path>,
+    outputs: ExperimentOutputs<'_>,
     threads: usize,
 ) -> Result<String> {
     let (spec, cfg) = read_experiment(file)?;
@@ -223,11 +232,82 @@ pub fn experiment_cmd(
         .zip(per_case)
         .map(|(c, runs)| experiment::aggregate(c, runs))
         .collect();
-    let out: PathBuf = match out_override {
+    let out: PathBuf = match outputs.out {
         Some(o) => o.to_path_buf(),
         None => dir.join(&spec.output),
     };
-    write_experiment(&out, &spec, &results)
+    let ompl = match outputs.ompl_log {
+        Some(base) => ompl_files(base, &spec, &cfg, &results)?,
+        None => Vec::new(),
+    };
+    write_experiment(&out, &spec, &results, ompl)
+}
+
+/// The OMPL benchmark logs of an experiment and where they go: `base` for a single case,
+/// else `<base stem>-<case label>.<base extension>` per case, beside `base`.
+fn ompl_files(
+    base: &Path,
+    spec: &ExperimentFile,
+    cfg: &PlannerConfig,
+    results: &[experiment::CaseResult],
+) -> Result<Vec<(PathBuf, String)>> {
+    let settings = planner_settings(cfg)?;
+    let exp = tandem_report::OmplExperiment {
+        name: &spec.name,
+        title: &spec.title,
+        base_seed: spec.base_seed,
+        settings: &settings,
+    };
+    let logs = tandem_report::ompl_logs(&exp, results);
+    if logs.len() == 1 {
+        return Ok(logs
+            .into_iter()
+            .map(|l| (base.to_path_buf(), l.text))
+            .collect());
+    }
+    let stem = base.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = base
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let mut files: Vec<(PathBuf, String)> = Vec::new();
+    for l in logs {
+        let path = base.with_file_name(format!("{stem}-{}{ext}", l.slug));
+        if files.iter().any(|(p, _)| *p == path) {
+            bail!(
+                "--ompl-log: two cases of the experiment would both be written to {} (their labels \
+                 differ only in characters other than letters, digits, '-', '_' and '.')",
+                path.display()
+            );
+        }
+        files.push((path, l.text));
+    }
+    Ok(files)
+}
+
+/// The planner configuration as sorted `key = value` pairs, nested tables as dotted keys
+/// (`rrt.step_size = 0.25`): the OMPL logs' planner settings.
+fn planner_settings(cfg: &PlannerConfig) -> Result<Vec<(String, String)>> {
+    fn flatten(prefix: &str, v: &serde_json::Value, out: &mut Vec<(String, String)>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, v) in m {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flatten(&key, v, out);
+                }
+            }
+            serde_json::Value::String(s) => out.push((prefix.to_string(), s.clone())),
+            other => out.push((prefix.to_string(), other.to_string())),
+        }
+    }
+    let mut out = Vec::new();
+    flatten("", &serde_json::to_value(cfg)?, &mut out);
+    out.sort();
+    Ok(out)
 }
 
 /// The experiment file and its planner configuration, checked.
@@ -372,23 +452,30 @@ fn run_label(case: &ExperimentCase<'_>, run: u32) -> String {
     )
 }
 
-/// Writes `<name>.csv`, `.md` and `.svg` into `out`; returns the Markdown table and the files
-/// written. Every rendering is made before anything is written.
+/// Writes `<name>.csv`, `.md` and `.svg` into `out`, and the `extra` files (the OMPL logs);
+/// returns the Markdown table and the files written. Every rendering is made before anything
+/// is written.
 fn write_experiment(
     out: &Path,
     spec: &ExperimentFile,
     results: &[experiment::CaseResult],
+    extra: Vec<(PathBuf, String)>,
 ) -> Result<String> {
     let csv = tandem_report::experiment_csv(results)?;
     let md = tandem_report::experiment_markdown(results);
     let svg = tandem_report::experiment_svg(results, &spec.title)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let paths = [
+    let mut paths = vec![
         (out.join(format!("{}.csv", spec.name)), csv),
         (out.join(format!("{}.md", spec.name)), md.clone()),
         (out.join(format!("{}.svg", spec.name)), svg),
     ];
+    paths.extend(extra);
     for (p, body) in &paths {
+        if let Some(parent) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("cannot create {}", parent.display()))?;
+        }
         std::fs::write(p, body).with_context(|| format!("cannot write {}", p.display()))?;
     }
     Ok(format!(

@@ -9,7 +9,9 @@
 //! - [`BarChart`]: grouped bar charts with ±sd whiskers, dots, units and a legend, as SVG
 //!   (plotters' SVG backend, no fonts);
 //! - [`experiment`]: the tables and the figure of planning experiments (paper Fig. 10 / 14)
-//!   from the planner's results; [`batch`]: the batch replay summary.
+//!   from the planner's results; [`batch`]: the batch replay summary;
+//! - [`ompl_log`]: an experiment's runs as OMPL benchmark logs (for `ompl_benchmark_statistics`
+//!   and Planner Arena).
 //!
 //! Renderings are returned as strings (or a [`ReportError`]); callers write the files.
 
@@ -18,6 +20,7 @@ pub mod chart;
 pub mod counterfactual;
 mod error;
 pub mod experiment;
+pub mod ompl_log;
 pub mod stats;
 pub mod table;
 
@@ -26,5 +29,6 @@ pub use chart::{Bar, BarChart, YScale};
 pub use counterfactual::{counterfactual_csv, counterfactual_markdown};
 pub use error::ReportError;
 pub use experiment::{CaseStats, experiment_csv, experiment_markdown, experiment_svg};
+pub use ompl_log::{OmplExperiment, OmplLog, ompl_logs};
 pub use stats::Stats;
 pub use table::{CsvTable, Fixed, Num, header_of};
