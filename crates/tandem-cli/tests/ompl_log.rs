@@ -197,3 +197,38 @@ fn an_experiment_of_two_cases_writes_one_log_per_case() {
         assert_eq!(counts, want, "{db}");
     }
 }
+
+#[test]
+fn cases_whose_log_names_would_clash_are_refused_before_anything_is_written() {
+    let d = tmp("ompl_log_clash");
+    let env1 = repo().join("experiments/scenes/env1.toml");
+    let case = |label: &str| {
+        format!(
+            "[[case]]\nlabel = \"{label}\"\nscene = \"{}\"\nobject = \"cube\"\n",
+            env1.display()
+        )
+    };
+    let file = d.join("clash.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"clash\"\ntitle = \"clash\"\nruns = 1\nplanners = [\"multilayer\"]\n{}{}",
+            case("a b"),
+            case("a/b")
+        ),
+    )
+    .unwrap();
+    let o = tandem()
+        .arg("experiment")
+        .arg(&file)
+        .arg("--out")
+        .arg(d.join("out"))
+        .arg("--ompl-log")
+        .arg(d.join("x.log"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("x-a_b.log"), "{err}");
+    assert!(!d.join("out").exists() && !d.join("x-a_b.log").exists());
+}

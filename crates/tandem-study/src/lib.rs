@@ -9,7 +9,7 @@
 //! - [`Study::sequence`] gives a participant's deterministic trial sequence with seeds;
 //! - [`manifest::Manifest`] is the participant's `study.json`, written atomically;
 //! - [`report::build`] gathers the recordings' metrics (or replays them with a variant) into
-//!   tables and plots.
+//!   tables and plots; [`trial_results`] adds UXF's one-row-per-trial `trial_results.csv`.
 //!
 //! Running trials is the `tandem study run` command's job (it records each trial with
 //! `tandem run`'s machinery).
@@ -19,6 +19,7 @@ pub mod pattern;
 pub mod report;
 pub mod sequence;
 pub mod study;
+pub mod trial_results;
 
 pub use manifest::{Manifest, TrialRecord, TrialStatus};
 pub use pattern::{Pattern, PatternError};

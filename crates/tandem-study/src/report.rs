@@ -4,6 +4,7 @@
 
 use crate::manifest::{self, Manifest, TrialStatus};
 use crate::study::Study;
+use crate::trial_results::{BlockPosition, blocks};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::sync::PoisonError;
@@ -130,6 +131,12 @@ pub struct TrialRow {
     pub seed: u64,
     /// How the recorded session ended.
     pub ended_by: String,
+    /// Block and place in the block of the participant's sequence (`trial_results.csv`).
+    pub block: BlockPosition,
+    /// Wall-clock start, seconds since the Unix epoch (the manifest's).
+    pub started_unix_s: Option<u64>,
+    /// Wall-clock end, seconds since the Unix epoch (the manifest's).
+    pub ended_unix_s: Option<u64>,
     /// Metrics (recorded, or replayed with the variant).
     pub metrics: TrialSummary,
 }
@@ -234,6 +241,9 @@ struct Job {
     path: PathBuf,
     seed: u64,
     ended_by: String,
+    block: BlockPosition,
+    started_unix_s: Option<u64>,
+    ended_unix_s: Option<u64>,
 }
 
 /// Builds the report: every finished, non-practice trial of every participant under
@@ -277,6 +287,7 @@ pub fn build(
                 m.participant
             ));
         }
+        let positions = blocks(&m.sequence, study.grouping);
         for t in &m.trials {
             if t.status != TrialStatus::Finished || t.practice {
                 continue;
@@ -297,6 +308,13 @@ pub fn build(
                 .iter()
                 .find(|p| p.index == t.index)
                 .map_or(0, |p| p.repetition);
+            let block = m.sequence.iter().position(|p| p.index == t.index).map_or(
+                BlockPosition {
+                    block: 0,
+                    in_block: 0,
+                },
+                |i| positions[i],
+            );
             jobs.push(Job {
                 participant: m.participant.clone(),
                 condition: t.condition.clone(),
@@ -305,6 +323,9 @@ pub fn build(
                 path,
                 seed: t.seed,
                 ended_by: t.ended_by.clone().unwrap_or_default(),
+                block,
+                started_unix_s: Some(t.started_unix_s),
+                ended_unix_s: t.ended_unix_s,
             });
         }
     }
@@ -319,6 +340,9 @@ pub fn build(
             file: j.path.display().to_string(),
             seed: j.seed,
             ended_by: j.ended_by,
+            block: j.block,
+            started_unix_s: j.started_unix_s,
+            ended_unix_s: j.ended_unix_s,
             metrics: r?,
         });
     }
@@ -645,7 +669,8 @@ impl Report {
         Ok(self.chart(k).to_svg()?)
     }
 
-    /// Writes `trials.csv`, `summary.csv`, `report.md`, `report.json` and one
+    /// Writes `trials.csv`, `trial_results.csv` (UXF's convention, [`crate::trial_results`]),
+    /// `summary.csv`, `report.md`, `report.json` and one
     /// `<metric>.svg` per metric into `out`; returns the files written. Nothing is written
     /// when any of them fails to render.
     pub fn write(&self, out: &Path) -> Result<Vec<PathBuf>, ReportError> {
@@ -657,6 +682,7 @@ impl Report {
         })? + "\n";
         let mut files: Vec<(PathBuf, String)> = vec![
             (out.join("trials.csv"), self.trials_csv()?),
+            (out.join("trial_results.csv"), self.trial_results_csv()?),
             (out.join("summary.csv"), self.summary_csv()?),
             (out.join("report.md"), self.markdown()),
             (json_path, json),
