@@ -5,6 +5,7 @@
 mod args;
 mod demo;
 mod exit;
+mod export_cmd;
 mod plan_cmd;
 mod progress;
 mod record_tools;
@@ -112,6 +113,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Per-tick tables of recordings as CSV or Parquet (a folder: one dataset, study labels
+    /// as columns).
+    Export(export_cmd::ExportArgs),
     /// Show recordings in Rerun: save an .rrd, spawn a viewer, or stream to one.
     View(view_cmd::ViewArgs),
     /// Studies: trial sequences per participant, and their reports.
@@ -278,6 +282,10 @@ fn run_cli(cli: Cli) -> Result<u8> {
         }
         Some(Command::Fit { file, json }) => {
             println!("{}", replay_cmd::fit_cmd(&file, json)?);
+            Ok(exit::OK)
+        }
+        Some(Command::Export(a)) => {
+            print!("{}", export_cmd::export_cmd(&a)?);
             Ok(exit::OK)
         }
         Some(Command::View(a)) => {

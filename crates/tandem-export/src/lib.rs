@@ -40,7 +40,7 @@ pub enum Damage {
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {
     /// The recording cannot be opened as a Tandem session.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {}", path.display(), without_path(path, source))]
     Open {
         /// The recording.
         path: PathBuf,
@@ -57,8 +57,9 @@ pub enum ExportError {
     },
     /// The recording is damaged: the rows before the damage were written.
     #[error(
-        "{}: damaged after {rows} rows ({damage}); {} holds the {rows} rows read before it",
+        "{}: damaged after {rows} rows ({}); {} holds the {rows} rows read before it",
         path.display(),
+        without_path(path, damage),
         out.display()
     )]
     Damaged {
@@ -109,4 +110,12 @@ pub enum ExportError {
         /// What went wrong.
         detail: String,
     },
+}
+
+/// The text of `e` without a leading `<path>: ` (errors of the recording layer name their
+/// file; the export's message names it once).
+fn without_path(path: &std::path::Path, e: &dyn std::fmt::Display) -> String {
+    let text = e.to_string();
+    let prefix = format!("{}: ", path.display());
+    text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
 }
