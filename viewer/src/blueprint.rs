@@ -1,5 +1,7 @@
-//! The default layout: the 3D view, the time series and the event log side by side, the octree
-//! leaves hidden (toggle them with the eye icon in the blueprint panel).
+//! The default layout: the 3D view (one per scene), the time series with fixed ranges, the
+//! legend and the event log side by side; the octree leaves, the place fills and the graph's
+//! edge distances hidden (the eye icon in the blueprint panel brings them back); time follows
+//! the newest data, so a converted file opens on the whole trial.
 //!
 //! Built with the blueprint archetypes directly (the Rust SDK's high-level
 //! `rerun::blueprint::Blueprint` cannot hide an entity: `EntityBehavior` overrides are only in
@@ -13,10 +15,10 @@ use rerun::blueprint::components::{
 };
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes::{
-    ContainerBlueprint, EntityBehavior, EyeControls3D, PanelBlueprint, TimePanelBlueprint,
-    ViewBlueprint, ViewContents, ViewportBlueprint,
+    ContainerBlueprint, EntityBehavior, EyeControls3D, PanelBlueprint, ScalarAxis, TimeAxis,
+    TimePanelBlueprint, ViewBlueprint, ViewContents, ViewportBlueprint,
 };
-use rerun::external::re_sdk_types::blueprint::components::PanelState;
+use rerun::external::re_sdk_types::blueprint::components::{LinkAxis, PanelState, PlayState};
 
 /// A fixed id (blueprints are deterministic: same layout, same bytes).
 fn id(n: u8) -> [u8; 16] {
@@ -44,6 +46,8 @@ struct View {
     class: &'static str,
     name: String,
     contents: Vec<String>,
+    /// Fixed y range of a time series view.
+    range: Option<[f64; 2]>,
 }
 
 impl View {
@@ -88,109 +92,200 @@ fn container(
     Ok(path)
 }
 
-/// Where the 3D camera starts: above and in front of the workspace `[min, max]`.
+/// A scene shown in its own 3D view: the root of its entities (`""` or `"<root>/"`), its name
+/// and its workspace (min, max), which places the camera.
+#[derive(Clone, Debug)]
+pub(crate) struct SceneView {
+    pub(crate) root: String,
+    pub(crate) name: String,
+    pub(crate) workspace: Option<([f64; 3], [f64; 3])>,
+}
+
+/// What the layout is made for.
+#[derive(Clone, Debug)]
+pub(crate) struct Layout {
+    /// One 3D view per scene.
+    pub(crate) scenes: Vec<SceneView>,
+    /// The device's force limit, N: the top of the guidance plot.
+    pub(crate) force_limit: f64,
+    /// Several trials: one series per trial, no intent plot (one line per border and trial
+    /// would be unreadable).
+    pub(crate) comparison: bool,
+}
+
+/// Where the 3D camera starts: in front of, left of and above the workspace `[min, max]`,
+/// looking at its centre (an oblique view of the whole workspace, not from inside a wall).
 fn eye(ws: &([f64; 3], [f64; 3])) -> EyeControls3D {
     let (lo, hi) = ws;
     let c = [0, 1, 2].map(|i| 0.5 * (lo[i] + hi[i]));
-    let size = (0..3)
-        .map(|i| hi[i] - lo[i])
-        .fold(0.0f64, f64::max)
-        .max(1e-3);
-    let pos = [c[0], c[1] - 0.3 * size, c[2] + 1.0 * size];
+    let size = [0, 1, 2].map(|i| (hi[i] - lo[i]).max(1e-3));
+    let r = (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt();
+    // From the front left, high above: over the walls, into the rooms.
+    let dir = [-0.3, -0.55, 0.78];
+    let pos = [0, 1, 2].map(|i| c[i] + 0.95 * r * dir[i]);
     EyeControls3D::new()
-        .with_position([pos[0] as f32, pos[1] as f32, pos[2] as f32])
-        .with_look_target([
-            c[0] as f32,
-            (c[1] + 0.1 * size) as f32,
-            (c[2] - 0.5 * size) as f32,
-        ])
+        .with_position(pos.map(|x| x as f32))
+        .with_look_target([c[0] as f32, c[1] as f32, lo[2] as f32])
         .with_eye_up([0.0f32, 0.0, 1.0])
 }
 
-/// Sends the layout for sessions under `roots` (`""` for a lone session); `workspace`
-/// (min, max) places the 3D camera.
-pub(crate) fn send(
-    rec: &RecordingStream,
-    roots: &[String],
-    workspace: Option<([f64; 3], [f64; 3])>,
-) -> rerun::RecordingStreamResult<()> {
-    let prefixes: Vec<String> = roots
+fn spatial_views(l: &Layout) -> Vec<View> {
+    l.scenes
         .iter()
-        .map(|r| {
-            if r.is_empty() {
-                "/".to_string()
+        .enumerate()
+        .map(|(i, s)| View {
+            id: id(20 + (i.min(200) as u8)),
+            class: "3D",
+            name: if l.scenes.len() == 1 {
+                "scene, plan and device".into()
             } else {
-                format!("/{r}/")
-            }
+                format!("{}: scene, plans and trials", s.name)
+            },
+            contents: vec![format!("+ /{}world/**", s.root)],
+            range: None,
         })
-        .collect();
-    let (bp, storage) = rerun::RecordingStreamBuilder::new(crate::APPLICATION_ID)
-        .blueprint()
-        .memory()?;
-    bp.set_time_sequence("blueprint", 0);
+        .collect()
+}
 
-    let all =
-        |rel: &str| -> Vec<String> { prefixes.iter().map(|p| format!("+ {p}{rel}")).collect() };
-    let spatial = View {
-        id: id(1),
-        class: "3D",
-        name: "scene, plan and device".into(),
-        contents: all("world/**"),
+fn series_views(l: &Layout) -> Vec<View> {
+    let limit = if l.force_limit.is_finite() && l.force_limit > 0.0 {
+        l.force_limit
+    } else {
+        10.0
     };
-    let series = [
-        (2, "authority weight", "series/authority/**"),
-        (3, "intent per candidate border", "series/intent/**"),
-        (4, "guidance force norm", "series/guidance/**"),
-        (5, "random configurations per plan", "series/plan/**"),
-    ]
-    .map(|(n, name, rel)| View {
-        id: id(n),
-        class: "TimeSeries",
-        name: name.into(),
-        contents: all(rel),
-    });
-    let log = View {
-        id: id(6),
-        class: "TextLog",
-        name: "events".into(),
-        contents: all("events"),
-    };
-    log_view(&bp, &spatial)?;
-    if let Some(ws) = &workspace {
-        bp.log(format!("{}/EyeControls3D", spatial.path()), &eye(ws))?;
+    let mut v = vec![(
+        2,
+        "authority weight α",
+        "series/authority/**",
+        Some([0.0, 1.05]),
+    )];
+    if !l.comparison {
+        v.push((
+            3,
+            "intent per candidate border",
+            "series/intent/**",
+            Some([0.0, 1.05]),
+        ));
     }
-    for v in &series {
-        log_view(&bp, v)?;
-    }
-    log_view(&bp, &log)?;
-    // The octree leaves: in the view, hidden (the eye icon brings them back).
-    for p in &prefixes {
+    v.push((
+        4,
+        "guidance force |F| (N)",
+        "series/guidance/**",
+        Some([0.0, 1.1 * limit]),
+    ));
+    v.push((5, "random configurations per plan", "series/plan/**", None));
+    v.into_iter()
+        .map(|(n, name, q, range)| View {
+            id: id(n),
+            class: "TimeSeries",
+            name: name.into(),
+            contents: vec![format!("+ /{q}")],
+            range,
+        })
+        .collect()
+}
+
+/// Hides, in a 3D view, what crowds it by default (one click brings each back).
+fn hide_defaults(
+    bp: &RecordingStream,
+    view: &View,
+    root: &str,
+) -> rerun::RecordingStreamResult<()> {
+    for rel in ["geometry/octree", "semantic/places", "topology/distances"] {
         bp.log(
             format!(
-                "{}/ViewContents/overrides{p}world/geometry/octree/visualizers",
-                spatial.path()
+                "{}/ViewContents/overrides/{root}world/{rel}/visualizers",
+                view.path()
             ),
             &EntityBehavior::new().with_visible(false),
         )?;
     }
+    Ok(())
+}
+
+/// Logs the views and containers; returns the root container's id.
+fn log_layout(bp: &RecordingStream, l: &Layout) -> rerun::RecordingStreamResult<[u8; 16]> {
+    let spatial = spatial_views(l);
+    for (v, s) in spatial.iter().zip(&l.scenes) {
+        log_view(bp, v)?;
+        if let Some(ws) = &s.workspace {
+            bp.log(format!("{}/EyeControls3D", v.path()), &eye(ws))?;
+        }
+        hide_defaults(bp, v, &s.root)?;
+    }
+    let series = series_views(l);
+    for v in &series {
+        log_view(bp, v)?;
+        // One time range for every plot (a lone point does not get a µs-wide axis of its own).
+        bp.log(
+            format!("{}/TimeAxis", v.path()),
+            &TimeAxis::new().with_link(LinkAxis::LinkToGlobal),
+        )?;
+        if let Some(r) = v.range {
+            bp.log(
+                format!("{}/ScalarAxis", v.path()),
+                &ScalarAxis::new().with_range(r),
+            )?;
+        }
+    }
+    let first_root = l.scenes.first().map(|s| s.root.clone()).unwrap_or_default();
+    let legend = View {
+        id: id(7),
+        class: "TextDocument",
+        name: "legend".into(),
+        contents: vec![format!("+ /{first_root}legend")],
+        range: None,
+    };
+    let events = View {
+        id: id(6),
+        class: "TextLog",
+        name: "events".into(),
+        contents: vec!["+ /events/**".into()],
+        range: None,
+    };
+    log_view(bp, &legend)?;
+    log_view(bp, &events)?;
+    let paths = |vs: &[View]| vs.iter().map(View::path).collect::<Vec<_>>();
+    let worlds = container(bp, &id(12), ContainerKind::Vertical, &paths(&spatial), &[])?;
+    let shares: Vec<f32> = series
+        .iter()
+        .map(|v| if v.range.is_some() { 1.0 } else { 0.7 })
+        .collect();
     let col = container(
-        &bp,
+        bp,
         &id(10),
         ContainerKind::Vertical,
-        &series.iter().map(View::path).collect::<Vec<_>>(),
-        &[1.0, 1.0, 1.0, 0.7],
+        &paths(&series),
+        &shares,
+    )?;
+    let side = container(
+        bp,
+        &id(13),
+        ContainerKind::Vertical,
+        &[legend.path(), events.path()],
+        &[0.45, 0.55],
     )?;
     container(
-        &bp,
+        bp,
         &id(11),
         ContainerKind::Horizontal,
-        &[spatial.path(), col, log.path()],
-        &[0.5, 0.27, 0.23],
+        &[worlds, col, side],
+        &[0.52, 0.28, 0.2],
     )?;
+    Ok(id(11))
+}
+
+/// Sends the layout for `l` as the active and default blueprint of `rec`.
+pub(crate) fn send(rec: &RecordingStream, l: &Layout) -> rerun::RecordingStreamResult<()> {
+    let (bp, storage) = rerun::RecordingStreamBuilder::new(crate::APPLICATION_ID)
+        .blueprint()
+        .memory()?;
+    bp.set_time_sequence("blueprint", 0);
+    let root = log_layout(&bp, l)?;
     bp.log(
         "viewport",
         &ViewportBlueprint::new()
-            .with_root_container(RootContainer(rerun::datatypes::Uuid { bytes: id(11) }))
+            .with_root_container(RootContainer(rerun::datatypes::Uuid { bytes: root }))
             .with_auto_layout(false)
             .with_auto_views(false),
     )?;
@@ -200,7 +295,9 @@ pub(crate) fn send(
     )?;
     bp.log(
         "time_panel",
-        &TimePanelBlueprint::new().with_timeline(crate::TIMELINE_TIME),
+        &TimePanelBlueprint::new()
+            .with_timeline(crate::TIMELINE_TIME)
+            .with_play_state(PlayState::Following),
     )?;
     bp.flush_blocking().ok();
     let msgs: Vec<LogMsg> = storage.take();

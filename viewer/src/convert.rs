@@ -1,9 +1,10 @@
 //! Offline conversion: recordings read tick by tick into a Rerun stream.
 
-use crate::logger::{Out, SessionLogger, sanitize};
+use crate::blueprint::Layout;
+use crate::compare;
+use crate::logger::{Out, Paths, SessionLogger};
 use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
-use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
@@ -14,33 +15,9 @@ use tandem_session::channel::TickDecoder;
 /// Most undecodable messages reported one by one per session.
 const MAX_DAMAGE_LINES: usize = 8;
 
-/// Entity roots for the inputs: none for one session, the file stems (made unique) for several.
-pub(crate) fn roots(inputs: &[PathBuf]) -> Vec<String> {
-    if inputs.len() <= 1 {
-        return vec![String::new(); inputs.len()];
-    }
-    let mut seen = BTreeSet::new();
-    inputs
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let stem = p
-                .file_stem()
-                .map(|s| sanitize(&s.to_string_lossy()))
-                .unwrap_or_else(|| format!("session{}", i + 1));
-            let mut r = stem.clone();
-            let mut n = 2;
-            while !seen.insert(r.clone()) {
-                r = format!("{stem}_{n}");
-                n += 1;
-            }
-            r
-        })
-        .collect()
-}
-
-/// Converts recordings and sends them to `sink` (one recording, several sessions under
-/// separate roots on the same timelines), with the default layout.
+/// Converts recordings and sends them to `sink` with the default layout: one session alone,
+/// or several as trials compared in one view (the scene drawn once, one trail and one series
+/// per trial, aligned on [`ViewOptions::align`]; see the crate docs).
 pub fn convert(
     inputs: &[PathBuf],
     sink: &Sink,
@@ -118,19 +95,24 @@ fn convert_readers(
     readers: Vec<SessionReader>,
     opts: &ViewOptions,
 ) -> Result<ConversionStats, ViewerError> {
-    let roots = roots(inputs);
-    let workspace = readers.first().and_then(|r| {
-        let ws = tandem_replay::replay::rebuild_scene(r, "").ok()?.workspace;
-        Some((
-            [ws.mins.x, ws.mins.y, ws.mins.z],
-            [ws.maxs.x, ws.maxs.y, ws.maxs.z],
-        ))
-    });
-    crate::blueprint::send(rec, &roots, workspace)?;
+    let mut plan = compare::plan(inputs, &readers);
+    let notes = compare::align(inputs, &mut plan, opts.align);
+    let layout = Layout {
+        scenes: plan.scenes.clone(),
+        force_limit: opts
+            .force_limit_n
+            .unwrap_or_else(|| readers.first().map_or(f64::NAN, force_limit)),
+        comparison: readers.len() > 1,
+    };
+    crate::blueprint::send(rec, &layout)?;
     let mut out = Out::new(rec.clone());
-    let mut stats = ConversionStats::default();
-    for ((path, reader), root) in inputs.iter().zip(readers).zip(&roots) {
-        let s = convert_session(&mut out, path, reader, root, opts);
+    let mut stats = ConversionStats {
+        color_key: plan.color_key.clone(),
+        ..Default::default()
+    };
+    for (((path, reader), paths), note) in inputs.iter().zip(readers).zip(plan.paths).zip(notes) {
+        let mut s = convert_session(&mut out, path, reader, paths, opts);
+        s.notes.extend(note);
         stats.sessions.push(s);
     }
     stats.entity_paths = std::mem::take(&mut out.paths);
@@ -138,6 +120,13 @@ fn convert_readers(
     stats.log_error_count = out.error_count;
     stats.log_errors = std::mem::take(&mut out.errors);
     Ok(stats)
+}
+
+/// The device's force limit in a recording's configuration, N (NaN when absent).
+pub(crate) fn force_limit(reader: &SessionReader) -> f64 {
+    reader.info().config["planner"]["force_limit"]
+        .as_f64()
+        .unwrap_or(f64::NAN)
 }
 
 /// The scene model of a recording, or why there is none (only the recorded data is shown).
@@ -156,12 +145,14 @@ fn convert_session(
     out: &mut Out,
     path: &Path,
     mut reader: SessionReader,
-    root: &str,
+    paths: Paths,
     opts: &ViewOptions,
 ) -> crate::SessionStats {
     let p = path.display().to_string();
-    let mut lg = SessionLogger::new(root, opts);
+    let offset = paths.time_offset;
+    let mut lg = SessionLogger::new(paths, opts);
     lg.stats.source = p.clone();
+    lg.stats.time_offset_s = offset;
     lg.stats.scene = reader.info().scene_name.clone();
     let object = reader.info().object.clone();
     out.rec.reset_time();

@@ -2,17 +2,23 @@
 //! converted to an `.rrd` file, a spawned viewer or a running one) and live (a session streamed
 //! while it runs).
 //!
-//! The entity trees (under a per-session root when several recordings are shown together):
+//! The entity trees of a lone session (docs/viewer.md has every entity):
 //!
 //! | entity | content |
 //! |---|---|
-//! | `world/geometry` | obstacle meshes (moving ones follow their recorded poses), workspace, octree leaves by class (hidden by default) |
-//! | `world/semantic` | places as translucent boxes coloured by complexity, labels with shape tags, cluttered places marked |
-//! | `world/topology` | borders, graph edges between border centres with their distances, the current topological path |
+//! | `world/geometry` | obstacle meshes, opaque with their edges (moving ones follow their recorded poses), workspace, octree leaves by class (hidden by default) |
+//! | `world/semantic` | places as outlines coloured by complexity and named on their floor; fills (hidden by default); cluttered places marked |
+//! | `world/topology` | borders, graph edges between border centres (their distances hidden by default), the current topological path |
 //! | `world/plan` | milestones and step paths of the current plan, the RRT tree of the current step, reached milestones |
 //! | `world/device` | the object's pose and mesh, its trail, the guidance force and torque arrows |
-//! | `series/...` | authority weight, intent probability per candidate border, guidance force norm, random configurations per plan |
+//! | `legend`, `world` (annotation context) | what the colours mean |
+//! | `series/...` | authority weight, intent probability per candidate border, guidance force norm, random configurations per plan (points) |
 //! | `events` | re-plans with their reason, milestones, borders entered, … as a text log |
+//!
+//! Several recordings are trials compared in one view: the scene once (per distinct scene),
+//! each trial's own entities under `world/trials/<label>/`, one series per trial on shared
+//! plots (`series/<group>/<label>`), events under `events/<label>`, coloured by study
+//! condition (else participant, else trial) and aligned on [`ViewOptions::align`].
 //!
 //! Timelines: `time` (session time, a duration in seconds) and `tick` (sequence). Per-tick data
 //! is decimated to [`ViewOptions::view_rate_hz`] (default [`DEFAULT_VIEW_RATE_HZ`]); plans and
@@ -23,9 +29,11 @@
 #![allow(clippy::result_large_err)]
 
 mod blueprint;
+mod compare;
 mod convert;
 mod live;
 mod logger;
+mod scene_layers;
 
 pub use convert::{convert, convert_into, convert_to_rrd};
 pub use live::LiveView;
@@ -60,6 +68,35 @@ pub struct ViewOptions {
     pub torque_scale: f64,
     /// Log the octree leaves (hidden by default in the layout).
     pub octree: bool,
+    /// What several trials are aligned on (time 0 of each).
+    pub align: Align,
+    /// Top of the guidance-force plot, N: the device's force limit. `None`: the recording's
+    /// (offline), the default configuration's 10 N (live).
+    pub force_limit_n: Option<f64>,
+}
+
+/// What the trials of a comparison are aligned on: time 0 of each trial is its start or its
+/// first such event (earlier data is at negative times).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Align {
+    /// The session start.
+    #[default]
+    Start,
+    /// The first re-plan that is not the initial plan.
+    FirstReplan,
+    /// The first border entered.
+    FirstBorder,
+}
+
+impl Align {
+    /// What a trial aligned this way is aligned on, in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Align::Start => "session start",
+            Align::FirstReplan => "re-plan",
+            Align::FirstBorder => "border entry",
+        }
+    }
 }
 
 impl Default for ViewOptions {
@@ -71,6 +108,8 @@ impl Default for ViewOptions {
             force_scale: 0.05,
             torque_scale: 0.5,
             octree: true,
+            align: Align::Start,
+            force_limit_n: None,
         }
     }
 }
@@ -154,8 +193,14 @@ pub enum ViewerError {
 pub struct SessionStats {
     /// The recording (empty for a live session).
     pub source: String,
-    /// Entity root of the session (empty when it is the only one).
+    /// The trial's label and entity name in a comparison (empty when it is the only one).
     pub root: String,
+    /// Session time shown as time 0 on the `time` timeline (the event a comparison is aligned
+    /// on), s.
+    pub time_offset_s: f64,
+    /// Said about the conversion that is not damage (e.g. a trial without the event the
+    /// comparison is aligned on).
+    pub notes: Vec<String>,
     /// Scene name.
     pub scene: String,
     /// Ticks read.
@@ -186,6 +231,9 @@ pub struct ConversionStats {
     pub log_error_count: u64,
     /// The first log errors.
     pub log_errors: Vec<String>,
+    /// In a comparison, what the trial colours stand for: `condition`, `participant` or
+    /// `trial`.
+    pub color_key: Option<String>,
 }
 
 impl ConversionStats {
@@ -208,7 +256,7 @@ impl ConversionStats {
                 if x.root.is_empty() {
                     String::new()
                 } else {
-                    format!(" (as {}/)", x.root)
+                    format!(" (trial {})", x.root)
                 },
                 if x.scene.is_empty() { "?" } else { &x.scene },
                 x.ticks_read,
@@ -217,9 +265,15 @@ impl ConversionStats {
                 x.plans,
                 x.events
             ));
+            for n in &x.notes {
+                s.push_str(&format!("  note: {n}\n"));
+            }
             for d in &x.damage {
                 s.push_str(&format!("  damage: {d}\n"));
             }
+        }
+        if let Some(k) = &self.color_key {
+            s.push_str(&format!("trials coloured by {k}\n"));
         }
         if self.log_error_count > 0 {
             s.push_str(&format!("  {} log calls refused", self.log_error_count));

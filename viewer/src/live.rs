@@ -1,6 +1,7 @@
 //! A session streamed to a viewer while it runs (`tandem run ... --view`).
 
-use crate::logger::{Out, SessionLogger};
+use crate::blueprint::{Layout, SceneView};
+use crate::logger::{Out, Paths, SessionLogger};
 use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
 use std::ops::ControlFlow;
@@ -39,16 +40,21 @@ impl LiveView {
     ) -> Result<Self, ViewerError> {
         opts.validate()?;
         let ws = &model.scene.workspace;
-        crate::blueprint::send(
-            &rec,
-            &[String::new()],
-            Some((
-                [ws.mins.x, ws.mins.y, ws.mins.z],
-                [ws.maxs.x, ws.maxs.y, ws.maxs.z],
-            )),
-        )?;
+        let layout = Layout {
+            scenes: vec![SceneView {
+                root: String::new(),
+                name: model.scene.name.clone(),
+                workspace: Some((
+                    [ws.mins.x, ws.mins.y, ws.mins.z],
+                    [ws.maxs.x, ws.maxs.y, ws.maxs.z],
+                )),
+            }],
+            force_limit: opts.force_limit_n.unwrap_or(10.0),
+            comparison: false,
+        };
+        crate::blueprint::send(&rec, &layout)?;
         let mut out = Out::new(rec);
-        let mut logger = SessionLogger::new("", opts);
+        let mut logger = SessionLogger::new(Paths::lone(), opts);
         logger.stats.source = String::new();
         logger.log_model(&mut out, model, object);
         Ok(LiveView { out, logger })
@@ -77,6 +83,7 @@ impl LiveView {
             timelines: std::mem::take(&mut self.out.timelines),
             log_error_count: self.out.error_count,
             log_errors: std::mem::take(&mut self.out.errors),
+            color_key: None,
         })
     }
 }

@@ -3,7 +3,7 @@
 use crate::{SessionStats, TIMELINE_TICK, TIMELINE_TIME, ViewOptions};
 use rerun::{AsComponents, RecordingStream};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
-use tandem_model::{BorderId, Complexity, EnvironmentModel, ObstacleId, PlaceId, Pose};
+use tandem_model::{BorderId, EnvironmentModel, ObstacleId, PlaceId, Pose};
 use tandem_session::io::{
     AuthorityMsg, EventKind, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, MilestoneKind,
     ObstaclesMsg, PlanReason, PoseMsg, RejectReason, TopologicalPlanMsg,
@@ -65,8 +65,11 @@ impl Out {
             self.timelines.insert(TIMELINE_TIME.to_string());
             self.timelines.insert(TIMELINE_TICK.to_string());
         }
-        let t = if time.is_finite() { time.max(0.0) } else { 0.0 };
-        self.rec.set_duration_secs(TIMELINE_TIME, t);
+        // Negative before the event a comparison is aligned on.
+        let t = if time.is_finite() { time } else { 0.0 };
+        let ns = (t * 1e9).round().clamp(-9.0e18, 9.0e18) as i64;
+        self.rec
+            .set_time(TIMELINE_TIME, rerun::TimeCell::from_duration_nanos(ns));
         self.rec
             .set_time_sequence(TIMELINE_TICK, i64::try_from(tick).unwrap_or(i64::MAX));
     }
@@ -87,7 +90,7 @@ pub(crate) fn sanitize(part: &str) -> String {
     if s.is_empty() { "_".to_string() } else { s }
 }
 
-fn f3(p: &[f64; 3]) -> [f32; 3] {
+pub(crate) fn f3(p: &[f64; 3]) -> [f32; 3] {
     [p[0] as f32, p[1] as f32, p[2] as f32]
 }
 
@@ -99,18 +102,7 @@ fn norm(v: &[f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
-/// Colour of a complexity level, green (low) to red (very high), with alpha.
-pub(crate) fn complexity_color(c: Complexity, alpha: u8) -> rerun::Color {
-    let (r, g, b) = match c {
-        Complexity::Low => (40, 190, 60),
-        Complexity::Average => (220, 210, 40),
-        Complexity::High => (245, 130, 30),
-        Complexity::VeryHigh => (220, 30, 30),
-    };
-    rerun::Color::from_unmultiplied_rgba(r, g, b, alpha)
-}
-
-fn transform_of(p: &PoseMsg) -> Option<rerun::Transform3D> {
+pub(crate) fn transform_of(p: &PoseMsg) -> Option<rerun::Transform3D> {
     let q = p.orientation;
     let qn = (q.iter().map(|x| x * x).sum::<f64>()).sqrt();
     if !(finite3(&p.position) && qn.is_finite() && qn > 1e-12) {
@@ -127,7 +119,7 @@ fn transform_of(p: &PoseMsg) -> Option<rerun::Transform3D> {
     ))
 }
 
-fn mesh_of(m: &tandem_model::mesh::TriangleMesh, color: rerun::Color) -> rerun::Mesh3D {
+pub(crate) fn mesh_of(m: &tandem_model::mesh::TriangleMesh, color: rerun::Color) -> rerun::Mesh3D {
     rerun::Mesh3D::new(m.vertices.iter().map(f3))
         .with_triangle_indices(m.triangles.iter().map(|t| rerun::TriangleIndices::from(*t)))
         .with_albedo_factor(color.0)
@@ -142,10 +134,109 @@ fn milestone_kind_label(k: MilestoneKind) -> &'static str {
     }
 }
 
+/// Colour of the object, its trail and path when a session is shown alone.
+pub(crate) fn object_color() -> rerun::Color {
+    rerun::Color::from_rgb(0, 190, 255)
+}
+
+pub(crate) fn ui(points: f32) -> rerun::Radius {
+    rerun::Radius::new_ui_points(points)
+}
+
+/// Where one session's entities go and how it is drawn: a lone session (`world/…`,
+/// `series/<group>/<name>`, `events`) or one trial of a comparison (its own entities under
+/// `world/trials/<label>/`, one series per group at `series/<group>/<label>`, `events/<label>`).
+#[derive(Clone, Debug)]
+pub(crate) struct Paths {
+    /// Root of the scene's layers: `""` or `"<root>/"` (one root per scene in a comparison
+    /// of several scenes).
+    pub(crate) scene: String,
+    /// The trial's label in a comparison (`None`: a lone session).
+    pub(crate) trial: Option<String>,
+    /// This session logs the scene's static layers and its moving obstacles.
+    pub(crate) owns_scene: bool,
+    /// Colour of the object, its trail and path, and of its series in a comparison.
+    pub(crate) color: rerun::Color,
+    /// Subtracted from session time on the `time` timeline (alignment on an event), s.
+    pub(crate) time_offset: f64,
+}
+
+impl Paths {
+    /// A session shown alone.
+    pub(crate) fn lone() -> Self {
+        Paths {
+            scene: String::new(),
+            trial: None,
+            owns_scene: true,
+            color: object_color(),
+            time_offset: 0.0,
+        }
+    }
+
+    /// An entity of the scene.
+    pub(crate) fn scene_entity(&self, rel: &str) -> String {
+        format!("{}world/{rel}", self.scene)
+    }
+
+    /// The series `name` of `group`; for a trial only the group's main series has one.
+    fn series(&self, group: &str, name: &str, main: bool) -> Option<String> {
+        match &self.trial {
+            None => Some(format!("series/{group}/{name}")),
+            Some(label) => main.then(|| format!("series/{group}/{label}")),
+        }
+    }
+}
+
+/// A time series: where (`series/<group>/<name>`), its legend label and colour, lines or
+/// points (per-plan counts are points: one value per plan, not a signal). In a comparison
+/// only the `main` series of a group is logged, one per trial.
+#[derive(Clone, Copy)]
+struct Series<'a> {
+    group: &'a str,
+    name: &'a str,
+    label: &'a str,
+    color: Option<rerun::Color>,
+    points: bool,
+    main: bool,
+}
+
+impl<'a> Series<'a> {
+    fn line(group: &'a str, name: &'a str, label: &'a str) -> Self {
+        Series {
+            group,
+            name,
+            label,
+            color: None,
+            points: false,
+            main: true,
+        }
+    }
+
+    fn points(group: &'a str, name: &'a str, label: &'a str) -> Self {
+        Series {
+            points: true,
+            ..Self::line(group, name, label)
+        }
+    }
+
+    fn colored(self, r: u8, g: u8, b: u8) -> Self {
+        Series {
+            color: Some(rerun::Color::from_rgb(r, g, b)),
+            ..self
+        }
+    }
+
+    fn secondary(self) -> Self {
+        Series {
+            main: false,
+            ..self
+        }
+    }
+}
+
 /// State of one session in the viewer.
 pub(crate) struct SessionLogger {
-    /// `""` or `"<root>/"`.
-    prefix: String,
+    paths: Paths,
     opts: ViewOptions,
     border_centres: BTreeMap<BorderId, [f64; 3]>,
     border_labels: BTreeMap<BorderId, String>,
@@ -165,13 +256,10 @@ pub(crate) struct SessionLogger {
 }
 
 impl SessionLogger {
-    pub(crate) fn new(root: &str, opts: &ViewOptions) -> Self {
+    pub(crate) fn new(paths: Paths, opts: &ViewOptions) -> Self {
+        let root = paths.trial.clone().unwrap_or_default();
         SessionLogger {
-            prefix: if root.is_empty() {
-                String::new()
-            } else {
-                format!("{root}/")
-            },
+            paths,
             opts: opts.clone(),
             border_centres: BTreeMap::new(),
             border_labels: BTreeMap::new(),
@@ -188,14 +276,25 @@ impl SessionLogger {
             reached: Vec::new(),
             series_styled: BTreeSet::new(),
             stats: SessionStats {
-                root: root.to_string(),
+                root,
                 ..Default::default()
             },
         }
     }
 
-    fn p(&self, rel: &str) -> String {
-        format!("{}{rel}", self.prefix)
+    /// An entity of this session's own (device, plan, topological path).
+    fn own(&self, rel: &str) -> String {
+        match &self.paths.trial {
+            None => self.paths.scene_entity(rel),
+            Some(label) => format!("{}world/trials/{label}/{rel}", self.paths.scene),
+        }
+    }
+
+    fn events_path(&self) -> String {
+        match &self.paths.trial {
+            None => "events".to_string(),
+            Some(label) => format!("events/{label}"),
+        }
     }
 
     fn border_label(&self, b: BorderId) -> String {
@@ -212,245 +311,41 @@ impl SessionLogger {
             .unwrap_or_else(|| format!("P#{}", p.0))
     }
 
-    /// Logs the static layers of the scene model (geometry, semantic, topology, object mesh).
+    /// Logs what the session needs of the scene model: the static layers (when this session
+    /// owns the scene: the lone session, or the first trial of a scene in a comparison), the
+    /// names of places and borders, and the object's mesh, start and goal.
     pub(crate) fn log_model(&mut self, out: &mut Out, model: &EnvironmentModel, object: &str) {
         self.stats.scene = model.scene.name.clone();
-        out.log_static(&self.p("world"), &rerun::ViewCoordinates::RIGHT_HAND_Z_UP());
-        // Geometry: workspace, obstacles, octree.
-        let ws = &model.scene.workspace;
-        out.log_static(
-            &self.p("world/geometry/workspace"),
-            &rerun::Boxes3D::from_mins_and_sizes(
-                [[ws.mins.x as f32, ws.mins.y as f32, ws.mins.z as f32]],
-                [[
-                    (ws.maxs.x - ws.mins.x) as f32,
-                    (ws.maxs.y - ws.mins.y) as f32,
-                    (ws.maxs.z - ws.mins.z) as f32,
-                ]],
-            )
-            .with_colors([rerun::Color::from_unmultiplied_rgba(160, 160, 160, 255)])
-            .with_radii([0.004f32]),
-        );
-        for o in &model.scene.obstacles {
-            let path = self.p(&format!("world/geometry/obstacles/{}", sanitize(&o.name)));
-            let moving = o.motion.is_some();
-            let pose = Pose::from_isometry(&o.pose);
-            if let Some(t) = transform_of(&PoseMsg::from(pose)) {
-                // A moving obstacle's start pose is static; its recorded poses override it over time.
-                out.log_static(&path, &t);
-            }
-            let color = if moving {
-                rerun::Color::from_unmultiplied_rgba(230, 140, 40, 170)
-            } else {
-                rerun::Color::from_unmultiplied_rgba(150, 155, 170, 70)
-            };
-            out.log_static(
-                &format!("{path}/mesh"),
-                &mesh_of(&o.shape.render_mesh(), color),
-            );
-            self.obstacle_paths.insert(o.id, path);
+        if self.paths.owns_scene {
+            self.obstacle_paths =
+                crate::scene_layers::log_scene(out, &self.paths.scene, model, self.opts.octree);
         }
-        if self.opts.octree {
-            use tandem_model::free_space::CellClass;
-            for (class, name, color) in [
-                (
-                    CellClass::Free,
-                    "free",
-                    rerun::Color::from_unmultiplied_rgba(80, 200, 120, 120),
-                ),
-                (
-                    CellClass::Fixed,
-                    "fixed",
-                    rerun::Color::from_unmultiplied_rgba(120, 120, 130, 200),
-                ),
-                (
-                    CellClass::Moving,
-                    "moving",
-                    rerun::Color::from_unmultiplied_rgba(240, 150, 40, 200),
-                ),
-            ] {
-                let leaves: Vec<_> = model
-                    .free_space
-                    .leaves()
-                    .iter()
-                    .filter(|c| c.class == class)
-                    .collect();
-                if leaves.is_empty() {
-                    continue;
-                }
-                let mins = leaves.iter().map(|c| {
-                    [
-                        c.aabb.mins.x as f32,
-                        c.aabb.mins.y as f32,
-                        c.aabb.mins.z as f32,
-                    ]
-                });
-                let sizes = leaves.iter().map(|c| {
-                    [
-                        (c.aabb.maxs.x - c.aabb.mins.x) as f32,
-                        (c.aabb.maxs.y - c.aabb.mins.y) as f32,
-                        (c.aabb.maxs.z - c.aabb.mins.z) as f32,
-                    ]
-                });
-                out.log_static(
-                    &self.p(&format!("world/geometry/octree/{name}")),
-                    &rerun::Boxes3D::from_mins_and_sizes(mins, sizes)
-                        .with_colors([color])
-                        .with_radii([0.002f32]),
-                );
-            }
-        }
-        // Semantic: places.
         for pl in &model.places {
             self.place_names.insert(pl.id, pl.name.clone());
         }
-        let label = |pl: &tandem_model::Place| {
-            let mut s = format!("{} · {}", pl.name, pl.complexity);
-            if let Some(tag) = &pl.shape {
-                s.push_str(&format!(" · shape {tag}"));
-            }
-            if pl.cluttered {
-                s.push_str(" · cluttered");
-            }
-            s
-        };
-        if !model.places.is_empty() {
-            out.log_static(
-                &self.p("world/semantic/places"),
-                &rerun::Boxes3D::from_centers_and_half_sizes(
-                    model.places.iter().map(|pl| f3(&pl.region.center())),
-                    model.places.iter().map(|pl| {
-                        let e = pl.region.extents();
-                        [
-                            (e[0] / 2.0) as f32,
-                            (e[1] / 2.0) as f32,
-                            (e[2] / 2.0) as f32,
-                        ]
-                    }),
-                )
-                .with_colors(
-                    model
-                        .places
-                        .iter()
-                        .map(|pl| complexity_color(pl.complexity, 14)),
-                )
-                .with_fill_mode(rerun::FillMode::Solid)
-                .with_labels(model.places.iter().map(label)),
-            );
-            out.log_static(
-                &self.p("world/semantic/outlines"),
-                &rerun::Boxes3D::from_centers_and_half_sizes(
-                    model.places.iter().map(|pl| f3(&pl.region.center())),
-                    model.places.iter().map(|pl| {
-                        let e = pl.region.extents();
-                        [
-                            (e[0] / 2.0) as f32,
-                            (e[1] / 2.0) as f32,
-                            (e[2] / 2.0) as f32,
-                        ]
-                    }),
-                )
-                .with_colors(
-                    model
-                        .places
-                        .iter()
-                        .map(|pl| complexity_color(pl.complexity, 255)),
-                )
-                .with_radii([0.006f32]),
-            );
-        }
-        let cluttered: Vec<_> = model.places.iter().filter(|p| p.cluttered).collect();
-        if !cluttered.is_empty() {
-            out.log_static(
-                &self.p("world/semantic/cluttered"),
-                &rerun::Boxes3D::from_centers_and_half_sizes(
-                    cluttered.iter().map(|pl| f3(&pl.region.center())),
-                    cluttered.iter().map(|pl| {
-                        let e = pl.region.extents();
-                        [
-                            (e[0] / 2.0) as f32,
-                            (e[1] / 2.0) as f32,
-                            (e[2] / 2.0) as f32,
-                        ]
-                    }),
-                )
-                .with_colors([rerun::Color::from_unmultiplied_rgba(200, 60, 220, 200)])
-                .with_radii([0.007f32])
-                .with_labels(
-                    cluttered
-                        .iter()
-                        .map(|pl| format!("{} (cluttered)", pl.name)),
-                ),
-            );
-        }
-        // Topology: borders and graph edges.
         for b in &model.borders {
             self.border_centres.insert(b.id, b.center);
             self.border_labels.insert(b.id, b.label.clone());
         }
-        if !model.borders.is_empty() {
+        let Some(obj) = model.object(object) else {
+            return;
+        };
+        out.log_static(
+            &self.own("device/object/mesh"),
+            &mesh_of(&obj.shape.render_mesh(), self.paths.color),
+        );
+        let start = Pose::from_isometry(&obj.start).position;
+        let goal = Pose::from_isometry(&obj.goal).position;
+        self.goal = Some(goal);
+        if self.paths.owns_scene {
             out.log_static(
-                &self.p("world/topology/borders"),
-                &rerun::Boxes3D::from_centers_and_half_sizes(
-                    model.borders.iter().map(|b| f3(&b.region.center())),
-                    model.borders.iter().map(|b| {
-                        let e = b.region.extents();
-                        [
-                            (e[0] / 2.0) as f32,
-                            (e[1] / 2.0) as f32,
-                            (e[2] / 2.0) as f32,
-                        ]
-                    }),
-                )
-                .with_colors([rerun::Color::from_unmultiplied_rgba(70, 130, 255, 70)])
-                .with_fill_mode(rerun::FillMode::Solid),
-            );
-            out.log_static(
-                &self.p("world/topology/border_centres"),
-                &rerun::Points3D::new(model.borders.iter().map(|b| f3(&b.center)))
-                    .with_colors([rerun::Color::from_rgb(70, 130, 255)])
-                    .with_radii([0.035f32])
-                    .with_labels(model.borders.iter().map(|b| b.label.clone())),
-            );
-        }
-        let edges = model.graph.edges();
-        let strips: Vec<_> = edges
-            .iter()
-            .filter_map(|e| {
-                let a = self.border_centres.get(&e.from)?;
-                let b = self.border_centres.get(&e.to)?;
-                Some(([f3(a), f3(b)], format!("{:.2} m", e.distance)))
-            })
-            .collect();
-        if !strips.is_empty() {
-            out.log_static(
-                &self.p("world/topology/graph"),
-                &rerun::LineStrips3D::new(strips.iter().map(|(s, _)| s.to_vec()))
-                    .with_colors([rerun::Color::from_unmultiplied_rgba(110, 150, 255, 200)])
-                    .with_radii([0.008f32])
-                    .with_labels(strips.iter().map(|(_, l)| l.clone())),
-            );
-        }
-        // Device: object mesh, start and goal.
-        if let Some(obj) = model.object(object) {
-            out.log_static(
-                &self.p("world/device/object/mesh"),
-                &mesh_of(
-                    &obj.shape.render_mesh(),
-                    rerun::Color::from_rgb(60, 160, 255),
-                ),
-            );
-            let start = Pose::from_isometry(&obj.start).position;
-            let goal = Pose::from_isometry(&obj.goal).position;
-            self.goal = Some(goal);
-            out.log_static(
-                &self.p("world/device/start_goal"),
+                &self.paths.scene_entity("device/start_goal"),
                 &rerun::Points3D::new([f3(&start), f3(&goal)])
                     .with_colors([
-                        rerun::Color::from_rgb(255, 255, 255),
-                        rerun::Color::from_rgb(255, 215, 0),
+                        rerun::Color::from_rgb(250, 250, 250),
+                        rerun::Color::from_rgb(255, 200, 0),
                     ])
-                    .with_radii([0.05f32])
+                    .with_radii([ui(5.0)])
                     .with_labels(["start", "goal"]),
             );
         }
@@ -468,7 +363,7 @@ impl SessionLogger {
         if !(view || has_discrete) {
             return;
         }
-        o.set_time(out.tick, time);
+        o.set_time(out.tick, time - self.paths.time_offset);
         if let Some(p) = &out.topological_plan {
             self.topological(o, p);
         }
@@ -501,31 +396,36 @@ impl SessionLogger {
         }
     }
 
-    fn style_series(&mut self, out: &mut Out, path: &str, name: &str, color: Option<rerun::Color>) {
-        if self.series_styled.contains(path) {
+    /// One value of a series (`s.group`/`s.name`), styled on first use.
+    fn scalar(&mut self, out: &mut Out, s: Series<'_>, v: f64) {
+        let Some(path) = self.paths.series(s.group, s.name, s.main) else {
             return;
-        }
-        self.series_styled.insert(path.to_string());
-        let mut s = rerun::SeriesLines::new().with_names([name.to_string()]);
-        if let Some(c) = color {
-            s = s.with_colors([c]);
-        }
-        out.log_static(path, &s);
-    }
-
-    fn scalar(
-        &mut self,
-        out: &mut Out,
-        rel: &str,
-        name: &str,
-        color: Option<rerun::Color>,
-        v: f64,
-    ) {
+        };
         if !v.is_finite() {
             return;
         }
-        let path = self.p(rel);
-        self.style_series(out, &path, name, color);
+        if !self.series_styled.contains(&path) {
+            self.series_styled.insert(path.clone());
+            let (name, color) = match &self.paths.trial {
+                None => (s.label.to_string(), s.color),
+                Some(label) => (label.clone(), Some(self.paths.color)),
+            };
+            if s.points {
+                let mut st = rerun::SeriesPoints::new()
+                    .with_names([name])
+                    .with_marker_sizes([4.0f32]);
+                if let Some(c) = color {
+                    st = st.with_colors([c]);
+                }
+                out.log_static(&path, &st);
+            } else {
+                let mut st = rerun::SeriesLines::new().with_names([name]);
+                if let Some(c) = color {
+                    st = st.with_colors([c]);
+                }
+                out.log_static(&path, &st);
+            }
+        }
         out.log(&path, &rerun::Scalars::single(v));
     }
 
@@ -545,7 +445,7 @@ impl SessionLogger {
         self.stats.ticks_logged += 1;
         let pos = pose.filter(|p| finite3(&p.position)).map(|p| p.position);
         if let Some(t) = pose.and_then(transform_of) {
-            out.log(&self.p("world/device/object"), &t);
+            out.log(&self.own("device/object"), &t);
         }
         if let Some(p) = pos
             && time + 1e-9 >= self.next_trail_t
@@ -564,17 +464,19 @@ impl SessionLogger {
             if self.trail.len() >= 2 {
                 let strip: Vec<[f32; 3]> = self.trail.iter().map(|(_, p)| *p).collect();
                 out.log(
-                    &self.p("world/device/trail"),
+                    &self.own("device/trail"),
                     &rerun::LineStrips3D::new([strip])
-                        .with_colors([rerun::Color::from_rgb(0, 200, 255)])
-                        .with_radii([0.01f32]),
+                        .with_colors([self.paths.color])
+                        .with_radii([ui(2.5)]),
                 );
             }
         }
         self.guidance(out, pos, &tick.guidance);
         self.authority(out, &tick.authority);
         self.intent(out, &tick.intent);
-        self.obstacles(out, &tick.obstacles);
+        if self.paths.owns_scene {
+            self.obstacles(out, &tick.obstacles);
+        }
     }
 
     fn guidance(&mut self, out: &mut Out, pos: Option<[f64; 3]>, g: &GuidanceMsg) {
@@ -582,7 +484,7 @@ impl SessionLogger {
             let fs = self.opts.force_scale;
             let ts = self.opts.torque_scale;
             out.log(
-                &self.p("world/device/guidance/force"),
+                &self.own("device/guidance/force"),
                 &rerun::Arrows3D::from_vectors([f3(&[
                     g.force[0] * fs,
                     g.force[1] * fs,
@@ -590,10 +492,10 @@ impl SessionLogger {
                 ])])
                 .with_origins([f3(&p)])
                 .with_colors([rerun::Color::from_rgb(255, 60, 60)])
-                .with_radii([0.012f32]),
+                .with_radii([ui(3.0)]),
             );
             out.log(
-                &self.p("world/device/guidance/torque"),
+                &self.own("device/guidance/torque"),
                 &rerun::Arrows3D::from_vectors([f3(&[
                     g.torque[0] * ts,
                     g.torque[1] * ts,
@@ -601,46 +503,27 @@ impl SessionLogger {
                 ])])
                 .with_origins([f3(&p)])
                 .with_colors([rerun::Color::from_rgb(255, 200, 0)])
-                .with_radii([0.008f32]),
+                .with_radii([ui(2.0)]),
             );
         }
-        self.scalar(
-            out,
-            "series/guidance/force_norm",
-            "guidance |F| (N)",
-            Some(rerun::Color::from_rgb(255, 60, 60)),
-            norm(&g.force),
-        );
+        let s = Series::line("guidance", "force_norm", "guidance |F| (N)");
+        self.scalar(out, s.colored(255, 60, 60), norm(&g.force));
     }
 
     fn authority(&mut self, out: &mut Out, a: &AuthorityMsg) {
-        self.scalar(
-            out,
-            "series/authority/alpha",
-            "authority α",
-            Some(rerun::Color::from_rgb(60, 200, 90)),
-            a.alpha,
-        );
-        self.scalar(
-            out,
-            "series/authority/disagreement",
-            "disagreement",
-            Some(rerun::Color::from_rgb(150, 150, 150)),
-            a.disagreement,
-        );
+        let alpha = Series::line("authority", "alpha", "authority α");
+        self.scalar(out, alpha.colored(60, 200, 90), a.alpha);
+        let d = Series::line("authority", "disagreement", "disagreement").secondary();
+        self.scalar(out, d.colored(150, 150, 150), a.disagreement);
     }
 
     fn intent(&mut self, out: &mut Out, i: &IntentMsg) {
         for c in &i.candidates {
             let label = self.border_label(c.border);
-            let rel = format!("series/intent/{}", sanitize(&label));
-            self.scalar(
-                out,
-                &rel,
-                &format!("P(intent {label})"),
-                None,
-                c.probability,
-            );
+            let rel = sanitize(&label);
+            let name = format!("P(intent {label})");
+            let s = Series::line("intent", &rel, &name).secondary();
+            self.scalar(out, s, c.probability);
         }
     }
 
@@ -649,7 +532,9 @@ impl SessionLogger {
             let path = match self.obstacle_paths.get(&op.id) {
                 Some(p) => p.clone(),
                 None => {
-                    let p = self.p(&format!("world/geometry/obstacles/O{}", op.id.0));
+                    let p = self
+                        .paths
+                        .scene_entity(&format!("geometry/obstacles/O{}", op.id.0));
                     self.obstacle_paths.insert(op.id, p.clone());
                     p
                 }
@@ -691,14 +576,14 @@ impl SessionLogger {
         );
         if pts.len() >= 2 {
             out.log(
-                &self.p("world/topology/path"),
+                &self.own("topology/path"),
                 &rerun::LineStrips3D::new([pts])
-                    .with_colors([rerun::Color::from_rgb(255, 150, 0)])
-                    .with_radii([0.04f32])
+                    .with_colors([rerun::Color::from_rgb(255, 140, 0)])
+                    .with_radii([ui(5.0)])
                     .with_labels([label]),
             );
         } else {
-            out.log(&self.p("world/topology/path"), &rerun::Clear::flat());
+            out.log(&self.own("topology/path"), &rerun::Clear::flat());
         }
     }
 
@@ -710,7 +595,7 @@ impl SessionLogger {
             .filter(|m| finite3(&m.pose.position))
             .collect();
         out.log(
-            &self.p("world/plan/milestones"),
+            &self.own("plan/milestones"),
             &rerun::Points3D::new(ms.iter().map(|m| f3(&m.pose.position)))
                 .with_colors(ms.iter().map(|m| {
                     if m.colliding {
@@ -723,12 +608,14 @@ impl SessionLogger {
                         }
                     }
                 }))
-                .with_radii([0.03f32])
+                .with_radii([ui(4.5)])
                 .with_labels(
                     ms.iter()
                         .enumerate()
                         .map(|(i, m)| format!("m{i} {}", milestone_kind_label(m.kind))),
-                ),
+                )
+                // Named on hover: shown, the labels of a dozen milestones cover the plan.
+                .with_show_labels(false),
         );
         let strips: Vec<Vec<[f32; 3]>> = p
             .step_paths
@@ -742,31 +629,34 @@ impl SessionLogger {
             .filter(|s| s.len() >= 2)
             .collect();
         if strips.is_empty() {
-            out.log(&self.p("world/plan/step_paths"), &rerun::Clear::flat());
+            out.log(&self.own("plan/step_paths"), &rerun::Clear::flat());
         } else {
             out.log(
-                &self.p("world/plan/step_paths"),
+                &self.own("plan/step_paths"),
                 &rerun::LineStrips3D::new(strips)
                     .with_colors([rerun::Color::from_rgb(255, 255, 255)])
-                    .with_radii([0.01f32]),
+                    .with_radii([ui(3.0)]),
             );
         }
+        let s = Series::points(
+            "plan",
+            "random_configurations",
+            "random configurations per plan",
+        );
         self.scalar(
             out,
-            "series/plan/random_configurations",
-            "random configurations per plan",
-            Some(rerun::Color::from_rgb(200, 120, 255)),
+            s.colored(200, 120, 255),
             p.random_configurations as f64,
         );
         self.plan = Some(p.clone());
         self.step = 0;
         self.reached.clear();
-        out.log(&self.p("world/plan/reached"), &rerun::Clear::flat());
+        out.log(&self.own("plan/reached"), &rerun::Clear::flat());
         self.log_tree(out);
     }
 
     fn log_tree(&mut self, out: &mut Out) {
-        let path = self.p("world/plan/rrt");
+        let path = self.own("plan/rrt");
         let Some(plan) = &self.plan else {
             return;
         };
@@ -793,7 +683,7 @@ impl SessionLogger {
                 &path,
                 &rerun::LineStrips3D::new(segs.iter().map(|s| s.to_vec()))
                     .with_colors([rerun::Color::from_unmultiplied_rgba(255, 120, 200, 200)])
-                    .with_radii([0.003f32]),
+                    .with_radii([ui(0.75)]),
             );
         }
     }
@@ -830,10 +720,10 @@ impl SessionLogger {
                 {
                     self.reached.push(f3(&m.pose.position));
                     out.log(
-                        &self.p("world/plan/reached"),
+                        &self.own("plan/reached"),
                         &rerun::Points3D::new(self.reached.clone())
                             .with_colors([rerun::Color::from_rgb(0, 255, 120)])
-                            .with_radii([0.045f32]),
+                            .with_radii([ui(6.0)]),
                     );
                 }
                 (
@@ -883,7 +773,7 @@ impl SessionLogger {
             ),
         };
         out.log(
-            &self.p("events"),
+            &self.events_path(),
             &rerun::TextLog::new(text).with_level(level),
         );
     }
@@ -892,10 +782,13 @@ impl SessionLogger {
     pub(crate) fn finish(&mut self, out: &mut Out) {
         if self.path.len() >= 2 {
             out.log_static(
-                &self.p("world/device/path"),
+                &self.own("device/path"),
                 &rerun::LineStrips3D::new([std::mem::take(&mut self.path)])
-                    .with_colors([rerun::Color::from_unmultiplied_rgba(0, 200, 255, 90)])
-                    .with_radii([0.004f32]),
+                    .with_colors([{
+                        let [r, g, b, _] = self.paths.color.to_array();
+                        rerun::Color::from_unmultiplied_rgba(r, g, b, 110)
+                    }])
+                    .with_radii([ui(1.5)]),
             );
         }
     }

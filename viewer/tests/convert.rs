@@ -5,7 +5,7 @@
 mod common;
 
 use std::path::PathBuf;
-use tandem_viewer::{ConversionStats, LiveView, Sink, ViewOptions, convert, convert_to_rrd};
+use tandem_viewer::{Align, ConversionStats, LiveView, Sink, ViewOptions, convert, convert_to_rrd};
 
 fn golden() -> PathBuf {
     let dir = common::tmp_dir("golden");
@@ -18,6 +18,7 @@ fn golden() -> PathBuf {
 /// The entity paths every converted trial has (relative to the session root).
 const EXPECTED: &[&str] = &[
     "events",
+    "legend",
     "series/authority/alpha",
     "series/guidance/force_norm",
     "series/plan/random_configurations",
@@ -33,9 +34,12 @@ const EXPECTED: &[&str] = &[
     "world/geometry/workspace",
     "world/plan/milestones",
     "world/semantic/cluttered",
+    "world/semantic/names",
+    "world/semantic/outlines",
     "world/semantic/places",
     "world/topology/border_centres",
     "world/topology/borders",
+    "world/topology/distances",
     "world/topology/graph",
     "world/topology/path",
 ];
@@ -61,7 +65,10 @@ fn assert_paths(stats: &ConversionStats, prefix: &str) {
     assert!(
         stats
             .entity_paths
-            .contains(&format!("{prefix}world/geometry/obstacles/O4/mesh")),
+            .contains(&format!("{prefix}world/geometry/obstacles/O4/mesh"))
+            && stats
+                .entity_paths
+                .contains(&format!("{prefix}world/geometry/obstacles/O4/edges")),
         "{:#?}",
         stats.entity_paths
     );
@@ -116,7 +123,7 @@ fn golden_recording_entity_paths_and_timelines() {
 }
 
 #[test]
-fn two_sessions_under_separate_roots() {
+fn two_trials_share_one_scene_with_a_trail_and_series_each() {
     let dir = common::tmp_dir("two");
     let a = dir.join("a.mcap");
     let b = dir.join("b.mcap");
@@ -132,17 +139,98 @@ fn two_sessions_under_separate_roots() {
     assert_eq!(stats.sessions.len(), 2);
     assert_eq!(stats.sessions[0].root, "a");
     assert_eq!(stats.sessions[1].root, "b");
+    let has = |p: &str| stats.entity_paths.contains(p);
+    // The scene once, at the top; each trial's device, plan and series of its own.
+    for p in [
+        "world/geometry/workspace",
+        "world/semantic/outlines",
+        "world/trials/a/device/object",
+        "world/trials/b/device/object",
+        "world/trials/b/device/trail",
+        "world/trials/a/plan/milestones",
+        "series/authority/a",
+        "series/authority/b",
+        "series/guidance/b",
+        "events/a",
+        "events/b",
+    ] {
+        assert!(has(p), "missing {p}: {:#?}", stats.entity_paths);
+    }
+    assert!(
+        !stats
+            .entity_paths
+            .iter()
+            .any(|p| p.starts_with("a/") || p.starts_with("b/") || p.starts_with("series/intent")),
+        "no per-trial scene, no per-trial intent plot: {:#?}",
+        stats.entity_paths
+    );
+}
+
+#[test]
+fn trials_are_labelled_by_study_labels_and_aligned_on_an_event() {
+    let dir = common::tmp_dir("study");
+    let mut inputs = Vec::new();
+    for (i, (p, c)) in [("P01", "guided"), ("P01", "free"), ("P02", "guided")]
+        .into_iter()
+        .enumerate()
+    {
+        let f = dir.join(format!("t{i}.mcap"));
+        let trial = format!("{}", i + 1);
+        common::record_labelled(
+            &f,
+            2.5,
+            i as u64 + 1,
+            &[("participant", p), ("condition", c), ("trial", &trial)],
+        );
+        inputs.push(f);
+    }
+    let opts = ViewOptions {
+        align: Align::FirstBorder,
+        ..Default::default()
+    };
+    let stats = convert(&inputs, &Sink::Save(dir.join("study.rrd")), &opts).unwrap();
+    let roots: Vec<&str> = stats.sessions.iter().map(|s| s.root.as_str()).collect();
+    assert_eq!(roots, ["P01-guided-1", "P01-free-2", "P02-guided-3"]);
     assert!(
         stats
             .entity_paths
-            .iter()
-            .all(|p| p.starts_with("a/") || p.starts_with("b/")),
-        "{:#?}",
-        stats.entity_paths
+            .contains("world/trials/P02-guided-3/device/trail")
     );
-    assert!(stats.entity_paths.contains("a/world/device/object"));
-    assert!(stats.entity_paths.contains("b/world/device/object"));
-    assert!(stats.entity_paths.contains("b/series/authority/alpha"));
+    for (s, f) in stats.sessions.iter().zip(&inputs) {
+        // The offset is the session time of the first border entered, read independently.
+        let first = first_border_time(f);
+        match first {
+            Some(t) => {
+                assert!(s.notes.is_empty(), "{s:?}");
+                assert!(
+                    (s.time_offset_s - t).abs() < 1e-12,
+                    "{} vs {t}",
+                    s.time_offset_s
+                );
+                assert!(t > 0.0);
+            }
+            None => {
+                assert_eq!(s.time_offset_s, 0.0);
+                assert!(s.notes[0].contains("border entry"), "{s:?}");
+            }
+        }
+    }
+}
+
+/// The session time of the first `BorderEntered` event of a recording.
+fn first_border_time(p: &std::path::Path) -> Option<f64> {
+    use tandem_session::channel::OutputChannel;
+    use tandem_session::io::{EventKind, EventMsg};
+    let mut r = tandem_recording::session::SessionReader::open(p).unwrap();
+    while let Some(t) = r.next_tick().unwrap() {
+        for m in t.topic(OutputChannel::Events.topic()) {
+            let e: EventMsg = serde_json::from_slice(m).unwrap();
+            if matches!(e.event, EventKind::BorderEntered { .. }) {
+                return Some(e.time);
+            }
+        }
+    }
+    None
 }
 
 #[test]

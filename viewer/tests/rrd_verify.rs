@@ -5,7 +5,7 @@
 mod common;
 
 use std::process::Command;
-use tandem_viewer::{ViewOptions, convert_to_rrd};
+use tandem_viewer::{Align, Sink, ViewOptions, convert, convert_to_rrd};
 
 #[test]
 fn saved_rrd_passes_rerun_rrd_verify() {
@@ -28,9 +28,24 @@ fn saved_rrd_passes_rerun_rrd_verify() {
     let rrd = dir.join("fresh.rrd");
     let stats = convert_to_rrd(&rec, &rrd, &ViewOptions::default()).unwrap();
     assert!(stats.is_clean(), "{}", stats.summary());
+    verify(&rrd);
+    // A comparison of two trials, aligned on their first border entry.
+    let other = dir.join("other.mcap");
+    common::record_labelled(&other, 1.5, 4, &[("condition", "free")]);
+    let both = dir.join("both.rrd");
+    let opts = ViewOptions {
+        align: Align::FirstBorder,
+        ..Default::default()
+    };
+    let stats = convert(&[rec, other], &Sink::Save(both.clone()), &opts).unwrap();
+    assert_eq!(stats.sessions.len(), 2);
+    verify(&both);
+}
+
+fn verify(rrd: &std::path::Path) {
     let out = Command::new("rerun")
         .args(["rrd", "verify"])
-        .arg(&rrd)
+        .arg(rrd)
         .output()
         .unwrap();
     let text = format!(
@@ -39,5 +54,9 @@ fn saved_rrd_passes_rerun_rrd_verify() {
         String::from_utf8_lossy(&out.stderr)
     );
     println!("{text}");
-    assert!(out.status.success(), "rerun rrd verify failed: {text}");
+    assert!(
+        out.status.success(),
+        "rerun rrd verify failed on {}: {text}",
+        rrd.display()
+    );
 }

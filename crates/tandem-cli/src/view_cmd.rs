@@ -1,15 +1,20 @@
 //! `tandem view`: recordings to Rerun (the converter is the `tandem-viewer` crate).
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use std::path::PathBuf;
-use tandem_viewer::{Sink, ViewOptions};
+use tandem_viewer::{Align, Sink, ViewOptions};
 
 /// Arguments of `tandem view`.
 #[derive(Clone, Debug, clap::Args)]
 pub struct ViewArgs {
-    /// One recording, or several to compare on one timeline under separate roots.
+    /// One recording, or several (files or folders of them, e.g. a study's output) to compare:
+    /// the scene once, one trail and one series per trial, coloured by study condition (else
+    /// participant, else trial).
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
+    /// What the trials of a comparison are aligned on (their time 0).
+    #[arg(long, value_enum, default_value = "start")]
+    pub align: AlignArg,
     /// Save to this .rrd file.
     #[arg(long)]
     pub save: Option<PathBuf>,
@@ -22,6 +27,45 @@ pub struct ViewArgs {
     /// Rate of per-tick data in the viewer, Hz (the recording keeps every tick).
     #[arg(long, default_value_t = 50.0)]
     pub view_rate: f64,
+}
+
+/// `--align`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum AlignArg {
+    /// The session start.
+    Start,
+    /// The first re-plan after the initial plan.
+    Replan,
+    /// The first border entered.
+    Border,
+}
+
+impl From<AlignArg> for Align {
+    fn from(a: AlignArg) -> Self {
+        match a {
+            AlignArg::Start => Align::Start,
+            AlignArg::Replan => Align::FirstReplan,
+            AlignArg::Border => Align::FirstBorder,
+        }
+    }
+}
+
+/// The recordings named: files as given, folders expanded to the `*.mcap` below them (sorted).
+fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in inputs {
+        if p.is_dir() {
+            let found = tandem_replay::batch::list_recordings(std::slice::from_ref(p))
+                .with_context(|| format!("tandem view: cannot list {}", p.display()))?;
+            if found.is_empty() {
+                bail!("tandem view: no .mcap recording below {}", p.display());
+            }
+            out.extend(found);
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
 }
 
 /// Runs `tandem view`; returns the report to print. Without `--save` or `--connect` a viewer
@@ -39,9 +83,11 @@ pub fn view_cmd(a: &ViewArgs) -> Result<String> {
     };
     let opts = ViewOptions {
         view_rate_hz: a.view_rate,
+        align: a.align.into(),
         ..Default::default()
     };
-    let stats = tandem_viewer::convert(&a.inputs, &sink, &opts)?;
+    let inputs = expand(&a.inputs)?;
+    let stats = tandem_viewer::convert(&inputs, &sink, &opts)?;
     let mut s = stats.summary();
     s.push_str(&match &sink {
         Sink::Save(p) => format!(

@@ -63,10 +63,19 @@ pub fn session_header(
 /// Records a simulated Fig. 11 a trial in environment 1 (`max_s` seconds of session time at
 /// the default 1 kHz) to `path`; returns the ticks recorded.
 pub fn record_trial(path: &Path, max_s: f64, seed: u64) -> u64 {
+    record_labelled(path, max_s, seed, &[])
+}
+
+/// Same with study labels (`participant`, `condition`, …) in `/session/info`.
+pub fn record_labelled(path: &Path, max_s: f64, seed: u64, labels: &[(&str, &str)]) -> u64 {
     let (scene, model) = env1();
     let config = SessionConfig::default();
     let script = OperatorScript::parse("fig11a.toml", FIG11A).unwrap();
-    let (info, atts) = session_header(&scene, &config, &script, seed);
+    let (mut info, atts) = session_header(&scene, &config, &script, seed);
+    info.labels = labels
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
     let mut rec = SessionRecorder::create(path, RecorderOptions::new(), &info, &atts).unwrap();
     let spec = TrialSpec {
         object: "cube".into(),

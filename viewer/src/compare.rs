@@ -1,0 +1,216 @@
+//! Several trials in one view: which scene each is drawn over, its label and colour, and its
+//! time offset when the trials are aligned on an event.
+//!
+//! Trials of the same scene (same scene digest) share one 3D view with the scene drawn once;
+//! each distinct scene gets its own root and view. A trial is labelled with its study labels
+//! (`participant-condition-trial`, the ones it has) or its file name, and coloured by study
+//! condition when the trials carry one, else by participant, else one colour per trial.
+
+use crate::Align;
+use crate::blueprint::SceneView;
+use crate::logger::{Paths, sanitize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use tandem_recording::session::SessionReader;
+use tandem_session::TickOutput;
+use tandem_session::channel::TickDecoder;
+use tandem_session::io::{EventKind, PlanReason};
+
+/// Trial colours (Tableau 10), in the order of the sorted colour keys.
+const PALETTE: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+/// How the sessions of one conversion are laid out.
+pub(crate) struct Plan {
+    /// One per input, in input order.
+    pub(crate) paths: Vec<Paths>,
+    /// One 3D view per distinct scene.
+    pub(crate) scenes: Vec<SceneView>,
+    /// What the colours stand for (`condition`, `participant` or `trial`), in a comparison.
+    pub(crate) color_key: Option<String>,
+}
+
+fn stem(p: &Path, i: usize) -> String {
+    p.file_stem()
+        .map(|s| sanitize(&s.to_string_lossy()))
+        .unwrap_or_else(|| format!("trial{}", i + 1))
+}
+
+/// A trial's label: its study labels that exist, joined, or its file name; unique.
+fn labels(inputs: &[PathBuf], readers: &[SessionReader]) -> Vec<String> {
+    let mut seen = BTreeSet::new();
+    inputs
+        .iter()
+        .zip(readers)
+        .enumerate()
+        .map(|(i, (p, r))| {
+            let l = &r.info().labels;
+            let parts: Vec<&str> = ["participant", "condition", "trial"]
+                .iter()
+                .filter_map(|k| l.get(*k).map(String::as_str))
+                .collect();
+            let base = if parts.is_empty() {
+                stem(p, i)
+            } else {
+                sanitize(&parts.join("-"))
+            };
+            let mut label = base.clone();
+            let mut n = 2;
+            while !seen.insert(label.clone()) {
+                label = format!("{base}_{n}");
+                n += 1;
+            }
+            label
+        })
+        .collect()
+}
+
+/// The colour of each trial and what it stands for.
+fn colors(labels: &[String], readers: &[SessionReader]) -> (Vec<rerun::Color>, String) {
+    let has = |k: &str| readers.iter().any(|r| r.info().labels.contains_key(k));
+    let key = ["condition", "participant"]
+        .into_iter()
+        .find(|k| has(k))
+        .unwrap_or("trial");
+    let keys: Vec<String> = readers
+        .iter()
+        .zip(labels)
+        .map(|(r, l)| match key {
+            "trial" => l.clone(),
+            k => r.info().labels.get(k).cloned().unwrap_or_default(),
+        })
+        .collect();
+    let rank: BTreeMap<&String, usize> = keys
+        .iter()
+        .collect::<BTreeSet<_>>()
+        .into_iter()
+        .enumerate()
+        .map(|(i, k)| (k, i))
+        .collect();
+    let colors = keys
+        .iter()
+        .map(|k| {
+            let (r, g, b) = PALETTE[rank[k] % PALETTE.len()];
+            rerun::Color::from_rgb(r, g, b)
+        })
+        .collect();
+    (colors, key.to_string())
+}
+
+/// Lays out `readers` (opened from `inputs`): a lone session as before, several as trials.
+pub(crate) fn plan(inputs: &[PathBuf], readers: &[SessionReader]) -> Plan {
+    let workspace = |r: &SessionReader| {
+        let ws = tandem_replay::replay::rebuild_scene(r, "").ok()?.workspace;
+        Some((
+            [ws.mins.x, ws.mins.y, ws.mins.z],
+            [ws.maxs.x, ws.maxs.y, ws.maxs.z],
+        ))
+    };
+    if readers.len() <= 1 {
+        return Plan {
+            paths: vec![Paths::lone(); readers.len()],
+            scenes: readers
+                .iter()
+                .map(|r| SceneView {
+                    root: String::new(),
+                    name: r.info().scene_name.clone(),
+                    workspace: workspace(r),
+                })
+                .collect(),
+            color_key: None,
+        };
+    }
+    let labels = labels(inputs, readers);
+    let (colors, key) = colors(&labels, readers);
+    let digests: Vec<&str> = readers
+        .iter()
+        .map(|r| r.info().scene_digest.as_str())
+        .collect();
+    let distinct: BTreeSet<&str> = digests.iter().copied().collect();
+    let mut scenes: Vec<SceneView> = Vec::new();
+    let mut scene_of: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut paths = Vec::new();
+    for (i, r) in readers.iter().enumerate() {
+        let owns = !scene_of.contains_key(digests[i]);
+        let s = *scene_of.entry(digests[i]).or_insert_with(|| {
+            let name = r.info().scene_name.clone();
+            let root = if distinct.len() == 1 {
+                String::new()
+            } else {
+                format!("scene{}_{}/", scenes.len() + 1, sanitize(&name))
+            };
+            scenes.push(SceneView {
+                root,
+                name,
+                workspace: workspace(r),
+            });
+            scenes.len() - 1
+        });
+        paths.push(Paths {
+            scene: scenes[s].root.clone(),
+            trial: Some(labels[i].clone()),
+            owns_scene: owns,
+            color: colors[i],
+            time_offset: 0.0,
+        });
+    }
+    Plan {
+        paths,
+        scenes,
+        color_key: Some(key),
+    }
+}
+
+/// The session time of the first event `align` names in the recording at `path` (read a
+/// second time), or `None` when it has none (or cannot be read).
+pub(crate) fn event_time(path: &Path, align: Align) -> Option<f64> {
+    if align == Align::Start {
+        return Some(0.0);
+    }
+    let mut reader = SessionReader::open(path).ok()?;
+    let mut decoder = TickDecoder::new(None);
+    let mut tick = TickOutput::default();
+    while let Ok(Some(rt)) = reader.next_tick() {
+        decoder.decode_lenient(rt.tick, rt.input.as_ref(), rt.messages(), &mut tick, |_| {});
+        let hit = tick.events.iter().any(|e| match (&e.event, align) {
+            (EventKind::Replan { reason, .. }, Align::FirstReplan) => {
+                !matches!(reason, PlanReason::Initial)
+            }
+            (EventKind::BorderEntered { .. }, Align::FirstBorder) => true,
+            _ => false,
+        });
+        if hit {
+            return Some(tick.time);
+        }
+    }
+    None
+}
+
+/// Sets each trial's time offset to its `align` event; returns, per input, a note for a
+/// trial without one (it stays aligned on its start).
+pub(crate) fn align(inputs: &[PathBuf], plan: &mut Plan, align: Align) -> Vec<Option<String>> {
+    inputs
+        .iter()
+        .zip(&mut plan.paths)
+        .map(|(p, paths)| match event_time(p, align) {
+            Some(t) => {
+                paths.time_offset = t;
+                None
+            }
+            None => Some(format!(
+                "no {} in this trial: it stays aligned on its start",
+                align.describe()
+            )),
+        })
+        .collect()
+}
