@@ -21,6 +21,9 @@ pub const NOTHING_RECOVERED: u8 = 5;
 /// `run`: the session ended because the device failed (`device-silent`: no packet for too
 /// long; `device-invalid`: only refused inputs). The recording up to then is kept.
 pub const DEVICE_FAILED: u8 = 6;
+/// `doctor`: a health threshold is violated (rate, jitter, gap, refused inputs, dropped
+/// packets, an unclosed or damaged recording).
+pub const UNHEALTHY: u8 = 7;
 /// `run`, `study run`: interrupted (Ctrl-C); what was recorded is kept and closed.
 pub const INTERRUPTED: u8 = 130;
 
@@ -104,6 +107,7 @@ mod tests {
             NO_PATH,
             NOTHING_RECOVERED,
             DEVICE_FAILED,
+            UNHEALTHY,
             INTERRUPTED,
         ];
         all.sort_unstable();

@@ -4,6 +4,7 @@
 
 mod args;
 mod demo;
+mod doctor_cmd;
 mod exit;
 mod export_cmd;
 mod plan_cmd;
@@ -113,6 +114,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The health of a trial's loop: tick rate, jitter, gaps, refused inputs, dropped packets,
+    /// against thresholds (exit code 7 when one is violated).
+    Doctor(doctor_cmd::DoctorArgs),
     /// Per-tick tables of recordings as CSV or Parquet (a folder: one dataset, study labels
     /// as columns).
     Export(export_cmd::ExportArgs),
@@ -283,6 +287,11 @@ fn run_cli(cli: Cli) -> Result<u8> {
         Some(Command::Fit { file, json }) => {
             println!("{}", replay_cmd::fit_cmd(&file, json)?);
             Ok(exit::OK)
+        }
+        Some(Command::Doctor(a)) => {
+            let (text, healthy) = doctor_cmd::doctor_cmd(&a)?;
+            print!("{text}");
+            Ok(if healthy { exit::OK } else { exit::UNHEALTHY })
         }
         Some(Command::Export(a)) => {
             print!("{}", export_cmd::export_cmd(&a)?);

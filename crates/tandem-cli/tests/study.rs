@@ -67,6 +67,30 @@ fn study_run(study: &Path, rec: &Path, participant: &str, extra: &[&str]) -> std
         .unwrap()
 }
 
+/// A recording's messages (topic, log time, bytes), attachments and metadata, without the
+/// wall-clock loop timing (`/session/loop`, which differs from run to run): what a re-run of
+/// a simulated trial must reproduce byte for byte.
+fn deterministic_part(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, Vec<String>) {
+    let mut r = tandem_recording::RecordingReader::open(path).unwrap();
+    let messages = r
+        .by_ref()
+        .map(|m| m.unwrap())
+        .filter(|m| &*m.topic != tandem_recording::session::topics::SESSION_LOOP)
+        .map(|m| (m.topic.to_string(), m.log_time_ns, m.data))
+        .collect();
+    let mut rest: Vec<String> = r
+        .attachments()
+        .iter()
+        .map(|a| format!("{} {:?}", a.name, a.data))
+        .collect();
+    rest.extend(
+        r.metadata()
+            .iter()
+            .map(|m| format!("{} {:?}", m.name, m.metadata)),
+    );
+    (messages, rest)
+}
+
 fn manifest(path: &Path) -> serde_json::Value {
     serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
 }
@@ -376,6 +400,7 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
         "{err}"
     );
     let before = std::fs::read(rec.join("guide2/P01/02-guided.mcap")).unwrap();
+    let before_content = deterministic_part(&rec.join("guide2/P01/02-guided.mcap"));
     // …with it the old folder is kept aside and the participant runs again, identically.
     let out = ok(&study_run(
         &study,
@@ -389,9 +414,9 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
         before
     );
     assert_eq!(
-        std::fs::read(rec.join("guide2/P01/02-guided.mcap")).unwrap(),
-        before,
-        "trials are deterministic"
+        deterministic_part(&rec.join("guide2/P01/02-guided.mcap")),
+        before_content,
+        "trials are deterministic (but for their wall-clock loop timing)"
     );
     // The set-aside folder is not part of the report.
     let text = ok(&tandem()
@@ -477,9 +502,9 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     assert_eq!(disc[0]["reason"], "redo");
     assert_eq!(disc[0]["file"], "02-unguided.redo-1.mcap");
     assert_eq!(
-        std::fs::read(pdir.join("02-unguided.redo-1.mcap")).unwrap(),
-        std::fs::read(pdir.join("02-unguided.mcap")).unwrap(),
-        "same seed, same trial"
+        deterministic_part(&pdir.join("02-unguided.redo-1.mcap")),
+        deterministic_part(&pdir.join("02-unguided.mcap")),
+        "same seed, same trial (but for its wall-clock loop timing)"
     );
     // Unattended finishes the rest.
     let out = ok(&study_run(&study, &rec, "P02", &["--unattended"]));

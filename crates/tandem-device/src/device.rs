@@ -116,6 +116,8 @@ impl Device for UdpDevice {
             ("foreign_peer".to_string(), s.foreign_peer),
             ("sent".to_string(), s.sent),
             ("resynced".to_string(), s.resynced),
+            ("lost".to_string(), s.lost),
+            ("seq_gaps".to_string(), s.seq_gaps),
         ]))
     }
 }

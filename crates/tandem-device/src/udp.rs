@@ -29,6 +29,11 @@ pub struct BridgeStats {
     /// dropped as out of order or stale but consistent among themselves (the device's clock
     /// or sequence jumped, or one poisoned packet was accepted before them).
     pub resynced: u64,
+    /// Sequence numbers skipped between consecutive accepted packets of one stream: poses
+    /// the device numbered that never arrived (not counted across a resync).
+    pub lost: u64,
+    /// Gaps in the accepted sequence (each skipping one number or more).
+    pub seq_gaps: u64,
 }
 
 /// Consecutive self-consistent packets (sequence and timestamp increasing from one to the
@@ -205,12 +210,26 @@ impl PacketFilter {
             }
             return Received::Dropped(reason);
         }
+        if refused.is_none() {
+            self.count_gap(pkt.seq);
+        }
         self.candidate = None;
         self.peer = Some(from);
         self.last_seq = Some(pkt.seq);
         self.last_time = Some(pkt.timestamp_ns);
         self.stats.accepted += 1;
         Received::Pose(pkt)
+    }
+
+    /// Counts the sequence numbers skipped before `seq`, accepted in order after the last.
+    fn count_gap(&mut self, seq: u32) {
+        if let Some(last) = self.last_seq {
+            let skipped = u64::from(seq.wrapping_sub(last).wrapping_sub(1));
+            if skipped > 0 {
+                self.stats.lost += skipped;
+                self.stats.seq_gaps += 1;
+            }
+        }
     }
 
     /// Why `pkt` does not follow the accepted stream, if it does not.

@@ -9,9 +9,13 @@
 //! the `tandem-mcap` crate, re-exported here so that `tandem_recording::Recorder` and friends
 //! keep working; see its documentation for the file layout and the crash-safety contract.
 //!
+//! [`loop_timing`] is `/session/loop`, the wall-clock timing of a live session's loop, which
+//! a live runner writes beside the outputs (never part of them: replays do not compare it).
+//!
 //! [`scene_file`] reads a scene and its meshes from disk (with the limits on mesh paths and
 //! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
 
+pub mod loop_timing;
 pub mod scene_file;
 pub mod session;
 

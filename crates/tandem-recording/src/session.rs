@@ -12,15 +12,21 @@
 //! | `/intent/estimate` | `tandem.Intent.v1` | every tick |
 //! | `/scene/obstacles` | `tandem.Obstacles.v1` | every tick: moving obstacle poses |
 //! | `/monitor/events` | `tandem.Event.v1` | each event |
+//! | `/session/loop` | `tandem.LoopTiming.v1` | live runs, once per second of session time: wall-clock tick intervals ([`crate::loop_timing`]) |
 //!
 //! The input and output channels, their schemas and their encoding are defined once, in
-//! [`tandem_session::channel`]; this module adds `/session/info`. Within a tick the input comes
-//! first, then the outputs in [`OutputChannel::ALL`] order; every message carries its `tick`.
+//! [`tandem_session::channel`]; this module adds `/session/info` and `/session/loop`. Within a
+//! tick the input comes first, then the outputs in [`OutputChannel::ALL`] order, then (live
+//! runs, once a second) the loop timing; every message carries its `tick`. The loop timing is
+//! wall-clock data, outside the output contract: [`SessionReader`] keeps it apart from the
+//! outputs ([`RecordedTick::loop_timing`]), so digests and replays never see it, and
+//! recordings without it (replays, older recordings) read the same.
 //! The scene file (`scene/<name>`) and its meshes (`scene/<mesh path>`) are attachments
 //! ([`SessionHeader`]); the metadata record `session` repeats the key facts, and `session_end`
 //! holds the closing counters. A recording alone is enough to rebuild and replay its session;
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
+use crate::loop_timing::{LOOP_TIMING_SCHEMA, LOOP_TIMING_TOPIC, LoopTiming};
 use crate::{
     RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Topic, Untyped,
 };
@@ -66,8 +72,10 @@ pub mod topics {
     pub const OBSTACLES: &str = OutputChannel::Obstacles.topic();
     /// Events.
     pub const EVENTS: &str = OutputChannel::Events.topic();
-    /// Every topic, sorted.
-    pub const ALL: [&str; 9] = [
+    /// Loop timing of a live run (outside the outputs).
+    pub const SESSION_LOOP: &str = crate::loop_timing::LOOP_TIMING_TOPIC;
+    /// Every topic a live run writes, sorted.
+    pub const ALL: [&str; 10] = [
         AUTHORITY,
         DEVICE_POSE,
         GUIDANCE,
@@ -77,6 +85,7 @@ pub mod topics {
         PLAN_TOPOLOGICAL,
         OBSTACLES,
         SESSION_INFO,
+        SESSION_LOOP,
     ];
 }
 
@@ -223,6 +232,8 @@ pub struct SessionRecorder<W: Write + Seek> {
     input: Topic<TickInput>,
     /// One topic per output channel, in [`OutputChannel::ALL`] order.
     outputs: Vec<Topic<Untyped>>,
+    /// `/session/loop`, once registered.
+    loop_timing: Option<Topic<LoopTiming>>,
     last_ns: u64,
     ticks: u64,
 }
@@ -274,9 +285,34 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
             rec,
             input,
             outputs,
+            loop_timing: None,
             last_ns: 0,
             ticks: 0,
         })
+    }
+
+    /// Registers `/session/loop` (a live runner does so before the first tick, so that the
+    /// first window's message does not wait for a registration). Idempotent.
+    pub fn register_loop_timing(&mut self) -> Result<(), RecordingError> {
+        if self.loop_timing.is_none() {
+            let topic = self
+                .rec
+                .register_topic::<LoopTiming>(LOOP_TIMING_TOPIC, LOOP_TIMING_SCHEMA)?;
+            self.loop_timing = Some(topic);
+        }
+        Ok(())
+    }
+
+    /// Records one window of loop timing, after the outputs of its last tick (registering
+    /// `/session/loop` first if needed). Not an output: see [`crate::loop_timing`].
+    pub fn record_loop_timing(&mut self, m: &LoopTiming) -> Result<(), RecordingError> {
+        self.register_loop_timing()?;
+        let ns = to_ns(m.time).max(self.last_ns);
+        self.last_ns = ns;
+        if let Some(topic) = &self.loop_timing {
+            self.rec.write(topic, m.tick, ns, m)?;
+        }
+        Ok(())
     }
 
     /// Records one tick: the input, then every output.
@@ -338,15 +374,32 @@ pub struct RecordedTick {
     pub input: Option<TickInput>,
     /// Output messages as (topic, JSON bytes), in file order.
     pub outputs: Vec<(String, Vec<u8>)>,
+    /// `/session/loop` messages recorded after this tick (JSON bytes): wall-clock timing,
+    /// not an output (see [`crate::loop_timing`]).
+    pub loop_timing: Vec<Vec<u8>>,
 }
 
 impl RecordedTick {
+    /// Adds a message of the tick other than its input: loop timing apart, outputs in order.
+    fn push(&mut self, m: RawMessage) {
+        if &*m.topic == topics::SESSION_LOOP {
+            self.loop_timing.push(m.data);
+        } else {
+            self.outputs.push((m.topic.to_string(), m.data));
+        }
+    }
+
     /// Output messages of one topic.
     pub fn topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a [u8]> + 'a {
         self.outputs
             .iter()
             .filter(move |(t, _)| t == topic)
             .map(|(_, b)| b.as_slice())
+    }
+
+    /// The loop timing recorded after this tick, decoded.
+    pub fn decode_loop_timing(&self) -> impl Iterator<Item = serde_json::Result<LoopTiming>> {
+        self.loop_timing.iter().map(|b| serde_json::from_slice(b))
     }
 
     /// The output messages as (topic, JSON), in file order.
@@ -473,7 +526,7 @@ impl SessionReader {
                     self.pending = Some(m);
                     return Ok(cur);
                 }
-                c.outputs.push((m.topic.to_string(), m.data));
+                c.push(m);
                 continue;
             }
             let mut c = RecordedTick {
@@ -484,7 +537,7 @@ impl SessionReader {
             if &*m.topic == topics::DEVICE_POSE {
                 c.input = Some(m.decode()?);
             } else {
-                c.outputs.push((m.topic.to_string(), m.data));
+                c.push(m);
             }
             cur = Some(c);
         }

@@ -7,10 +7,12 @@
 //! bit-identical with the output digest, or per channel the first divergence, the number of
 //! differing messages and, for the torsor and the authority weight, max and RMS differences —
 //! with the trial metrics side by side. [`batch`] replays many recordings on several threads
-//! with a result independent of the thread count, in deterministic shards.
+//! with a result independent of the thread count, in deterministic shards. [`doctor`] reads a
+//! recording's loop timing, refused inputs and bridge counters into a health verdict.
 
 pub mod batch;
 pub mod closed_loop;
+pub mod doctor;
 pub mod fit;
 pub mod replay;
 pub mod report;

@@ -5,15 +5,19 @@
 //! it builds the stack and the device, opens the recording with its header
 //! ([`tandem_recording::session::SessionHeader`]), runs the session loop of
 //! [`tandem_session::runner`] with the recorder, the caller's extra sinks (e.g. a live viewer)
-//! and the [`StatusLine`], and closes the recording with the `session_end` counters.
+//! and the [`StatusLine`], and closes the recording with the `session_end` counters. The
+//! recorder times the loop on the wall clock ([`LoopTimer`], [`TimedRecorder`]) and records
+//! it to `/session/loop` once per second of session time, for `tandem doctor`.
 //!
 //! The loop and the devices that need no IO are in `tandem-session`; this crate adds what
 //! does IO: files, the UDP device of `tandem-device`, wall-clock pacing ([`Paced`]) and the
 //! status line on standard error.
 
+mod loop_timing;
 mod pace;
 mod status;
 
+pub use loop_timing::{LATE_FACTOR, LoopTimer, TimedRecorder, WINDOW_S};
 pub use pace::Paced;
 pub use status::StatusLine;
 
@@ -74,6 +78,17 @@ pub struct RunSpec {
     pub build: BuildStamp,
     /// Show the live status line on standard error.
     pub status: bool,
+}
+
+impl RunSpec {
+    /// True when the inputs come at wall-clock time: a UDP device, or a simulation paced at
+    /// real time.
+    pub fn paced(&self) -> bool {
+        match &self.device {
+            DeviceSpec::Sim { realtime, .. } => *realtime,
+            DeviceSpec::Udp { .. } => true,
+        }
+    }
 }
 
 /// What a finished run reports.
@@ -175,8 +190,10 @@ impl SessionRun {
             .spec
             .status
             .then(|| StatusLine::new(Arc::clone(&self.spec.model)));
+        let timer = LoopTimer::new(self.spec.config.rate_hz, self.spec.paced());
+        let mut recorder = TimedRecorder::new(self.recorder, timer)?;
         let outcome = {
-            let mut sinks: Vec<&mut dyn TickSink> = vec![&mut self.recorder];
+            let mut sinks: Vec<&mut dyn TickSink> = vec![&mut recorder];
             sinks.extend(extra.iter_mut().map(|s| &mut **s));
             if let Some(s) = status.as_mut() {
                 sinks.push(s);
@@ -188,24 +205,16 @@ impl SessionRun {
             };
             run_session(&mut self.stack, self.device.as_mut(), &mut sinks, &end)?
         };
+        let recorder = recorder.finish()?;
         if let Some(s) = &status {
             s.finish(&outcome.last, outcome.counters.plans);
         }
         let bridge = self.device.counters();
         let ended_by = outcome.ended_by.as_str().to_string();
-        let ticks = self.recorder.ticks();
+        let ticks = recorder.ticks();
         let c = outcome.counters;
-        let mut end = BTreeMap::new();
-        end.insert("ended_by".into(), ended_by.clone());
-        end.insert("ticks".into(), ticks.to_string());
-        end.insert("accepted".into(), c.accepted.to_string());
-        end.insert("rejected".into(), c.rejected.to_string());
-        end.insert("plans".into(), c.plans.to_string());
-        end.insert("goal_reached".into(), self.stack.goal_reached().to_string());
-        for (k, v) in bridge.iter().flatten() {
-            end.insert(format!("bridge.{k}"), v.to_string());
-        }
-        self.recorder.finish(end)?;
+        let goal = self.stack.goal_reached();
+        recorder.finish(session_end(&ended_by, ticks, &c, goal, bridge.as_ref()))?;
         Ok(RunReport {
             recording: self.spec.record,
             ticks,
@@ -217,6 +226,27 @@ impl SessionRun {
             bridge,
         })
     }
+}
+
+/// The `session_end` counters of a run.
+fn session_end(
+    ended_by: &str,
+    ticks: u64,
+    c: &tandem_session::SessionCounters,
+    goal_reached: bool,
+    bridge: Option<&BTreeMap<String, u64>>,
+) -> BTreeMap<String, String> {
+    let mut end = BTreeMap::new();
+    end.insert("ended_by".into(), ended_by.to_string());
+    end.insert("ticks".into(), ticks.to_string());
+    end.insert("accepted".into(), c.accepted.to_string());
+    end.insert("rejected".into(), c.rejected.to_string());
+    end.insert("plans".into(), c.plans.to_string());
+    end.insert("goal_reached".into(), goal_reached.to_string());
+    for (k, v) in bridge.into_iter().flatten() {
+        end.insert(format!("bridge.{k}"), v.to_string());
+    }
+    end
 }
 
 /// Prepares and runs a session (no extra sinks).
