@@ -117,5 +117,6 @@ pub enum ExportError {
 fn without_path(path: &std::path::Path, e: &dyn std::fmt::Display) -> String {
     let text = e.to_string();
     let prefix = format!("{}: ", path.display());
-    text.strip_prefix(&prefix).map_or(text.clone(), str::to_string)
+    text.strip_prefix(&prefix)
+        .map_or(text.clone(), str::to_string)
 }
