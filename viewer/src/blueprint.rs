@@ -122,7 +122,7 @@ fn eye(ws: &([f64; 3], [f64; 3])) -> EyeControls3D {
     let r = (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt();
     // From the front left, high above: over the walls, into the rooms.
     let dir = [-0.3, -0.55, 0.78];
-    let pos = [0, 1, 2].map(|i| c[i] + 0.95 * r * dir[i]);
+    let pos = [0, 1, 2].map(|i| c[i] + 1.25 * r * dir[i]);
     EyeControls3D::new()
         .with_position(pos.map(|x| x as f32))
         .with_look_target([c[0] as f32, c[1] as f32, lo[2] as f32])

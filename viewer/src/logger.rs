@@ -580,7 +580,9 @@ impl SessionLogger {
                 &rerun::LineStrips3D::new([pts])
                     .with_colors([rerun::Color::from_rgb(255, 140, 0)])
                     .with_radii([ui(5.0)])
-                    .with_labels([label]),
+                    .with_labels([label])
+                    // Named on hover and in the event log: shown, it covers the places' names.
+                    .with_show_labels(false),
             );
         } else {
             out.log(&self.own("topology/path"), &rerun::Clear::flat());
