@@ -121,6 +121,7 @@ pub fn device_spec(d: &DeviceArgs, script: OperatorScript, realtime: bool) -> De
 pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<RunReport> {
     let model = Arc::clone(&spec.model);
     let object = spec.object.clone();
+    let force_limit = spec.config.planner.force_limit;
     let run = SessionRun::prepare(spec)?;
     if let Some(addr) = run.device_address() {
         eprintln!("listening for device poses on udp://{addr} (protocol: docs/device-protocol.md)");
@@ -137,7 +138,10 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
         &sink,
         &model,
         &object,
-        &tandem_viewer::ViewOptions::default(),
+        &tandem_viewer::ViewOptions {
+            force_limit_n: Some(force_limit),
+            ..Default::default()
+        },
     )?;
     let report = run.run(&mut [&mut live as &mut dyn TickSink], stop)?;
     live.finish()?;
