@@ -113,19 +113,28 @@ pub(crate) struct Layout {
     pub(crate) comparison: bool,
 }
 
-/// Where the 3D camera starts: in front of, left of and above the workspace `[min, max]`,
-/// looking at its centre (an oblique view of the whole workspace, not from inside a wall).
+/// Where the 3D camera starts: high above the middle of the workspace `[min, max]`, looking
+/// down (2° off the vertical, x to the right, y up the screen) at a point a fifth of the way
+/// up: a floor plan in perspective, as the paper's top views. Full-height walls read as
+/// their top faces and hide nothing; a view tilted by 12° already hid the trail behind the
+/// middle wall of environment 1. The distance frames the larger horizontal side in the
+/// viewer's default 55° field of view, plus a fifth; dragging orbits around the target.
 fn eye(ws: &([f64; 3], [f64; 3])) -> EyeControls3D {
     let (lo, hi) = ws;
-    let c = [0, 1, 2].map(|i| 0.5 * (lo[i] + hi[i]));
     let size = [0, 1, 2].map(|i| (hi[i] - lo[i]).max(1e-3));
-    let r = (size[0] * size[0] + size[1] * size[1] + size[2] * size[2]).sqrt();
-    // From the front left, high above: over the walls, into the rooms.
-    let dir = [-0.3, -0.55, 0.78];
-    let pos = [0, 1, 2].map(|i| c[i] + 1.25 * r * dir[i]);
+    let target = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        lo[2] + 0.2 * size[2],
+    ];
+    let dir = [0.0f64, -0.035, 1.0];
+    let n = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+    let half = 0.62 * size[0].max(size[1]);
+    let dist = half / 27.5f64.to_radians().tan() + (hi[2] - target[2]);
+    let pos = [0, 1, 2].map(|i| target[i] + dist * dir[i] / n);
     EyeControls3D::new()
         .with_position(pos.map(|x| x as f32))
-        .with_look_target([c[0] as f32, c[1] as f32, lo[2] as f32])
+        .with_look_target(target.map(|x| x as f32))
         .with_eye_up([0.0f32, 0.0, 1.0])
 }
 

@@ -334,6 +334,16 @@ impl SessionLogger {
             &self.own("device/object/mesh"),
             &mesh_of(&obj.shape.render_mesh(), self.paths.color),
         );
+        // A dot of constant screen size on the object: a 10 cm object in a 4 m scene is a
+        // few pixels at the default zoom, the dot finds it.
+        out.log_static(
+            &self.own("device/object/marker"),
+            &rerun::Points3D::new([[0.0f32, 0.0, 0.0]])
+                .with_colors([self.paths.color])
+                .with_radii([ui(6.0)])
+                .with_labels([object])
+                .with_show_labels(false),
+        );
         let start = Pose::from_isometry(&obj.start).position;
         let goal = Pose::from_isometry(&obj.goal).position;
         self.goal = Some(goal);
@@ -467,7 +477,7 @@ impl SessionLogger {
                     &self.own("device/trail"),
                     &rerun::LineStrips3D::new([strip])
                         .with_colors([self.paths.color])
-                        .with_radii([ui(2.5)]),
+                        .with_radii([ui(3.5)]),
                 );
             }
         }
@@ -578,7 +588,7 @@ impl SessionLogger {
             out.log(
                 &self.own("topology/path"),
                 &rerun::LineStrips3D::new([pts])
-                    .with_colors([rerun::Color::from_rgb(255, 140, 0)])
+                    .with_colors([self.topological_color()])
                     .with_radii([ui(5.0)])
                     .with_labels([label])
                     // Named on hover and in the event log: shown, it covers the places' names.
@@ -586,6 +596,18 @@ impl SessionLogger {
             );
         } else {
             out.log(&self.own("topology/path"), &rerun::Clear::flat());
+        }
+    }
+
+    /// Orange for a lone session; in a comparison the trial's own colour, translucent (an
+    /// orange plan read as the trail of the trial coloured orange).
+    fn topological_color(&self) -> rerun::Color {
+        match &self.paths.trial {
+            None => rerun::Color::from_rgb(255, 140, 0),
+            Some(_) => {
+                let [r, g, b, _] = self.paths.color.to_array();
+                rerun::Color::from_unmultiplied_rgba(r, g, b, 90)
+            }
         }
     }
 
@@ -788,9 +810,9 @@ impl SessionLogger {
                 &rerun::LineStrips3D::new([std::mem::take(&mut self.path)])
                     .with_colors([{
                         let [r, g, b, _] = self.paths.color.to_array();
-                        rerun::Color::from_unmultiplied_rgba(r, g, b, 110)
+                        rerun::Color::from_unmultiplied_rgba(r, g, b, 170)
                     }])
-                    .with_radii([ui(1.5)]),
+                    .with_radii([ui(2.5)]),
             );
         }
     }

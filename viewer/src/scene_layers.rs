@@ -52,17 +52,17 @@ pub(crate) fn moving_obstacle_color() -> rerun::Color {
 
 /// The markdown of the legend view.
 pub(crate) const LEGEND_MARKDOWN: &str = "\
-**Places**: outlines named on their floor, coloured by complexity: green low, yellow \
-average, orange high, red very high; magenta = cluttered (RRT inside). Hover a place for its \
-class. Fills and octree cells: eye icon in the blueprint panel.
+**Places**: outlines named on their floor, by complexity: green low, yellow average, orange \
+high, red very high; magenta = cluttered (RRT inside). Fills, octree: eye icon in the \
+blueprint panel.
 
-**Obstacles**: grey fixed, orange moving. **Borders**: blue slabs, labelled.
+**Obstacles**: grey fixed, orange moving. **Borders**: blue slabs, named on hover.
 
-**Plan**: thick orange = topological path (border to border); white = planned geometric \
-path; dots = milestones (green once reached).
+**Plan**: thick orange = topological path (when comparing: the trial's colour, translucent); \
+white = geometric path; dots = milestones (green once reached).
 
-**Object**: its own shape (blue), its trail (last 10 s) and its whole path; red arrow = \
-guidance force, yellow = torque.";
+**Object**: its shape (blue) with a dot on it, its trail (last 10 s) and whole path; red \
+arrow = guidance force, yellow = torque.";
 
 /// Logs the annotation context (class names and colours) at `{root}world`.
 fn annotation_context(out: &mut Out, root: &str) {
@@ -137,7 +137,8 @@ fn workspace(out: &mut Out, path: &str, model: &EnvironmentModel) {
             ]],
         )
         .with_colors([rerun::Color::from_unmultiplied_rgba(120, 120, 120, 255)])
-        .with_radii([ui(0.75)]),
+        .with_radii([ui(0.75)])
+        .with_fill_mode(rerun::FillMode::MajorWireframe),
     );
 }
 
@@ -346,7 +347,8 @@ fn places(out: &mut Out, base: &str, model: &EnvironmentModel) {
             .with_colors(pls.iter().map(|pl| complexity_color(pl.complexity, 255)))
             .with_class_ids(classes())
             .with_show_labels(false)
-            .with_radii([ui(1.0)]),
+            .with_radii([ui(1.0)])
+            .with_fill_mode(rerun::FillMode::MajorWireframe),
     );
     let name = |pl: &tandem_model::Place| match (&pl.shape, pl.cluttered) {
         (Some(tag), true) => format!("{} · shape {tag} · cluttered", pl.name),
@@ -374,12 +376,13 @@ fn places(out: &mut Out, base: &str, model: &EnvironmentModel) {
                 cluttered.iter().map(|pl| half_sizes(pl.region.extents())),
             )
             .with_colors([rerun::Color::from_rgb(190, 60, 220)])
-            .with_radii([ui(1.5)]),
+            .with_radii([ui(1.5)])
+            .with_fill_mode(rerun::FillMode::MajorWireframe),
         );
     }
 }
 
-/// Borders (slabs and their labelled centres), graph edges, and the edge distances (hidden
+/// Borders (slabs and their centres, named on hover), graph edges, and the edge distances (hidden
 /// by default: they crowd the middle of the view).
 fn topology(out: &mut Out, base: &str, model: &EnvironmentModel) {
     let bs = &model.borders;
@@ -398,7 +401,9 @@ fn topology(out: &mut Out, base: &str, model: &EnvironmentModel) {
             &rerun::Points3D::new(bs.iter().map(|b| f3(&b.center)))
                 .with_colors([rerun::Color::from_rgb(60, 110, 235)])
                 .with_radii([ui(3.0)])
-                .with_labels(bs.iter().map(|b| b.label.clone())),
+                .with_labels(bs.iter().map(|b| b.label.clone()))
+                // Named on hover: shown, a dozen border labels cover the rooms and the plan.
+                .with_show_labels(false),
         );
     }
     let centre: BTreeMap<_, _> = bs.iter().map(|b| (b.id, b.center)).collect();

@@ -26,6 +26,7 @@ const EXPECTED: &[&str] = &[
     "world/device/guidance/force",
     "world/device/guidance/torque",
     "world/device/object",
+    "world/device/object/marker",
     "world/device/object/mesh",
     "world/device/path",
     "world/device/trail",
