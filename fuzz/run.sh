@@ -28,14 +28,20 @@ export RUSTFLAGS="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4
  -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table \
  -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
 export CARGO_TARGET_DIR="${FUZZ_TARGET_DIR:-$PWD/fuzz/target}"
+# The file targets write their input to a temporary file every execution: in memory when the
+# machine has /dev/shm (2.3x the executions per second of recover on this machine's disk).
+if [ -z "${TMPDIR:-}" ] && [ -d /dev/shm ] && [ -w /dev/shm ]; then export TMPDIR=/dev/shm; fi
 cargo +nightly build --manifest-path fuzz/Cargo.toml --release --target "$HOST" --bins
 for t in $TARGETS; do
     seed "$t"
     mkdir -p "fuzz/artifacts/$t"
-    echo "== $t: $RUNS runs"
+    # The file formats' targets run at 16 kB: a golden recording's first chunks, and ~4x the
+    # executions per second of 64 kB inputs (which spend their time in zstd).
+    case $t in session_reader|recover) max_len=16384 ;; *) max_len=65536 ;; esac
+    echo "== $t: $RUNS runs, inputs up to $max_len bytes"
     rc=0
     "$CARGO_TARGET_DIR/$HOST/release/$t" "fuzz/corpus/$t" -runs="$RUNS" -timeout=5 \
-        -rss_limit_mb=1024 -max_len=65536 -print_final_stats=1 \
+        -rss_limit_mb=1024 -max_len="$max_len" -print_final_stats=1 \
         -artifact_prefix="fuzz/artifacts/$t/" > "fuzz/artifacts/$t.log" 2>&1 || rc=$?
     grep -E "^stat::number_of_executed_units|^stat::peak_rss_mb|^#[0-9]+ *DONE" "fuzz/artifacts/$t.log" || true
     if [ "$rc" != 0 ] || ls fuzz/artifacts/"$t"/* >/dev/null 2>&1; then
