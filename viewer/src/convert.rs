@@ -10,7 +10,7 @@ use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::session::{RecordedTick, SessionReader};
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
+use tandem_session::channel::{OutputChannel, TickDecoder};
 
 /// Most undecodable messages reported one by one per session.
 const MAX_DAMAGE_LINES: usize = 8;
@@ -141,6 +141,26 @@ fn session_model(reader: &SessionReader, p: &str) -> Result<Arc<EnvironmentModel
         })
 }
 
+/// A recorded tick's session time, from its log time (the recorder writes the rounded
+/// nanoseconds of the tick's time; `SessionLogger::is_view_due` allows for the rounding).
+fn tick_time(rt: &RecordedTick) -> f64 {
+    rt.log_time_ns as f64 * 1e-9
+}
+
+/// True if the tick has a message shown whenever it comes: a plan or an event.
+fn has_discrete(rt: &RecordedTick) -> bool {
+    rt.outputs.iter().any(|(topic, _)| {
+        matches!(
+            OutputChannel::from_topic(topic),
+            Some(
+                OutputChannel::TopologicalPlan
+                    | OutputChannel::GeometricPlan
+                    | OutputChannel::Events
+            )
+        )
+    })
+}
+
 fn convert_session(
     out: &mut Out,
     path: &Path,
@@ -181,6 +201,15 @@ fn convert_session(
                 break;
             }
         };
+        if !lg.is_view_due(tick_time(&rt)) && !has_discrete(&rt) {
+            // Counted, not decoded: most ticks of a 1 kHz recording are neither shown (the
+            // view rate decimates them) nor carry a plan or an event; decoding their output
+            // messages was a quarter of a conversion's time. The decoder's state moves on as
+            // if decoded: without an event message the tick's events are empty.
+            decoder.skip(rt.input.as_ref(), &TickOutput::default());
+            lg.count_tick(tick_time(&rt), rt.input.as_ref().map(|i| &i.pose.position));
+            continue;
+        }
         decoder.decode_lenient(rt.tick, rt.input.as_ref(), rt.messages(), &mut tick, |e| {
             bad += 1;
             if lg.stats.damage.len() < MAX_DAMAGE_LINES {

@@ -388,6 +388,13 @@ impl SessionLogger {
         }
     }
 
+    /// True when `time`, known to within 1 ns, may be due for per-tick data: every tick
+    /// [`is_view_tick`](Self::is_view_tick) would take passes (the decimation clock is left as
+    /// it is).
+    pub(crate) fn is_view_due(&self, time: f64) -> bool {
+        time.is_finite() && time + 2e-9 >= self.next_view_t
+    }
+
     /// True when `time` is due for per-tick data (advances the decimation clock).
     pub(crate) fn is_view_tick(&mut self, time: f64) -> bool {
         if !time.is_finite() {

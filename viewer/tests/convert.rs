@@ -295,3 +295,49 @@ fn live_view_logs_the_same_layers() {
     assert_eq!(stats.timelines.len(), 2);
     assert!(dir.join("live.rrd").exists());
 }
+
+/// Ticks neither shown nor carrying a plan or an event are counted without being decoded: the
+/// logged ticks are still exactly those the decimation picks from the fully decoded times,
+/// and every plan and event of the recording is logged.
+#[test]
+fn decimation_logs_exactly_the_due_ticks_and_every_plan_and_event() {
+    use tandem_recording::session::SessionReader;
+    use tandem_session::TickOutput;
+    use tandem_session::channel::TickDecoder;
+    // Its own recording: the other tests re-record `golden.mcap` while they run.
+    let rec = common::tmp_dir("decimation").join("trial.mcap");
+    assert!(common::record_trial(&rec, 2.0, 1) >= 1000);
+    for rate in [50.0, 7.0, 333.0] {
+        let opts = ViewOptions {
+            view_rate_hz: rate,
+            ..Default::default()
+        };
+        let stats = convert_to_rrd(&rec, &rec.with_file_name("trial.rrd"), &opts).unwrap();
+        let s = &stats.sessions[0];
+        let mut reader = SessionReader::open(&rec).unwrap();
+        let (mut decoder, mut out) = (TickDecoder::new(None), TickOutput::default());
+        let (mut due, mut next, mut plans, mut events, mut ticks) =
+            (0u64, f64::NEG_INFINITY, 0u64, 0u64, 0u64);
+        while let Some(t) = reader.next_tick().unwrap() {
+            t.decode(&mut decoder, &mut out).unwrap();
+            ticks += 1;
+            plans += u64::from(out.topological_plan.is_some());
+            events += out.events.len() as u64;
+            // The documented rule: a tick is shown when 1/rate has passed since the last
+            // shown one's slot (slots re-anchor after a gap).
+            let dt = 1.0 / rate;
+            if out.time + 1e-9 >= next {
+                next = if next.is_finite() && out.time - next < dt {
+                    next + dt
+                } else {
+                    out.time + dt
+                };
+                due += 1;
+            }
+        }
+        assert_eq!(s.ticks_read, ticks, "rate {rate}");
+        assert_eq!(s.ticks_logged, due, "rate {rate}");
+        assert_eq!((s.plans, s.events), (plans, events), "rate {rate}");
+        assert!(plans >= 1 && events >= 1);
+    }
+}
