@@ -608,6 +608,39 @@ impl Iterator for RecordingReader {
     }
 }
 
+/// Checks that an attachment record whose fields before the data parse has room for its data
+/// and CRC: mcap 0.26's `parse_record` slices `body[header..len - 4]` before checking, and
+/// panics on a record too short for the CRC (found by the `session_reader` fuzzer).
+fn attachment_fits(body: &[u8]) -> std::result::Result<(), Damage> {
+    let u32_at = |at: usize| -> Option<usize> {
+        Some(u32::from_le_bytes(body.get(at..at.checked_add(4)?)?.try_into().ok()?) as usize)
+    };
+    // log time, create time (8 + 8), name and media type (u32 length + bytes each), data length.
+    let name_end = u32_at(16).and_then(|n| 20usize.checked_add(n));
+    let media_end = name_end.and_then(|at| at.checked_add(4)?.checked_add(u32_at(at)?));
+    let Some(header_len) = media_end.and_then(|at| at.checked_add(8)) else {
+        return Ok(()); // too short for its fields: parse_record reports it
+    };
+    let Some(data_len) = body
+        .get(header_len - 8..header_len)
+        .and_then(|b| b.try_into().ok())
+        .map(u64::from_le_bytes)
+    else {
+        return Ok(());
+    };
+    let available = (body.len() - header_len) as u64;
+    if data_len.saturating_add(4) > available {
+        return Err(Damage::Malformed {
+            record: opcode_name(op::ATTACHMENT),
+            source: Box::new(mcap::McapError::BadAttachmentLength {
+                header: data_len.saturating_add(4),
+                available,
+            }),
+        });
+    }
+    Ok(())
+}
+
 impl State {
     fn handle(&mut self, opcode: u8, data: &[u8], offset: u64) -> std::result::Result<(), Damage> {
         match opcode {
@@ -621,6 +654,9 @@ impl State {
             | op::STATISTICS
             | op::FOOTER
             | op::DATA_END => {
+                if opcode == op::ATTACHMENT {
+                    attachment_fits(data)?;
+                }
                 let rec = parse_record(opcode, data).map_err(|e| Damage::Malformed {
                     record: opcode_name(opcode),
                     source: Box::new(e),
