@@ -28,6 +28,7 @@ pub mod free_space;
 pub mod ids;
 pub mod mesh;
 pub mod obstacle;
+pub mod part_tree;
 pub mod place;
 pub mod place_identification;
 pub mod polygon;

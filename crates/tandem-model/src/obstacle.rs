@@ -2,6 +2,7 @@
 //! a base pose, and for moving obstacles a deterministic motion driven by session time.
 
 use crate::ids::ObstacleId;
+use crate::part_tree::PartTree;
 use crate::pose::interpolate;
 use crate::shape::{ConvexPart, PlacedPart, Shape, aabb_overlap};
 use nalgebra::Isometry3;
@@ -71,6 +72,11 @@ pub struct Obstacle {
     /// World placement of every convex part of a fixed obstacle, computed once by
     /// [`Obstacle::new`] (empty for a moving obstacle, whose parts are placed per query).
     placed: Vec<PlacedPart>,
+    /// World bounds of a fixed obstacle (the local bounds transformed by its pose), computed
+    /// once; unused for a moving one.
+    fixed_aabb: Aabb,
+    /// The tree over `placed` (empty for a moving obstacle).
+    part_tree: PartTree,
 }
 
 impl Obstacle {
@@ -94,6 +100,9 @@ impl Obstacle {
         } else {
             Vec::new()
         };
+        let fixed_aabb = shape.local_aabb.transform_by(&pose);
+        let boxes: Vec<Aabb> = placed.iter().map(|p: &PlacedPart| p.aabb).collect();
+        let part_tree = PartTree::new(&boxes);
         Self {
             id,
             name,
@@ -102,6 +111,8 @@ impl Obstacle {
             motion,
             sweep,
             placed,
+            fixed_aabb,
+            part_tree,
         }
     }
 
@@ -111,6 +122,12 @@ impl Obstacle {
     #[inline]
     pub fn parts_at(&self, t: f64) -> impl Iterator<Item = (&ConvexPart, PlacedPart)> + '_ {
         self.parts_at_pose(self.pose_at(t))
+    }
+
+    /// A fixed obstacle's parts with their world placement, and the tree over them (`None`
+    /// for a moving obstacle, whose parts move).
+    pub fn fixed_parts(&self) -> Option<(&[PlacedPart], &PartTree)> {
+        (self.motion.is_none()).then_some((self.placed.as_slice(), &self.part_tree))
     }
 
     /// [`Self::parts_at`] with the obstacle's pose at that time already computed.
@@ -133,7 +150,7 @@ impl Obstacle {
     /// as [`Shape::intersects`], without allocation and with the fixed parts' bounds cached.
     pub fn intersects_at(&self, t: f64, shape: &Shape, pose: &Isometry3<f64>) -> bool {
         let op = self.pose_at(t);
-        let wo = self.shape.local_aabb.transform_by(&op);
+        let wo = self.aabb_at(t);
         let ws = shape.local_aabb.transform_by(pose);
         if !aabb_overlap(&wo, &ws) {
             return false;
@@ -165,7 +182,10 @@ impl Obstacle {
 
     /// World bounds at time `t`.
     pub fn aabb_at(&self, t: f64) -> Aabb {
-        self.shape.local_aabb.transform_by(&self.pose_at(t))
+        match &self.motion {
+            Some(m) => self.shape.local_aabb.transform_by(&m.pose_at(t)),
+            None => self.fixed_aabb,
+        }
     }
 }
 

@@ -18,13 +18,15 @@
 use crate::config::RrtConfig;
 use crate::nearest_neighbour::NearestIndex;
 use crate::plan::RrtTree;
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
+use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use serde::{Deserialize, Serialize};
 use tandem_model::border::Border;
+use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
 use tandem_model::scene::inside_workspace;
-use tandem_model::shape::{ConvexPart, Shape};
+use tandem_model::shape::{ConvexPart, PlacedPart, Shape};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
 /// Collision checking of one object in one model at one session time.
@@ -42,31 +44,60 @@ pub struct CollisionChecker<'a> {
     pub radius: f64,
 }
 
-/// Distance between two convex parts. GJK on their support maps: parry 0.25.3's dedicated
-/// cuboid–cuboid `query::distance` returns wrong (too large) values for some separated
-/// configurations, which would break the conservative advancement.
-fn convex_distance(
+/// The parts of an object placed at one pose, for [`CollisionChecker::clearance`].
+struct PlacedObject {
+    /// World isometry of each part.
+    isos: [Isometry3<f64>; PLACED_OBJECT_PARTS],
+    /// World bounds of each part.
+    aabbs: [Aabb; PLACED_OBJECT_PARTS],
+    /// Their union (what [`CollisionChecker::world_aabb`] gives).
+    bounds: Aabb,
+}
+
+/// Distance between two convex parts, or `f64::INFINITY` once it is proven above `bound`.
+/// GJK on their support maps: parry 0.25.3's dedicated cuboid–cuboid `query::distance`
+/// returns wrong (too large) values for some separated configurations, which would break the
+/// conservative advancement.
+///
+/// Below the bound the result is exactly `distance_support_map_support_map`'s: the same
+/// initial simplex, and GJK's iterations do not depend on its `max_dist` except for the early
+/// exit (its lower bound on the distance already exceeds `max_dist`). `max_dist` is the bound
+/// plus a relative margin far above the rounding of GJK's bounds, so that a pair cut off early
+/// never has a computed distance below `bound`.
+fn convex_distance_below(
     ia: &Isometry3<f64>,
     a: &ConvexPart,
     ib: &Isometry3<f64>,
     b: &ConvexPart,
+    bound: f64,
 ) -> f64 {
-    match (a.shape.as_support_map(), b.shape.as_support_map()) {
-        (Some(sa), Some(sb)) => {
-            parry3d_f64::query::details::distance_support_map_support_map(&ia.inv_mul(ib), sa, sb)
-        }
-        _ => parry3d_f64::query::distance(ia, &*a.shape, ib, &*b.shape).unwrap_or(0.0),
+    let (Some(sa), Some(sb)) = (a.shape.as_support_map(), b.shape.as_support_map()) else {
+        return parry3d_f64::query::distance(ia, &*a.shape, ib, &*b.shape).unwrap_or(0.0);
+    };
+    let pos12 = ia.inv_mul(ib);
+    let exact = || parry3d_f64::query::details::distance_support_map_support_map(&pos12, sa, sb);
+    if !bound.is_finite() {
+        return exact();
+    }
+    let dir = -pos12.translation.vector;
+    let dir = Unit::try_new(dir, parry3d_f64::math::DEFAULT_EPSILON).unwrap_or(Vector3::x_axis());
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CSOPoint::from_shapes(&pos12, sa, sb, &dir));
+    let max_dist = bound * (1.0 + 1e-9) + 1e-12;
+    match gjk::closest_points(&pos12, sa, sb, max_dist, true, &mut simplex) {
+        GJKResult::Intersection => 0.0,
+        GJKResult::ClosestPoints(p1, p2, _) => nalgebra::distance(&p1, &p2),
+        // GJK gives up after 100 iterations with the x axis (a collision for the exact query):
+        // ask the exact query, which then does the same.
+        GJKResult::NoIntersection(d) if d == Vector3::x_axis() => exact(),
+        GJKResult::NoIntersection(_) => f64::INFINITY,
+        GJKResult::Proximity(_) => exact(),
     }
 }
 
-fn aabb_gap(a: &Aabb, b: &Aabb) -> f64 {
-    let mut s = 0.0;
-    for k in 0..3 {
-        let g = (a.mins[k] - b.maxs[k]).max(b.mins[k] - a.maxs[k]).max(0.0);
-        s += g * g;
-    }
-    s.sqrt()
-}
+/// Most parts of an object whose placement [`CollisionChecker::clearance`] keeps on the stack
+/// (an object with more is measured without per-part bounds).
+const PLACED_OBJECT_PARTS: usize = 8;
 
 impl<'a> CollisionChecker<'a> {
     /// A checker with the clearance epsilon of `cfg`.
@@ -110,7 +141,10 @@ impl<'a> CollisionChecker<'a> {
     /// at the checker's time) and to the workspace bounds, or `cap` if that is smaller
     /// (obstacles farther than `cap` are not measured). 0 when colliding.
     pub fn clearance(&self, pose: &Isometry3<f64>, cap: f64) -> f64 {
-        let ob = self.world_aabb(pose);
+        let placed = self.placed_parts(pose);
+        let ob = placed
+            .as_ref()
+            .map_or_else(|| self.world_aabb(pose), |p| p.bounds);
         let w = &self.model.scene.workspace;
         let mut best = cap;
         for k in 0..3 {
@@ -121,20 +155,29 @@ impl<'a> CollisionChecker<'a> {
         }
         for o in &self.model.scene.obstacles {
             let op = o.pose_at(self.time);
-            if aabb_gap(&ob, &o.shape.local_aabb.transform_by(&op)) >= best {
+            if aabb_gap(&ob, &o.aabb_at(self.time)) >= best {
                 continue;
             }
-            for (pb, b) in o.parts_at(self.time) {
-                if aabb_gap(&ob, &b.aabb) >= best {
-                    continue;
+            if let Some((parts, tree)) = o.fixed_parts() {
+                best = tree.nearest_first(&ob, best, |i, best| {
+                    if aabb_gap(&ob, &parts[i].aabb) >= best {
+                        return best;
+                    }
+                    self.parts_distance(pose, placed.as_ref(), &o.shape.parts[i], &parts[i], best)
+                });
+            } else {
+                for (pb, b) in o.parts_at(self.time) {
+                    if aabb_gap(&ob, &b.aabb) >= best {
+                        continue;
+                    }
+                    best = self.parts_distance(pose, placed.as_ref(), pb, &b, best);
+                    if best <= 0.0 {
+                        break;
+                    }
                 }
-                for pa in &self.shape.parts {
-                    let ia = pose * pa.offset;
-                    best = best.min(convex_distance(&ia, pa, &b.iso, pb));
-                }
-                if best <= 0.0 {
-                    return 0.0;
-                }
+            }
+            if best <= 0.0 {
+                return 0.0;
             }
             if let Some(s) = &o.shape.surface {
                 for pa in &self.shape.parts {
@@ -146,6 +189,55 @@ impl<'a> CollisionChecker<'a> {
             }
         }
         best.max(0.0)
+    }
+
+    /// `best` lowered to the distance between the object's parts at `pose` and one obstacle
+    /// part, if any is nearer. Parts whose bounds are `best` or more away are not measured.
+    fn parts_distance(
+        &self,
+        pose: &Isometry3<f64>,
+        placed: Option<&PlacedObject>,
+        pb: &ConvexPart,
+        b: &PlacedPart,
+        mut best: f64,
+    ) -> f64 {
+        for (k, pa) in self.shape.parts.iter().enumerate() {
+            let ia = match placed {
+                Some(p) => {
+                    if aabb_gap(&p.aabbs[k], &b.aabb) >= best {
+                        continue;
+                    }
+                    p.isos[k]
+                }
+                None => pose * pa.offset,
+            };
+            best = best.min(convex_distance_below(&ia, pa, &b.iso, pb, best));
+        }
+        best
+    }
+
+    /// The object's parts placed at `pose` (isometries and bounds), when it has at most
+    /// [`PLACED_OBJECT_PARTS`] of them and at least one.
+    fn placed_parts(&self, pose: &Isometry3<f64>) -> Option<PlacedObject> {
+        let n = self.shape.parts.len();
+        if n == 0 || n > PLACED_OBJECT_PARTS {
+            return None;
+        }
+        let mut p = PlacedObject {
+            isos: [Isometry3::identity(); PLACED_OBJECT_PARTS],
+            aabbs: [Aabb::new_invalid(); PLACED_OBJECT_PARTS],
+            bounds: Aabb::new_invalid(),
+        };
+        for (k, part) in self.shape.parts.iter().enumerate() {
+            p.isos[k] = pose * part.offset;
+            let pb = part.shape.compute_aabb(&p.isos[k]);
+            for j in 0..3 {
+                p.bounds.mins[j] = p.bounds.mins[j].min(pb.mins[j]);
+                p.bounds.maxs[j] = p.bounds.maxs[j].max(pb.maxs[j]);
+            }
+            p.aabbs[k] = pb;
+        }
+        Some(p)
     }
 
     /// True if the whole local path `a → b` is collision-free, **certified** by conservative
