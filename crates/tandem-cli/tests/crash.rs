@@ -6,8 +6,9 @@ use common::*;
 use std::io::Read;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
-use tandem_recording::session::{SessionReader, topics};
-use tandem_recording::{DEFAULT_CHUNK_INTERVAL_NS, RecordingReader, info};
+use tandem_recording::session::SessionReader;
+use tandem_recording::ticks::BLOCK_SPAN_NS;
+use tandem_recording::{DEFAULT_CHUNK_INTERVAL_NS, info};
 
 /// Starts a real-time recording, reads its status line until session time `until` (s).
 fn start(rec: &std::path::Path, until: f64) -> (std::process::Child, f64) {
@@ -78,21 +79,19 @@ fn sigkill_mid_session_loses_at_most_one_chunk_interval_and_recover_rebuilds_the
     let i = info(&fixed).unwrap();
     assert!(i.closed_cleanly);
 
-    // Everything up to one interval before the kill survived, tick after tick.
-    let mut r = RecordingReader::open(&fixed).unwrap();
+    // Everything up to one interval (and the open block of ticks) before the kill survived,
+    // tick after tick.
+    let mut r = SessionReader::open(&fixed).unwrap();
     let mut ticks = Vec::new();
     let mut last = 0u64;
-    for m in r.by_ref() {
-        let m = m.unwrap();
-        if &*m.topic == topics::DEVICE_POSE {
-            ticks.push(m.tick().unwrap());
-            last = m.log_time_ns;
-        }
+    while let Some(t) = r.next_tick().unwrap() {
+        ticks.push(t.tick);
+        last = t.log_time_ns;
     }
     let n = ticks.len() as u64;
     assert_eq!(ticks, (0..n).collect::<Vec<_>>());
     let kept_s = last as f64 * 1e-9;
-    let interval_s = DEFAULT_CHUNK_INTERVAL_NS as f64 * 1e-9;
+    let interval_s = (DEFAULT_CHUNK_INTERVAL_NS + BLOCK_SPAN_NS) as f64 * 1e-9;
     assert!(
         kept_s >= seen - interval_s - 0.01,
         "kept up to {kept_s} s but the session had reached {seen} s (interval {interval_s} s)"

@@ -6,21 +6,14 @@
 mod common;
 use common::*;
 
-/// The ticks of a recording: its `/device/pose` messages, from `tandem info --json`.
+/// The ticks of a recording, read back by the session reader.
 fn ticks(rec: &std::path::Path) -> u64 {
-    let out = ok(&tandem()
-        .arg("info")
-        .arg(rec)
-        .arg("--json")
-        .output()
-        .unwrap());
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    let topics = v["file"]["topics"].as_array().unwrap();
-    let pose = topics
-        .iter()
-        .find(|t| t["topic"] == "/device/pose")
-        .unwrap();
-    pose["message_count"].as_u64().unwrap()
+    let mut r = tandem_recording::session::SessionReader::open(rec).unwrap();
+    let mut n = 0;
+    while r.next_tick().unwrap().is_some() {
+        n += 1;
+    }
+    n
 }
 
 #[test]

@@ -10,7 +10,7 @@ use tandem_recording::session::{SessionReader, topics};
 use tandem_session::SessionConfig;
 
 #[test]
-fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene() {
+fn a_recorded_simulated_trial_holds_every_topic_every_tick_in_blocks_and_its_scene() {
     let d = tmp("recording");
     let rec = d.join("trial.mcap");
     let out = sim_run(
@@ -26,11 +26,11 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
     );
     assert!(out.contains("goal reached"), "{out}");
 
-    // Raw pass: every topic, monotonic log times, one pose per tick with consecutive ticks.
+    // Raw pass: every topic, monotonic log times, the pose mirror.
     let mut reader = RecordingReader::open(&rec).unwrap();
     let mut counts = std::collections::BTreeMap::<String, u64>::new();
     let mut last_time = 0u64;
-    let mut pose_ticks = Vec::new();
+    let mut mirrored = std::collections::BTreeMap::new();
     for m in reader.by_ref() {
         let m = m.unwrap();
         assert!(
@@ -41,7 +41,7 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
         last_time = m.log_time_ns;
         *counts.entry(m.topic.to_string()).or_default() += 1;
         if &*m.topic == topics::DEVICE_POSE {
-            pose_ticks.push(m.tick().unwrap());
+            mirrored.insert(m.tick().unwrap(), m.data.clone());
         }
     }
     assert!(reader.closed_cleanly());
@@ -51,20 +51,37 @@ fn a_recorded_simulated_trial_holds_every_topic_one_pose_per_tick_and_its_scene(
             "topic {t} missing: {counts:?}"
         );
     }
-    let n = pose_ticks.len() as u64;
-    assert_eq!(
-        pose_ticks,
-        (0..n).collect::<Vec<_>>(),
-        "one /device/pose per tick"
-    );
-    for t in [
-        topics::GUIDANCE,
-        topics::AUTHORITY,
-        topics::INTENT,
-        topics::OBSTACLES,
-    ] {
-        assert_eq!(counts[t], n, "{t}: one message per tick");
+    // The ticks, from the blocks: consecutive, each with its input and one message of each
+    // every-tick channel; the mirror holds exactly the JSON of its tick's input.
+    let mut sr = SessionReader::open(&rec).unwrap();
+    let mut n = 0u64;
+    while let Some(t) = sr.next_tick().unwrap() {
+        assert_eq!(t.tick, n, "consecutive ticks");
+        for topic in [
+            topics::GUIDANCE,
+            topics::AUTHORITY,
+            topics::INTENT,
+            topics::OBSTACLES,
+        ] {
+            assert_eq!(t.topic(topic).count(), 1, "{topic} at tick {n}");
+        }
+        if let Some(json) = mirrored.get(&n) {
+            assert_eq!(
+                &serde_json::to_vec(&t.input.unwrap()).unwrap(),
+                json,
+                "tick {n}"
+            );
+        }
+        n += 1;
     }
+    assert!(n > 1000, "{n} ticks");
+    // One pose mirrored per 100 ms of session time (10 Hz), blocks of at most 50 ticks.
+    let mirrors = counts[topics::DEVICE_POSE];
+    assert!(
+        mirrors.abs_diff(n / 100) <= 1,
+        "{mirrors} mirrors of {n} ticks"
+    );
+    assert!(counts[topics::SESSION_TICKS] * 50 >= n);
     assert_eq!(counts[topics::SESSION_INFO], 1);
     assert!(
         counts[topics::PLAN_TOPOLOGICAL] >= 2,

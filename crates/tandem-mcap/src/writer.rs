@@ -468,12 +468,45 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         self.write_value(topic, tick, log_time_ns, value)
     }
 
+    /// Writes a payload that is already the JSON of a message of `topic`'s schema (the
+    /// caller serialised it, e.g. to hold it back and write it later), like
+    /// [`write`](Self::write). The bytes are not checked.
+    pub fn write_json_bytes<T>(
+        &mut self,
+        topic: &Topic<T>,
+        tick: u64,
+        log_time_ns: u64,
+        json: &[u8],
+    ) -> Result<()> {
+        self.write_with(topic, tick, log_time_ns, |data| {
+            data.extend_from_slice(json);
+            Ok(())
+        })
+    }
+
     fn write_value<T, S: Serialize + ?Sized>(
         &mut self,
         topic: &Topic<T>,
         tick: u64,
         log_time_ns: u64,
         value: &S,
+    ) -> Result<()> {
+        self.write_with(topic, tick, log_time_ns, |data| {
+            serde_json::to_writer(data, value).map_err(|source| E::Serialize {
+                topic: topic.topic.clone(),
+                schema_name: topic.schema_name.clone(),
+                source,
+            })
+        })
+    }
+
+    /// Writes one message whose payload `fill` puts into a pooled buffer.
+    fn write_with<T>(
+        &mut self,
+        topic: &Topic<T>,
+        tick: u64,
+        log_time_ns: u64,
+        fill: impl FnOnce(&mut Vec<u8>) -> Result<()>,
     ) -> Result<()> {
         if topic.recorder_id != self.id {
             return Err(E::ForeignHandle {
@@ -491,11 +524,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             _ => std::mem::take(&mut self.scratch),
         };
         data.clear(); // the inline scratch holds the previous message
-        serde_json::to_writer(&mut data, value).map_err(|source| E::Serialize {
-            topic: topic.topic.clone(),
-            schema_name: topic.schema_name.clone(),
-            source,
-        })?;
+        fill(&mut data)?;
         match &mut self.backend {
             Backend::Inline(file) => {
                 let r = file.message(&header, &data);

@@ -18,5 +18,6 @@
 pub mod loop_timing;
 pub mod scene_file;
 pub mod session;
+pub mod ticks;
 
 pub use tandem_mcap::*;

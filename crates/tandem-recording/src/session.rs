@@ -4,20 +4,25 @@
 //! | topic | schema | content |
 //! |---|---|---|
 //! | `/session/info` | `tandem.SessionInfo.v1` | once, at time 0: config, seed, scene digest, object, versions |
-//! | `/device/pose` | `tandem.DevicePose.v1` | every input, exactly as received (the replayer feeds these) |
-//! | `/plan/topological` | `tandem.TopologicalPlan.v1` | each new plan: steps, strategies, cost |
-//! | `/plan/geometric` | `tandem.GeometricPlan.v1` | each new plan: milestones, step paths, trees, random configurations |
-//! | `/guidance/torsor` | `tandem.Guidance.v1` | every tick |
-//! | `/authority/weight` | `tandem.Authority.v1` | every tick |
-//! | `/intent/estimate` | `tandem.Intent.v1` | every tick |
-//! | `/scene/obstacles` | `tandem.Obstacles.v1` | every tick: moving obstacle poses |
-//! | `/monitor/events` | `tandem.Event.v1` | each event |
+//! | `/session/ticks` | `tandem.TickBlock.v2` | every input and output, a block of up to 50 ticks per message ([`crate::ticks`]): what Tandem reads |
+//! | `/device/pose` | `tandem.DevicePose.v1` | mirror: the input of one tick per 100 ms |
+//! | `/plan/topological` | `tandem.TopologicalPlan.v1` | mirror: each new plan: steps, strategies, cost |
+//! | `/plan/geometric` | `tandem.GeometricPlan.v1` | mirror: each new plan: milestones, step paths, trees, random configurations |
+//! | `/guidance/torsor` | `tandem.Guidance.v1` | mirror: one tick per 100 ms |
+//! | `/authority/weight` | `tandem.Authority.v1` | mirror: one tick per 100 ms |
+//! | `/intent/estimate` | `tandem.Intent.v1` | mirror: one tick per 100 ms |
+//! | `/scene/obstacles` | `tandem.Obstacles.v1` | mirror: moving obstacle poses, one tick per 100 ms |
+//! | `/monitor/events` | `tandem.Event.v1` | mirror: each event |
 //! | `/session/loop` | `tandem.LoopTiming.v1` | live runs, once per second of session time: wall-clock tick intervals ([`crate::loop_timing`]) |
 //!
+//! This is schema version 2 ([`SCHEMA_VERSION`]). Version 1 recordings (the goldens) have no
+//! `/session/ticks`: every tick's input and outputs are JSON messages on the channels above,
+//! and [`SessionReader`] reads them as before. The *mirror* channels of version 2 hold the same
+//! JSON at a lower rate, for people and tools; Tandem reads the blocks only.
+//!
 //! The input and output channels, their schemas and their encoding are defined once, in
-//! [`tandem_session::channel`]; this module adds `/session/info` and `/session/loop`. Within a
-//! tick the input comes first, then the outputs in [`OutputChannel::ALL`] order, then (live
-//! runs, once a second) the loop timing; every message carries its `tick`. The loop timing is
+//! [`tandem_session::channel`] (the block layout in [`tandem_session::tick_block`]); this
+//! module adds `/session/info` and `/session/loop`. The loop timing is
 //! wall-clock data, outside the output contract: [`SessionReader`] keeps it apart from the
 //! outputs ([`RecordedTick::loop_timing`]), so digests and replays never see it, and
 //! recordings without it (replays, older recordings) read the same.
@@ -27,6 +32,7 @@
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
 use crate::loop_timing::{LOOP_TIMING_SCHEMA, LOOP_TIMING_TOPIC, LoopTiming};
+use crate::ticks::{BlockBuffer, MirrorChannel, TICKS_SCHEMA, TICKS_TOPIC, TickBlockMsg};
 use crate::{
     RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Topic, Untyped,
 };
@@ -40,12 +46,18 @@ use tandem_model::Scene;
 use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
 use tandem_session::digest::OutputDigest;
 use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::tick_block::BlockTick;
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionError, TickInput, TickOutput,
 };
 
-/// Version of the session recording layout (bumped with any schema change).
-pub const SCHEMA_VERSION: u32 = 1;
+/// Version of the session recording layout (bumped with any schema change). Version 2 holds
+/// the ticks in `/session/ticks` blocks ([`crate::ticks`]); version 1 had one JSON message per
+/// channel and tick, and is still read.
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// The oldest layout version this Tandem reads.
+pub const OLDEST_SCHEMA_VERSION: u32 = 1;
 
 /// Schema of `/session/info`.
 pub const SESSION_INFO_SCHEMA: &str = "tandem.SessionInfo.v1";
@@ -74,8 +86,10 @@ pub mod topics {
     pub const EVENTS: &str = OutputChannel::Events.topic();
     /// Loop timing of a live run (outside the outputs).
     pub const SESSION_LOOP: &str = crate::loop_timing::LOOP_TIMING_TOPIC;
+    /// The blocks of ticks (schema v2).
+    pub const SESSION_TICKS: &str = crate::ticks::TICKS_TOPIC;
     /// Every topic a live run writes, sorted.
-    pub const ALL: [&str; 10] = [
+    pub const ALL: [&str; 11] = [
         AUTHORITY,
         DEVICE_POSE,
         GUIDANCE,
@@ -86,6 +100,7 @@ pub mod topics {
         OBSTACLES,
         SESSION_INFO,
         SESSION_LOOP,
+        SESSION_TICKS,
     ];
 }
 
@@ -225,13 +240,18 @@ fn media_type(name: &str) -> &'static str {
     }
 }
 
-/// Writes a session recording: the header, then tick by tick the input and every output
-/// message of [`TickOutput::messages`] on its channel.
+/// Writes a session recording: the header, then the ticks in `/session/ticks` blocks with
+/// their human-readable mirror ([`crate::ticks`]).
 pub struct SessionRecorder<W: Write + Seek> {
     rec: Recorder<W>,
+    /// `/device/pose` (the mirror).
     input: Topic<TickInput>,
-    /// One topic per output channel, in [`OutputChannel::ALL`] order.
+    /// One topic per output channel, in [`OutputChannel::ALL`] order (the mirror).
     outputs: Vec<Topic<Untyped>>,
+    /// `/session/ticks`.
+    ticks_topic: Topic<TickBlockMsg>,
+    /// The open block and its mirror messages.
+    buffer: BlockBuffer,
     /// `/session/loop`, once registered.
     loop_timing: Option<Topic<LoopTiming>>,
     last_ns: u64,
@@ -274,6 +294,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
             .iter()
             .map(|ch| rec.register_with_schema(ch.topic(), &ch.spec().schema_id(), &ch.schema()))
             .collect::<Result<Vec<_>, _>>()?;
+        let ticks_topic = rec.register_topic(TICKS_TOPIC, TICKS_SCHEMA)?;
         for (name, bytes) in attachments {
             rec.attach(name, media_type(name), bytes, 0)?;
         }
@@ -285,6 +306,8 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
             rec,
             input,
             outputs,
+            ticks_topic,
+            buffer: BlockBuffer::default(),
             loop_timing: None,
             last_ns: 0,
             ticks: 0,
@@ -307,6 +330,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
     /// `/session/loop` first if needed). Not an output: see [`crate::loop_timing`].
     pub fn record_loop_timing(&mut self, m: &LoopTiming) -> Result<(), RecordingError> {
         self.register_loop_timing()?;
+        self.write_block()?;
         let ns = to_ns(m.time).max(self.last_ns);
         self.last_ns = ns;
         if let Some(topic) = &self.loop_timing {
@@ -315,7 +339,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         Ok(())
     }
 
-    /// Records one tick: the input, then every output.
+    /// Records one tick into the open block (written when full).
     pub fn record_tick(
         &mut self,
         input: &TickInput,
@@ -324,13 +348,44 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         // Log times never go backwards, even for a rejected input with a wild timestamp.
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
-        let tick = input.tick;
-        self.rec.write(&self.input, tick, ns, input)?;
-        for m in out.messages() {
-            self.rec
-                .write_untyped(&self.outputs[m.channel().index()], tick, ns, &m)?;
-        }
+        let full =
+            self.buffer
+                .push(ns, input, out)
+                .map_err(|source| RecordingError::Serialize {
+                    topic: TICKS_TOPIC.to_string(),
+                    schema_name: TICKS_SCHEMA.to_string(),
+                    source,
+                })?;
         self.ticks += 1;
+        if full {
+            self.write_block()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the open block, then its mirror messages.
+    fn write_block(&mut self) -> Result<(), RecordingError> {
+        let Some((tick, ns)) = self.buffer.close() else {
+            return Ok(());
+        };
+        self.rec
+            .write_json_bytes(&self.ticks_topic, tick, ns, &self.buffer.message)?;
+        for m in &self.buffer.mirrors {
+            let json = &self.buffer.mirror_bytes[m.json.clone()];
+            match m.channel {
+                MirrorChannel::Input => {
+                    self.rec
+                        .write_json_bytes(&self.input, m.tick, m.log_time_ns, json)?
+                }
+                MirrorChannel::Output(ch) => self.rec.write_json_bytes(
+                    &self.outputs[ch.index()],
+                    m.tick,
+                    m.log_time_ns,
+                    json,
+                )?,
+            }
+        }
+        self.buffer.clear_mirrors();
         Ok(())
     }
 
@@ -341,6 +396,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
 
     /// Writes the closing counters as the `session_end` metadata record and closes the file.
     pub fn finish(mut self, end: BTreeMap<String, String>) -> Result<W, RecordingError> {
+        self.write_block()?;
         self.rec.metadata("session_end", end)?;
         self.rec.finish()
     }
@@ -372,7 +428,8 @@ pub struct RecordedTick {
     pub log_time_ns: u64,
     /// The input as recorded.
     pub input: Option<TickInput>,
-    /// Output messages as (topic, JSON bytes), in file order.
+    /// Output messages as (topic, JSON bytes): in file order (v1), or the block's tick encoded
+    /// as `TickOutput::messages` (v2, the bytes a v1 recording would hold).
     pub outputs: Vec<(String, Vec<u8>)>,
     /// `/session/loop` messages recorded after this tick (JSON bytes): wall-clock timing,
     /// not an output (see [`crate::loop_timing`]).
@@ -425,6 +482,12 @@ pub struct SessionReader {
     pending: Option<RawMessage>,
     deferred: Option<RecordingError>,
     done: bool,
+    /// The file, for errors.
+    path: std::path::PathBuf,
+    /// Ticks of the last block not returned yet (schema v2).
+    queue: std::collections::VecDeque<RecordedTick>,
+    /// Decoding scratch (schema v2).
+    block: Vec<BlockTick>,
 }
 
 impl SessionReader {
@@ -447,12 +510,13 @@ impl SessionReader {
         }
         let v: serde_json::Value = m.decode()?;
         let version = v.get("schema_version").and_then(|x| x.as_u64());
-        if version != Some(u64::from(SCHEMA_VERSION)) {
+        let readable = u64::from(OLDEST_SCHEMA_VERSION)..=u64::from(SCHEMA_VERSION);
+        if !version.is_some_and(|v| readable.contains(&v)) {
             return Err(RecordingError::Schema {
                 path: path.to_path_buf(),
                 detail: match version {
                     Some(v) => format!(
-                        "recording has session schema version {v}, this Tandem reads version {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)"
+                        "recording has session schema version {v}, this Tandem reads versions {OLDEST_SCHEMA_VERSION} to {SCHEMA_VERSION}; replay it with the Tandem version that wrote it (see its /session/info tandem_version)"
                     ),
                     None => format!(
                         "its /session/info has no schema_version (an unsigned integer; this Tandem reads version {SCHEMA_VERSION}): not a session written by Tandem, or damaged"
@@ -461,13 +525,15 @@ impl SessionReader {
             });
         }
         let info = m.decode::<SessionInfo>()?;
-        let pending = None;
         Ok(SessionReader {
             reader,
             info,
-            pending,
+            pending: None,
             deferred: None,
             done: false,
+            path: path.to_path_buf(),
+            queue: Default::default(),
+            block: Vec::new(),
         })
     }
 
@@ -496,6 +562,9 @@ impl SessionReader {
         if let Some(e) = self.deferred.take() {
             self.done = true;
             return Err(e);
+        }
+        if self.info.schema_version >= 2 {
+            return self.next_block_tick();
         }
         if self.done {
             return Ok(None);
@@ -540,6 +609,107 @@ impl SessionReader {
                 c.push(m);
             }
             cur = Some(c);
+        }
+    }
+}
+
+impl SessionReader {
+    /// The next message, `None` at the end (then the reader is done).
+    fn next_message(&mut self) -> Option<Result<RawMessage, RecordingError>> {
+        let m = self.pending.take().map(Ok).or_else(|| self.reader.next());
+        if m.is_none() {
+            self.done = true;
+        }
+        m
+    }
+
+    /// [`next_tick`](Self::next_tick) in a schema v2 recording: ticks come from the
+    /// `/session/ticks` blocks; the mirror channels are skipped; the loop timing that follows
+    /// a block belongs to its last tick.
+    fn next_block_tick(&mut self) -> Result<Option<RecordedTick>, RecordingError> {
+        loop {
+            if let Some(mut t) = self.queue.pop_front() {
+                if self.queue.is_empty() {
+                    self.collect_loop_timing(&mut t);
+                }
+                return Ok(Some(t));
+            }
+            if self.done {
+                return Ok(None);
+            }
+            let m = match self.next_message() {
+                None => return Ok(None),
+                Some(Err(e)) => {
+                    self.done = true;
+                    return Err(e);
+                }
+                Some(Ok(m)) => m,
+            };
+            if &*m.topic == topics::SESSION_TICKS {
+                self.read_block(&m)?;
+            } else if &*m.topic == topics::SESSION_LOOP {
+                // Loop timing before any tick (as a v1 reader gives it: a tick without input).
+                return Ok(Some(RecordedTick {
+                    tick: m.tick().unwrap_or(0),
+                    log_time_ns: m.log_time_ns,
+                    loop_timing: vec![m.data],
+                    ..Default::default()
+                }));
+            }
+        }
+    }
+
+    /// Decodes a block message into the queue.
+    fn read_block(&mut self, m: &RawMessage) -> Result<(), RecordingError> {
+        let path = self.path.clone();
+        let damaged = |detail: String| RecordingError::Schema {
+            path: path.clone(),
+            detail: format!(
+                "{} at {} ns: {detail}",
+                topics::SESSION_TICKS,
+                m.log_time_ns
+            ),
+        };
+        if let Err(e) = crate::ticks::decode_block(&m.data, &mut self.block) {
+            self.done = true;
+            return Err(damaged(e));
+        }
+        for b in self.block.drain(..) {
+            let mut outputs = Vec::new();
+            for msg in b.output.messages() {
+                let mut json = Vec::new();
+                msg.write_json(&mut json)
+                    .map_err(|e| damaged(e.to_string()))?;
+                outputs.push((msg.topic().to_string(), json));
+            }
+            self.queue.push_back(RecordedTick {
+                tick: b.input.tick,
+                log_time_ns: b.log_time_ns,
+                input: Some(b.input),
+                outputs,
+                loop_timing: Vec::new(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Adds the `/session/loop` messages before the next block to `t`. Damage met on the way
+    /// is reported after `t`.
+    fn collect_loop_timing(&mut self, t: &mut RecordedTick) {
+        while !self.done {
+            match self.next_message() {
+                None => break,
+                Some(Err(e)) => {
+                    self.deferred = Some(e);
+                    break;
+                }
+                Some(Ok(m)) if &*m.topic == topics::SESSION_TICKS => {
+                    self.pending = Some(m);
+                    break;
+                }
+                Some(Ok(m)) if &*m.topic == topics::SESSION_LOOP => t.loop_timing.push(m.data),
+                Some(Ok(_)) => {}
+            }
         }
     }
 }

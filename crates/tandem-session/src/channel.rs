@@ -14,6 +14,11 @@
 //! | [`OutputChannel::Obstacles`] | `/scene/obstacles` | `tandem.Obstacles.v1` | one |
 //! | [`OutputChannel::Events`] | `/monitor/events` | `tandem.Event.v1` | one per event |
 //!
+//! "Messages per tick" is the stream of a live session (what the digest, the replayer and the
+//! live viewer see). A recording (schema v2) holds every tick in compact blocks
+//! ([`crate::tick_block`]) and these channels' JSON as a lower-rate mirror; a v1 recording
+//! holds exactly the messages of this table.
+//!
 //! The output channels are one table (`output_channels!` below): adding one is adding a row
 //! (and the field to [`TickOutput`], and the code filling it in the stack).
 //! Within a tick the outputs come in [`OutputChannel::ALL`] order (the digest order).
@@ -159,7 +164,7 @@ macro_rules! output_channels {
             }
 
             /// Decodes one recorded message of this channel into `out`.
-            fn decode_into(self, json: &[u8], out: &mut TickOutput) -> serde_json::Result<()> {
+            pub(crate) fn decode_into(self, json: &[u8], out: &mut TickOutput) -> serde_json::Result<()> {
                 match self {
                     $(OutputChannel::$variant => {
                         store!($mult, out.$field, serde_json::from_slice::<$ty>(json)?)

@@ -23,6 +23,7 @@ pub mod participant;
 pub mod runner;
 pub mod script;
 pub mod stack;
+pub mod tick_block;
 pub mod trial;
 
 pub use config::{ConfigError, SessionConfig};

@@ -1,0 +1,206 @@
+//! Schema v2: ticks recorded in `/session/ticks` blocks read back bit for bit (NaN inputs,
+//! events, plans, a change of the candidate count), the 10 Hz mirror, and damaged or cut
+//! files read up to the damage without a panic.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod common;
+
+use std::path::Path;
+use tandem_recording::RecorderOptions;
+use tandem_recording::session::{
+    SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
+};
+use tandem_recording::ticks::BLOCK_TICKS;
+use tandem_session::channel::TickDecoder;
+use tandem_session::io::*;
+use tandem_session::{TickInput, TickOutput};
+
+const TICKS: u64 = 777;
+
+fn info() -> SessionInfo {
+    SessionInfo {
+        schema_version: SCHEMA_VERSION,
+        tandem_version: "test".into(),
+        git_revision: "test".into(),
+        scene_name: "none".into(),
+        scene_attachment: "scene/none.toml".into(),
+        scene_digest: "0".into(),
+        object: "cube".into(),
+        seed: 1,
+        rate_hz: 1000.0,
+        device: "sim".into(),
+        config: serde_json::Value::Null,
+        script: None,
+        labels: Default::default(),
+    }
+}
+
+/// Tick `t`: a wandering pose (NaN at tick 100), three intent candidates then four, an
+/// event every 97 ticks and a plan at tick 300.
+fn tick(t: u64) -> (TickInput, TickOutput) {
+    let time = t as f64 * 1e-3;
+    let mut input = TickInput {
+        tick: t,
+        time,
+        pose: PoseMsg {
+            position: [time.sin(), 1.0 + 0.1 * time, -0.0],
+            orientation: [0.0, 0.0, (0.5 * time).sin(), (0.5 * time).cos()],
+        },
+        ..Default::default()
+    };
+    if t == 100 {
+        input.pose.position[1] = f64::NAN;
+    }
+    let mut out = TickOutput {
+        tick: t,
+        time,
+        ..Default::default()
+    };
+    out.guidance.tick = t;
+    out.guidance.time = time;
+    out.guidance.force = [time.cos(), 0.5, 1e-9 * time];
+    out.authority.tick = t;
+    out.authority.time = time;
+    out.authority.alpha = 1.0 - 0.1 * time.sin().abs();
+    out.intent.tick = t;
+    out.intent.time = time;
+    let n = if t < 400 { 3 } else { 4 };
+    out.intent.candidates = (0..n)
+        .map(|k| IntentCandidate {
+            border: BorderId(k),
+            probability: (time + f64::from(k)).sin().abs(),
+        })
+        .collect();
+    out.obstacles.tick = t;
+    out.obstacles.time = time;
+    if t.is_multiple_of(97) {
+        out.events.push(EventMsg {
+            tick: t,
+            time,
+            event: EventKind::MilestoneReached {
+                milestone: t as u32,
+                step: 1,
+            },
+        });
+    }
+    if t == 300 {
+        out.topological_plan = Some(TopologicalPlanMsg {
+            tick: t,
+            time,
+            plan: 1,
+            reason: PlanReason::Initial,
+            steps: vec![],
+            cost: 1.5,
+            distance: 2.5,
+        });
+    }
+    (input, out)
+}
+
+fn record(path: &Path) {
+    let mut rec = SessionRecorder::create(path, RecorderOptions::new(), &info(), &[]).unwrap();
+    for t in 0..TICKS {
+        let (i, o) = tick(t);
+        rec.record_tick(&i, &o).unwrap();
+    }
+    rec.finish(Default::default()).unwrap();
+}
+
+/// The wire messages of a tick as JSON, for a bit-exact comparison.
+fn wire(out: &TickOutput) -> Vec<Vec<u8>> {
+    out.messages()
+        .map(|m| {
+            let mut b = Vec::new();
+            m.write_json(&mut b).unwrap();
+            b
+        })
+        .collect()
+}
+
+/// Reads a recording to its end or first error; the ticks read, and whether it ended on an
+/// error.
+fn read_all(path: &Path) -> (Vec<(TickInput, TickOutput)>, bool) {
+    let Ok(mut r) = SessionReader::open(path) else {
+        return (vec![], true);
+    };
+    let mut dec = TickDecoder::new(None);
+    let mut got = vec![];
+    loop {
+        match r.next_tick() {
+            Ok(Some(t)) => {
+                let mut out = TickOutput::default();
+                if t.decode(&mut dec, &mut out).is_err() {
+                    return (got, true);
+                }
+                got.push((t.input.unwrap(), out));
+                assert!(got.len() as u64 <= TICKS, "more ticks than written");
+            }
+            Ok(None) => return (got, false),
+            Err(_) => return (got, true),
+        }
+    }
+}
+
+fn same_input(a: &TickInput, b: &TickInput) -> bool {
+    serde_json::to_vec(a).unwrap() == serde_json::to_vec(b).unwrap()
+}
+
+#[test]
+fn recorded_ticks_read_back_bit_for_bit_from_the_blocks() {
+    let d = common::tmp_dir("ticks-roundtrip");
+    let path = d.join("s.mcap");
+    record(&path);
+    let (got, damaged) = read_all(&path);
+    assert!(!damaged);
+    assert_eq!(got.len() as u64, TICKS);
+    for (t, (i, o)) in got.iter().enumerate() {
+        let (wi, wo) = tick(t as u64);
+        assert!(same_input(i, &wi), "input of tick {t}");
+        assert_eq!(wire(o), wire(&wo), "outputs of tick {t}");
+    }
+    assert!(got[100].0.pose.position[1].is_nan());
+
+    // The mirror: one pose per 100 ms; every event and plan; blocks of at most 50 ticks.
+    let mut r = tandem_recording::RecordingReader::open(&path).unwrap();
+    let mut counts = std::collections::BTreeMap::<String, u64>::new();
+    for m in r.by_ref() {
+        *counts.entry(m.unwrap().topic.to_string()).or_default() += 1;
+    }
+    assert_eq!(counts[topics::DEVICE_POSE], TICKS.div_ceil(100));
+    assert_eq!(counts[topics::GUIDANCE], TICKS.div_ceil(100));
+    assert_eq!(counts[topics::EVENTS], TICKS.div_ceil(97));
+    assert_eq!(counts[topics::PLAN_TOPOLOGICAL], 1);
+    assert_eq!(
+        counts[topics::SESSION_TICKS],
+        TICKS.div_ceil(BLOCK_TICKS as u64)
+    );
+}
+
+#[test]
+fn cut_or_damaged_v2_files_read_a_prefix_and_never_panic() {
+    let d = common::tmp_dir("ticks-damage");
+    let path = d.join("s.mcap");
+    record(&path);
+    let bytes = std::fs::read(&path).unwrap();
+    let bad = d.join("bad.mcap");
+    let mut rng = common::Rng(42);
+    for k in 0..300 {
+        let mut b = bytes.clone();
+        if k % 2 == 0 {
+            b.truncate(rng.below(bytes.len() as u64) as usize);
+        } else {
+            for _ in 0..1 + rng.below(4) {
+                let at = rng.below(b.len() as u64) as usize;
+                b[at] ^= 1 << rng.below(8);
+            }
+        }
+        std::fs::write(&bad, &b).unwrap();
+        let (got, _) = read_all(&bad);
+        if k % 2 == 0 {
+            // A cut file holds a prefix of the ticks, exactly.
+            for (t, (i, _)) in got.iter().enumerate() {
+                assert!(same_input(i, &tick(t as u64).0), "cut {k}: tick {t}");
+            }
+        }
+    }
+}
