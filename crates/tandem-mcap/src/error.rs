@@ -29,6 +29,17 @@ pub enum RecordingError {
         detail: String,
     },
 
+    /// A message's [`crate::Encoder`] refused its raw bytes.
+    #[error("encoding a message for topic {topic} at {log_time_ns} ns failed: {detail}")]
+    Encode {
+        /// The topic.
+        topic: String,
+        /// Its log time.
+        log_time_ns: u64,
+        /// What the encoder says.
+        detail: String,
+    },
+
     /// The recorder can write no more: it was finished, or its writer thread stopped (it
     /// panicked, or an error it met was already returned).
     #[error("{path}: the recorder's writer has stopped; nothing more can be written")]

@@ -25,8 +25,11 @@ pub(crate) enum Op {
     Message {
         /// Its MCAP header.
         header: MessageHeader,
-        /// Its JSON bytes (the buffer goes back to the recorder's pool once written).
+        /// Its JSON bytes, or the raw bytes `encode` turns into them (the buffer goes back to
+        /// the recorder's pool once written).
         data: Vec<u8>,
+        /// Run on `data` where the file is written ([`crate::Encoder`]).
+        encode: Option<crate::writer::Encoder>,
     },
     /// Session time has reached this log time (ns).
     Advance(u64),
@@ -68,6 +71,8 @@ pub(crate) struct FileWriter<W: Write + Seek> {
     topic_of: BTreeMap<u16, String>,
     /// Log time of the first message in the currently open chunk, if one is open.
     chunk_start_ns: Option<u64>,
+    /// Scratch for the payloads of encoded messages.
+    encoded: Vec<u8>,
 }
 
 impl<W: Write + Seek> FileWriter<W> {
@@ -79,6 +84,7 @@ impl<W: Write + Seek> FileWriter<W> {
             writer,
             topic_of: BTreeMap::new(),
             chunk_start_ns: None,
+            encoded: Vec::new(),
         }
     }
 
@@ -98,7 +104,11 @@ impl<W: Write + Seek> FileWriter<W> {
     /// fire-and-forget op.
     pub(crate) fn handle(&mut self, op: Op) -> Result<()> {
         match op {
-            Op::Message { header, data } => self.message(&header, &data),
+            Op::Message {
+                header,
+                data,
+                encode,
+            } => self.message_encoded(&header, &data, encode),
             Op::Advance(now_ns) => self.advance(now_ns),
             Op::Register {
                 topic,
@@ -125,6 +135,33 @@ impl<W: Write + Seek> FileWriter<W> {
     }
 
     /// Writes one message, closing the open chunk first if it has spanned the interval.
+    /// Writes one message whose payload is `encode(data)` (or `data` itself).
+    pub(crate) fn message_encoded(
+        &mut self,
+        header: &MessageHeader,
+        data: &[u8],
+        encode: Option<crate::writer::Encoder>,
+    ) -> Result<()> {
+        let Some(encode) = encode else {
+            return self.message(header, data);
+        };
+        let mut out = std::mem::take(&mut self.encoded);
+        out.clear();
+        let r = encode(data, &mut out)
+            .map_err(|detail| E::Encode {
+                topic: self
+                    .topic_of
+                    .get(&header.channel_id)
+                    .cloned()
+                    .unwrap_or_default(),
+                log_time_ns: header.log_time,
+                detail,
+            })
+            .and_then(|()| self.message(header, &out));
+        self.encoded = out;
+        r
+    }
+
     pub(crate) fn message(&mut self, header: &MessageHeader, data: &[u8]) -> Result<()> {
         self.advance(header.log_time)?;
         if let Err(source) = self.writer.write_to_known_channel(header, data) {

@@ -77,7 +77,7 @@ pub use reader::{
 pub use recover::{RecoverReport, recover};
 pub use summary::read_attachments_and_metadata;
 pub use writer::{
-    Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, MAX_CHUNK_BYTES,
+    Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, Encoder, MAX_CHUNK_BYTES,
     MAX_CHUNK_INTERVAL_NS, Recorder, RecorderOptions, Topic, Untyped, library_identifier,
 };
 pub use writer_thread::{POLL as WRITER_POLL, QUEUE_LEN as WRITER_QUEUE_LEN};

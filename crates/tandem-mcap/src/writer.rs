@@ -29,6 +29,12 @@ pub const DEFAULT_PROFILE: &str = "tandem";
 /// crash-safety contract).
 pub const MAX_CHUNK_BYTES: u64 = 4 * 1024 * 1024;
 
+/// Turns the raw bytes of a message into its payload, where the file is written: on the
+/// writer thread when there is one, so that a costly encoding (a block of ticks) stays off the
+/// recording thread ([`Recorder::write_encoded`]). A plain function, so that handing it over
+/// allocates nothing; its error is reported as [`RecordingError::Encode`](crate::RecordingError::Encode).
+pub type Encoder = fn(raw: &[u8], payload: &mut Vec<u8>) -> std::result::Result<(), String>;
+
 /// The library string written to the MCAP header. It names `tandem-recording`, the crate that
 /// wrote this layer before it was split out (the recordings' header bytes stay the same; the
 /// version is the workspace's, shared by both crates).
@@ -484,6 +490,50 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         })
     }
 
+    /// A cleared buffer for the raw bytes of a [`write_encoded`](Self::write_encoded)
+    /// message: a written one back from the writer thread when there is one.
+    pub fn buffer(&mut self) -> Vec<u8> {
+        match &self.backend {
+            Backend::Thread(thread) => thread.buffer(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Writes a message whose payload is `encode(raw)`, computed where the file is written
+    /// (on the writer thread when there is one): the recording thread only hands `raw` over.
+    /// Same rules as [`write`](Self::write) otherwise.
+    pub fn write_encoded<T>(
+        &mut self,
+        topic: &Topic<T>,
+        tick: u64,
+        log_time_ns: u64,
+        raw: Vec<u8>,
+        encode: Encoder,
+    ) -> Result<()> {
+        if topic.recorder_id != self.id {
+            return Err(E::ForeignHandle {
+                topic: topic.topic.clone(),
+            });
+        }
+        let header = MessageHeader {
+            channel_id: topic.channel_id,
+            sequence: tick as u32,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        match &mut self.backend {
+            Backend::Inline(file) => file.message_encoded(&header, &raw, Some(encode))?,
+            Backend::Thread(thread) => thread.send(Op::Message {
+                header,
+                data: raw,
+                encode: Some(encode),
+            })?,
+            Backend::Finished => return Err(self.stopped()),
+        }
+        self.messages_written += 1;
+        Ok(())
+    }
+
     fn write_value<T, S: Serialize + ?Sized>(
         &mut self,
         topic: &Topic<T>,
@@ -531,7 +581,11 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 self.scratch = data;
                 r?;
             }
-            Backend::Thread(thread) => thread.send(Op::Message { header, data })?,
+            Backend::Thread(thread) => thread.send(Op::Message {
+                header,
+                data,
+                encode: None,
+            })?,
             Backend::Finished => return Err(self.stopped()),
         }
         self.messages_written += 1;

@@ -174,8 +174,12 @@ fn run<W: Write + Seek + Send>(
             Err(TryRecvError::Disconnected) => return,
         };
         let result = match op {
-            Op::Message { header, data } => {
-                let r = file.message(&header, &data);
+            Op::Message {
+                header,
+                data,
+                encode,
+            } => {
+                let r = file.message_encoded(&header, &data, encode);
                 let _ = pool.try_send(data);
                 r
             }

@@ -32,7 +32,9 @@
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
 use crate::loop_timing::{LOOP_TIMING_SCHEMA, LOOP_TIMING_TOPIC, LoopTiming};
-use crate::ticks::{BlockBuffer, MirrorChannel, TICKS_SCHEMA, TICKS_TOPIC, TickBlockMsg};
+use crate::ticks::{
+    BlockBuffer, Mirror, TICKS_SCHEMA, TICKS_TOPIC, TickBlockMsg, encode_block_message,
+};
 use crate::{
     RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Topic, Untyped,
 };
@@ -43,7 +45,7 @@ use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::path::Path;
 use tandem_model::Scene;
-use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
+use tandem_session::channel::{INPUT, Multiplicity, OutputChannel, TickDecoder};
 use tandem_session::digest::OutputDigest;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::tick_block::BlockTick;
@@ -339,7 +341,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         Ok(())
     }
 
-    /// Records one tick into the open block (written when full).
+    /// Records one tick into the open block (written when full) and its mirror messages.
     pub fn record_tick(
         &mut self,
         input: &TickInput,
@@ -348,6 +350,9 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         // Log times never go backwards, even for a rejected input with a wild timestamp.
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
+        if self.buffer.is_empty() {
+            self.buffer.raw = self.rec.buffer();
+        }
         let full =
             self.buffer
                 .push(ns, input, out)
@@ -357,36 +362,51 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
                     source,
                 })?;
         self.ticks += 1;
+        self.write_mirror(ns, input, out)?;
         if full {
             self.write_block()?;
         }
         Ok(())
     }
 
-    /// Writes the open block, then its mirror messages.
+    /// Writes this tick's mirror messages: its every-tick channel if it has one, its plans
+    /// and events.
+    fn write_mirror(
+        &mut self,
+        ns: u64,
+        input: &TickInput,
+        out: &TickOutput,
+    ) -> Result<(), RecordingError> {
+        let tick = input.tick;
+        if let Some(mirror) = self.buffer.mirror(ns) {
+            let mut raw = self.rec.buffer();
+            raw.extend_from_slice(&self.buffer.raw[self.buffer.last.clone()]);
+            let encode = mirror.encoder();
+            match mirror {
+                Mirror::Input => self.rec.write_encoded(&self.input, tick, ns, raw, encode)?,
+                Mirror::Output(ch) => {
+                    let topic = &self.outputs[ch.index()];
+                    self.rec.write_encoded(topic, tick, ns, raw, encode)?
+                }
+            }
+        }
+        for m in out.messages() {
+            let ch = m.channel();
+            if ch.multiplicity() != Multiplicity::EveryTick {
+                self.rec
+                    .write_untyped(&self.outputs[ch.index()], tick, ns, &m)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the open block (made on the writer thread).
     fn write_block(&mut self) -> Result<(), RecordingError> {
-        let Some((tick, ns)) = self.buffer.close() else {
+        let Some((raw, tick, ns)) = self.buffer.take() else {
             return Ok(());
         };
         self.rec
-            .write_json_bytes(&self.ticks_topic, tick, ns, &self.buffer.message)?;
-        for m in &self.buffer.mirrors {
-            let json = &self.buffer.mirror_bytes[m.json.clone()];
-            match m.channel {
-                MirrorChannel::Input => {
-                    self.rec
-                        .write_json_bytes(&self.input, m.tick, m.log_time_ns, json)?
-                }
-                MirrorChannel::Output(ch) => self.rec.write_json_bytes(
-                    &self.outputs[ch.index()],
-                    m.tick,
-                    m.log_time_ns,
-                    json,
-                )?,
-            }
-        }
-        self.buffer.clear_mirrors();
-        Ok(())
+            .write_encoded(&self.ticks_topic, tick, ns, raw, encode_block_message)
     }
 
     /// Ticks recorded so far.

@@ -5,23 +5,26 @@
 //! A block message is JSON, `{"first_tick":N,"ticks":n,"data":"<base64>"}`, so that every
 //! channel of a recording stays JSON with a JSON Schema (the official Python reader, `rerun
 //! mcap` and Foxglove open it as they open the others). A block holds at most
-//! [`BLOCK_TICKS`] ticks or [`BLOCK_SPAN_NS`] of session time, and is written before any
-//! `/session/loop` message and when the recording closes, so a crash loses at most one
-//! block more than the chunk interval.
+//! [`BLOCK_TICKS`] ticks or [`BLOCK_SPAN_NS`] of session time; its log time is its last
+//! tick's. It is written when full, before any `/session/loop` message and when the
+//! recording closes, so a crash loses at most one block more than the chunk interval. The
+//! recording thread only appends each tick's raw row ([`tandem_session::tick_block::push_raw`]);
+//! the block is made on the writer thread ([`tandem_mcap::Encoder`]).
 //!
 //! The v1 channels (`/device/pose`, `/guidance/torsor`, `/authority/weight`,
-//! `/intent/estimate`, `/scene/obstacles`) are written for the first tick of every
-//! [`MIRROR_PERIOD_NS`] of session time, and plans and events every time, right after the
-//! block holding their tick: a *mirror* for people and tools that read JSON. Tandem reads the
-//! blocks only.
+//! `/intent/estimate`, `/scene/obstacles`) are a *mirror* for people and tools that read
+//! JSON: each is written once per [`MIRROR_PERIOD_NS`] of session time, one channel per tick
+//! from the first tick of the period, and plans and events every time, at their tick. The
+//! every-tick ones are made on the writer thread from a copy of the tick's raw record, so the
+//! recording thread serialises no JSON on an ordinary tick. Tandem reads the blocks only.
 
 use base64::Engine;
 use base64::engine::general_purpose::STANDARD as BASE64;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
-use tandem_session::channel::{Multiplicity, OutputChannel};
-use tandem_session::tick_block::{self, BlockTick, BlockWriter};
+use tandem_session::channel::OutputChannel;
+use tandem_session::tick_block::{self, BlockTick};
 use tandem_session::{TickInput, TickOutput};
 
 /// The topic of the blocks.
@@ -50,41 +53,44 @@ pub struct TickBlockMsg {
     pub data: String,
 }
 
-/// Which channel a held-back mirror message goes on.
+/// Which mirror channel a tick writes, if any.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum MirrorChannel {
+pub(crate) enum Mirror {
     /// `/device/pose`.
     Input,
-    /// An output channel.
+    /// An every-tick output channel.
     Output(OutputChannel),
 }
 
-/// One mirror message held back until its block is written.
-#[derive(Clone, Debug)]
-pub(crate) struct Mirror {
-    pub channel: MirrorChannel,
-    pub tick: u64,
-    pub log_time_ns: u64,
-    pub json: std::ops::Range<usize>,
-}
+/// The every-tick channels in the order a 100 ms period mirrors them, one per tick.
+const MIRROR_ORDER: [Mirror; 5] = [
+    Mirror::Input,
+    Mirror::Output(OutputChannel::Guidance),
+    Mirror::Output(OutputChannel::Authority),
+    Mirror::Output(OutputChannel::Intent),
+    Mirror::Output(OutputChannel::Obstacles),
+];
 
-/// The ticks of the open block and the mirror messages waiting for it; every buffer is
-/// reused from block to block.
+/// The raw ticks of the open block, and where the mirror is in its period.
 #[derive(Debug, Default)]
 pub(crate) struct BlockBuffer {
-    block: BlockWriter,
+    /// The ticks so far ([`tick_block::push_raw`]), in a buffer of the recorder's pool.
+    pub raw: Vec<u8>,
+    /// Where the last tick's record is in `raw`.
+    pub last: std::ops::Range<usize>,
+    ticks: usize,
     first: Option<(u64, u64)>,
-    bytes: Vec<u8>,
-    /// The JSON of the block message.
-    pub message: Vec<u8>,
-    /// Mirror messages, in the order they go after the block.
-    pub mirrors: Vec<Mirror>,
-    /// Their JSON.
-    pub mirror_bytes: Vec<u8>,
+    last_ns: u64,
     mirror_bucket: Option<u64>,
+    mirror_next: usize,
 }
 
 impl BlockBuffer {
+    /// True when no tick is open.
+    pub fn is_empty(&self) -> bool {
+        self.ticks == 0
+    }
+
     /// Adds a tick; true when the block is full and must be written.
     pub fn push(
         &mut self,
@@ -93,72 +99,86 @@ impl BlockBuffer {
         out: &TickOutput,
     ) -> serde_json::Result<bool> {
         let (_, first_ns) = *self.first.get_or_insert((input.tick, ns));
-        self.block.push(ns, input, out)?;
+        let start = self.raw.len();
+        tick_block::push_raw(&mut self.raw, ns, input, out)?;
+        self.last = start..self.raw.len();
+        self.ticks += 1;
+        self.last_ns = ns;
+        Ok(self.ticks >= BLOCK_TICKS || ns.saturating_sub(first_ns) >= BLOCK_SPAN_NS)
+    }
+
+    /// The mirror channel this tick writes: one per tick, from the first tick of each
+    /// [`MIRROR_PERIOD_NS`] (so no tick serialises more than one mirror message).
+    pub fn mirror(&mut self, ns: u64) -> Option<Mirror> {
         let bucket = ns / MIRROR_PERIOD_NS;
-        let full_mirror = self.mirror_bucket != Some(bucket);
-        if full_mirror {
+        if self.mirror_bucket != Some(bucket) {
             self.mirror_bucket = Some(bucket);
-            self.hold(MirrorChannel::Input, input.tick, ns, input)?;
+            self.mirror_next = 0;
         }
-        for m in out.messages() {
-            let ch = m.channel();
-            if full_mirror || ch.multiplicity() != Multiplicity::EveryTick {
-                self.hold(MirrorChannel::Output(ch), input.tick, ns, &m)?;
-            }
+        let m = MIRROR_ORDER.get(self.mirror_next).copied();
+        self.mirror_next += 1;
+        m
+    }
+
+    /// Takes the open block: its raw ticks, the first tick and the last tick's log time (the
+    /// block message's). `None` when no tick is open.
+    pub fn take(&mut self) -> Option<(Vec<u8>, u64, u64)> {
+        let (first_tick, _) = self.first.take()?;
+        self.ticks = 0;
+        Some((std::mem::take(&mut self.raw), first_tick, self.last_ns))
+    }
+}
+
+impl Mirror {
+    /// The [`tandem_mcap::Encoder`] of this mirror channel: one tick's raw record to the
+    /// channel's JSON message, on the writer thread.
+    pub fn encoder(self) -> tandem_mcap::Encoder {
+        match self {
+            Mirror::Input => mirror_input,
+            Mirror::Output(OutputChannel::Guidance) => mirror_output::<1>,
+            Mirror::Output(OutputChannel::Authority) => mirror_output::<2>,
+            Mirror::Output(OutputChannel::Intent) => mirror_output::<3>,
+            Mirror::Output(_) => mirror_output::<4>,
         }
-        Ok(self.block.len() >= BLOCK_TICKS || ns.saturating_sub(first_ns) >= BLOCK_SPAN_NS)
     }
+}
 
-    fn hold(
-        &mut self,
-        channel: MirrorChannel,
-        tick: u64,
-        log_time_ns: u64,
-        v: &impl Serialize,
-    ) -> serde_json::Result<()> {
-        let start = self.mirror_bytes.len();
-        serde_json::to_writer(&mut self.mirror_bytes, v)?;
-        self.mirrors.push(Mirror {
-            channel,
-            tick,
-            log_time_ns,
-            json: start..self.mirror_bytes.len(),
-        });
-        Ok(())
-    }
+fn mirror_input(raw: &[u8], out: &mut Vec<u8>) -> Result<(), String> {
+    let t = tick_block::decode_raw_tick(raw).map_err(|e| e.to_string())?;
+    serde_json::to_writer(out, &t.input).map_err(|e| e.to_string())
+}
 
-    /// Closes the open block: its message goes to [`Self::message`], and the (first tick,
-    /// log time) it is written at is returned; `None` when no tick is open. The mirrors stay
-    /// until [`Self::clear_mirrors`].
-    pub fn close(&mut self) -> Option<(u64, u64)> {
-        let (first_tick, first_ns) = self.first.take()?;
-        let ticks = self.block.len();
-        self.bytes.clear();
-        self.block.finish(&mut self.bytes);
-        self.message.clear();
-        // Writing to a Vec cannot fail.
-        let _ = write!(
-            self.message,
-            "{{\"first_tick\":{first_tick},\"ticks\":{ticks},\"data\":\""
-        );
-        let start = self.message.len();
-        self.message.resize(
-            start + base64::encoded_len(self.bytes.len(), true).unwrap_or(0),
-            0,
-        );
-        let n = BASE64
-            .encode_slice(&self.bytes, &mut self.message[start..])
-            .unwrap_or(0);
-        self.message.truncate(start + n);
-        self.message.extend_from_slice(b"\"}");
-        Some((first_tick, first_ns))
-    }
+/// The message of the `K`-th channel of [`MIRROR_ORDER`] (an output channel).
+fn mirror_output<const K: usize>(raw: &[u8], out: &mut Vec<u8>) -> Result<(), String> {
+    let Mirror::Output(ch) = MIRROR_ORDER[K] else {
+        return Err(format!("mirror channel {K} is not an output"));
+    };
+    let t = tick_block::decode_raw_tick(raw).map_err(|e| e.to_string())?;
+    let m = t.output.messages().find(|m| m.channel() == ch);
+    let m = m.ok_or_else(|| format!("no {} message in the tick", ch.topic()))?;
+    m.write_json(out).map_err(|e| e.to_string())
+}
 
-    /// Forgets the mirrors (after they were written).
-    pub fn clear_mirrors(&mut self) {
-        self.mirrors.clear();
-        self.mirror_bytes.clear();
-    }
+/// The [`tandem_mcap::Encoder`] of `/session/ticks`: raw ticks to the block message's JSON.
+/// Runs on the recorder's writer thread.
+pub(crate) fn encode_block_message(raw: &[u8], out: &mut Vec<u8>) -> Result<(), String> {
+    let mut block = Vec::with_capacity(raw.len());
+    let s = tick_block::encode_raw(raw, &mut block).map_err(|e| e.to_string())?;
+    // Writing to a Vec cannot fail.
+    let _ = write!(
+        out,
+        "{{\"first_tick\":{},\"ticks\":{},\"data\":\"",
+        s.first_tick, s.ticks
+    );
+    let start = out.len();
+    out.resize(
+        start + base64::encoded_len(block.len(), true).unwrap_or(0),
+        0,
+    );
+    let n = BASE64.encode_slice(&block, &mut out[start..]).unwrap_or(0);
+    out.truncate(start + n);
+    out.extend_from_slice(b"\"}");
+    Ok(())
 }
 
 /// Why a block message does not decode.

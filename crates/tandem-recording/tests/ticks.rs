@@ -11,7 +11,7 @@ use tandem_recording::session::{
     SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
 };
 use tandem_recording::ticks::BLOCK_TICKS;
-use tandem_session::channel::TickDecoder;
+use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::io::*;
 use tandem_session::{TickInput, TickOutput};
 
@@ -98,7 +98,11 @@ fn tick(t: u64) -> (TickInput, TickOutput) {
 }
 
 fn record(path: &Path) {
-    let mut rec = SessionRecorder::create(path, RecorderOptions::new(), &info(), &[]).unwrap();
+    record_with(path, RecorderOptions::new());
+}
+
+fn record_with(path: &Path, options: RecorderOptions) {
+    let mut rec = SessionRecorder::create(path, options, &info(), &[]).unwrap();
     for t in 0..TICKS {
         let (i, o) = tick(t);
         rec.record_tick(&i, &o).unwrap();
@@ -161,10 +165,24 @@ fn recorded_ticks_read_back_bit_for_bit_from_the_blocks() {
     assert!(got[100].0.pose.position[1].is_nan());
 
     // The mirror: one pose per 100 ms; every event and plan; blocks of at most 50 ticks.
+    // Each mirror message is the JSON of its channel's message at its tick.
     let mut r = tandem_recording::RecordingReader::open(&path).unwrap();
     let mut counts = std::collections::BTreeMap::<String, u64>::new();
     for m in r.by_ref() {
-        *counts.entry(m.unwrap().topic.to_string()).or_default() += 1;
+        let m = m.unwrap();
+        *counts.entry(m.topic.to_string()).or_default() += 1;
+        if &*m.topic == topics::DEVICE_POSE {
+            let (i, _) = tick(m.tick().unwrap());
+            assert_eq!(m.data, serde_json::to_vec(&i).unwrap());
+        } else if let Some(ch) = OutputChannel::from_topic(&m.topic) {
+            let (_, o) = tick(m.tick().unwrap());
+            let want: Vec<Vec<u8>> = o
+                .messages()
+                .filter(|x| x.channel() == ch)
+                .map(|x| serde_json::to_vec(&x).unwrap())
+                .collect();
+            assert!(want.contains(&m.data), "{} at tick {:?}", m.topic, m.tick());
+        }
     }
     assert_eq!(counts[topics::DEVICE_POSE], TICKS.div_ceil(100));
     assert_eq!(counts[topics::GUIDANCE], TICKS.div_ceil(100));
@@ -174,6 +192,16 @@ fn recorded_ticks_read_back_bit_for_bit_from_the_blocks() {
         counts[topics::SESSION_TICKS],
         TICKS.div_ceil(BLOCK_TICKS as u64)
     );
+}
+
+/// The blocks are made on the writer thread; the file's bytes are those of the inline mode.
+#[test]
+fn blocks_made_on_the_writer_thread_give_the_inline_bytes() {
+    let d = common::tmp_dir("ticks-thread");
+    let (a, b) = (d.join("thread.mcap"), d.join("inline.mcap"));
+    record_with(&a, RecorderOptions::new().writer_thread(true));
+    record_with(&b, RecorderOptions::new().writer_thread(false));
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
 #[test]

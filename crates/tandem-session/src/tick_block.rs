@@ -106,34 +106,143 @@ pub struct BlockTick {
     pub output: TickOutput,
 }
 
-/// Accumulates ticks into one block; reused across blocks (its buffers keep their capacity).
+/// Appends one tick to `raw`, the row-major form a block is made from ([`encode_raw`]):
+/// its row (a `u32` word count, then the words) and its blobs (a `u32` count; per blob the
+/// channel's index as a byte, a `u32` length, the JSON). Appending is all a recording thread
+/// does per tick; the block is made where the file is written.
+pub fn push_raw(
+    raw: &mut Vec<u8>,
+    log_time_ns: u64,
+    input: &TickInput,
+    out: &TickOutput,
+) -> serde_json::Result<()> {
+    let at = raw.len();
+    put_u32(raw, 0);
+    let words = row::write(raw, log_time_ns, input, out);
+    raw[at..at + 4].copy_from_slice(&(words as u32).to_le_bytes());
+    let at = raw.len();
+    put_u32(raw, 0);
+    let mut blobs = 0u32;
+    for m in out.messages() {
+        let ch = m.channel();
+        if ch.multiplicity() == crate::channel::Multiplicity::EveryTick {
+            continue;
+        }
+        raw.push(ch.index() as u8);
+        let len_at = raw.len();
+        put_u32(raw, 0);
+        m.write_json(raw)?;
+        let len = (raw.len() - len_at - 4) as u32;
+        raw[len_at..len_at + 4].copy_from_slice(&len.to_le_bytes());
+        blobs += 1;
+    }
+    raw[at..at + 4].copy_from_slice(&blobs.to_le_bytes());
+    Ok(())
+}
+
+/// What [`encode_raw`] made: the tick of the first row and the number of rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BlockSummary {
+    /// Tick of the first row (0 for an empty block).
+    pub first_tick: u64,
+    /// Rows.
+    pub ticks: usize,
+}
+
+/// Appends the block made of the ticks [`push_raw`] put in `raw` to `out`.
+pub fn encode_raw(raw: &[u8], out: &mut Vec<u8>) -> Result<BlockSummary, BlockError> {
+    let mut c = Cursor { b: raw, at: 0 };
+    let mut words = Vec::with_capacity(raw.len() / 8);
+    let mut rows = vec![0usize];
+    let mut blobs = Vec::new();
+    while c.at < raw.len() {
+        let n = c.count("raw row length", MAX_ROW_WORDS)?;
+        let bytes = c.take(n * 8, "raw row")?;
+        words.extend(bytes.chunks_exact(8).map(word));
+        rows.push(words.len());
+        let row = rows.len() - 2;
+        for _ in 0..c.count("raw blobs", MAX_BLOCK_TICKS)? {
+            let ch = c.take(1, "raw blob channel")?[0];
+            let len = c.u32("raw blob length")? as usize;
+            blobs.push((row as u32, ch, c.take(len, "raw blob")?));
+        }
+    }
+    let n = rows.len() - 1;
+    if n > MAX_BLOCK_TICKS {
+        return Err(BlockError::TooLarge {
+            what: "ticks",
+            value: n,
+            limit: MAX_BLOCK_TICKS,
+        });
+    }
+    let w = rows.get(1).copied().unwrap_or(0);
+    let width = if rows.windows(2).all(|p| p[1] - p[0] == w) {
+        w
+    } else {
+        0
+    };
+    put_u32(out, FORMAT);
+    put_u32(out, n as u32);
+    put_u32(out, width as u32);
+    if width > 0 {
+        for col in 0..width {
+            for b in (0..8).rev() {
+                let mut prev = 0u64;
+                for r in 0..n {
+                    let x = words[r * width + col];
+                    out.push((x.wrapping_sub(prev) >> (8 * b)) as u8);
+                    prev = x;
+                }
+            }
+        }
+    } else {
+        for r in 0..n {
+            let row = &words[rows[r]..rows[r + 1]];
+            put_u32(out, row.len() as u32);
+            for x in row {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+    }
+    put_u32(out, blobs.len() as u32);
+    for (row, ch, json) in blobs {
+        put_u32(out, row);
+        out.push(ch);
+        put_u32(out, json.len() as u32);
+        out.extend_from_slice(json);
+    }
+    Ok(BlockSummary {
+        first_tick: words.get(1).copied().unwrap_or(0),
+        ticks: n,
+    })
+}
+
+fn word(b: &[u8]) -> u64 {
+    u64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]])
+}
+
+/// Accumulates ticks into one block ([`push_raw`] then [`encode_raw`] in one place); reused
+/// across blocks.
 #[derive(Clone, Debug, Default)]
 pub struct BlockWriter {
-    words: Vec<u64>,
-    /// Start of each row in `words`, plus the end.
-    rows: Vec<usize>,
-    /// (row, channel index, range in `blob_bytes`).
-    blobs: Vec<(u32, u8, std::ops::Range<usize>)>,
-    blob_bytes: Vec<u8>,
+    raw: Vec<u8>,
+    ticks: usize,
 }
 
 impl BlockWriter {
     /// An empty writer.
     pub fn new() -> Self {
-        BlockWriter {
-            rows: vec![0],
-            ..Default::default()
-        }
+        BlockWriter::default()
     }
 
     /// Ticks in the block so far.
     pub fn len(&self) -> usize {
-        self.rows.len().saturating_sub(1)
+        self.ticks
     }
 
     /// True when no tick was added since the last [`finish`](Self::finish).
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.ticks == 0
     }
 
     /// Adds one tick.
@@ -143,72 +252,17 @@ impl BlockWriter {
         input: &TickInput,
         out: &TickOutput,
     ) -> serde_json::Result<()> {
-        if self.rows.is_empty() {
-            self.rows.push(0);
-        }
-        let row = self.len() as u32;
-        row::write(&mut self.words, log_time_ns, input, out);
-        self.rows.push(self.words.len());
-        for m in out.messages() {
-            let ch = m.channel();
-            if ch.multiplicity() == crate::channel::Multiplicity::EveryTick {
-                continue;
-            }
-            let start = self.blob_bytes.len();
-            m.write_json(&mut self.blob_bytes)?;
-            self.blobs
-                .push((row, ch.index() as u8, start..self.blob_bytes.len()));
-        }
+        push_raw(&mut self.raw, log_time_ns, input, out)?;
+        self.ticks += 1;
         Ok(())
     }
 
     /// Appends the block's bytes to `buf` and empties the writer.
-    pub fn finish(&mut self, buf: &mut Vec<u8>) {
-        let n = self.len();
-        let width = self.uniform_width();
-        put_u32(buf, FORMAT);
-        put_u32(buf, n as u32);
-        put_u32(buf, width as u32);
-        if width > 0 {
-            for c in 0..width {
-                for b in (0..8).rev() {
-                    let shift = 8 * b;
-                    let mut prev = 0u64;
-                    for r in 0..n {
-                        let w = self.words[r * width + c];
-                        buf.push((w.wrapping_sub(prev) >> shift) as u8);
-                        prev = w;
-                    }
-                }
-            }
-        } else {
-            for r in 0..n {
-                let row = &self.words[self.rows[r]..self.rows[r + 1]];
-                put_u32(buf, row.len() as u32);
-                for w in row {
-                    buf.extend_from_slice(&w.to_le_bytes());
-                }
-            }
-        }
-        put_u32(buf, self.blobs.len() as u32);
-        for (row, ch, range) in &self.blobs {
-            put_u32(buf, *row);
-            buf.push(*ch);
-            put_u32(buf, range.len() as u32);
-            buf.extend_from_slice(&self.blob_bytes[range.clone()]);
-        }
-        self.words.clear();
-        self.rows.clear();
-        self.rows.push(0);
-        self.blobs.clear();
-        self.blob_bytes.clear();
-    }
-
-    /// The common row length, or 0 when rows differ.
-    fn uniform_width(&self) -> usize {
-        let w = self.rows.get(1).copied().unwrap_or(0);
-        let uniform = self.rows.windows(2).all(|p| p[1] - p[0] == w);
-        if uniform && w > 0 { w } else { 0 }
+    pub fn finish(&mut self, buf: &mut Vec<u8>) -> Result<BlockSummary, BlockError> {
+        let r = encode_raw(&self.raw, buf);
+        self.raw.clear();
+        self.ticks = 0;
+        r
     }
 }
 
@@ -256,6 +310,48 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// Decodes one tick [`push_raw`] appended (exactly one record).
+pub fn decode_raw_tick(raw: &[u8]) -> Result<BlockTick, BlockError> {
+    let mut c = Cursor { b: raw, at: 0 };
+    let n = c.count("raw row length", MAX_ROW_WORDS)?;
+    let words: Vec<u64> = c
+        .take(n * 8, "raw row")?
+        .chunks_exact(8)
+        .map(word)
+        .collect();
+    let mut t = row::read(&words).map_err(|detail| BlockError::Row { row: 0, detail })?;
+    for _ in 0..c.count("raw blobs", MAX_BLOCK_TICKS)? {
+        let ch = c.take(1, "raw blob channel")?[0] as usize;
+        let len = c.u32("raw blob length")? as usize;
+        let json = c.take(len, "raw blob")?;
+        blob_into(0, ch, json, &mut t.output)?;
+    }
+    match raw.len() - c.at {
+        0 => Ok(t),
+        rest => Err(BlockError::Trailing(rest)),
+    }
+}
+
+/// Decodes one blob (channel index `ch`) of row `row` into `out`.
+fn blob_into(row: usize, ch: usize, json: &[u8], out: &mut TickOutput) -> Result<(), BlockError> {
+    let Some(&channel) = OutputChannel::ALL.get(ch) else {
+        return Err(BlockError::Row {
+            row,
+            detail: format!(
+                "blob channel {ch}: there are {} channels",
+                OutputChannel::COUNT
+            ),
+        });
+    };
+    channel
+        .decode_into(json, out)
+        .map_err(|source| BlockError::Blob {
+            row,
+            topic: channel.topic(),
+            source,
+        })
+}
+
 /// Decodes a block into `out` (cleared first), tick by tick in order.
 pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> {
     out.clear();
@@ -286,22 +382,7 @@ pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> 
                 detail: format!("a blob for row {r} of a block of {n} ticks"),
             });
         };
-        let Some(&channel) = OutputChannel::ALL.get(ch) else {
-            return Err(BlockError::Row {
-                row: r,
-                detail: format!(
-                    "blob channel {ch}: there are {} channels",
-                    OutputChannel::COUNT
-                ),
-            });
-        };
-        channel
-            .decode_into(json, &mut t.output)
-            .map_err(|source| BlockError::Blob {
-                row: r,
-                topic: channel.topic(),
-                source,
-            })?;
+        blob_into(r, ch, json, &mut t.output)?;
     }
     match bytes.len() - c.at {
         0 => Ok(()),
@@ -352,64 +433,85 @@ fn read_rows(c: &mut Cursor<'_>, n: usize) -> Result<Vec<Vec<u64>>, BlockError> 
 mod row {
     use super::*;
 
-    fn f(w: &mut Vec<u64>, x: f64) {
-        w.push(x.to_bits());
+    /// Appends words to a raw row, counting them.
+    struct Row<'a> {
+        b: &'a mut Vec<u8>,
+        n: usize,
     }
 
-    fn fs(w: &mut Vec<u64>, xs: &[f64]) {
-        w.extend(xs.iter().map(|x| x.to_bits()));
-    }
-
-    fn opt(w: &mut Vec<u64>, x: Option<u32>) {
-        w.push(u64::from(x.is_some()));
-        w.push(x.map_or(0, u64::from));
-    }
-
-    fn opt_fs<const N: usize>(w: &mut Vec<u64>, x: &Option<[f64; N]>) {
-        w.push(u64::from(x.is_some()));
-        fs(w, &x.unwrap_or([0.0; N]));
-    }
-
-    /// Appends the row of one tick.
-    pub(super) fn write(w: &mut Vec<u64>, ns: u64, i: &TickInput, o: &TickOutput) {
-        w.extend([ns, i.tick]);
-        f(w, i.time);
-        fs(w, &i.pose.position);
-        fs(w, &i.pose.orientation);
-        opt_fs(w, &i.velocity);
-        opt_fs(w, &i.user_force);
-        w.push(u64::from(i.buttons));
-        let g = &o.guidance;
-        w.push(g.tick);
-        f(w, g.time);
-        for v in [&g.force, &g.torque, &g.raw_force, &g.raw_torque] {
-            fs(w, v);
+    impl Row<'_> {
+        fn u(&mut self, x: u64) {
+            self.b.extend_from_slice(&x.to_le_bytes());
+            self.n += 1;
         }
-        opt(w, g.milestone);
+
+        fn f(&mut self, x: f64) {
+            self.u(x.to_bits());
+        }
+
+        fn fs(&mut self, xs: &[f64]) {
+            for x in xs {
+                self.f(*x);
+            }
+        }
+
+        fn opt(&mut self, x: Option<u32>) {
+            self.u(u64::from(x.is_some()));
+            self.u(x.map_or(0, u64::from));
+        }
+
+        fn opt_fs<const N: usize>(&mut self, x: &Option<[f64; N]>) {
+            self.u(u64::from(x.is_some()));
+            self.fs(&x.unwrap_or([0.0; N]));
+        }
+
+        fn pose(&mut self, p: &PoseMsg) {
+            self.fs(&p.position);
+            self.fs(&p.orientation);
+        }
+    }
+
+    /// Appends the row of one tick (little-endian words) to `b`; returns its word count.
+    pub(super) fn write(b: &mut Vec<u8>, ns: u64, i: &TickInput, o: &TickOutput) -> usize {
+        let w = &mut Row { b, n: 0 };
+        w.u(ns);
+        w.u(i.tick);
+        w.f(i.time);
+        w.pose(&i.pose);
+        w.opt_fs(&i.velocity);
+        w.opt_fs(&i.user_force);
+        w.u(u64::from(i.buttons));
+        let g = &o.guidance;
+        w.u(g.tick);
+        w.f(g.time);
+        for v in [&g.force, &g.torque, &g.raw_force, &g.raw_torque] {
+            w.fs(v);
+        }
+        w.opt(g.milestone);
         let a = &o.authority;
-        w.push(a.tick);
-        fs(w, &[a.time, a.alpha, a.disagreement]);
-        w.push(u64::from(a.mode == Mode::Exploring));
+        w.u(a.tick);
+        w.fs(&[a.time, a.alpha, a.disagreement]);
+        w.u(u64::from(a.mode == Mode::Exploring));
         let it = &o.intent;
-        w.push(it.tick);
-        f(w, it.time);
-        opt(w, it.place.map(|p| p.0));
-        opt(w, it.planned.map(|b| b.0));
-        opt(w, it.most_likely.map(|b| b.0));
-        w.push(it.candidates.len() as u64);
+        w.u(it.tick);
+        w.f(it.time);
+        w.opt(it.place.map(|p| p.0));
+        w.opt(it.planned.map(|b| b.0));
+        w.opt(it.most_likely.map(|b| b.0));
+        w.u(it.candidates.len() as u64);
         for c in &it.candidates {
-            w.push(u64::from(c.border.0));
-            f(w, c.probability);
+            w.u(u64::from(c.border.0));
+            w.f(c.probability);
         }
         let ob = &o.obstacles;
-        w.push(ob.tick);
-        f(w, ob.time);
-        w.push(ob.obstacles.len() as u64);
+        w.u(ob.tick);
+        w.f(ob.time);
+        w.u(ob.obstacles.len() as u64);
         for p in &ob.obstacles {
-            w.push(u64::from(p.id.0));
-            fs(w, &p.pose.position);
-            fs(w, &p.pose.orientation);
+            w.u(u64::from(p.id.0));
+            w.pose(&p.pose);
         }
+        w.n
     }
 
     /// Reads a row's words in the order [`write`] put them.
@@ -658,7 +760,8 @@ mod tests {
             w.push(t.log_time_ns, &t.input, &t.output).unwrap();
         }
         let mut buf = Vec::new();
-        w.finish(&mut buf);
+        let summary = w.finish(&mut buf).unwrap();
+        assert_eq!(summary.ticks, ticks.len());
         assert!(w.is_empty());
         buf
     }
@@ -697,7 +800,7 @@ mod tests {
                 w.push(t.log_time_ns, &t.input, &t.output).unwrap();
             }
             let mut buf = Vec::new();
-            w.finish(&mut buf);
+            w.finish(&mut buf).unwrap();
             decode(&buf, &mut back).unwrap();
             assert!(ticks.iter().zip(&back).all(|(a, b)| same(a, b)));
         }
