@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS="${1:-10000000}"
-TARGETS="${TARGETS:-scene_parse mesh_scene operator_script config_override study_file session_reader recover udp_packets}"
+TARGETS="${TARGETS:-scene_parse mesh_scene operator_script config_override study_file session_reader recover udp_packets tick_block}"
 seed() {
     local t=$1 dir=fuzz/corpus/$1
     mkdir -p "$dir"
@@ -18,6 +18,7 @@ seed() {
                          printf 'rate_hz = 500.0\n' > "$dir/rate.toml" ;;
         study_file) cp experiments/studies/*.toml "$dir/" ;;
         session_reader|recover) cp recordings/golden/*.mcap "$dir/" 2>/dev/null || true ;;
+        tick_block) cp fuzz/seeds/tick_block/* "$dir/" ;;
         udp_packets) printf '\014\001\000\000\000\000\000\000\000\000\000\000\000' > "$dir/one.bin" ;;
     esac
 }

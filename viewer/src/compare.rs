@@ -181,7 +181,7 @@ pub(crate) fn event_time(path: &Path, align: Align) -> Option<f64> {
     let mut decoder = TickDecoder::new(None);
     let mut tick = TickOutput::default();
     while let Ok(Some(rt)) = reader.next_tick() {
-        decoder.decode_lenient(rt.tick, rt.input.as_ref(), rt.messages(), &mut tick, |_| {});
+        rt.decode_lenient(&mut decoder, None, &mut tick, |_| {});
         let hit = tick.events.iter().any(|e| match (&e.event, align) {
             (EventKind::Replan { reason, .. }, Align::FirstReplan) => {
                 !matches!(reason, PlanReason::Initial)

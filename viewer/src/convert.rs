@@ -149,16 +149,13 @@ fn tick_time(rt: &RecordedTick) -> f64 {
 
 /// True if the tick has a message shown whenever it comes: a plan or an event.
 fn has_discrete(rt: &RecordedTick) -> bool {
-    rt.outputs.iter().any(|(topic, _)| {
-        matches!(
-            OutputChannel::from_topic(topic),
-            Some(
-                OutputChannel::TopologicalPlan
-                    | OutputChannel::GeometricPlan
-                    | OutputChannel::Events
-            )
-        )
-    })
+    [
+        OutputChannel::TopologicalPlan,
+        OutputChannel::GeometricPlan,
+        OutputChannel::Events,
+    ]
+    .into_iter()
+    .any(|ch| rt.has(ch))
 }
 
 fn convert_session(
@@ -210,7 +207,7 @@ fn convert_session(
             lg.count_tick(tick_time(&rt), rt.input.as_ref().map(|i| &i.pose.position));
             continue;
         }
-        decoder.decode_lenient(rt.tick, rt.input.as_ref(), rt.messages(), &mut tick, |e| {
+        rt.decode_lenient(&mut decoder, None, &mut tick, |e| {
             bad += 1;
             if lg.stats.damage.len() < MAX_DAMAGE_LINES {
                 lg.stats

@@ -439,7 +439,7 @@ fn session_metadata(info: &SessionInfo) -> BTreeMap<String, String> {
     meta
 }
 
-/// One tick read back from a recording: the input and the recorded outputs' JSON per topic.
+/// One tick read back from a recording: the input and the recorded outputs.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RecordedTick {
     /// Tick index.
@@ -448,9 +448,12 @@ pub struct RecordedTick {
     pub log_time_ns: u64,
     /// The input as recorded.
     pub input: Option<TickInput>,
-    /// Output messages as (topic, JSON bytes): in file order (v1), or the block's tick encoded
-    /// as `TickOutput::messages` (v2, the bytes a v1 recording would hold).
-    pub outputs: Vec<(String, Vec<u8>)>,
+    /// Schema v1: the output messages as (topic, JSON bytes), in file order.
+    json: Vec<(String, Vec<u8>)>,
+    /// Schema v2: the block's wire fields of the outputs.
+    wire: Option<Box<TickOutput>>,
+    /// Schema v2: their messages' JSON, made on first need ([`Self::messages`]).
+    encoded: std::cell::OnceCell<Vec<(String, Vec<u8>)>>,
     /// `/session/loop` messages recorded after this tick (JSON bytes): wall-clock timing,
     /// not an output (see [`crate::loop_timing`]).
     pub loop_timing: Vec<Vec<u8>>,
@@ -462,16 +465,50 @@ impl RecordedTick {
         if &*m.topic == topics::SESSION_LOOP {
             self.loop_timing.push(m.data);
         } else {
-            self.outputs.push((m.topic.to_string(), m.data));
+            self.json.push((m.topic.to_string(), m.data));
         }
+    }
+
+    /// The output messages as (topic, JSON): as recorded (v1), or as
+    /// [`TickOutput::messages`] encodes the block's tick (v2: the bytes a v1 recording holds;
+    /// encoded on the first call).
+    fn outputs(&self) -> &[(String, Vec<u8>)] {
+        let Some(wire) = &self.wire else {
+            return &self.json;
+        };
+        self.encoded.get_or_init(|| {
+            wire.messages()
+                .filter_map(|m| {
+                    let mut json = Vec::new();
+                    m.write_json(&mut json).ok()?;
+                    Some((m.topic().to_string(), json))
+                })
+                .collect()
+        })
     }
 
     /// Output messages of one topic.
     pub fn topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a [u8]> + 'a {
-        self.outputs
+        self.outputs()
             .iter()
             .filter(move |(t, _)| t == topic)
             .map(|(_, b)| b.as_slice())
+    }
+
+    /// How many output messages the tick has.
+    pub fn output_count(&self) -> usize {
+        match &self.wire {
+            Some(w) => w.messages().count(),
+            None => self.json.len(),
+        }
+    }
+
+    /// True if the tick has a message on `channel` (without encoding anything).
+    pub fn has(&self, channel: OutputChannel) -> bool {
+        match &self.wire {
+            Some(w) => w.messages().any(|m| m.channel() == channel),
+            None => self.json.iter().any(|(t, _)| t == channel.topic()),
+        }
     }
 
     /// The loop timing recorded after this tick, decoded.
@@ -481,17 +518,56 @@ impl RecordedTick {
 
     /// The output messages as (topic, JSON), in file order.
     pub fn messages(&self) -> impl Iterator<Item = (&str, &[u8])> {
-        self.outputs.iter().map(|(t, b)| (t.as_str(), b.as_slice()))
+        self.outputs()
+            .iter()
+            .map(|(t, b)| (t.as_str(), b.as_slice()))
+    }
+
+    /// [`decode`](Self::decode) of some channels only (`None`: all), a message that does not
+    /// decode handed to `skipped` and the rest decoded. A v2 tick is already decoded (every
+    /// channel, nothing to skip).
+    pub fn decode_lenient(
+        &self,
+        decoder: &mut TickDecoder,
+        only: Option<&[OutputChannel]>,
+        out: &mut TickOutput,
+        skipped: impl FnMut(SessionError),
+    ) {
+        match &self.wire {
+            Some(w) => decoder.decode_wire(self.input.as_ref(), w, out),
+            None => {
+                let wanted = self.messages().filter(|(topic, _)| {
+                    only.is_none_or(|o| o.iter().any(|c| c.topic() == *topic))
+                });
+                decoder.decode_lenient(self.tick, self.input.as_ref(), wanted, out, skipped)
+            }
+        }
     }
 
     /// Decodes the tick back into the [`TickOutput`] the stack produced (`decoder` carries
-    /// what the ticks before told; feed it every tick in order). `out` is overwritten.
+    /// what the ticks before told; feed it every tick in order). `out` is overwritten. A v2
+    /// tick is already decoded: no JSON is parsed.
     pub fn decode(
         &self,
         decoder: &mut TickDecoder,
         out: &mut TickOutput,
     ) -> Result<(), SessionError> {
-        decoder.decode(self.tick, self.input.as_ref(), self.messages(), out)
+        self.decode_only(decoder, None, out)
+    }
+
+    /// [`decode`](Self::decode) of some channels only (`None`: all; the others keep their
+    /// default). The first message that does not decode is the error.
+    pub fn decode_only(
+        &self,
+        decoder: &mut TickDecoder,
+        only: Option<&[OutputChannel]>,
+        out: &mut TickOutput,
+    ) -> Result<(), SessionError> {
+        let mut first = None;
+        self.decode_lenient(decoder, only, out, |e| {
+            first.get_or_insert(e);
+        });
+        first.map_or(Ok(()), Err)
     }
 }
 
@@ -695,19 +771,12 @@ impl SessionReader {
             return Err(damaged(e));
         }
         for b in self.block.drain(..) {
-            let mut outputs = Vec::new();
-            for msg in b.output.messages() {
-                let mut json = Vec::new();
-                msg.write_json(&mut json)
-                    .map_err(|e| damaged(e.to_string()))?;
-                outputs.push((msg.topic().to_string(), json));
-            }
             self.queue.push_back(RecordedTick {
                 tick: b.input.tick,
                 log_time_ns: b.log_time_ns,
                 input: Some(b.input),
-                outputs,
-                loop_timing: Vec::new(),
+                wire: Some(Box::new(b.output)),
+                ..Default::default()
             });
         }
         Ok(())

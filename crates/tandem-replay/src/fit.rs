@@ -91,11 +91,7 @@ pub(crate) fn read_ticks(
             Ok(None) => return Ok((samples, None)),
             Err(e) => return Ok((samples, Some(e.to_string()))),
         };
-        let wanted = rt
-            .messages()
-            .filter(|(topic, _)| only.is_none_or(|o| o.iter().any(|c| c.topic() == *topic)));
-        decoder
-            .decode(rt.tick, rt.input.as_ref(), wanted, &mut out)
+        rt.decode_only(&mut decoder, only, &mut out)
             .map_err(|e| ReplayError::decode(pstr, e))?;
         let Some(input) = rt.input else {
             continue;

@@ -309,7 +309,7 @@ fn numeric_difference(ch: OutputChannel, a: &TickOutput, b: &TickOutput) -> Opti
 
 /// True when the recorded tick holds exactly the replayed messages, byte for byte.
 fn same_tick(rt: &RecordedTick, replayed: &Encoded) -> bool {
-    rt.outputs.len() == replayed.len()
+    rt.output_count() == replayed.len()
         && OutputChannel::ALL
             .iter()
             .all(|ch| rt.topic(ch.topic()).eq(replayed.channel(*ch)))

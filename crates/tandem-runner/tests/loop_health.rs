@@ -166,7 +166,7 @@ fn an_unpaced_run_is_timed_but_not_judged_on_its_rate() {
         for m in t.decode_loop_timing() {
             at.push((t.tick, m.unwrap().ticks));
         }
-        assert!(t.outputs.iter().all(|(topic, _)| topic != "/session/loop"));
+        assert!(t.messages().all(|(topic, _)| topic != "/session/loop"));
     }
     assert_eq!(at, vec![(1000, 1001), (1500, 500)]);
 }

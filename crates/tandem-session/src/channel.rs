@@ -343,6 +343,18 @@ impl TickDecoder {
         self.derive(input, out);
     }
 
+    /// Like [`decode`](Self::decode), for a tick whose recorded messages are already decoded
+    /// (a schema v2 block holds the wire fields): `out` becomes `wire` with the derived fields.
+    pub fn decode_wire(
+        &mut self,
+        input: Option<&TickInput>,
+        wire: &TickOutput,
+        out: &mut TickOutput,
+    ) {
+        out.clone_from(wire);
+        self.derive(input, out);
+    }
+
     /// Advances over a tick whose recorded messages are known to equal `out`'s (for instance
     /// byte-identical to a replay's), without decoding them.
     pub fn skip(&mut self, input: Option<&TickInput>, out: &TickOutput) {
