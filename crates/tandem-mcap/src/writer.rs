@@ -510,17 +510,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         raw: Vec<u8>,
         encode: Encoder,
     ) -> Result<()> {
-        if topic.recorder_id != self.id {
-            return Err(E::ForeignHandle {
-                topic: topic.topic.clone(),
-            });
-        }
-        let header = MessageHeader {
-            channel_id: topic.channel_id,
-            sequence: tick as u32,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
+        let header = self.header(topic, tick, log_time_ns)?;
         match &mut self.backend {
             Backend::Inline(file) => file.message_encoded(&header, &raw, Some(encode))?,
             Backend::Thread(thread) => thread.send(Op::Message {
@@ -532,6 +522,21 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         }
         self.messages_written += 1;
         Ok(())
+    }
+
+    /// The header of a message on `topic` (which must be this recorder's).
+    fn header<T>(&self, topic: &Topic<T>, tick: u64, log_time_ns: u64) -> Result<MessageHeader> {
+        if topic.recorder_id != self.id {
+            return Err(E::ForeignHandle {
+                topic: topic.topic.clone(),
+            });
+        }
+        Ok(MessageHeader {
+            channel_id: topic.channel_id,
+            sequence: tick as u32,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        })
     }
 
     fn write_value<T, S: Serialize + ?Sized>(
@@ -558,17 +563,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         log_time_ns: u64,
         fill: impl FnOnce(&mut Vec<u8>) -> Result<()>,
     ) -> Result<()> {
-        if topic.recorder_id != self.id {
-            return Err(E::ForeignHandle {
-                topic: topic.topic.clone(),
-            });
-        }
-        let header = MessageHeader {
-            channel_id: topic.channel_id,
-            sequence: tick as u32,
-            log_time: log_time_ns,
-            publish_time: log_time_ns,
-        };
+        let header = self.header(topic, tick, log_time_ns)?;
         let mut data = match &self.backend {
             Backend::Thread(thread) => thread.buffer(),
             _ => std::mem::take(&mut self.scratch),
