@@ -419,12 +419,7 @@ fn read_rows(c: &mut Cursor<'_>, n: usize) -> Result<Vec<Vec<u64>>, BlockError> 
     for _ in 0..n {
         let len = c.count("row length", MAX_ROW_WORDS)?;
         let bytes = c.take(len * 8, "row")?;
-        rows.push(
-            bytes
-                .chunks_exact(8)
-                .map(|w| u64::from_le_bytes([w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7]]))
-                .collect(),
-        );
+        rows.push(bytes.chunks_exact(8).map(word).collect());
     }
     Ok(rows)
 }
