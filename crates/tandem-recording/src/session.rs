@@ -46,7 +46,6 @@ use std::ops::ControlFlow;
 use std::path::Path;
 use tandem_model::Scene;
 use tandem_session::channel::{INPUT, Multiplicity, OutputChannel, TickDecoder};
-use tandem_session::digest::OutputDigest;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::tick_block::BlockTick;
 use tandem_session::{
@@ -487,6 +486,13 @@ impl RecordedTick {
         })
     }
 
+    /// Schema v2: the recorded outputs' wire fields as the block holds them (the fields the
+    /// recording does not store, such as `place`, at their defaults; [`Self::decode`] derives
+    /// them). `None` for a v1 tick, whose outputs are JSON ([`Self::messages`]).
+    pub fn wire(&self) -> Option<&TickOutput> {
+        self.wire.as_deref()
+    }
+
     /// Output messages of one topic.
     pub fn topic<'a>(&'a self, topic: &'a str) -> impl Iterator<Item = &'a [u8]> + 'a {
         self.outputs()
@@ -636,6 +642,11 @@ impl SessionReader {
     /// The session description.
     pub fn info(&self) -> &SessionInfo {
         &self.info
+    }
+
+    /// The file being read.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
     /// The underlying reader (attachments and metadata seen so far, counters).
@@ -799,16 +810,6 @@ impl SessionReader {
                 Some(Ok(m)) if &*m.topic == topics::SESSION_LOOP => t.loop_timing.push(m.data),
                 Some(Ok(_)) => {}
             }
-        }
-    }
-}
-
-/// The digest of a recording's output stream, as [`OutputDigest`] computes it for a live or
-/// replayed session (same topics, same order, same bytes).
-pub fn digest_outputs(tick: &RecordedTick, digest: &mut OutputDigest) {
-    for ch in OutputChannel::ALL {
-        for bytes in tick.topic(ch.topic()) {
-            digest.add_json(ch.topic(), bytes);
         }
     }
 }

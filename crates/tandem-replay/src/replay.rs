@@ -7,10 +7,8 @@ use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::RecordingError;
-use tandem_recording::session::{
-    RecordedTick, SessionInfo, SessionReader, SessionRecorder, digest_outputs,
-};
-use tandem_session::channel::{OutputChannel, TickDecoder};
+use tandem_recording::session::{RecordedTick, SessionInfo, SessionReader, SessionRecorder};
+use tandem_session::channel::{OutputChannel, OutputMessage, TickDecoder};
 use tandem_session::digest::OutputDigest;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionConfig, SessionError, SessionStack, TickOutput};
@@ -179,24 +177,61 @@ pub fn replay_config(
     }
 }
 
-/// The replayed tick's output messages as the recorder writes them, in channel order. The
-/// buffers are reused from tick to tick.
+/// A tick's output messages, each as bytes in one form (the wire form, or the JSON of a
+/// schema v1 recording), in channel order. The buffers are reused from tick to tick.
 #[derive(Default)]
 struct Encoded {
     bytes: Vec<u8>,
     spans: Vec<(OutputChannel, std::ops::Range<usize>)>,
+    /// Recorded messages on no output topic (a v1 file written by another tool).
+    foreign: usize,
 }
 
 impl Encoded {
-    fn encode(&mut self, out: &TickOutput) -> serde_json::Result<()> {
-        self.bytes.clear();
-        self.spans.clear();
+    /// `out`'s messages in their wire form (schema v2, and the digest).
+    fn wire(&mut self, out: &TickOutput) -> serde_json::Result<()> {
+        self.encode(out, |m, b| m.write_wire(b))
+    }
+
+    /// `out`'s messages as JSON (what a schema v1 recording holds).
+    fn json(&mut self, out: &TickOutput) -> serde_json::Result<()> {
+        self.encode(out, |m, b| m.write_json(b))
+    }
+
+    fn encode(
+        &mut self,
+        out: &TickOutput,
+        form: impl Fn(&OutputMessage<'_>, &mut Vec<u8>) -> serde_json::Result<()>,
+    ) -> serde_json::Result<()> {
+        self.clear();
         for m in out.messages() {
             let start = self.bytes.len();
-            m.write_json(&mut self.bytes)?;
+            form(&m, &mut self.bytes)?;
             self.spans.push((m.channel(), start..self.bytes.len()));
         }
         Ok(())
+    }
+
+    /// A schema v1 tick's recorded JSON messages, copied.
+    fn recorded_json(&mut self, rt: &RecordedTick) {
+        self.clear();
+        for (topic, json) in rt.messages() {
+            let Some(ch) = OutputChannel::from_topic(topic) else {
+                self.foreign += 1;
+                continue;
+            };
+            let start = self.bytes.len();
+            self.bytes.extend_from_slice(json);
+            self.spans.push((ch, start..self.bytes.len()));
+        }
+        // Compared channel by channel, in order; a file's order across channels need not be.
+        self.spans.sort_by_key(|(ch, _)| *ch);
+    }
+
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.spans.clear();
+        self.foreign = 0;
     }
 
     fn messages(&self) -> impl Iterator<Item = (OutputChannel, &[u8])> {
@@ -209,8 +244,16 @@ impl Encoded {
             .map(|(_, b)| b)
     }
 
-    fn len(&self) -> usize {
-        self.spans.len()
+    /// True when both hold the same messages, byte for byte.
+    fn same(&self, other: &Encoded) -> bool {
+        self.foreign == 0 && other.foreign == 0 && self.messages().eq(other.messages())
+    }
+
+    /// Adds the messages (in their wire form) to `d`.
+    fn digest(&self, d: &mut OutputDigest) {
+        for (ch, wire) in self.messages() {
+            d.add_wire(ch, wire);
+        }
     }
 }
 
@@ -241,23 +284,28 @@ impl Comparison {
         Comparison { acc }
     }
 
-    /// Compares one tick; `recorded` is the decoded recording (`None`: identical to `out`).
+    /// Compares one tick's recorded messages with the replayed ones (in the same form);
+    /// `recorded` is the decoded recording (`None`: identical to `out`).
     fn add(
         &mut self,
-        rt: &RecordedTick,
-        replayed: &Encoded,
+        rec: &Encoded,
+        rep: &Encoded,
         out: &TickOutput,
         recorded: Option<&TickOutput>,
     ) {
         let recorded = recorded.unwrap_or(out);
         for (ch, ac) in OutputChannel::ALL.iter().zip(&mut self.acc) {
-            let a: Vec<&[u8]> = rt.topic(ch.topic()).collect();
-            let b: Vec<&[u8]> = replayed.channel(*ch).collect();
-            ac.diff.recorded += a.len() as u64;
-            ac.diff.replayed += b.len() as u64;
-            let differs = (0..a.len().max(b.len()))
-                .filter(|&k| a.get(k) != b.get(k))
-                .count() as u64;
+            let (mut a, mut b) = (rec.channel(*ch), rep.channel(*ch));
+            let mut differs = 0;
+            loop {
+                let (x, y) = (a.next(), b.next());
+                if x.is_none() && y.is_none() {
+                    break;
+                }
+                ac.diff.recorded += u64::from(x.is_some());
+                ac.diff.replayed += u64::from(y.is_some());
+                differs += u64::from(x != y);
+            }
             if differs > 0 {
                 ac.diff.differing += differs;
                 if ac.diff.first_divergence_tick.is_none() {
@@ -307,12 +355,58 @@ fn numeric_difference(ch: OutputChannel, a: &TickOutput, b: &TickOutput) -> Opti
     }
 }
 
-/// True when the recorded tick holds exactly the replayed messages, byte for byte.
-fn same_tick(rt: &RecordedTick, replayed: &Encoded) -> bool {
-    rt.output_count() == replayed.len()
-        && OutputChannel::ALL
-            .iter()
-            .all(|ch| rt.topic(ch.topic()).eq(replayed.channel(*ch)))
+/// The encodings one tick is compared and digested in, reused from tick to tick. A schema
+/// v2 recording is compared in the wire form (no JSON is made); a v1 recording holds JSON,
+/// so the replayed tick is also encoded as JSON to compare it.
+#[derive(Default)]
+struct Forms {
+    /// The replayed messages, wire form.
+    rep: Encoded,
+    /// The recorded messages: wire form (v2) or JSON (v1).
+    rec: Encoded,
+    /// v1: the replayed messages as JSON.
+    rep_json: Encoded,
+    /// Whether the last tick was compared as JSON.
+    json: bool,
+}
+
+impl Forms {
+    /// Encodes the recorded tick and the replayed `out`; true when they are identical.
+    fn compare(&mut self, rt: &RecordedTick, out: &TickOutput) -> serde_json::Result<bool> {
+        self.rep.wire(out)?;
+        self.json = match rt.wire() {
+            Some(w) => {
+                self.rec.wire(w)?;
+                false
+            }
+            None => {
+                self.rec.recorded_json(rt);
+                self.rep_json.json(out)?;
+                true
+            }
+        };
+        let (rec, rep) = self.compared();
+        Ok(rec.same(rep))
+    }
+
+    /// The recorded and replayed messages in the form they were compared in.
+    fn compared(&self) -> (&Encoded, &Encoded) {
+        (
+            &self.rec,
+            if self.json { &self.rep_json } else { &self.rep },
+        )
+    }
+
+    /// Adds the tick to both digests; `rec_out` is the recorded tick decoded (for v1, whose
+    /// recorded JSON is not the wire form).
+    fn digest(&mut self, rec_out: &TickOutput, rec: &mut OutputDigest, rep: &mut OutputDigest) {
+        self.rep.digest(rep);
+        if self.json {
+            rec.add_tick(rec_out);
+        } else {
+            self.rec.digest(rec);
+        }
+    }
 }
 
 /// The recording, the stack rebuilt from it, and the optional replayed recording.
@@ -405,7 +499,7 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     let mut rep_summary = SummaryBuilder::without_digest(s.config.rate_hz);
     let mut decoder = TickDecoder::new(Some(Arc::clone(&s.model)));
     let (mut out, mut recorded) = (TickOutput::default(), TickOutput::default());
-    let mut replayed = Encoded::default();
+    let mut forms = Forms::default();
     let mut ticks = 0u64;
     let mut damage = None;
     loop {
@@ -422,20 +516,14 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         };
         s.stack.tick(&input, &mut out);
         ticks += 1;
-        digest_outputs(&rt, &mut rec_digest);
-        replayed
-            .encode(&out)
-            .map_err(|source| ReplayError::Encode {
-                path: pstr.clone(),
-                tick: input.tick,
-                source,
-            })?;
-        for (ch, bytes) in replayed.messages() {
-            rep_digest.add_json(ch.topic(), bytes);
-        }
+        let encode = |source| ReplayError::Encode {
+            path: pstr.clone(),
+            tick: input.tick,
+            source,
+        };
         // When every message of the tick is byte-identical the recorded outputs are the
         // replayed ones: decode the recording only for ticks that differ.
-        let identical = same_tick(&rt, &replayed);
+        let identical = forms.compare(&rt, &out).map_err(encode)?;
         if identical {
             decoder.skip(Some(&input), &out);
         } else {
@@ -443,9 +531,11 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
                 .map_err(|e| ReplayError::decode(&pstr, e))?;
         }
         let rec_out = if identical { &out } else { &recorded };
+        forms.digest(rec_out, &mut rec_digest, &mut rep_digest);
         rec_summary.add(&input, rec_out);
         rep_summary.add(&input, &out);
-        cmp.add(&rt, &replayed, &out, (!identical).then_some(&recorded));
+        let (rec, rep) = forms.compared();
+        cmp.add(rec, rep, &out, (!identical).then_some(&recorded));
         if let Some(w) = s.writer.as_mut() {
             w.record_tick(&input, &out)?;
         }

@@ -239,6 +239,13 @@ impl OutputMessage<'_> {
     pub fn write_json(&self, buf: &mut Vec<u8>) -> serde_json::Result<()> {
         serde_json::to_writer(buf, self)
     }
+
+    /// Appends the message's wire form ([`crate::tick_block::write_wire`]: its block words,
+    /// or its JSON for a plan or an event) to `buf`: equal exactly when the messages are
+    /// equal bit for bit.
+    pub fn write_wire(&self, buf: &mut Vec<u8>) -> serde_json::Result<()> {
+        crate::tick_block::write_wire(self, buf)
+    }
 }
 
 /// The messages of one tick, in [`OutputChannel::ALL`] order ([`TickOutput::messages`]).

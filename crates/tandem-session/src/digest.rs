@@ -1,15 +1,19 @@
-//! A fingerprint of an output stream: XXH3-128 over every output message's JSON, in tick order
-//! and, within a tick, in the channel order of [`OutputChannel::ALL`]
-//! ([`TickOutput::messages`]). The recorder writes the same JSON, so a recording's digest can
-//! be recomputed from the file and compared with a replay's.
+//! A fingerprint of an output stream: XXH3-128 over every output message's *wire form*
+//! ([`OutputMessage::write_wire`]: the words a recording's tick block holds for an every-tick
+//! message, the JSON for a plan or an event), in tick order and, within a tick, in the
+//! channel order of [`OutputChannel::ALL`] ([`TickOutput::messages`]). Each message enters as
+//! its channel's index, its length and its bytes.
 //!
-//! The digest guards against accidents (a change that alters outputs), not adversaries, so a
-//! fast non-cryptographic hash does: XXH3 runs at memory speed where SHA-256 took 41 % of a
-//! whole-process replay (issue 17). 128 bits make an accidental collision out of reach.
+//! The wire form is exact: two streams have the same digest when their messages are equal
+//! bit for bit (NaN payloads and −0 included). It is what a schema v2 recording stores, so a
+//! recording's digest is recomputed from its blocks without encoding any JSON, and a live,
+//! recorded or replayed session digest the same way (issue 17: JSON encoding was 45 % of a
+//! whole-process replay). The digest guards against accidents (a change that alters outputs),
+//! not adversaries, so a fast non-cryptographic hash does; 128 bits make an accidental
+//! collision out of reach.
 
-use crate::channel::OutputChannel;
+use crate::channel::{OutputChannel, OutputMessage};
 use crate::io::TickOutput;
-use serde::Serialize;
 use xxhash_rust::xxh3::Xxh3Default;
 
 /// Output topics in digest order (the topics of [`OutputChannel::ALL`]).
@@ -45,33 +49,32 @@ impl OutputDigest {
         Self::default()
     }
 
-    /// Adds one message of `topic` given as its JSON bytes.
-    pub fn add_json(&mut self, topic: &str, json: &[u8]) {
-        self.hasher.update(&(topic.len() as u32).to_le_bytes());
-        self.hasher.update(topic.as_bytes());
-        self.hasher.update(&(json.len() as u64).to_le_bytes());
-        self.hasher.update(json);
+    /// Adds one message of `channel` given as its wire form.
+    pub fn add_wire(&mut self, channel: OutputChannel, wire: &[u8]) {
+        self.hasher.update(&[channel.index() as u8]);
+        self.hasher.update(&(wire.len() as u64).to_le_bytes());
+        self.hasher.update(wire);
         self.messages += 1;
     }
 
-    /// Adds one message of `topic`, serialising it. A message that does not serialise (a
+    /// Adds one message, encoding its wire form. A plan or event that does not serialise (a
     /// non-string map key; never one of Tandem's) is digested as its error text, so that it
     /// still changes the digest.
-    pub fn add<T: Serialize>(&mut self, topic: &str, msg: &T) {
+    pub fn add(&mut self, m: &OutputMessage<'_>) {
         let mut buf = std::mem::take(&mut self.scratch);
         buf.clear();
-        if let Err(e) = serde_json::to_writer(&mut buf, msg) {
+        if let Err(e) = m.write_wire(&mut buf) {
             buf.clear();
             buf.extend_from_slice(format!("unserialisable: {e}").as_bytes());
         }
-        self.add_json(topic, &buf);
+        self.add_wire(m.channel(), &buf);
         self.scratch = buf;
     }
 
     /// Adds every output message of one tick, in [`OutputChannel::ALL`] order.
     pub fn add_tick(&mut self, out: &TickOutput) {
         for m in out.messages() {
-            self.add(m.topic(), &m);
+            self.add(&m);
         }
     }
 

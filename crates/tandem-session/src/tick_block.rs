@@ -25,7 +25,7 @@
 //! All integers little-endian. Decoding checks every length against what is left, so a
 //! damaged block is an error ([`BlockError`]), never a panic or an allocation beyond its size.
 
-use crate::channel::OutputChannel;
+use crate::channel::{OutputChannel, OutputMessage};
 use crate::io::*;
 use thiserror::Error;
 
@@ -138,6 +138,18 @@ pub fn push_raw(
     }
     raw[at..at + 4].copy_from_slice(&blobs.to_le_bytes());
     Ok(())
+}
+
+/// Appends the *wire form* of one output message to `buf`: the words its row holds
+/// (little-endian) for an every-tick message, its JSON (the blob) for a rare one. Two
+/// messages are the same bit for bit (NaN payloads and −0 included) exactly when their wire
+/// forms are equal; it is what the digest and the replayer compare.
+pub fn write_wire(m: &OutputMessage<'_>, buf: &mut Vec<u8>) -> serde_json::Result<()> {
+    if row::write_message(buf, m) {
+        Ok(())
+    } else {
+        m.write_json(buf)
+    }
 }
 
 /// What [`encode_raw`] made: the tick of the first row and the number of rows.
@@ -476,18 +488,45 @@ mod row {
         w.opt_fs(&i.velocity);
         w.opt_fs(&i.user_force);
         w.u(u64::from(i.buttons));
-        let g = &o.guidance;
+        guidance(w, &o.guidance);
+        authority(w, &o.authority);
+        intent(w, &o.intent);
+        obstacles(w, &o.obstacles);
+        w.n
+    }
+
+    /// Appends the words of an every-tick message to `b` (`false`: a rare message, which
+    /// has no words but its blob).
+    pub(super) fn write_message(b: &mut Vec<u8>, m: &OutputMessage<'_>) -> bool {
+        let w = &mut Row { b, n: 0 };
+        match m {
+            OutputMessage::Guidance(g) => guidance(w, g),
+            OutputMessage::Authority(a) => authority(w, a),
+            OutputMessage::Intent(it) => intent(w, it),
+            OutputMessage::Obstacles(ob) => obstacles(w, ob),
+            OutputMessage::TopologicalPlan(_)
+            | OutputMessage::GeometricPlan(_)
+            | OutputMessage::Events(_) => return false,
+        }
+        true
+    }
+
+    fn guidance(w: &mut Row<'_>, g: &GuidanceMsg) {
         w.u(g.tick);
         w.f(g.time);
         for v in [&g.force, &g.torque, &g.raw_force, &g.raw_torque] {
             w.fs(v);
         }
         w.opt(g.milestone);
-        let a = &o.authority;
+    }
+
+    fn authority(w: &mut Row<'_>, a: &AuthorityMsg) {
         w.u(a.tick);
         w.fs(&[a.time, a.alpha, a.disagreement]);
         w.u(u64::from(a.mode == Mode::Exploring));
-        let it = &o.intent;
+    }
+
+    fn intent(w: &mut Row<'_>, it: &IntentMsg) {
         w.u(it.tick);
         w.f(it.time);
         w.opt(it.place.map(|p| p.0));
@@ -498,7 +537,9 @@ mod row {
             w.u(u64::from(c.border.0));
             w.f(c.probability);
         }
-        let ob = &o.obstacles;
+    }
+
+    fn obstacles(w: &mut Row<'_>, ob: &ObstaclesMsg) {
         w.u(ob.tick);
         w.f(ob.time);
         w.u(ob.obstacles.len() as u64);
@@ -506,7 +547,6 @@ mod row {
             w.u(u64::from(p.id.0));
             w.pose(&p.pose);
         }
-        w.n
     }
 
     /// Reads a row's words in the order [`write`] put them.

@@ -9,7 +9,7 @@ use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::EnvironmentModel;
-use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
+use tandem_session::channel::{INPUT, Multiplicity, OutputChannel, TickDecoder};
 use tandem_session::digest::{OUTPUT_TOPICS, OutputDigest};
 use tandem_session::runner::{
     BoxError, Device, DeviceInput, EndConditions, EndReason, FnSink, RecordedInputs, run_session,
@@ -169,8 +169,17 @@ fn channels_are_the_digest_topics_and_the_digest_is_over_the_messages() {
             .map(|(t, _)| OutputChannel::from_topic(t).unwrap().index())
             .collect();
         assert!(order.is_sorted(), "messages in channel order: {order:?}");
-        for (topic, b) in &msgs {
-            d.add_json(topic, b);
+        for m in o.messages() {
+            let mut wire = Vec::new();
+            m.write_wire(&mut wire).unwrap();
+            if m.channel().multiplicity() == Multiplicity::EveryTick {
+                // Block words: the message's tick is its first word.
+                assert_eq!(wire.len() % 8, 0);
+                assert_eq!(wire[..8], o.tick.to_le_bytes());
+            } else {
+                assert_eq!(wire, serde_json::to_vec(&m).unwrap(), "a blob is its JSON");
+            }
+            d.add_wire(m.channel(), &wire);
         }
     }
     assert_eq!(d.hex(), summary.digest);
