@@ -12,10 +12,14 @@
 //! [`loop_timing`] is `/session/loop`, the wall-clock timing of a live session's loop, which
 //! a live runner writes beside the outputs (never part of them: replays do not compare it).
 //!
+//! [`read_ahead::ReadAhead`] reads a session's ticks on a thread of its own, for the callers
+//! that stream a whole recording (replay, conversion).
+//!
 //! [`scene_file`] reads a scene and its meshes from disk (with the limits on mesh paths and
 //! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
 
 pub mod loop_timing;
+pub mod read_ahead;
 pub mod scene_file;
 pub mod session;
 pub mod ticks;

@@ -590,6 +590,8 @@ pub struct SessionReader {
     queue: std::collections::VecDeque<RecordedTick>,
     /// Decoding scratch (schema v2).
     block: Vec<BlockTick>,
+    /// Decoding buffers (schema v2).
+    scratch: crate::ticks::BlockScratch,
 }
 
 impl SessionReader {
@@ -636,6 +638,7 @@ impl SessionReader {
             path: path.to_path_buf(),
             queue: Default::default(),
             block: Vec::new(),
+            scratch: Default::default(),
         })
     }
 
@@ -777,7 +780,7 @@ impl SessionReader {
                 m.log_time_ns
             ),
         };
-        if let Err(e) = crate::ticks::decode_block(&m.data, &mut self.block) {
+        if let Err(e) = crate::ticks::decode_block(&m.data, &mut self.scratch, &mut self.block) {
             self.done = true;
             return Err(damaged(e));
         }

@@ -181,13 +181,34 @@ pub(crate) fn encode_block_message(raw: &[u8], out: &mut Vec<u8>) -> Result<(), 
     Ok(())
 }
 
-/// Why a block message does not decode.
-pub(crate) fn decode_block(data: &[u8], out: &mut Vec<BlockTick>) -> Result<(), String> {
-    let msg: TickBlockMsg = serde_json::from_slice(data).map_err(|e| e.to_string())?;
-    let bytes = BASE64
-        .decode(msg.data.as_bytes())
+/// Reusable buffers of [`decode_block`].
+#[derive(Debug, Default)]
+pub(crate) struct BlockScratch {
+    bytes: Vec<u8>,
+    block: tick_block::Scratch,
+}
+
+/// The block envelope, borrowing its base64 (which has no escapes to copy out).
+#[derive(Deserialize)]
+struct TickBlockRef<'a> {
+    first_tick: u64,
+    ticks: u32,
+    #[serde(borrow)]
+    data: std::borrow::Cow<'a, str>,
+}
+
+/// Decodes a `/session/ticks` message into `out`; the error says why it does not decode.
+pub(crate) fn decode_block(
+    data: &[u8],
+    scratch: &mut BlockScratch,
+    out: &mut Vec<BlockTick>,
+) -> Result<(), String> {
+    let msg: TickBlockRef<'_> = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    scratch.bytes.clear();
+    BASE64
+        .decode_vec(msg.data.as_bytes(), &mut scratch.bytes)
         .map_err(|e| format!("data is not base64: {e}"))?;
-    tick_block::decode(&bytes, out).map_err(|e| e.to_string())?;
+    tick_block::decode_with(&scratch.bytes, &mut scratch.block, out).map_err(|e| e.to_string())?;
     let first = out.first().map(|t| t.input.tick);
     if out.len() != msg.ticks as usize || (first.is_some() && first != Some(msg.first_tick)) {
         return Err(format!(

@@ -1,16 +1,17 @@
 //! Schema v2: ticks recorded in `/session/ticks` blocks read back bit for bit (NaN inputs,
 //! events, plans, a change of the candidate count), the 10 Hz mirror, and damaged or cut
-//! files read up to the damage without a panic.
+//! files read up to the damage without a panic, and the same when read ahead on a thread.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 mod common;
 
 use std::path::Path;
-use tandem_recording::RecorderOptions;
+use tandem_recording::read_ahead::ReadAhead;
 use tandem_recording::session::{
-    SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
+    RecordedTick, SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
 };
 use tandem_recording::ticks::BLOCK_TICKS;
+use tandem_recording::{RecorderOptions, RecordingError};
 use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::io::*;
 use tandem_session::{TickInput, TickOutput};
@@ -231,4 +232,55 @@ fn cut_or_damaged_v2_files_read_a_prefix_and_never_panic() {
             }
         }
     }
+}
+
+/// Every tick a reader gives, to its end, then the error it ended on.
+fn sequence(
+    mut next: impl FnMut() -> Result<Option<RecordedTick>, RecordingError>,
+) -> (Vec<RecordedTick>, Option<String>) {
+    let mut ticks = vec![];
+    loop {
+        match next() {
+            Ok(Some(t)) => ticks.push(t),
+            Ok(None) => return (ticks, None),
+            Err(e) => return (ticks, Some(e.to_string())),
+        }
+    }
+}
+
+#[test]
+fn reading_ahead_gives_the_readers_ticks_and_errors() {
+    let d = common::tmp_dir("ticks-read-ahead");
+    let path = d.join("s.mcap");
+    record(&path);
+    let bytes = std::fs::read(&path).unwrap();
+    let bad = d.join("bad.mcap");
+    let mut rng = common::Rng(7);
+    let mut damaged = 0;
+    for k in 0..60 {
+        let mut b = bytes.clone();
+        if k > 0 {
+            b.truncate(bytes.len() / 8 + rng.below(bytes.len() as u64 * 7 / 8) as usize);
+        }
+        std::fs::write(&bad, &b).unwrap();
+        let Ok(mut r) = SessionReader::open(&bad) else {
+            continue;
+        };
+        let direct = sequence(|| r.next_tick());
+        let mut ahead = ReadAhead::new(SessionReader::open(&bad).unwrap());
+        let read_ahead = sequence(|| ahead.next_tick());
+        assert_eq!(direct.0.len(), read_ahead.0.len(), "cut {k}: tick count");
+        // Debug, not ==: the recorded NaN inputs are not equal to themselves.
+        assert_eq!(
+            format!("{direct:?}"),
+            format!("{read_ahead:?}"),
+            "cut {k}: the same ticks and error"
+        );
+        damaged += usize::from(direct.1.is_some());
+        if k == 0 {
+            assert_eq!(direct.0.len() as u64, TICKS, "the whole file");
+            assert!(direct.1.is_none());
+        }
+    }
+    assert!(damaged > 10, "cuts that end on an error: {damaged}");
 }

@@ -7,9 +7,10 @@ use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::RecordingError;
+use tandem_recording::read_ahead::ReadAhead;
 use tandem_recording::session::{RecordedTick, SessionInfo, SessionReader, SessionRecorder};
 use tandem_session::channel::{OutputChannel, OutputMessage, TickDecoder};
-use tandem_session::digest::OutputDigest;
+use tandem_session::digest::{OutputDigest, push_frame};
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionConfig, SessionError, SessionStack, TickOutput};
 use thiserror::Error;
@@ -205,9 +206,8 @@ impl Encoded {
     ) -> serde_json::Result<()> {
         self.clear();
         for m in out.messages() {
-            let start = self.bytes.len();
-            form(&m, &mut self.bytes)?;
-            self.spans.push((m.channel(), start..self.bytes.len()));
+            let span = push_frame(&mut self.bytes, m.channel(), |b| form(&m, b))?;
+            self.spans.push((m.channel(), span));
         }
         Ok(())
     }
@@ -249,11 +249,9 @@ impl Encoded {
         self.foreign == 0 && other.foreign == 0 && self.messages().eq(other.messages())
     }
 
-    /// Adds the messages (in their wire form) to `d`.
+    /// Adds the messages (encoded in their wire form, [`Self::wire`]) to `d`.
     fn digest(&self, d: &mut OutputDigest) {
-        for (ch, wire) in self.messages() {
-            d.add_wire(ch, wire);
-        }
+        d.add_frames(&self.bytes, self.spans.len() as u64);
     }
 }
 
@@ -399,13 +397,40 @@ impl Forms {
 
     /// Adds the tick to both digests; `rec_out` is the recorded tick decoded (for v1, whose
     /// recorded JSON is not the wire form).
-    fn digest(&mut self, rec_out: &TickOutput, rec: &mut OutputDigest, rep: &mut OutputDigest) {
-        self.rep.digest(rep);
+    fn digest(&mut self, identical: bool, rec_out: &TickOutput, d: &mut Digests) {
+        if identical && d.rec.is_none() {
+            self.rep.digest(&mut d.rep);
+            return;
+        }
+        let rec = d.rec.get_or_insert_with(|| d.rep.clone());
+        self.rep.digest(&mut d.rep);
         if self.json {
             rec.add_tick(rec_out);
         } else {
             self.rec.digest(rec);
         }
+    }
+}
+
+/// The recorded and the replayed digests. While every tick is identical they are one and the
+/// same (the same bytes went into both), so only one is computed until the first difference.
+#[derive(Default)]
+struct Digests {
+    rep: OutputDigest,
+    /// `None`: the same as `rep` so far.
+    rec: Option<OutputDigest>,
+}
+
+impl Digests {
+    /// (recorded, replayed), in hex.
+    fn hex(&self) -> (String, String) {
+        let rep = self.rep.hex();
+        (
+            self.rec
+                .as_ref()
+                .map_or_else(|| rep.clone(), OutputDigest::hex),
+            rep,
+        )
     }
 }
 
@@ -493,8 +518,7 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     let pstr = path.display().to_string();
     let mut s = open_session(path, &pstr, opts)?;
     let mut cmp = Comparison::new();
-    let mut rec_digest = OutputDigest::new();
-    let mut rep_digest = OutputDigest::new();
+    let mut digests = Digests::default();
     let mut rec_summary = SummaryBuilder::without_digest(s.info.rate_hz);
     let mut rep_summary = SummaryBuilder::without_digest(s.config.rate_hz);
     let mut decoder = TickDecoder::new(Some(Arc::clone(&s.model)));
@@ -502,8 +526,9 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     let mut forms = Forms::default();
     let mut ticks = 0u64;
     let mut damage = None;
+    let mut reader = ReadAhead::new(s.reader);
     loop {
-        let rt = match s.reader.next_tick() {
+        let rt = match reader.next_tick() {
             Ok(Some(rt)) => rt,
             Ok(None) => break,
             Err(e) => {
@@ -531,7 +556,7 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
                 .map_err(|e| ReplayError::decode(&pstr, e))?;
         }
         let rec_out = if identical { &out } else { &recorded };
-        forms.digest(rec_out, &mut rec_digest, &mut rep_digest);
+        forms.digest(identical, rec_out, &mut digests);
         rec_summary.add(&input, rec_out);
         rep_summary.add(&input, &out);
         let (rec, rep) = forms.compared();
@@ -557,8 +582,8 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         w.finish(end)?;
     }
     let channels = cmp.finish();
-    let bit_identical =
-        channels.iter().all(|c| c.differing == 0) && rec_digest.hex() == rep_digest.hex();
+    let (rec_digest, rep_digest) = digests.hex();
+    let bit_identical = channels.iter().all(|c| c.differing == 0) && rec_digest == rep_digest;
     let info = &s.info;
     Ok(ReplayReport {
         recording: pstr,
@@ -570,15 +595,15 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         config_overridden: opts.config_override.is_some(),
         ticks,
         bit_identical,
-        recorded_digest: rec_digest.hex(),
-        replayed_digest: rep_digest.hex(),
+        recorded_digest: rec_digest.clone(),
+        replayed_digest: rep_digest.clone(),
         channels,
         recorded_metrics: TrialSummary {
-            digest: rec_digest.hex(),
+            digest: rec_digest,
             ..rec_summary.finish()
         },
         replayed_metrics: TrialSummary {
-            digest: rep_digest.hex(),
+            digest: rep_digest,
             ..rep_summary.finish()
         },
         damage,

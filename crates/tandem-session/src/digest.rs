@@ -57,6 +57,13 @@ impl OutputDigest {
         self.messages += 1;
     }
 
+    /// Adds `messages` messages given as consecutive frames ([`push_frame`]): the same as
+    /// [`add_wire`](Self::add_wire) of each, in one call.
+    pub fn add_frames(&mut self, frames: &[u8], messages: u64) {
+        self.hasher.update(frames);
+        self.messages += messages;
+    }
+
     /// Adds one message, encoding its wire form. A plan or event that does not serialise (a
     /// non-string map key; never one of Tandem's) is digested as its error text, so that it
     /// still changes the digest.
@@ -87,4 +94,24 @@ impl OutputDigest {
     pub fn hex(&self) -> String {
         format!("{:032x}", self.hasher.digest128())
     }
+}
+
+/// Appends one message to `buf` as the digest frames it (its channel's index as a byte, its
+/// length as a little-endian `u64`, then the bytes `write` appends); returns where the bytes
+/// are. On an error `buf` is left as it was.
+pub fn push_frame(
+    buf: &mut Vec<u8>,
+    channel: OutputChannel,
+    write: impl FnOnce(&mut Vec<u8>) -> serde_json::Result<()>,
+) -> serde_json::Result<std::ops::Range<usize>> {
+    let at = buf.len();
+    buf.push(channel.index() as u8);
+    buf.extend_from_slice(&[0; 8]);
+    if let Err(e) = write(buf) {
+        buf.truncate(at);
+        return Err(e);
+    }
+    let len = (buf.len() - at - 9) as u64;
+    buf[at + 1..at + 9].copy_from_slice(&len.to_le_bytes());
+    Ok(at + 9..buf.len())
 }

@@ -366,6 +366,25 @@ fn blob_into(row: usize, ch: usize, json: &[u8], out: &mut TickOutput) -> Result
 
 /// Decodes a block into `out` (cleared first), tick by tick in order.
 pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> {
+    decode_with(bytes, &mut Scratch::default(), out)
+}
+
+/// The buffers a decoder reuses from block to block, so that decoding allocates only the
+/// ticks' own lists.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    /// The block's rows, row-major.
+    words: Vec<u64>,
+    /// One column's differences.
+    column: Vec<u64>,
+}
+
+/// [`decode`] with the caller's [`Scratch`].
+pub fn decode_with(
+    bytes: &[u8],
+    scratch: &mut Scratch,
+    out: &mut Vec<BlockTick>,
+) -> Result<(), BlockError> {
     out.clear();
     let mut c = Cursor { b: bytes, at: 0 };
     let format = c.u32("format")?;
@@ -374,14 +393,30 @@ pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> 
     }
     let n = c.count("ticks", MAX_BLOCK_TICKS)?;
     let width = c.count("row width", MAX_ROW_WORDS)?;
-    let words = if width > 0 {
-        read_columns(&mut c, n, width)?
+    let mut ends = Vec::new();
+    if width > 0 {
+        read_columns(&mut c, n, width, scratch)?;
+        ends.extend((1..=n).map(|r| r * width));
     } else {
-        read_rows(&mut c, n)?
-    };
-    for (r, row) in words.iter().enumerate() {
-        out.push(row::read(row).map_err(|detail| BlockError::Row { row: r, detail })?);
+        read_rows(&mut c, n, &mut scratch.words, &mut ends)?;
     }
+    let words = &scratch.words;
+    let mut start = 0;
+    for (r, &end) in ends.iter().enumerate() {
+        let row = &words[start..end];
+        out.push(row::read(row).map_err(|detail| BlockError::Row { row: r, detail })?);
+        start = end;
+    }
+    read_blobs(&mut c, out)?;
+    match bytes.len() - c.at {
+        0 => Ok(()),
+        rest => Err(BlockError::Trailing(rest)),
+    }
+}
+
+/// The blobs of a block, decoded into their rows' outputs.
+fn read_blobs(c: &mut Cursor<'_>, out: &mut [BlockTick]) -> Result<(), BlockError> {
+    let n = out.len();
     let blobs = c.count("blobs", MAX_BLOCK_TICKS * 64)?;
     for _ in 0..blobs {
         let r = c.u32("blob row")? as usize;
@@ -396,44 +431,61 @@ pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> 
         };
         blob_into(r, ch, json, &mut t.output)?;
     }
-    match bytes.len() - c.at {
-        0 => Ok(()),
-        rest => Err(BlockError::Trailing(rest)),
-    }
+    Ok(())
 }
 
-fn read_columns(c: &mut Cursor<'_>, n: usize, width: usize) -> Result<Vec<Vec<u64>>, BlockError> {
+/// The rows of a block stored by column, into `scratch.words` (row-major, `width` words a
+/// row).
+fn read_columns(
+    c: &mut Cursor<'_>,
+    n: usize,
+    width: usize,
+    scratch: &mut Scratch,
+) -> Result<(), BlockError> {
     let need = n
         .checked_mul(width)
         .and_then(|x| x.checked_mul(8))
         .unwrap_or(usize::MAX);
     let planes = c.take(need, "columns")?;
-    let mut rows = vec![vec![0u64; width]; n];
-    for col in 0..width {
-        let mut prev = 0u64;
-        let mut delta = vec![0u64; n];
-        for (k, b) in (0..8).rev().enumerate() {
-            let plane = &planes[(col * 8 + k) * n..(col * 8 + k + 1) * n];
-            for (d, &byte) in delta.iter_mut().zip(plane) {
-                *d |= u64::from(byte) << (8 * b);
+    let Scratch { words, column } = scratch;
+    words.clear();
+    words.resize(n * width, 0);
+    if n == 0 {
+        return Ok(());
+    }
+    for (col, planes) in planes.chunks_exact(8 * n).enumerate() {
+        // The byte planes come most significant first: shift each in.
+        column.clear();
+        column.resize(n, 0);
+        for plane in planes.chunks_exact(n) {
+            for (d, &byte) in column.iter_mut().zip(plane) {
+                *d = (*d << 8) | u64::from(byte);
             }
         }
-        for (row, d) in rows.iter_mut().zip(delta) {
-            prev = prev.wrapping_add(d);
-            row[col] = prev;
+        let mut prev = 0u64;
+        for (w, d) in words[col..].iter_mut().step_by(width).zip(column.iter()) {
+            prev = prev.wrapping_add(*d);
+            *w = prev;
         }
     }
-    Ok(rows)
+    Ok(())
 }
 
-fn read_rows(c: &mut Cursor<'_>, n: usize) -> Result<Vec<Vec<u64>>, BlockError> {
-    let mut rows = Vec::with_capacity(n.min(c.b.len() / 4));
+/// The rows of a block stored row by row, into `words`; `ends` gets each row's end.
+fn read_rows(
+    c: &mut Cursor<'_>,
+    n: usize,
+    words: &mut Vec<u64>,
+    ends: &mut Vec<usize>,
+) -> Result<(), BlockError> {
+    words.clear();
     for _ in 0..n {
         let len = c.count("row length", MAX_ROW_WORDS)?;
         let bytes = c.take(len * 8, "row")?;
-        rows.push(bytes.chunks_exact(8).map(word).collect());
+        words.extend(bytes.chunks_exact(8).map(word));
+        ends.push(words.len());
     }
-    Ok(rows)
+    Ok(())
 }
 
 /// The walk of a tick's fields into words, and back.
