@@ -2,7 +2,9 @@
 //! `cargo bench -p tandem-replay --bench pipeline [-- --minutes M] [--paced-seconds S]`.
 //!
 //! * recording overhead per tick on the recording thread (median, p99), paced at 1 kHz for S
-//!   seconds (default 30) as a live session, and unpaced with the write throughput;
+//!   seconds (default 30) as a live session, with floors (the block row alone, nothing at
+//!   all) and split by what the recorder does on the tick; and unpaced, with the write
+//!   throughput;
 //! * size of an M-minute 1 kHz session (default 10);
 //! * replay speed as a multiple of real time, and peak memory (VmHWM of a child process)
 //!   replaying a short recording and one 10× longer.
@@ -14,6 +16,7 @@ use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
+use tandem_session::tick_block;
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 
 fn model() -> (Arc<EnvironmentModel>, Scene) {
@@ -36,17 +39,24 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
 /// (the writer thread then keeps up, as it must in a trial); returns per-tick record times (µs)
 /// on the recording thread and messages written.
 fn record(path: &Path, ticks: u64, paced: bool) -> (Vec<f64>, u64) {
-    record_with(path, ticks, paced, Some(RecorderOptions::new()))
+    record_with(path, ticks, paced, Mode::Recorder(RecorderOptions::new()))
 }
 
-/// [`record`] with the given recorder options; `None` only serialises the tick's messages to
-/// JSON in a reused buffer (the floor of any JSON recorder).
-fn record_with(
-    path: &Path,
-    ticks: u64,
-    paced: bool,
-    options: Option<RecorderOptions>,
-) -> (Vec<f64>, u64) {
+/// What the timed part of a recorded tick does.
+#[derive(Clone)]
+enum Mode {
+    /// The session recorder with these options.
+    Recorder(RecorderOptions),
+    /// Only the tick's messages as JSON, into a reused buffer (the floor of a JSON recorder).
+    JsonOnly,
+    /// Only the tick's block row appended to a reused buffer (the floor of the v2 recorder).
+    RowOnly,
+    /// Nothing: the floor of the measurement itself (clock reads, the cache after a sleep).
+    Nothing,
+}
+
+/// [`record`] doing `mode` as the recorded part of each tick.
+fn record_with(path: &Path, ticks: u64, paced: bool, mode: Mode) -> (Vec<f64>, u64) {
     let (m, scene) = model();
     let cfg = SessionConfig::default();
     let script = OperatorScript::parse(
@@ -70,6 +80,10 @@ fn record_with(
         labels: Default::default(),
     };
     let mut json = Vec::with_capacity(64 * 1024);
+    let options = match &mode {
+        Mode::Recorder(o) => Some(o.clone()),
+        _ => None,
+    };
     let mut rec = options.map(|options| {
         SessionRecorder::create(
             path,
@@ -98,15 +112,22 @@ fn record_with(
         }
         stack.tick(&input, &mut out);
         let t = Instant::now();
-        match &mut rec {
-            Some(rec) => rec.record_tick(&input, &out).unwrap(),
-            None => {
+        match (&mut rec, &mode) {
+            (Some(rec), _) => rec.record_tick(&input, &out).unwrap(),
+            (None, Mode::RowOnly) => {
+                if i % 50 == 0 {
+                    json.clear();
+                }
+                tick_block::push_raw(&mut json, i, &input, &out).unwrap();
+            }
+            (None, Mode::JsonOnly) => {
                 json.clear();
                 serde_json::to_writer(&mut json, &input).unwrap();
                 for m in out.messages() {
                     serde_json::to_writer(&mut json, &m).unwrap();
                 }
             }
+            (None, _) => {}
         }
         times.push(t.elapsed().as_secs_f64() * 1e6);
         messages += 5 + out.events.len() as u64 + u64::from(out.topological_plan.is_some()) * 2;
@@ -116,6 +137,27 @@ fn record_with(
         rec.finish(Default::default()).unwrap();
     }
     (times, messages)
+}
+
+/// p50 and p99 of the paced ticks (in tick order) by what the recorder does on them at 1 kHz:
+/// ordinary ticks (a row appended), the first five of each 100 ms (also a mirror message
+/// handed over), the last of each 50 (also the block handed over).
+fn by_class(times: &[f64]) -> String {
+    let mut classes: [(&str, Vec<f64>); 3] =
+        [("ordinary", vec![]), ("mirror", vec![]), ("block", vec![])];
+    for (i, t) in times.iter().enumerate() {
+        let c = match i {
+            _ if i % 100 < 5 => 1,
+            _ if i % 50 == 49 => 2,
+            _ => 0,
+        };
+        classes[c].1.push(*t);
+    }
+    let parts: Vec<String> = classes
+        .iter_mut()
+        .map(|(name, v)| format!("{name} p50 {:.2} p99 {:.2}", pct(v, 0.5), pct(v, 0.99)))
+        .collect();
+    format!("{} µs", parts.join(" · "))
 }
 
 fn vm_hwm_kib() -> u64 {
@@ -165,21 +207,25 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("recording thread, {paced_s} s paced at 1 kHz as a live session ({cores} cores):");
     for (mode, opts) in [
-        ("writer thread", Some(RecorderOptions::new())),
+        ("writer thread", Mode::Recorder(RecorderOptions::new())),
         (
             "inline (before)",
-            Some(RecorderOptions::new().writer_thread(false)),
+            Mode::Recorder(RecorderOptions::new().writer_thread(false)),
         ),
-        ("JSON only", None),
+        ("JSON only", Mode::JsonOnly),
+        ("block row only", Mode::RowOnly),
+        ("nothing (floor)", Mode::Nothing),
     ] {
         let n = (paced_s * 1000.0) as u64;
         let (mut paced, _) = record_with(&dir.join("paced.mcap"), n, true, opts);
+        let classes = by_class(&paced);
         println!(
             "  {mode:<16} overhead per tick: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs",
             pct(&mut paced, 0.5),
             pct(&mut paced, 0.99),
             pct(&mut paced, 1.0)
         );
+        println!("{:>20}{classes}", "");
     }
     let t0 = Instant::now();
     let (mut times, messages) = record(&long, ticks, false);
