@@ -501,14 +501,6 @@ impl RecordedTick {
             .map(|(_, b)| b.as_slice())
     }
 
-    /// How many output messages the tick has.
-    pub fn output_count(&self) -> usize {
-        match &self.wire {
-            Some(w) => w.messages().count(),
-            None => self.json.len(),
-        }
-    }
-
     /// True if the tick has a message on `channel` (without encoding anything).
     pub fn has(&self, channel: OutputChannel) -> bool {
         match &self.wire {

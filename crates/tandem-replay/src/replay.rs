@@ -397,7 +397,7 @@ impl Forms {
 
     /// Adds the tick to both digests; `rec_out` is the recorded tick decoded (for v1, whose
     /// recorded JSON is not the wire form).
-    fn digest(&mut self, identical: bool, rec_out: &TickOutput, d: &mut Digests) {
+    fn digest(&self, identical: bool, rec_out: &TickOutput, d: &mut Digests) {
         if identical && d.rec.is_none() {
             self.rep.digest(&mut d.rep);
             return;
