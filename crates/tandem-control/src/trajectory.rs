@@ -109,6 +109,21 @@ impl<T: Copy + Default> Ring<T> {
         self.len.checked_sub(1).and_then(|i| self.get(i))
     }
 
+    /// How many of the oldest `n` values (at most [`Self::len`]) satisfy `pred`, when `pred`
+    /// holds on a prefix of them (as [`slice::partition_point`]); a binary search.
+    pub fn partition_point(&self, n: usize, mut pred: impl FnMut(&T) -> bool) -> usize {
+        let (mut lo, mut hi) = (0, n.min(self.len));
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if pred(&self.buf[(self.head + mid) % self.buf.len()]) {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    }
+
     /// The values, oldest first.
     pub fn iter(&self) -> impl DoubleEndedIterator<Item = T> + ExactSizeIterator + '_ {
         (0..self.len).map(move |i| self.buf[(self.head + i) % self.buf.len()])
@@ -388,6 +403,11 @@ impl Trajectory {
         &self.session
     }
 
+    /// The latest full-rate samples, oldest first: those the velocity is taken over.
+    pub fn recent(&self) -> &Ring<Sample> {
+        &self.recent
+    }
+
     /// The first sample of the session.
     pub fn first(&self) -> Option<Sample> {
         self.first
@@ -418,17 +438,23 @@ impl Trajectory {
 
     /// Instantaneous velocity (m/s) by finite difference over the configured window; zero
     /// when fewer than two distinct timestamps are available.
+    ///
+    /// The older end is the newest earlier sample at least the window before the newest one,
+    /// or the oldest sample held when none is. Times never decrease, so `newest − t ≥ window`
+    /// holds on a prefix of the ring and a binary search finds that end (the ring holds 256
+    /// samples by default; this runs every tick).
     pub fn velocity(&self) -> [f64; 3] {
         let Some(n) = self.recent.newest() else {
             return [0.0; 3];
         };
-        let mut o = n;
-        for s in self.recent.iter().rev().skip(1) {
-            o = s;
-            if n.t - s.t >= self.config.velocity_window_s {
-                break;
-            }
+        let earlier = self.recent.len() - 1;
+        let w = self.config.velocity_window_s;
+        let far_enough = self.recent.partition_point(earlier, |s| n.t - s.t >= w);
+        let o = match far_enough.checked_sub(1) {
+            Some(i) => self.recent.get(i),
+            None => self.recent.oldest(),
         }
+        .unwrap_or(n);
         let dt = n.t - o.t;
         if dt <= MIN_DT {
             return [0.0; 3];

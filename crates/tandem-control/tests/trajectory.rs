@@ -170,3 +170,70 @@ fn ring_capacities_are_bounded_before_anything_is_allocated() {
         assert!(c.validate().is_ok());
     }
 }
+
+/// The velocity as first written: walk back from the newest sample until the window is
+/// covered (the oldest sample held when it never is).
+fn velocity_by_walking(tr: &Trajectory) -> [f64; 3] {
+    let samples: Vec<_> = tr.recent().iter().collect();
+    let Some(&n) = samples.last() else {
+        return [0.0; 3];
+    };
+    let mut o = n;
+    for &s in samples.iter().rev().skip(1) {
+        o = s;
+        if n.t - s.t >= tr.config().velocity_window_s {
+            break;
+        }
+    }
+    let dt = n.t - o.t;
+    if dt <= tandem_control::trajectory::MIN_DT {
+        return [0.0; 3];
+    }
+    [0, 1, 2].map(|i| (n.pose.position[i] - o.pose.position[i]) / dt)
+}
+
+#[test]
+fn velocity_is_bit_identical_to_walking_the_window() {
+    // Jittered, sometimes repeated timestamps and rings that are not yet full, full, and
+    // wrapped; the binary search must pick the same older sample as the walk, bit for bit.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    // `step` 0 draws jittered steps; otherwise a fixed step exact in binary, so that the
+    // window is sometimes covered exactly (the `>=` boundary).
+    for (capacity, window, step) in [
+        (2, 0.05, 0.0),
+        (7, 0.003, 0.0),
+        (256, 0.05, 0.0),
+        (64, 1.0, 0.0),
+        (32, 8.0 / 1024.0, 1.0 / 1024.0),
+    ] {
+        let config = TrajectoryConfig {
+            recent_capacity: capacity,
+            velocity_window_s: window,
+            ..small()
+        };
+        let mut tr = Trajectory::new(config).unwrap();
+        let mut t = 0.0;
+        for _ in 0..1_000 {
+            let r = next();
+            t += match (r < 0.1, step > 0.0) {
+                (true, _) => 0.0,
+                (false, true) => step,
+                (false, false) => 1e-3 * (0.5 + r),
+            };
+            tr.push(t, Pose::from_position([next(), t.sin(), -t]))
+                .unwrap();
+            let (a, b) = (tr.velocity(), velocity_by_walking(&tr));
+            assert_eq!(
+                a.map(f64::to_bits),
+                b.map(f64::to_bits),
+                "capacity {capacity} t {t}"
+            );
+        }
+    }
+}
