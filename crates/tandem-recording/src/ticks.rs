@@ -19,13 +19,18 @@
 //! recording thread serialises no JSON on an ordinary tick. Tandem reads the blocks only.
 
 use base64::Engine;
-use base64::engine::general_purpose::STANDARD as BASE64;
+use base64::engine::{Simd, general_purpose};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use tandem_session::channel::OutputChannel;
 use tandem_session::tick_block::{self, BlockTick};
 use tandem_session::{TickInput, TickOutput};
+
+/// The base64 engine of the blocks: standard alphabet, padded; SIMD where the CPU has it
+/// (detected once), the same bytes either way.
+static BASE64: std::sync::LazyLock<Simd> =
+    std::sync::LazyLock::new(|| Simd::standard(general_purpose::PAD));
 
 /// The topic of the blocks.
 pub const TICKS_TOPIC: &str = "/session/ticks";
