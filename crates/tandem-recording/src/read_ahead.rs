@@ -5,10 +5,11 @@
 //!
 //! The ticks come out exactly as [`SessionReader::next_tick`] gives them, in order, the
 //! error of a damaged tail after every tick before it; only the timing of the reading
-//! changes. Memory is bounded: at most [`BATCHES`] batches of [`BATCH_TICKS`] ticks wait.
+//! changes. Memory is bounded: at most [`BATCHES`] batches of [`BATCH_TICKS`] ticks wait to
+//! be used, and as many handed back wait to be freed.
 
 use crate::session::{RecordedTick, SessionReader};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use tandem_mcap::RecordingError;
 
 /// Ticks sent to the caller at once.
@@ -17,32 +18,55 @@ pub const BATCH_TICKS: usize = 256;
 /// Batches read ahead at most.
 pub const BATCHES: usize = 4;
 
-type Batch = Result<Vec<RecordedTick>, RecordingError>;
+type Batch<T> = Result<Vec<T>, RecordingError>;
 
-/// The ticks of a [`SessionReader`], read ahead on a thread.
-pub struct ReadAhead {
-    rx: Receiver<Batch>,
-    batch: std::vec::IntoIter<RecordedTick>,
+/// The ticks of a [`SessionReader`], read ahead on a thread, each made into a `T` there
+/// ([`ReadAhead::with`]; by default the [`RecordedTick`] itself).
+///
+/// Ticks handed back once used ([`ReadAhead::give_back`]) are dropped on the reading thread,
+/// where their buffers were allocated, and their batch's storage is reused: the caller's
+/// thread then neither frees nor allocates per tick.
+pub struct ReadAhead<T: Send + 'static = RecordedTick> {
+    rx: Receiver<Batch<T>>,
+    batch: std::vec::IntoIter<T>,
+    /// Used ticks, sent back to the reading thread a batch at a time.
+    spent: Vec<T>,
+    spent_tx: Option<SyncSender<Vec<T>>>,
     /// The reader thread (joined on drop, after the channel is closed).
     thread: Option<std::thread::JoinHandle<()>>,
     done: bool,
 }
 
-impl ReadAhead {
+impl ReadAhead<RecordedTick> {
     /// Starts reading `reader`'s ticks on a new thread.
-    pub fn new(reader: SessionReader) -> ReadAhead {
+    pub fn new(reader: SessionReader) -> Self {
+        Self::with(reader, |t| t)
+    }
+}
+
+impl<T: Send + 'static> ReadAhead<T> {
+    /// Starts reading `reader`'s ticks on a new thread, where `prepare` makes each into a `T`
+    /// (work on a tick that does not need the caller's state, moved off its thread).
+    pub fn with(
+        reader: SessionReader,
+        prepare: impl FnMut(RecordedTick) -> T + Send + 'static,
+    ) -> Self {
         let (tx, rx) = sync_channel(BATCHES);
+        let (spent_tx, spent_rx) = sync_channel(BATCHES);
         let path = reader.path().to_path_buf();
         let thread = std::thread::Builder::new()
             .name("tandem-read-ahead".into())
-            .spawn(move || read(reader, &tx));
+            .spawn(move || read(reader, prepare, &tx, &spent_rx));
+        let mut ahead = ReadAhead {
+            rx,
+            batch: Vec::new().into_iter(),
+            spent: Vec::new(),
+            spent_tx: Some(spent_tx),
+            thread: None,
+            done: false,
+        };
         match thread {
-            Ok(t) => ReadAhead {
-                rx,
-                batch: Vec::new().into_iter(),
-                thread: Some(t),
-                done: false,
-            },
+            Ok(t) => ahead.thread = Some(t),
             // No thread to be had (the reader went with the closure): the first read says so.
             Err(source) => {
                 let (tx, rx) = sync_channel(1);
@@ -51,18 +75,14 @@ impl ReadAhead {
                     action: "start the read-ahead thread",
                     source,
                 }));
-                ReadAhead {
-                    rx,
-                    batch: Vec::new().into_iter(),
-                    thread: None,
-                    done: false,
-                }
+                ahead.rx = rx;
             }
         }
+        ahead
     }
 
     /// The next tick, `None` at the end: [`SessionReader::next_tick`]'s sequence.
-    pub fn next_tick(&mut self) -> Result<Option<RecordedTick>, RecordingError> {
+    pub fn next_tick(&mut self) -> Result<Option<T>, RecordingError> {
         loop {
             if let Some(t) = self.batch.next() {
                 return Ok(Some(t));
@@ -83,11 +103,33 @@ impl ReadAhead {
             }
         }
     }
+
+    /// Hands back a tick the caller is done with, to be dropped on the reading thread.
+    /// Optional: a tick simply dropped is freed on the caller's thread.
+    pub fn give_back(&mut self, t: T) {
+        if self.spent.capacity() == 0 {
+            self.spent.reserve_exact(BATCH_TICKS);
+        }
+        self.spent.push(t);
+        if self.spent.len() < BATCH_TICKS {
+            return;
+        }
+        let full = std::mem::take(&mut self.spent);
+        if let Some(tx) = &self.spent_tx {
+            match tx.try_send(full) {
+                // The reading thread is behind on frees, or gone: free here.
+                Err(TrySendError::Full(_)) => {}
+                Err(TrySendError::Disconnected(_)) => self.spent_tx = None,
+                Ok(()) => {}
+            }
+        }
+    }
 }
 
-impl Drop for ReadAhead {
+impl<T: Send + 'static> Drop for ReadAhead<T> {
     fn drop(&mut self) {
-        // Closing the channel stops the thread at its next send.
+        // Closing the channels stops the thread at its next send.
+        self.spent_tx = None;
         let (_, rx) = sync_channel(0);
         drop(std::mem::replace(&mut self.rx, rx));
         if let Some(t) = self.thread.take() {
@@ -96,15 +138,28 @@ impl Drop for ReadAhead {
     }
 }
 
-/// The reader thread: batches of ticks until the end, an error, or a closed channel.
-fn read(mut reader: SessionReader, tx: &SyncSender<Batch>) {
-    let mut batch = Vec::with_capacity(BATCH_TICKS);
+/// The reader thread: batches of ticks until the end, an error, or a closed channel. A batch
+/// reuses the storage of one handed back, after dropping its ticks.
+fn read<T>(
+    mut reader: SessionReader,
+    mut prepare: impl FnMut(RecordedTick) -> T,
+    tx: &SyncSender<Batch<T>>,
+    spent: &Receiver<Vec<T>>,
+) {
+    let fresh = || match spent.try_recv() {
+        Ok(mut used) => {
+            used.clear();
+            used
+        }
+        Err(_) => Vec::with_capacity(BATCH_TICKS),
+    };
+    let mut batch = fresh();
     loop {
         match reader.next_tick() {
             Ok(Some(t)) => {
-                batch.push(t);
+                batch.push(prepare(t));
                 if batch.len() == BATCH_TICKS {
-                    let full = std::mem::replace(&mut batch, Vec::with_capacity(BATCH_TICKS));
+                    let full = std::mem::replace(&mut batch, fresh());
                     if tx.send(Ok(full)).is_err() {
                         return;
                     }

@@ -6,7 +6,7 @@
 mod common;
 
 use std::path::Path;
-use tandem_recording::read_ahead::ReadAhead;
+use tandem_recording::read_ahead::{self, ReadAhead};
 use tandem_recording::session::{
     RecordedTick, SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
 };
@@ -103,8 +103,12 @@ fn record(path: &Path) {
 }
 
 fn record_with(path: &Path, options: RecorderOptions) {
+    record_ticks(path, options, TICKS);
+}
+
+fn record_ticks(path: &Path, options: RecorderOptions, ticks: u64) {
     let mut rec = SessionRecorder::create(path, options, &info(), &[]).unwrap();
-    for t in 0..TICKS {
+    for t in 0..ticks {
         let (i, o) = tick(t);
         rec.record_tick(&i, &o).unwrap();
     }
@@ -283,4 +287,32 @@ fn reading_ahead_gives_the_readers_ticks_and_errors() {
         }
     }
     assert!(damaged > 10, "cuts that end on an error: {damaged}");
+}
+
+#[test]
+fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
+    // Long enough for many batches, so that handed-back batches are reused by the reader.
+    let d = common::tmp_dir("ticks-read-ahead-prepared");
+    let path = d.join("s.mcap");
+    let n = 20 * read_ahead::BATCH_TICKS as u64 + 7;
+    record_ticks(&path, RecorderOptions::new(), n);
+    let mut r = SessionReader::open(&path).unwrap();
+    let direct: Vec<String> = sequence(|| r.next_tick())
+        .0
+        .iter()
+        .map(|t| format!("{t:?}"))
+        .collect();
+    assert_eq!(direct.len() as u64, n);
+    let reader = SessionReader::open(&path).unwrap();
+    let mut ahead = ReadAhead::with(reader, |t| (t.tick, format!("{t:?}")));
+    let mut prepared = vec![];
+    while let Some(t) = ahead.next_tick().unwrap() {
+        prepared.push(t.1.clone());
+        assert_eq!(t.0, prepared.len() as u64 - 1, "in tick order");
+        // Every other tick handed back, the rest dropped here: both are allowed.
+        if t.0 % 2 == 0 {
+            ahead.give_back(t);
+        }
+    }
+    assert_eq!(prepared, direct);
 }

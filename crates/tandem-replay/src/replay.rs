@@ -283,7 +283,8 @@ impl Comparison {
     }
 
     /// Compares one tick's recorded messages with the replayed ones (in the same form);
-    /// `recorded` is the decoded recording (`None`: identical to `out`).
+    /// `recorded` is the decoded recording (`None`: identical to `out`, the usual case, which
+    /// only counts the messages).
     fn add(
         &mut self,
         rec: &Encoded,
@@ -291,7 +292,14 @@ impl Comparison {
         out: &TickOutput,
         recorded: Option<&TickOutput>,
     ) {
-        let recorded = recorded.unwrap_or(out);
+        let Some(recorded) = recorded else {
+            for (ch, _) in &rep.spans {
+                let d = &mut self.acc[ch.index()].diff;
+                d.recorded += 1;
+                d.replayed += 1;
+            }
+            return self.add_numeric(out, out);
+        };
         for (ch, ac) in OutputChannel::ALL.iter().zip(&mut self.acc) {
             let (mut a, mut b) = (rec.channel(*ch), rep.channel(*ch));
             let mut differs = 0;
@@ -311,7 +319,15 @@ impl Comparison {
                     ac.diff.first_divergence_time_s = Some(out.time);
                 }
             }
-            if let Some(d) = numeric_difference(*ch, recorded, out).filter(|d| d.is_finite()) {
+        }
+        self.add_numeric(recorded, out);
+    }
+
+    /// Adds the numeric differences of the channels that have one ([`numeric_difference`]).
+    fn add_numeric(&mut self, recorded: &TickOutput, out: &TickOutput) {
+        for ch in [OutputChannel::Guidance, OutputChannel::Authority] {
+            let ac = &mut self.acc[ch.index()];
+            if let Some(d) = numeric_difference(ch, recorded, out).filter(|d| d.is_finite()) {
                 ac.sum_sq += d * d;
                 ac.n += 1;
                 let m = ac.diff.max_difference.get_or_insert(0.0);
@@ -353,61 +369,76 @@ fn numeric_difference(ch: OutputChannel, a: &TickOutput, b: &TickOutput) -> Opti
     }
 }
 
-/// The encodings one tick is compared and digested in, reused from tick to tick. A schema
-/// v2 recording is compared in the wire form (no JSON is made); a v1 recording holds JSON,
-/// so the replayed tick is also encoded as JSON to compare it.
+/// A recorded tick with its output messages in the form it is compared in: the wire form
+/// (schema v2) or its JSON (v1). Made on the reading thread ([`ReadAhead::with`]).
+struct Prepared {
+    rt: RecordedTick,
+    rec: Encoded,
+    /// Whether `rec` is JSON (v1).
+    json: bool,
+    /// Why the recorded outputs do not encode (a plan or an event that is not JSON).
+    error: Option<serde_json::Error>,
+}
+
+impl Prepared {
+    fn new(rt: RecordedTick) -> Prepared {
+        let mut rec = Encoded::default();
+        let (json, error) = match rt.wire() {
+            Some(w) => (false, rec.wire(w).err()),
+            None => {
+                rec.recorded_json(&rt);
+                (true, None)
+            }
+        };
+        Prepared {
+            rt,
+            rec,
+            json,
+            error,
+        }
+    }
+}
+
+/// The encodings a replayed tick is compared and digested in, reused from tick to tick. A
+/// schema v2 recording is compared in the wire form (no JSON is made); a v1 recording holds
+/// JSON, so the replayed tick is also encoded as JSON to compare it.
 #[derive(Default)]
 struct Forms {
     /// The replayed messages, wire form.
     rep: Encoded,
-    /// The recorded messages: wire form (v2) or JSON (v1).
-    rec: Encoded,
     /// v1: the replayed messages as JSON.
     rep_json: Encoded,
-    /// Whether the last tick was compared as JSON.
-    json: bool,
 }
 
 impl Forms {
-    /// Encodes the recorded tick and the replayed `out`; true when they are identical.
-    fn compare(&mut self, rt: &RecordedTick, out: &TickOutput) -> serde_json::Result<bool> {
+    /// Encodes the replayed `out`; true when it is identical to the recorded tick.
+    fn compare(&mut self, p: &Prepared, out: &TickOutput) -> serde_json::Result<bool> {
         self.rep.wire(out)?;
-        self.json = match rt.wire() {
-            Some(w) => {
-                self.rec.wire(w)?;
-                false
-            }
-            None => {
-                self.rec.recorded_json(rt);
-                self.rep_json.json(out)?;
-                true
-            }
-        };
-        let (rec, rep) = self.compared();
+        if p.json {
+            self.rep_json.json(out)?;
+        }
+        let (rec, rep) = self.compared(p);
         Ok(rec.same(rep))
     }
 
     /// The recorded and replayed messages in the form they were compared in.
-    fn compared(&self) -> (&Encoded, &Encoded) {
-        (
-            &self.rec,
-            if self.json { &self.rep_json } else { &self.rep },
-        )
+    fn compared<'a>(&'a self, p: &'a Prepared) -> (&'a Encoded, &'a Encoded) {
+        (&p.rec, if p.json { &self.rep_json } else { &self.rep })
     }
 
     /// Adds the tick to both digests; `rec_out` is the recorded tick decoded (for v1, whose
     /// recorded JSON is not the wire form).
-    fn digest(&self, identical: bool, rec_out: &TickOutput, d: &mut Digests) {
+    fn digest(&self, identical: bool, p: &Prepared, rec_out: &TickOutput, d: &mut Digests) {
         if identical && d.rec.is_none() {
             self.rep.digest(&mut d.rep);
             return;
         }
         let rec = d.rec.get_or_insert_with(|| d.rep.clone());
         self.rep.digest(&mut d.rep);
-        if self.json {
+        if p.json {
             rec.add_tick(rec_out);
         } else {
-            self.rec.digest(rec);
+            p.rec.digest(rec);
         }
     }
 }
@@ -526,17 +557,17 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     let mut forms = Forms::default();
     let mut ticks = 0u64;
     let mut damage = None;
-    let mut reader = ReadAhead::new(s.reader);
+    let mut reader = ReadAhead::with(s.reader, Prepared::new);
     loop {
-        let rt = match reader.next_tick() {
-            Ok(Some(rt)) => rt,
+        let p = match reader.next_tick() {
+            Ok(Some(p)) => p,
             Ok(None) => break,
             Err(e) => {
                 damage = Some(e.to_string());
                 break;
             }
         };
-        let Some(input) = rt.input else {
+        let Some(input) = p.rt.input else {
             continue;
         };
         s.stack.tick(&input, &mut out);
@@ -546,24 +577,28 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
             tick: input.tick,
             source,
         };
+        if let Some(e) = p.error {
+            return Err(encode(e));
+        }
         // When every message of the tick is byte-identical the recorded outputs are the
         // replayed ones: decode the recording only for ticks that differ.
-        let identical = forms.compare(&rt, &out).map_err(encode)?;
+        let identical = forms.compare(&p, &out).map_err(encode)?;
         if identical {
             decoder.skip(Some(&input), &out);
         } else {
-            rt.decode(&mut decoder, &mut recorded)
+            p.rt.decode(&mut decoder, &mut recorded)
                 .map_err(|e| ReplayError::decode(&pstr, e))?;
         }
         let rec_out = if identical { &out } else { &recorded };
-        forms.digest(identical, rec_out, &mut digests);
+        forms.digest(identical, &p, rec_out, &mut digests);
         rec_summary.add(&input, rec_out);
         rep_summary.add(&input, &out);
-        let (rec, rep) = forms.compared();
+        let (rec, rep) = forms.compared(&p);
         cmp.add(rec, rep, &out, (!identical).then_some(&recorded));
         if let Some(w) = s.writer.as_mut() {
             w.record_tick(&input, &out)?;
         }
+        reader.give_back(p);
     }
     if ticks == 0 {
         // "Bit-identical: 0 ticks" would read as a pass: nothing was compared.
