@@ -40,16 +40,18 @@ pub struct ReadAhead<T: Send + 'static = RecordedTick> {
 impl ReadAhead<RecordedTick> {
     /// Starts reading `reader`'s ticks on a new thread.
     pub fn new(reader: SessionReader) -> Self {
-        Self::with(reader, |t| t)
+        Self::with(reader, |t, slot| *slot = t)
     }
 }
 
-impl<T: Send + 'static> ReadAhead<T> {
+impl<T: Send + Default + 'static> ReadAhead<T> {
     /// Starts reading `reader`'s ticks on a new thread, where `prepare` makes each into a `T`
-    /// (work on a tick that does not need the caller's state, moved off its thread).
+    /// (work on a tick that does not need the caller's state, moved off its thread). It fills
+    /// a `T` handed back earlier when there is one, so that its buffers are reused, or a new
+    /// one.
     pub fn with(
         reader: SessionReader,
-        prepare: impl FnMut(RecordedTick) -> T + Send + 'static,
+        prepare: impl FnMut(RecordedTick, &mut T) + Send + 'static,
     ) -> Self {
         let (tx, rx) = sync_channel(BATCHES);
         let (spent_tx, spent_rx) = sync_channel(BATCHES);
@@ -104,8 +106,8 @@ impl<T: Send + 'static> ReadAhead<T> {
         }
     }
 
-    /// Hands back a tick the caller is done with, to be dropped on the reading thread.
-    /// Optional: a tick simply dropped is freed on the caller's thread.
+    /// Hands back a tick the caller is done with, to be reused (or dropped) on the reading
+    /// thread. Optional: a tick simply dropped is freed on the caller's thread.
     pub fn give_back(&mut self, t: T) {
         if self.spent.capacity() == 0 {
             self.spent.reserve_exact(BATCH_TICKS);
@@ -138,28 +140,53 @@ impl<T: Send + 'static> Drop for ReadAhead<T> {
     }
 }
 
-/// The reader thread: batches of ticks until the end, an error, or a closed channel. A batch
-/// reuses the storage of one handed back, after dropping its ticks.
-fn read<T>(
+/// Values handed back, to be filled again, and the batches' storage.
+struct Pool<T> {
+    free: Vec<T>,
+    batches: Vec<Vec<T>>,
+}
+
+impl<T: Default> Pool<T> {
+    /// A value to fill: one handed back if any (taking the next returned batch when the pool
+    /// is empty), else a new one.
+    fn value(&mut self, spent: &Receiver<Vec<T>>) -> T {
+        if self.free.is_empty()
+            && let Ok(mut used) = spent.try_recv()
+        {
+            self.free.append(&mut used);
+            self.batches.push(used);
+        }
+        self.free.pop().unwrap_or_default()
+    }
+
+    /// Empty storage for the next batch.
+    fn batch(&mut self) -> Vec<T> {
+        self.batches
+            .pop()
+            .unwrap_or_else(|| Vec::with_capacity(BATCH_TICKS))
+    }
+}
+
+/// The reader thread: batches of ticks until the end, an error, or a closed channel.
+fn read<T: Default>(
     mut reader: SessionReader,
-    mut prepare: impl FnMut(RecordedTick) -> T,
+    mut prepare: impl FnMut(RecordedTick, &mut T),
     tx: &SyncSender<Batch<T>>,
     spent: &Receiver<Vec<T>>,
 ) {
-    let fresh = || match spent.try_recv() {
-        Ok(mut used) => {
-            used.clear();
-            used
-        }
-        Err(_) => Vec::with_capacity(BATCH_TICKS),
+    let mut pool = Pool {
+        free: Vec::new(),
+        batches: Vec::new(),
     };
-    let mut batch = fresh();
+    let mut batch = pool.batch();
     loop {
         match reader.next_tick() {
             Ok(Some(t)) => {
-                batch.push(prepare(t));
+                let mut value = pool.value(spent);
+                prepare(t, &mut value);
+                batch.push(value);
                 if batch.len() == BATCH_TICKS {
-                    let full = std::mem::replace(&mut batch, fresh());
+                    let full = std::mem::replace(&mut batch, pool.batch());
                     if tx.send(Ok(full)).is_err() {
                         return;
                     }

@@ -304,7 +304,12 @@ fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
         .collect();
     assert_eq!(direct.len() as u64, n);
     let reader = SessionReader::open(&path).unwrap();
-    let mut ahead = ReadAhead::with(reader, |t| (t.tick, format!("{t:?}")));
+    // Each value is filled in place: a handed-back one keeps its old text until then.
+    let mut ahead = ReadAhead::with(reader, |t, slot: &mut (u64, String)| {
+        slot.1.clear();
+        slot.1.push_str(&format!("{t:?}"));
+        slot.0 = t.tick;
+    });
     let mut prepared = vec![];
     while let Some(t) = ahead.next_tick().unwrap() {
         prepared.push(t.1.clone());

@@ -369,76 +369,61 @@ fn numeric_difference(ch: OutputChannel, a: &TickOutput, b: &TickOutput) -> Opti
     }
 }
 
-/// A recorded tick with its output messages in the form it is compared in: the wire form
-/// (schema v2) or its JSON (v1). Made on the reading thread ([`ReadAhead::with`]).
-struct Prepared {
-    rt: RecordedTick,
-    rec: Encoded,
-    /// Whether `rec` is JSON (v1).
-    json: bool,
-    /// Why the recorded outputs do not encode (a plan or an event that is not JSON).
-    error: Option<serde_json::Error>,
-}
-
-impl Prepared {
-    fn new(rt: RecordedTick) -> Prepared {
-        let mut rec = Encoded::default();
-        let (json, error) = match rt.wire() {
-            Some(w) => (false, rec.wire(w).err()),
-            None => {
-                rec.recorded_json(&rt);
-                (true, None)
-            }
-        };
-        Prepared {
-            rt,
-            rec,
-            json,
-            error,
-        }
-    }
-}
-
-/// The encodings a replayed tick is compared and digested in, reused from tick to tick. A
-/// schema v2 recording is compared in the wire form (no JSON is made); a v1 recording holds
-/// JSON, so the replayed tick is also encoded as JSON to compare it.
+/// The encodings one tick is compared and digested in, reused from tick to tick. A schema
+/// v2 recording is compared in the wire form (no JSON is made); a v1 recording holds JSON,
+/// so the replayed tick is also encoded as JSON to compare it.
 #[derive(Default)]
 struct Forms {
     /// The replayed messages, wire form.
     rep: Encoded,
+    /// The recorded messages: wire form (v2) or JSON (v1).
+    rec: Encoded,
     /// v1: the replayed messages as JSON.
     rep_json: Encoded,
+    /// Whether the last tick was compared as JSON.
+    json: bool,
 }
 
 impl Forms {
-    /// Encodes the replayed `out`; true when it is identical to the recorded tick.
-    fn compare(&mut self, p: &Prepared, out: &TickOutput) -> serde_json::Result<bool> {
+    /// Encodes the recorded tick and the replayed `out`; true when they are identical.
+    fn compare(&mut self, rt: &RecordedTick, out: &TickOutput) -> serde_json::Result<bool> {
         self.rep.wire(out)?;
-        if p.json {
-            self.rep_json.json(out)?;
-        }
-        let (rec, rep) = self.compared(p);
+        self.json = match rt.wire() {
+            Some(w) => {
+                self.rec.wire(w)?;
+                false
+            }
+            None => {
+                self.rec.recorded_json(rt);
+                self.rep_json.json(out)?;
+                true
+            }
+        };
+        let (rec, rep) = self.compared();
         Ok(rec.same(rep))
     }
 
     /// The recorded and replayed messages in the form they were compared in.
-    fn compared<'a>(&'a self, p: &'a Prepared) -> (&'a Encoded, &'a Encoded) {
-        (&p.rec, if p.json { &self.rep_json } else { &self.rep })
+    fn compared(&self) -> (&Encoded, &Encoded) {
+        (
+            &self.rec,
+            if self.json { &self.rep_json } else { &self.rep },
+        )
     }
 
     /// Adds the tick to both digests; `rec_out` is the recorded tick decoded (for v1, whose
     /// recorded JSON is not the wire form).
-    fn digest(&self, identical: bool, p: &Prepared, rec_out: &TickOutput, d: &mut Digests) {
+    fn digest(&self, identical: bool, rec_out: &TickOutput, d: &mut Digests) {
         if identical && d.rec.is_none() {
             self.rep.digest(&mut d.rep);
             return;
         }
         let rec = d.rec.get_or_insert_with(|| d.rep.clone());
         self.rep.digest(&mut d.rep);
-        if p.json {
+        if self.json {
             rec.add_tick(rec_out);
         } else {
-            p.rec.digest(rec);
+            self.rec.digest(rec);
         }
     }
 }
@@ -557,17 +542,17 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
     let mut forms = Forms::default();
     let mut ticks = 0u64;
     let mut damage = None;
-    let mut reader = ReadAhead::with(s.reader, Prepared::new);
+    let mut reader = ReadAhead::new(s.reader);
     loop {
-        let p = match reader.next_tick() {
-            Ok(Some(p)) => p,
+        let rt = match reader.next_tick() {
+            Ok(Some(rt)) => rt,
             Ok(None) => break,
             Err(e) => {
                 damage = Some(e.to_string());
                 break;
             }
         };
-        let Some(input) = p.rt.input else {
+        let Some(input) = rt.input else {
             continue;
         };
         s.stack.tick(&input, &mut out);
@@ -577,28 +562,26 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
             tick: input.tick,
             source,
         };
-        if let Some(e) = p.error {
-            return Err(encode(e));
-        }
         // When every message of the tick is byte-identical the recorded outputs are the
         // replayed ones: decode the recording only for ticks that differ.
-        let identical = forms.compare(&p, &out).map_err(encode)?;
+        let identical = forms.compare(&rt, &out).map_err(encode)?;
         if identical {
             decoder.skip(Some(&input), &out);
         } else {
-            p.rt.decode(&mut decoder, &mut recorded)
+            rt.decode(&mut decoder, &mut recorded)
                 .map_err(|e| ReplayError::decode(&pstr, e))?;
         }
         let rec_out = if identical { &out } else { &recorded };
-        forms.digest(identical, &p, rec_out, &mut digests);
+        forms.digest(identical, rec_out, &mut digests);
         rec_summary.add(&input, rec_out);
         rep_summary.add(&input, &out);
-        let (rec, rep) = forms.compared(&p);
+        let (rec, rep) = forms.compared();
         cmp.add(rec, rep, &out, (!identical).then_some(&recorded));
         if let Some(w) = s.writer.as_mut() {
             w.record_tick(&input, &out)?;
         }
-        reader.give_back(p);
+        // Freed (or refilled) on the reading thread, where it was allocated.
+        reader.give_back(rt);
     }
     if ticks == 0 {
         // "Bit-identical: 0 ticks" would read as a pass: nothing was compared.
