@@ -504,7 +504,7 @@ impl RecordedTick {
     /// True if the tick has a message on `channel` (without encoding anything).
     pub fn has(&self, channel: OutputChannel) -> bool {
         match &self.wire {
-            Some(w) => w.messages().any(|m| m.channel() == channel),
+            Some(w) => channel.message(w, 0).is_some(),
             None => self.json.iter().any(|(t, _)| t == channel.topic()),
         }
     }

@@ -155,7 +155,7 @@ macro_rules! output_channels {
             }
 
             /// The `k`-th message of this channel in `out`.
-            fn message(self, out: &TickOutput, k: usize) -> Option<OutputMessage<'_>> {
+            pub fn message(self, out: &TickOutput, k: usize) -> Option<OutputMessage<'_>> {
                 match self {
                     $(OutputChannel::$variant => {
                         nth!($mult, out.$field, k).map(OutputMessage::$variant)
