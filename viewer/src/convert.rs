@@ -8,6 +8,7 @@ use rerun::RecordingStream;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
+use tandem_recording::read_ahead::ReadAhead;
 use tandem_recording::session::{RecordedTick, SessionReader};
 use tandem_session::TickOutput;
 use tandem_session::channel::{OutputChannel, TickDecoder};
@@ -115,6 +116,7 @@ fn convert_readers(
         s.notes.extend(note);
         stats.sessions.push(s);
     }
+    out.flush_series();
     stats.entity_paths = std::mem::take(&mut out.paths);
     stats.timelines = std::mem::take(&mut out.timelines);
     stats.log_error_count = out.error_count;
@@ -161,7 +163,7 @@ fn has_discrete(rt: &RecordedTick) -> bool {
 fn convert_session(
     out: &mut Out,
     path: &Path,
-    mut reader: SessionReader,
+    reader: SessionReader,
     paths: Paths,
     opts: &ViewOptions,
 ) -> crate::SessionStats {
@@ -186,6 +188,8 @@ fn convert_session(
     let mut decoder = TickDecoder::new(model);
     let mut tick = TickOutput::default();
     let mut bad = 0u64;
+    // Read and decompressed on a thread of its own, while this one logs.
+    let mut reader = ReadAhead::new(reader);
     loop {
         let rt: RecordedTick = match reader.next_tick() {
             Ok(Some(t)) => t,
@@ -205,6 +209,7 @@ fn convert_session(
             // if decoded: without an event message the tick's events are empty.
             decoder.skip(rt.input.as_ref(), &TickOutput::default());
             lg.count_tick(tick_time(&rt), rt.input.as_ref().map(|i| &i.pose.position));
+            reader.give_back(rt);
             continue;
         }
         rt.decode_lenient(&mut decoder, None, &mut tick, |e| {
@@ -216,6 +221,7 @@ fn convert_session(
             }
         });
         lg.log_tick(out, rt.input.as_ref(), &tick);
+        reader.give_back(rt);
     }
     if bad > MAX_DAMAGE_LINES as u64 {
         lg.stats

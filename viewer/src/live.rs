@@ -53,7 +53,7 @@ impl LiveView {
             comparison: false,
         };
         crate::blueprint::send(&rec, &layout)?;
-        let mut out = Out::new(rec);
+        let mut out = Out::live(rec);
         let mut logger = SessionLogger::new(Paths::lone(), opts);
         logger.stats.source = String::new();
         logger.log_model(&mut out, model, object);
@@ -73,6 +73,7 @@ impl LiveView {
     /// Flushes the stream and returns what was logged.
     pub fn finish(mut self) -> Result<ConversionStats, ViewerError> {
         self.logger.finish(&mut self.out);
+        self.out.flush_series();
         self.out
             .rec
             .flush_with_timeout(std::time::Duration::from_secs(10))

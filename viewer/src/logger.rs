@@ -13,6 +13,18 @@ use tandem_session::{TickInput, TickOutput};
 /// How many log errors are kept as text.
 const MAX_LOG_ERRORS: usize = 8;
 
+/// Values of one time series not sent yet, with their times.
+#[derive(Default)]
+struct SeriesColumn {
+    ticks: Vec<i64>,
+    times_ns: Vec<i64>,
+    values: Vec<f64>,
+}
+
+/// Values a series collects before they are sent as one column, offline: a 10-minute
+/// recording at the default view rate sends each series in 8 columns instead of 30 000 rows.
+pub(crate) const SERIES_COLUMN: usize = 4096;
+
 /// The stream plus what was logged to it (entity paths, timelines, refused calls).
 pub(crate) struct Out {
     pub(crate) rec: RecordingStream,
@@ -20,17 +32,79 @@ pub(crate) struct Out {
     pub(crate) timelines: BTreeSet<String>,
     pub(crate) error_count: u64,
     pub(crate) errors: Vec<String>,
+    /// The time set last ([`Out::set_time`]): tick, session time in ns.
+    now: (i64, i64),
+    /// Scalars waiting to be sent by column ([`Out::scalar`]), by entity path.
+    series: BTreeMap<String, SeriesColumn>,
+    /// How many values a series collects before they are sent (1: each at once, live).
+    column_len: usize,
 }
 
 impl Out {
+    /// Offline: series values are sent by columns of [`SERIES_COLUMN`] (and the rest by
+    /// [`Out::flush_series`]).
     pub(crate) fn new(rec: RecordingStream) -> Self {
+        Self::with_column(rec, SERIES_COLUMN)
+    }
+
+    /// Live: every series value is sent at once, so that the viewer shows it while the
+    /// session runs.
+    pub(crate) fn live(rec: RecordingStream) -> Self {
+        Self::with_column(rec, 1)
+    }
+
+    fn with_column(rec: RecordingStream, column_len: usize) -> Self {
         Out {
             rec,
             paths: BTreeSet::new(),
             timelines: BTreeSet::new(),
             error_count: 0,
             errors: Vec::new(),
+            now: (0, 0),
+            series: BTreeMap::new(),
+            column_len: column_len.max(1),
         }
+    }
+
+    /// One value of the time series at `path`, at the time set last. Sent with the values
+    /// before it once the series holds a column's worth.
+    pub(crate) fn scalar(&mut self, path: &str, v: f64) {
+        self.note(path);
+        if !self.series.contains_key(path) {
+            self.series
+                .insert(path.to_string(), SeriesColumn::default());
+        }
+        let Some(col) = self.series.get_mut(path) else {
+            return;
+        };
+        col.ticks.push(self.now.0);
+        col.times_ns.push(self.now.1);
+        col.values.push(v);
+        if col.values.len() >= self.column_len {
+            let col = std::mem::take(col);
+            self.send_series(path, col);
+        }
+    }
+
+    /// Sends every series value not sent yet. Call it before the stream is flushed.
+    pub(crate) fn flush_series(&mut self) {
+        for (path, col) in std::mem::take(&mut self.series) {
+            if !col.values.is_empty() {
+                self.send_series(&path, col);
+            }
+        }
+    }
+
+    fn send_series(&mut self, path: &str, col: SeriesColumn) {
+        let indexes = [
+            rerun::TimeColumn::new_sequence(TIMELINE_TICK, col.ticks),
+            rerun::TimeColumn::new_duration_nanos(TIMELINE_TIME, col.times_ns),
+        ];
+        let r = rerun::Scalars::new(col.values)
+            .columns_of_unit_batches()
+            .map_err(rerun::RecordingStreamError::from)
+            .and_then(|columns| self.rec.send_columns(path, indexes, columns));
+        self.result(r);
     }
 
     fn note(&mut self, path: &str) {
@@ -68,10 +142,11 @@ impl Out {
         // Negative before the event a comparison is aligned on.
         let t = if time.is_finite() { time } else { 0.0 };
         let ns = (t * 1e9).round().clamp(-9.0e18, 9.0e18) as i64;
+        let tick = i64::try_from(tick).unwrap_or(i64::MAX);
+        self.now = (tick, ns);
         self.rec
             .set_time(TIMELINE_TIME, rerun::TimeCell::from_duration_nanos(ns));
-        self.rec
-            .set_time_sequence(TIMELINE_TICK, i64::try_from(tick).unwrap_or(i64::MAX));
+        self.rec.set_time_sequence(TIMELINE_TICK, tick);
     }
 }
 
@@ -443,7 +518,7 @@ impl SessionLogger {
                 out.log_static(&path, &st);
             }
         }
-        out.log(&path, &rerun::Scalars::single(v));
+        out.scalar(&path, v);
     }
 
     /// Notes a tick (every tick, decimated or not): counters and the last device position.

@@ -341,3 +341,48 @@ fn decimation_logs_exactly_the_due_ticks_and_every_plan_and_event() {
         assert!(plans >= 1 && events >= 1);
     }
 }
+
+/// Series values are sent by columns: every value reaches the stream once, in tick order,
+/// both those of full columns and the rest sent when the conversion ends.
+#[test]
+fn series_values_all_reach_the_stream_by_columns() {
+    let path = common::tmp_dir("series-columns").join("trial.mcap");
+    common::record_trial(&path, 6.0, 1);
+    // 1 kHz view rate: more values than one column holds.
+    let opts = ViewOptions {
+        view_rate_hz: 1000.0,
+        ..Default::default()
+    };
+    let (rec, storage) = rerun::RecordingStreamBuilder::new("series-columns")
+        .memory()
+        .unwrap();
+    let stats = tandem_viewer::convert_into(&rec, &[path], &opts).unwrap();
+    rec.flush_blocking().unwrap();
+    let logged = stats.sessions[0].ticks_logged;
+    assert!(
+        logged > 4096,
+        "{logged} ticks logged: not more than a column"
+    );
+    let mut ticks = vec![];
+    for m in storage.take() {
+        let rerun::log::LogMsg::ArrowMsg(_, arrow) = m else {
+            continue;
+        };
+        let chunk = rerun::log::Chunk::from_arrow_msg(&arrow).unwrap();
+        if chunk.is_static() || chunk.entity_path().to_string() != "/series/authority/alpha" {
+            continue;
+        }
+        let name = rerun::time::TimelineName::from(tandem_viewer::TIMELINE_TICK);
+        let tick = chunk.timelines().get(&name).unwrap();
+        ticks.extend(tick.times_raw().iter().copied());
+    }
+    assert_eq!(
+        ticks.len() as u64,
+        logged,
+        "one alpha value per logged tick"
+    );
+    assert!(
+        ticks.windows(2).all(|w| w[0] < w[1]),
+        "in tick order, once each"
+    );
+}
