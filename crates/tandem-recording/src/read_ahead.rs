@@ -23,9 +23,9 @@ type Batch<T> = Result<Vec<T>, RecordingError>;
 /// The ticks of a [`SessionReader`], read ahead on a thread, each made into a `T` there
 /// ([`ReadAhead::with`]; by default the [`RecordedTick`] itself).
 ///
-/// Ticks handed back once used ([`ReadAhead::give_back`]) are dropped on the reading thread,
-/// where their buffers were allocated, and their batch's storage is reused: the caller's
-/// thread then neither frees nor allocates per tick.
+/// Ticks handed back once used ([`ReadAhead::give_back`]) go back to the reading thread:
+/// the next ticks are decoded into their buffers ([`SessionReader::recycle`]) and their
+/// batch's storage is reused, so that neither thread allocates or frees per tick.
 pub struct ReadAhead<T: Send + 'static = RecordedTick> {
     rx: Receiver<Batch<T>>,
     batch: std::vec::IntoIter<T>,
@@ -40,7 +40,7 @@ pub struct ReadAhead<T: Send + 'static = RecordedTick> {
 impl ReadAhead<RecordedTick> {
     /// Starts reading `reader`'s ticks on a new thread.
     pub fn new(reader: SessionReader) -> Self {
-        Self::with(reader, |t, slot| *slot = t)
+        Self::with(reader, |t, slot| std::mem::replace(slot, t))
     }
 }
 
@@ -48,10 +48,11 @@ impl<T: Send + Default + 'static> ReadAhead<T> {
     /// Starts reading `reader`'s ticks on a new thread, where `prepare` makes each into a `T`
     /// (work on a tick that does not need the caller's state, moved off its thread). It fills
     /// a `T` handed back earlier when there is one, so that its buffers are reused, or a new
-    /// one.
+    /// one, and returns a tick it no longer needs (the one it was given, or one it held),
+    /// whose buffers the reader decodes the next ticks into.
     pub fn with(
         reader: SessionReader,
-        prepare: impl FnMut(RecordedTick, &mut T) + Send + 'static,
+        prepare: impl FnMut(RecordedTick, &mut T) -> RecordedTick + Send + 'static,
     ) -> Self {
         let (tx, rx) = sync_channel(BATCHES);
         let (spent_tx, spent_rx) = sync_channel(BATCHES);
@@ -170,7 +171,7 @@ impl<T: Default> Pool<T> {
 /// The reader thread: batches of ticks until the end, an error, or a closed channel.
 fn read<T: Default>(
     mut reader: SessionReader,
-    mut prepare: impl FnMut(RecordedTick, &mut T),
+    mut prepare: impl FnMut(RecordedTick, &mut T) -> RecordedTick,
     tx: &SyncSender<Batch<T>>,
     spent: &Receiver<Vec<T>>,
 ) {
@@ -183,7 +184,8 @@ fn read<T: Default>(
         match reader.next_tick() {
             Ok(Some(t)) => {
                 let mut value = pool.value(spent);
-                prepare(t, &mut value);
+                let used = prepare(t, &mut value);
+                reader.recycle(used);
                 batch.push(value);
                 if batch.len() == BATCH_TICKS {
                     let full = std::mem::replace(&mut batch, pool.batch());

@@ -459,6 +459,21 @@ pub struct RecordedTick {
 }
 
 impl RecordedTick {
+    /// Becomes the block's tick `b` (schema v2), keeping its own buffers; `b` is left with
+    /// the storage of the output this tick held, for the next block.
+    fn refill(&mut self, b: &mut BlockTick) {
+        self.tick = b.input.tick;
+        self.log_time_ns = b.log_time_ns;
+        self.input = Some(b.input);
+        self.json.clear();
+        self.encoded = std::cell::OnceCell::new();
+        self.loop_timing.clear();
+        match &mut self.wire {
+            Some(w) => std::mem::swap(&mut **w, &mut b.output),
+            None => self.wire = Some(Box::new(std::mem::take(&mut b.output))),
+        }
+    }
+
     /// Adds a message of the tick other than its input: loop timing apart, outputs in order.
     fn push(&mut self, m: RawMessage) {
         if &*m.topic == topics::SESSION_LOOP {
@@ -584,7 +599,12 @@ pub struct SessionReader {
     block: Vec<BlockTick>,
     /// Decoding buffers (schema v2).
     scratch: crate::ticks::BlockScratch,
+    /// Ticks handed back ([`Self::recycle`]), to be filled again.
+    free: Vec<RecordedTick>,
 }
+
+/// Most ticks a [`SessionReader`] keeps for reuse ([`SessionReader::recycle`]): two blocks'.
+pub const REUSED_TICKS: usize = 2 * crate::ticks::BLOCK_TICKS;
 
 impl SessionReader {
     /// Opens a recording and reads its `/session/info`. Refuses another schema version with
@@ -631,6 +651,7 @@ impl SessionReader {
             queue: Default::default(),
             block: Vec::new(),
             scratch: Default::default(),
+            free: Vec::new(),
         })
     }
 
@@ -776,16 +797,21 @@ impl SessionReader {
             self.done = true;
             return Err(damaged(e));
         }
-        for b in self.block.drain(..) {
-            self.queue.push_back(RecordedTick {
-                tick: b.input.tick,
-                log_time_ns: b.log_time_ns,
-                input: Some(b.input),
-                wire: Some(Box::new(b.output)),
-                ..Default::default()
-            });
+        for b in &mut self.block {
+            let mut t = self.free.pop().unwrap_or_default();
+            t.refill(b);
+            self.queue.push_back(t);
         }
         Ok(())
+    }
+
+    /// Takes back a tick the caller is done with: the next ticks are decoded into its buffers
+    /// (schema v2), so that reading allocates nothing per tick. Optional; at most
+    /// [`REUSED_TICKS`] are kept, the rest dropped.
+    pub fn recycle(&mut self, t: RecordedTick) {
+        if self.free.len() < REUSED_TICKS {
+            self.free.push(t);
+        }
     }
 
     /// Adds the `/session/loop` messages before the next block to `t`. Damage met on the way

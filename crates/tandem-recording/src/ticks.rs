@@ -202,27 +202,127 @@ struct TickBlockRef<'a> {
     data: std::borrow::Cow<'a, str>,
 }
 
+/// The envelope exactly as [`encode_block_message`] writes it, `{"first_tick":N,"ticks":n,
+/// "data":"…"}`, read without a JSON parser: (first tick, ticks, the base64). `None` for any
+/// other text, which the JSON parser then reads (and names what is wrong with it).
+fn written_envelope(data: &[u8]) -> Option<(u64, u32, &[u8])> {
+    let (first_tick, rest) = json_integer(data.strip_prefix(b"{\"first_tick\":")?)?;
+    let (ticks, rest) = json_integer(rest.strip_prefix(b",\"ticks\":")?)?;
+    let b64 = rest.strip_prefix(b",\"data\":\"")?.strip_suffix(b"\"}")?;
+    Some((first_tick, u32::try_from(ticks).ok()?, b64))
+}
+
+/// A non-negative JSON integer at the start of `s` (no sign, no leading zero), and the rest.
+fn json_integer(s: &[u8]) -> Option<(u64, &[u8])> {
+    let digits = s.iter().take_while(|b| b.is_ascii_digit()).count();
+    if digits == 0 || (digits > 1 && s[0] == b'0') {
+        return None;
+    }
+    let mut v = 0u64;
+    for &b in &s[..digits] {
+        v = v.checked_mul(10)?.checked_add(u64::from(b - b'0'))?;
+    }
+    Some((v, &s[digits..]))
+}
+
+/// Reads a `/session/ticks` envelope, its data decoded into `bytes`: (first tick, ticks).
+fn read_envelope(data: &[u8], bytes: &mut Vec<u8>) -> Result<(u64, u32), String> {
+    bytes.clear();
+    // The base64 alphabet has no character a JSON string escapes, so when the written
+    // envelope's data decodes, it is the string a JSON parser reads (scanning it for escapes
+    // was 4% of a whole-process replay). Anything else goes through the parser.
+    if let Some((first_tick, ticks, b64)) = written_envelope(data) {
+        if BASE64.decode_vec(b64, bytes).is_ok() {
+            return Ok((first_tick, ticks));
+        }
+        bytes.clear();
+    }
+    let msg: TickBlockRef<'_> = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+    BASE64
+        .decode_vec(msg.data.as_bytes(), bytes)
+        .map_err(|e| format!("data is not base64: {e}"))?;
+    Ok((msg.first_tick, msg.ticks))
+}
+
 /// Decodes a `/session/ticks` message into `out`; the error says why it does not decode.
 pub(crate) fn decode_block(
     data: &[u8],
     scratch: &mut BlockScratch,
     out: &mut Vec<BlockTick>,
 ) -> Result<(), String> {
-    let msg: TickBlockRef<'_> = serde_json::from_slice(data).map_err(|e| e.to_string())?;
-    scratch.bytes.clear();
-    BASE64
-        .decode_vec(msg.data.as_bytes(), &mut scratch.bytes)
-        .map_err(|e| format!("data is not base64: {e}"))?;
+    let (first_tick, ticks) = read_envelope(data, &mut scratch.bytes)?;
     tick_block::decode_with(&scratch.bytes, &mut scratch.block, out).map_err(|e| e.to_string())?;
     let first = out.first().map(|t| t.input.tick);
-    if out.len() != msg.ticks as usize || (first.is_some() && first != Some(msg.first_tick)) {
+    if out.len() != ticks as usize || (first.is_some() && first != Some(first_tick)) {
         return Err(format!(
-            "the message says {} ticks from tick {}, the block holds {} from tick {}",
-            msg.ticks,
-            msg.first_tick,
+            "the message says {ticks} ticks from tick {first_tick}, the block holds {} from tick {}",
             out.len(),
             first.map_or("-".to_string(), |t| t.to_string())
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// What the JSON parser alone makes of an envelope: (first tick, ticks, data decoded).
+    fn parsed(data: &[u8]) -> Result<(u64, u32, Vec<u8>), String> {
+        let msg: TickBlockRef<'_> = serde_json::from_slice(data).map_err(|e| e.to_string())?;
+        let mut bytes = vec![];
+        BASE64
+            .decode_vec(msg.data.as_bytes(), &mut bytes)
+            .map_err(|e| format!("data is not base64: {e}"))?;
+        Ok((msg.first_tick, msg.ticks, bytes))
+    }
+
+    #[test]
+    fn envelopes_read_without_the_parser_are_what_the_parser_reads() {
+        let b64 = BASE64.encode(b"block bytes \xfb\xef\xbe\xff\xfe\xff: base64 with + and /");
+        assert!(b64.contains('/') && b64.contains('+'), "{b64}");
+        let cases = [
+            format!(r#"{{"first_tick":120,"ticks":50,"data":"{b64}"}}"#),
+            r#"{"first_tick":0,"ticks":0,"data":""}"#.to_string(),
+            format!(r#"{{ "first_tick":120,"ticks":50,"data":"{b64}"}}"#),
+            format!(r#"{{"ticks":50,"first_tick":120,"data":"{b64}"}}"#),
+            format!(
+                r#"{{"first_tick":120,"ticks":50,"data":"{}"}}"#,
+                b64.replace('/', "\\/")
+            ),
+            format!(r#"{{"first_tick":0120,"ticks":50,"data":"{b64}"}}"#),
+            format!(r#"{{"first_tick":120,"ticks":5000000000,"data":"{b64}"}}"#),
+            format!(r#"{{"first_tick":18446744073709551616,"ticks":1,"data":"{b64}"}}"#),
+            format!(r#"{{"first_tick":120,"ticks":50,"data":"{b64}"}} "#),
+            r#"{"first_tick":120,"ticks":50,"data":"ab\"cd"}"#.to_string(),
+            r#"{"first_tick":120,"ticks":50,"data":"not base64!"}"#.to_string(),
+            r#"{"first_tick":120,"ticks":50,"data":"AAAA"#.to_string(),
+        ];
+        for c in &cases {
+            let mut bytes = vec![7];
+            let got = read_envelope(c.as_bytes(), &mut bytes).map(|(f, t)| (f, t, bytes));
+            assert_eq!(got, parsed(c.as_bytes()), "{c}");
+        }
+        // The first two are read without the parser, the rest by it.
+        let fast: Vec<bool> = cases
+            .iter()
+            .map(|c| written_envelope(c.as_bytes()).is_some())
+            .collect();
+        assert_eq!(&fast[..3], &[true, true, false]);
+    }
+
+    #[test]
+    fn the_written_envelope_is_read_without_the_parser() {
+        let mut raw = vec![];
+        let (input, output) = (TickInput::default(), TickOutput::default());
+        tick_block::push_raw(&mut raw, 5, &input, &output).unwrap();
+        let mut msg = vec![];
+        encode_block_message(&raw, &mut msg).unwrap();
+        let (first_tick, ticks, _) = written_envelope(&msg).unwrap();
+        assert_eq!((first_tick, ticks), (0, 1));
+        let mut bytes = vec![];
+        let got = read_envelope(&msg, &mut bytes).map(|(f, t)| (f, t, bytes));
+        assert_eq!(got, parsed(&msg));
+    }
 }

@@ -309,6 +309,7 @@ fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
         slot.1.clear();
         slot.1.push_str(&format!("{t:?}"));
         slot.0 = t.tick;
+        t
     });
     let mut prepared = vec![];
     while let Some(t) = ahead.next_tick().unwrap() {
@@ -320,4 +321,41 @@ fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
         }
     }
     assert_eq!(prepared, direct);
+}
+
+#[test]
+fn ticks_decoded_into_recycled_ones_are_the_fresh_ones() {
+    let d = common::tmp_dir("ticks-recycled");
+    let path = d.join("s.mcap");
+    // More than the read-ahead holds, so that its reader gets ticks back before the end.
+    let n = 20 * read_ahead::BATCH_TICKS as u64 + 7;
+    record_ticks(&path, RecorderOptions::new(), n);
+    let mut r = SessionReader::open(&path).unwrap();
+    let direct: Vec<String> = sequence(|| r.next_tick())
+        .0
+        .iter()
+        .map(|t| format!("{t:?}"))
+        .collect();
+    assert_eq!(direct.len() as u64, n);
+    // Handed back three ticks late, so that ticks with a plan, an event or more candidates
+    // are refilled with ticks that have fewer.
+    let mut r = SessionReader::open(&path).unwrap();
+    let mut held = std::collections::VecDeque::new();
+    let mut recycled = vec![];
+    while let Some(t) = r.next_tick().unwrap() {
+        recycled.push(format!("{t:?}"));
+        held.push_back(t);
+        if held.len() > 3 {
+            r.recycle(held.pop_front().unwrap());
+        }
+    }
+    assert_eq!(recycled, direct, "the reader, recycling");
+    // The read-ahead hands every tick back to its reader.
+    let mut ahead = ReadAhead::new(SessionReader::open(&path).unwrap());
+    let mut given_back = vec![];
+    while let Some(t) = ahead.next_tick().unwrap() {
+        given_back.push(format!("{t:?}"));
+        ahead.give_back(t);
+    }
+    assert_eq!(given_back, direct, "the read-ahead, every tick handed back");
 }

@@ -364,7 +364,7 @@ fn blob_into(row: usize, ch: usize, json: &[u8], out: &mut TickOutput) -> Result
         })
 }
 
-/// Decodes a block into `out` (cleared first), tick by tick in order.
+/// Decodes a block into `out` (one tick a row, in order; the ticks it held are reused).
 pub fn decode(bytes: &[u8], out: &mut Vec<BlockTick>) -> Result<(), BlockError> {
     decode_with(bytes, &mut Scratch::default(), out)
 }
@@ -377,41 +377,64 @@ pub struct Scratch {
     words: Vec<u64>,
     /// One column's differences.
     column: Vec<u64>,
+    /// Where each row ends in `words`.
+    ends: Vec<usize>,
 }
 
-/// [`decode`] with the caller's [`Scratch`].
+/// [`decode`] with the caller's [`Scratch`]. The ticks `out` holds are filled again (their
+/// lists keep their storage), so that decoding block after block into the same `out`
+/// allocates nothing once the lists have grown.
 pub fn decode_with(
     bytes: &[u8],
     scratch: &mut Scratch,
     out: &mut Vec<BlockTick>,
 ) -> Result<(), BlockError> {
-    out.clear();
     let mut c = Cursor { b: bytes, at: 0 };
+    if let Err(e) = read_words(&mut c, scratch) {
+        out.clear();
+        return Err(e);
+    }
+    read_ticks(&scratch.words, &scratch.ends, out)?;
+    read_blobs(&mut c, out)?;
+    match bytes.len() - c.at {
+        0 => Ok(()),
+        rest => Err(BlockError::Trailing(rest)),
+    }
+}
+
+/// The block's header and rows, into `scratch.words` (row-major) and `scratch.ends` (where
+/// each row ends).
+fn read_words(c: &mut Cursor<'_>, scratch: &mut Scratch) -> Result<(), BlockError> {
     let format = c.u32("format")?;
     if format != FORMAT {
         return Err(BlockError::Format { found: format });
     }
     let n = c.count("ticks", MAX_BLOCK_TICKS)?;
     let width = c.count("row width", MAX_ROW_WORDS)?;
-    let mut ends = Vec::new();
+    scratch.ends.clear();
     if width > 0 {
-        read_columns(&mut c, n, width, scratch)?;
-        ends.extend((1..=n).map(|r| r * width));
+        read_columns(c, n, width, scratch)?;
+        scratch.ends.extend((1..=n).map(|r| r * width));
     } else {
-        read_rows(&mut c, n, &mut scratch.words, &mut ends)?;
+        read_rows(c, n, &mut scratch.words, &mut scratch.ends)?;
     }
-    let words = &scratch.words;
+    Ok(())
+}
+
+/// The rows (ending at `ends` in `words`) into the ticks of `out`, reusing the ticks it
+/// holds (and their lists' storage) before new ones; `out` ends with one tick a row, or with
+/// the rows before the first that does not decode.
+fn read_ticks(words: &[u64], ends: &[usize], out: &mut Vec<BlockTick>) -> Result<(), BlockError> {
+    out.resize_with(ends.len(), BlockTick::default);
     let mut start = 0;
-    for (r, &end) in ends.iter().enumerate() {
-        let row = &words[start..end];
-        out.push(row::read(row).map_err(|detail| BlockError::Row { row: r, detail })?);
+    for (r, (&end, t)) in ends.iter().zip(out.iter_mut()).enumerate() {
+        if let Err(detail) = row::read_into(&words[start..end], t) {
+            out.truncate(r);
+            return Err(BlockError::Row { row: r, detail });
+        }
         start = end;
     }
-    read_blobs(&mut c, out)?;
-    match bytes.len() - c.at {
-        0 => Ok(()),
-        rest => Err(BlockError::Trailing(rest)),
-    }
+    Ok(())
 }
 
 /// The blobs of a block, decoded into their rows' outputs.
@@ -447,7 +470,7 @@ fn read_columns(
         .and_then(|x| x.checked_mul(8))
         .unwrap_or(usize::MAX);
     let planes = c.take(need, "columns")?;
-    let Scratch { words, column } = scratch;
+    let Scratch { words, column, .. } = scratch;
     words.clear();
     words.resize(n * width, 0);
     if n == 0 {
@@ -601,6 +624,13 @@ mod row {
         }
     }
 
+    /// The list `v` held, emptied (its storage kept); `v` is left without storage.
+    fn take_cleared<T>(v: &mut Vec<T>) -> Vec<T> {
+        let mut x = std::mem::take(v);
+        x.clear();
+        x
+    }
+
     /// Reads a row's words in the order [`write`] put them.
     struct Words<'a> {
         w: &'a [u64],
@@ -672,6 +702,26 @@ mod row {
 
     /// The tick of a row.
     pub(super) fn read(w: &[u64]) -> Result<BlockTick, String> {
+        let mut t = BlockTick::default();
+        read_into(w, &mut t)?;
+        Ok(t)
+    }
+
+    /// The tick of a row, into `t`: all it held is replaced, but its lists keep their
+    /// storage (a reader that reuses its ticks then allocates nothing per tick).
+    pub(super) fn read_into(w: &[u64], t: &mut BlockTick) -> Result<(), String> {
+        let reused = TickOutput {
+            intent: IntentMsg {
+                candidates: take_cleared(&mut t.output.intent.candidates),
+                ..Default::default()
+            },
+            obstacles: ObstaclesMsg {
+                obstacles: take_cleared(&mut t.output.obstacles.obstacles),
+                ..Default::default()
+            },
+            events: take_cleared(&mut t.output.events),
+            ..Default::default()
+        };
         let r = &mut Words { w, at: 0 };
         let log_time_ns = r.u()?;
         let input = TickInput {
@@ -707,7 +757,7 @@ mod row {
             time: guidance.time,
             guidance,
             authority,
-            ..Default::default()
+            ..reused
         };
         let it = &mut o.intent;
         it.tick = r.u()?;
@@ -736,11 +786,12 @@ mod row {
         if r.at != w.len() {
             return Err(format!("{} words after the last field", w.len() - r.at));
         }
-        Ok(BlockTick {
+        *t = BlockTick {
             log_time_ns,
             input,
             output: o,
-        })
+        };
+        Ok(())
     }
 }
 
