@@ -191,7 +191,7 @@ fn convert_session(
     // Read and decompressed on a thread of its own, while this one logs.
     let mut reader = ReadAhead::new(reader);
     loop {
-        let rt: RecordedTick = match reader.next_tick() {
+        let rt: Box<RecordedTick> = match reader.next_tick() {
             Ok(Some(t)) => t,
             Ok(None) => break,
             Err(e) => {

@@ -21,12 +21,12 @@ pub const BATCHES: usize = 4;
 type Batch<T> = Result<Vec<T>, RecordingError>;
 
 /// The ticks of a [`SessionReader`], read ahead on a thread, each made into a `T` there
-/// ([`ReadAhead::with`]; by default the [`RecordedTick`] itself).
+/// ([`ReadAhead::with`]; by default the [`RecordedTick`] itself, boxed).
 ///
 /// Ticks handed back once used ([`ReadAhead::give_back`]) go back to the reading thread:
 /// the next ticks are decoded into their buffers ([`SessionReader::recycle`]) and their
 /// batch's storage is reused, so that neither thread allocates or frees per tick.
-pub struct ReadAhead<T: Send + 'static = RecordedTick> {
+pub struct ReadAhead<T: Send + 'static = Box<RecordedTick>> {
     rx: Receiver<Batch<T>>,
     batch: std::vec::IntoIter<T>,
     /// Used ticks, sent back to the reading thread a batch at a time.
@@ -37,10 +37,11 @@ pub struct ReadAhead<T: Send + 'static = RecordedTick> {
     done: bool,
 }
 
-impl ReadAhead<RecordedTick> {
-    /// Starts reading `reader`'s ticks on a new thread.
+impl ReadAhead<Box<RecordedTick>> {
+    /// Starts reading `reader`'s ticks on a new thread. Each comes boxed, so that handing it
+    /// from batch to caller and back moves a pointer, not the tick.
     pub fn new(reader: SessionReader) -> Self {
-        Self::with(reader, |t, slot| std::mem::replace(slot, t))
+        Self::with(reader, |t, slot| std::mem::replace(&mut **slot, t))
     }
 }
 

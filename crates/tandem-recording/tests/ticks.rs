@@ -272,7 +272,7 @@ fn reading_ahead_gives_the_readers_ticks_and_errors() {
         };
         let direct = sequence(|| r.next_tick());
         let mut ahead = ReadAhead::new(SessionReader::open(&bad).unwrap());
-        let read_ahead = sequence(|| ahead.next_tick());
+        let read_ahead = sequence(|| ahead.next_tick().map(|t| t.map(|b| *b)));
         assert_eq!(direct.0.len(), read_ahead.0.len(), "cut {k}: tick count");
         // Debug, not ==: the recorded NaN inputs are not equal to themselves.
         assert_eq!(
