@@ -289,11 +289,11 @@ fn reading_ahead_gives_the_readers_ticks_and_errors() {
     assert!(damaged > 10, "cuts that end on an error: {damaged}");
 }
 
-#[test]
-fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
-    // Long enough for many batches, so that handed-back batches are reused by the reader.
-    let d = common::tmp_dir("ticks-read-ahead-prepared");
-    let path = d.join("s.mcap");
+/// A recording of many read-ahead batches (more than the read-ahead holds, so that its reader
+/// gets ticks and batches back before the end), in a new directory `name`, and its ticks as
+/// a reader gives them (as text: the recorded NaN inputs are not equal to themselves).
+fn long_recording(name: &str) -> (std::path::PathBuf, Vec<String>) {
+    let path = common::tmp_dir(name).join("s.mcap");
     let n = 20 * read_ahead::BATCH_TICKS as u64 + 7;
     record_ticks(&path, RecorderOptions::new(), n);
     let mut r = SessionReader::open(&path).unwrap();
@@ -303,6 +303,12 @@ fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
         .map(|t| format!("{t:?}"))
         .collect();
     assert_eq!(direct.len() as u64, n);
+    (path, direct)
+}
+
+#[test]
+fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
+    let (path, direct) = long_recording("ticks-read-ahead-prepared");
     let reader = SessionReader::open(&path).unwrap();
     // Each value is filled in place: a handed-back one keeps its old text until then.
     let mut ahead = ReadAhead::with(reader, |t, slot: &mut (u64, String)| {
@@ -325,18 +331,7 @@ fn ticks_prepared_ahead_and_handed_back_are_the_readers() {
 
 #[test]
 fn ticks_decoded_into_recycled_ones_are_the_fresh_ones() {
-    let d = common::tmp_dir("ticks-recycled");
-    let path = d.join("s.mcap");
-    // More than the read-ahead holds, so that its reader gets ticks back before the end.
-    let n = 20 * read_ahead::BATCH_TICKS as u64 + 7;
-    record_ticks(&path, RecorderOptions::new(), n);
-    let mut r = SessionReader::open(&path).unwrap();
-    let direct: Vec<String> = sequence(|| r.next_tick())
-        .0
-        .iter()
-        .map(|t| format!("{t:?}"))
-        .collect();
-    assert_eq!(direct.len() as u64, n);
+    let (path, direct) = long_recording("ticks-recycled");
     // Handed back three ticks late, so that ticks with a plan, an event or more candidates
     // are refilled with ticks that have fewer.
     let mut r = SessionReader::open(&path).unwrap();
