@@ -6,7 +6,8 @@
 //! The ticks come out exactly as [`SessionReader::next_tick`] gives them, in order, the
 //! error of a damaged tail after every tick before it; only the timing of the reading
 //! changes. Memory is bounded: at most [`BATCHES`] batches of [`BATCH_TICKS`] ticks wait to
-//! be used, and as many handed back wait to be freed.
+//! be used, as many handed back wait to be refilled, and the reader keeps at most
+//! [`crate::session::REUSED_TICKS`] more for its next blocks.
 
 use crate::session::{RecordedTick, SessionReader};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};

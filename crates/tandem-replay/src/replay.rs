@@ -580,7 +580,8 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         if let Some(w) = s.writer.as_mut() {
             w.record_tick(&input, &out)?;
         }
-        // Freed (or refilled) on the reading thread, where it was allocated.
+        // Refilled with the next ticks on the reading thread (dropped there when it has
+        // enough).
         reader.give_back(rt);
     }
     if ticks == 0 {
