@@ -22,12 +22,15 @@ use nalgebra::{Isometry3, Quaternion, Translation3, Unit, UnitQuaternion, Vector
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use serde::{Deserialize, Serialize};
+use sweep::Sweep;
 use tandem_model::border::Border;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
 use tandem_model::scene::inside_workspace;
 use tandem_model::shape::{ConvexPart, PlacedPart, Shape};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
+
+mod sweep;
 
 /// Collision checking of one object in one model at one session time.
 #[derive(Clone, Copy, Debug)]
@@ -244,33 +247,19 @@ impl<'a> CollisionChecker<'a> {
     /// advancement: at each checked configuration with clearance `c`, no point of the object
     /// can move more than `c` before the next one (the motion bound of the interpolation is
     /// `|Δp| + r·|Δθ|` per unit of the path parameter, `r` the object's bounding radius).
-    /// A clearance at or below `epsilon` counts as a collision. `b` is tested first.
+    /// A clearance at or below `epsilon` counts as a collision. `b` is tested first, then
+    /// the whole object at `a`; a path that this first step cannot certify advances pair by
+    /// pair (see [`sweep`]).
     pub fn segment_free(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
         if !self.valid(b) {
             return false;
         }
-        let dp = (b.translation.vector - a.translation.vector).norm();
-        let da = a.rotation.angle_to(&b.rotation);
-        let len = dp + self.radius * da;
-        let mut s = 0.0_f64;
-        loop {
-            let q = if s == 0.0 {
-                *a
-            } else if s >= 1.0 {
-                *b
-            } else {
-                interpolate(a, b, s)
-            };
-            let remaining = len * (1.0 - s);
-            let c = self.clearance(&q, remaining + 2.0 * self.epsilon);
-            if c <= self.epsilon {
-                return false;
-            }
-            if s >= 1.0 || c > remaining {
-                return true;
-            }
-            s = (s + (c - 0.5 * self.epsilon) / len).min(1.0);
+        let sweep = Sweep::new(a, b, self.radius);
+        let c = self.clearance(a, sweep.len + 2.0 * self.epsilon);
+        if c <= self.epsilon {
+            return false;
         }
+        c > sweep.len || self.pairs_free(&sweep)
     }
 }
 
