@@ -1,5 +1,6 @@
-//! Planning benchmarks on the paper scenes: coarse planning alone (target < 20 µs) and full
-//! planning, coarse + fine (target p99 < 2 ms). Criterion reports the median; the p99 is
+//! Planning benchmarks: coarse planning alone (target < 20 µs) and full
+//! planning, coarse + fine (target p99 < 1 ms), on the paper scenes and the four-room office
+//! (identified places, issue 17's comparison with OMPL). Criterion reports the median; the p99 is
 //! measured here over 2000 runs with `Instant` (printed before criterion's output). "Full"
 //! reuses one planner, so its fit-test cache is warm; "cold" builds a new planner for each of
 //! 200 plans, so the fit tests of the holes crossed are included.
@@ -14,8 +15,15 @@ use tandem_planner::{
     PlanRequest, PlannerConfig, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
 };
 
+/// The model of scene `name`: a paper scene of `experiments/scenes/`, or the four-room office
+/// of the model's tests (no declared places: they are identified).
 fn load(name: &str) -> EnvironmentModel {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scenes");
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = if name == "four_rooms" {
+        root.join("crates/tandem-model/tests/scenes")
+    } else {
+        root.join("experiments/scenes")
+    };
     let path = dir.join(format!("{name}.toml"));
     let text = std::fs::read_to_string(&path).unwrap();
     let mut resolve = |m: &str| std::fs::read(dir.join(m)).map_err(|e| e.to_string());
@@ -23,12 +31,13 @@ fn load(name: &str) -> EnvironmentModel {
     EnvironmentModel::build(scene, &BuildOptions::default()).unwrap()
 }
 
-const CASES: [(&str, &str); 5] = [
+const CASES: [(&str, &str); 6] = [
     ("env1", "cube"),
     ("env2", "cube"),
     ("env3", "cube"),
     ("env4", "cube"),
     ("shapes", "triangle"),
+    ("four_rooms", "cube"),
 ];
 
 fn p(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
@@ -45,7 +54,7 @@ fn bench(c: &mut Criterion) {
     let models: Vec<(&str, &str, EnvironmentModel)> =
         CASES.iter().map(|(s, o)| (*s, *o, load(s))).collect();
     println!(
-        "{:<8} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>10}",
+        "{:<10} {:>14} {:>14} {:>14} {:>14} {:>14} {:>14} {:>10}",
         "scene",
         "coarse p50 µs",
         "coarse p99 µs",
@@ -84,7 +93,7 @@ fn bench(c: &mut Criterion) {
             cold.push(t.elapsed().as_secs_f64() * 1e6);
         }
         println!(
-            "{scene:<8} {:>14.2} {:>14.2} {:>14.1} {:>14.1} {:>14.1} {:>14.1} {:>9.1}%",
+            "{scene:<10} {:>14.2} {:>14.2} {:>14.1} {:>14.1} {:>14.1} {:>14.1} {:>9.1}%",
             percentile(coarse.clone(), 0.5),
             percentile(coarse, 0.99),
             percentile(full.clone(), 0.5),
