@@ -21,6 +21,7 @@ use crate::plan::RrtTree;
 use nalgebra::{Isometry3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
+use parry3d_f64::shape::SupportMap;
 use serde::{Deserialize, Serialize};
 use sweep::Sweep;
 use tandem_model::border::Border;
@@ -57,6 +58,19 @@ struct PlacedObject {
     bounds: Aabb,
 }
 
+/// A GJK simplex for two support maps, `b` placed at `pos12` in `a`'s frame, started as
+/// parry's distance query starts it: on the direction from `b`'s origin to `a`'s.
+fn gjk_start(pos12: &Isometry3<f64>, sa: &dyn SupportMap, sb: &dyn SupportMap) -> VoronoiSimplex {
+    let dir = Unit::try_new(
+        -pos12.translation.vector,
+        parry3d_f64::math::DEFAULT_EPSILON,
+    )
+    .unwrap_or(Vector3::x_axis());
+    let mut simplex = VoronoiSimplex::new();
+    simplex.reset(CSOPoint::from_shapes(pos12, sa, sb, &dir));
+    simplex
+}
+
 /// Distance between two convex parts, or `f64::INFINITY` once it is proven above `bound`.
 /// GJK on their support maps: parry 0.25.3's dedicated cuboid–cuboid `query::distance`
 /// returns wrong (too large) values for some separated configurations, which would break the
@@ -82,10 +96,7 @@ fn convex_distance_below(
     if !bound.is_finite() {
         return exact();
     }
-    let dir = -pos12.translation.vector;
-    let dir = Unit::try_new(dir, parry3d_f64::math::DEFAULT_EPSILON).unwrap_or(Vector3::x_axis());
-    let mut simplex = VoronoiSimplex::new();
-    simplex.reset(CSOPoint::from_shapes(&pos12, sa, sb, &dir));
+    let mut simplex = gjk_start(&pos12, sa, sb);
     let max_dist = bound * (1.0 + 1e-9) + 1e-12;
     match gjk::closest_points(&pos12, sa, sb, max_dist, true, &mut simplex) {
         GJKResult::Intersection => 0.0,

@@ -19,10 +19,10 @@
 //! apart, and both reject a path on which some configuration is `ε` or nearer to an
 //! obstacle, so they can only disagree on paths whose clearance dips into `(0, ε]`.
 
-use super::{CollisionChecker, convex_distance_below};
-use nalgebra::{Isometry3, Unit, Vector3};
+use super::{CollisionChecker, convex_distance_below, gjk_start};
+use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
-use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
+use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult};
 use tandem_model::obstacle::Obstacle;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
@@ -122,13 +122,7 @@ fn separation(
         };
     };
     let pos12 = ia.inv_mul(ib);
-    let dir = Unit::try_new(
-        -pos12.translation.vector,
-        parry3d_f64::math::DEFAULT_EPSILON,
-    )
-    .unwrap_or(Vector3::x_axis());
-    let mut simplex = VoronoiSimplex::new();
-    simplex.reset(CSOPoint::from_shapes(&pos12, sa, sb, &dir));
+    let mut simplex = gjk_start(&pos12, sa, sb);
     match gjk::closest_points(&pos12, sa, sb, reach, true, &mut simplex) {
         GJKResult::Intersection => Separation::Near {
             distance: 0.0,
