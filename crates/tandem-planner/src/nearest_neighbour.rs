@@ -2,7 +2,7 @@
 //! [`crate::geometric_planner`].
 //!
 //! The metric is the planner's configuration distance `d = |Δp| + w·θ`
-//! ([`config_distance`]), with `θ` the angle of the relative rotation. Its rotational term is
+//! ([`config_distance`](crate::geometric_planner::config_distance)), with `θ` the angle of the relative rotation. Its rotational term is
 //! not a coordinate distance, so a position-only index must search as far as `w·θ` reaches
 //! (a whole place once the tree holds many orientations). This index searches in 7D instead:
 //! each configuration is the point `(p, 2w·q)` of its position and unit quaternion, and a
@@ -28,11 +28,11 @@
 //! a region is skipped only when its bound, shrunk by a margin far above rounding,
 //! is *greater* than the best distance found, so no point at the best distance is skipped.
 
-use crate::geometric_planner::config_distance;
 use nalgebra::Isometry3;
 
-/// Points kept in the linear buffer before they go into a tree.
-pub const BUFFER: usize = 32;
+/// Points kept in the linear buffer before they go into a tree (the trees of a plan in a
+/// paper scene hold a few dozen configurations: a scan is cheaper than a tree's search).
+pub const BUFFER: usize = 128;
 
 /// Relative slack on the lower bound, far larger than the rounding of either side.
 const MARGIN: f64 = 1e-9;
@@ -183,7 +183,12 @@ impl NearestIndex {
         if dp > best.0 {
             return;
         }
-        let d = config_distance(pose, q, self.w);
+        // `config_distance(pose, q, w)`, its position term already computed (the same bits).
+        let d = if self.w == 0.0 {
+            dp
+        } else {
+            dp + self.w * pose.rotation.angle_to(&q.rotation)
+        };
         if d < best.0 || (d == best.0 && i < best.1) {
             *best = (d, i);
         }
@@ -263,7 +268,7 @@ impl NearestIndex {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::geometric_planner::uniform_rotation;
+    use crate::geometric_planner::{config_distance, uniform_rotation};
     use nalgebra::Translation3;
     use tandem_model::SeededRng;
 
