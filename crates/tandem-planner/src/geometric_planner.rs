@@ -168,7 +168,6 @@ impl<'a> CollisionChecker<'a> {
             return 0.0;
         }
         for o in &self.model.scene.obstacles {
-            let op = o.pose_at(self.time);
             if aabb_gap(&ob, &o.aabb_at(self.time)) >= best {
                 continue;
             }
@@ -194,6 +193,7 @@ impl<'a> CollisionChecker<'a> {
                 return 0.0;
             }
             if let Some(s) = &o.shape.surface {
+                let op = o.pose_at(self.time);
                 for pa in &self.shape.parts {
                     let ia = pose * pa.offset;
                     let d = parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape)
@@ -258,19 +258,20 @@ impl<'a> CollisionChecker<'a> {
     /// advancement: at each checked configuration with clearance `c`, no point of the object
     /// can move more than `c` before the next one (the motion bound of the interpolation is
     /// `|Δp| + r·|Δθ|` per unit of the path parameter, `r` the object's bounding radius).
-    /// A clearance at or below `epsilon` counts as a collision. `b` is tested first, then
-    /// the whole object at `a`; a path that this first step cannot certify advances pair by
-    /// pair (see [`sweep`]).
+    /// A clearance at or below `epsilon` counts as a collision. The whole object's clearance
+    /// at `a` comes first: when it exceeds the path's motion bound by more than `epsilon`,
+    /// the path (`b` included) is free. Otherwise `b` is tested, and a path that this first
+    /// step cannot certify advances pair by pair (see [`sweep`]).
     pub fn segment_free(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
-        if !self.valid(b) {
-            return false;
-        }
         let sweep = Sweep::new(a, b, self.radius);
         let c = self.clearance(a, sweep.len + 2.0 * self.epsilon);
         if c <= self.epsilon {
             return false;
         }
-        c > sweep.len || self.pairs_free(&sweep)
+        if c > sweep.len + self.epsilon {
+            return true;
+        }
+        self.valid(b) && (c > sweep.len || self.pairs_free(&sweep))
     }
 }
 
