@@ -178,8 +178,13 @@ impl NearestIndex {
     #[inline]
     fn consider(&self, i: u32, q: &Isometry3<f64>, best: &mut (f64, u32)) {
         let pose = &self.poses[i as usize];
-        // Position alone is a lower bound: skip the rotation (an atan2) when it already loses.
-        let dp = (pose.translation.vector - q.translation.vector).norm();
+        // Position alone is a lower bound: skip the rotation when it already loses, squared
+        // first (with a margin far above rounding) so that a clear loser costs no root.
+        let dsq = (pose.translation.vector - q.translation.vector).norm_squared();
+        if dsq > best.0 * best.0 * (1.0 + MARGIN) {
+            return;
+        }
+        let dp = dsq.sqrt();
         if dp > best.0 {
             return;
         }
