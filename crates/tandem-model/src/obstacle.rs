@@ -229,6 +229,7 @@ pub fn sweep_volume(shape: &Shape, motion: &Motion) -> Option<Shape> {
                 offset: Isometry3::identity(),
                 points: hull_pts,
                 local_box: None,
+                box_like: false,
             });
         }
     }

@@ -138,6 +138,10 @@ pub struct ConvexPart {
     pub points: Vec<Point3<f64>>,
     /// When the part is an axis-aligned box in the shape frame: its bounds (fast paths).
     pub local_box: Option<Aabb>,
+    /// True when the part is the box of its points' bounds (its points are that box's eight
+    /// corners, as a box or a rectangular piece of a pierced wall): placed with an
+    /// axis-aligned rotation, it fills its world bounds ([`PlacedPart::fills_aabb`]).
+    pub box_like: bool,
 }
 
 impl std::fmt::Debug for ConvexPart {
@@ -156,6 +160,10 @@ pub struct PlacedPart {
     pub iso: Isometry3<f64>,
     /// The part's world bounds.
     pub aabb: Aabb,
+    /// True when the part fills `aabb` (to rounding): a [`ConvexPart::box_like`] part placed
+    /// with an [`axis_aligned`] rotation. The distance between two such parts is the distance
+    /// between their bounds.
+    pub fills_aabb: bool,
 }
 
 impl PlacedPart {
@@ -166,8 +174,42 @@ impl PlacedPart {
         Self {
             iso,
             aabb: part.shape.compute_aabb(&iso),
+            fills_aabb: part.box_like && axis_aligned(&iso.rotation),
         }
     }
+}
+
+/// True when `rotation` maps the axes onto the axes: every entry of its matrix is within
+/// 1e-12 of 0 or ±1 (a box so turned is its own bounds, to within 1e-12 of its size).
+pub fn axis_aligned(rotation: &UnitQuaternion<f64>) -> bool {
+    let q = rotation.quaternion();
+    if q.w == 1.0 && q.i == 0.0 && q.j == 0.0 && q.k == 0.0 {
+        return true;
+    }
+    rotation
+        .to_rotation_matrix()
+        .matrix()
+        .iter()
+        .all(|v| v.abs() < 1e-12 || (v.abs() - 1.0).abs() < 1e-12)
+}
+
+/// True when `points` are exactly the eight corners of their bounds (each corner at least
+/// once, no other point).
+fn is_box_of(points: &[Point3<f64>]) -> bool {
+    let b = aabb_of(points.iter().copied());
+    let mut corners = 0u8;
+    for p in points {
+        let mut bit = 0;
+        for k in 0..3 {
+            if p[k] == b.maxs[k] {
+                bit |= 1 << k;
+            } else if p[k] != b.mins[k] {
+                return false;
+            }
+        }
+        corners |= 1 << bit;
+    }
+    corners == 0xFF
 }
 
 /// Collision geometry of an obstacle or object, in its local frame.
@@ -610,6 +652,7 @@ fn sphere_geometry(radius: f64) -> Result<Geometry, ShapeBuildError> {
         offset: Isometry3::identity(),
         points: pts,
         local_box: None,
+        box_like: false,
     }]))
 }
 
@@ -636,6 +679,7 @@ fn cylinder_geometry(radius: f64, half_height: f64) -> Result<Geometry, ShapeBui
             offset,
             points: pts,
             local_box: None,
+            box_like: false,
         }],
         surface: None,
         profile: Some(circle),
@@ -808,6 +852,7 @@ fn hull_part(points: Vec<Point3<f64>>) -> Result<ConvexPart, ShapeBuildError> {
     Ok(ConvexPart {
         shape,
         offset: Isometry3::identity(),
+        box_like: is_box_of(&points),
         points,
         local_box: None,
     })
@@ -842,6 +887,7 @@ fn box_part(center: Vector3<f64>, he: Vector3<f64>) -> ConvexPart {
         offset: Isometry3::from_parts(Translation3::from(center), UnitQuaternion::identity()),
         points: lb.vertices().to_vec(),
         local_box: Some(lb),
+        box_like: true,
     }
 }
 
@@ -889,6 +935,52 @@ mod tests {
         assert!(!star.intersects(&id, &probe, &gap));
         let tip = Isometry3::translation(0.0, 0.9, 0.0);
         assert!(star.intersects(&id, &probe, &tip));
+    }
+
+    #[test]
+    fn box_like_parts_fill_their_bounds_only_when_axis_aligned() {
+        let wall = |profile| ShapeSpec::PiercedWall {
+            size: [4.0, 2.0],
+            thickness: 0.1,
+            holes: vec![HoleSpec {
+                name: None,
+                center: [0.0, 0.0],
+                profile,
+            }],
+        };
+        let square = ProfileSpec {
+            points: Some(vec![[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]]),
+            ..Default::default()
+        };
+        let triangle = ProfileSpec {
+            regular: Some(3),
+            radius: Some(0.5),
+            ..Default::default()
+        };
+        // A square hole cuts the wall into boxes; a triangular one into other pieces.
+        let squared = build_shape(&wall(square), &mut no_mesh).expect("wall builds");
+        assert!(squared.parts.iter().all(|p| p.box_like));
+        let pierced = build_shape(&wall(triangle), &mut no_mesh).expect("wall builds");
+        assert!(pierced.parts.iter().any(|p| !p.box_like));
+        let turned = UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.0);
+        let tilted = UnitQuaternion::from_euler_angles(0.3, 0.0, 0.0);
+        let at = |rot| Isometry3::from_parts(Translation3::new(0.5, 1.0, 2.0), rot);
+        let b = cube([0.2, 0.3, 0.4]);
+        assert!(PlacedPart::new(&b.parts[0], &at(turned)).fills_aabb);
+        assert!(!PlacedPart::new(&b.parts[0], &at(tilted)).fills_aabb);
+        // A box-like piece turned a quarter fills its bounds: their corners are its points.
+        for part in &squared.parts {
+            let placed = PlacedPart::new(part, &at(turned));
+            assert!(placed.fills_aabb);
+            for p in &part.points {
+                let w = at(turned) * p;
+                for k in 0..3 {
+                    let (lo, hi) = (placed.aabb.mins[k], placed.aabb.maxs[k]);
+                    assert!((w[k] - lo).abs() < 1e-12 || (w[k] - hi).abs() < 1e-12);
+                }
+            }
+        }
+        assert!(!is_box_of(&[Point3::origin(), Point3::new(1.0, 1.0, 1.0)]));
     }
 
     #[test]

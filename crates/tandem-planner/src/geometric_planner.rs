@@ -28,7 +28,7 @@ use tandem_model::border::Border;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
 use tandem_model::scene::inside_workspace;
-use tandem_model::shape::{ConvexPart, PlacedPart, Shape};
+use tandem_model::shape::{ConvexPart, PlacedPart, Shape, axis_aligned};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
 mod sweep;
@@ -56,6 +56,8 @@ struct PlacedObject {
     aabbs: [Aabb; PLACED_OBJECT_PARTS],
     /// Their union (what [`CollisionChecker::world_aabb`] gives).
     bounds: Aabb,
+    /// Which parts fill their bounds (see [`PlacedPart::fills_aabb`]).
+    fills: [bool; PLACED_OBJECT_PARTS],
 }
 
 /// A GJK simplex for two support maps, `b` placed at `pos12` in `a`'s frame, started as
@@ -218,7 +220,13 @@ impl<'a> CollisionChecker<'a> {
         for (k, pa) in self.shape.parts.iter().enumerate() {
             let ia = match placed {
                 Some(p) => {
-                    if aabb_gap(&p.aabbs[k], &b.aabb) >= best {
+                    let gap = aabb_gap(&p.aabbs[k], &b.aabb);
+                    if gap >= best {
+                        continue;
+                    }
+                    // Two parts that fill their bounds are as far apart as the bounds.
+                    if p.fills[k] && b.fills_aabb {
+                        best = gap;
                         continue;
                     }
                     p.isos[k]
@@ -241,6 +249,7 @@ impl<'a> CollisionChecker<'a> {
             isos: [Isometry3::identity(); PLACED_OBJECT_PARTS],
             aabbs: [Aabb::new_invalid(); PLACED_OBJECT_PARTS],
             bounds: Aabb::new_invalid(),
+            fills: [false; PLACED_OBJECT_PARTS],
         };
         for (k, part) in self.shape.parts.iter().enumerate() {
             p.isos[k] = pose * part.offset;
@@ -250,6 +259,7 @@ impl<'a> CollisionChecker<'a> {
                 p.bounds.maxs[j] = p.bounds.maxs[j].max(pb.maxs[j]);
             }
             p.aabbs[k] = pb;
+            p.fills[k] = part.box_like && axis_aligned(&p.isos[k].rotation);
         }
         Some(p)
     }

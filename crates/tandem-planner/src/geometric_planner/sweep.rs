@@ -26,7 +26,7 @@ use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult};
 use tandem_model::obstacle::Obstacle;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
-use tandem_model::shape::{ConvexPart, PlacedPart};
+use tandem_model::shape::{ConvexPart, PlacedPart, axis_aligned};
 
 /// A local path `a → b` and its motion bounds.
 pub(super) struct Sweep {
@@ -145,6 +145,42 @@ fn separation(
     }
 }
 
+/// [`separation`] of two parts that fill their bounds `a` and `b`: the distance between the
+/// boxes, and the plane across the gap between them.
+fn box_separation(a: &Aabb, b: &Aabb, reach: f64) -> Separation {
+    let gap = Vector3::from_fn(|k, _| {
+        if b.mins[k] > a.maxs[k] {
+            b.mins[k] - a.maxs[k]
+        } else if a.mins[k] > b.maxs[k] {
+            a.mins[k] - b.maxs[k]
+        } else {
+            0.0
+        }
+    });
+    let distance = gap.norm();
+    if distance > reach {
+        return Separation::Beyond;
+    }
+    if distance == 0.0 {
+        return Separation::Near {
+            distance,
+            slab: None,
+        };
+    }
+    // From `a` toward `b` on each separated axis: along it the slab is `distance` wide.
+    let n = Vector3::from_fn(|k, _| {
+        if b.mins[k] > a.maxs[k] {
+            gap[k]
+        } else {
+            -gap[k]
+        }
+    }) / distance;
+    Separation::Near {
+        distance,
+        slab: Some((distance, n)),
+    }
+}
+
 impl CollisionChecker<'_> {
     /// True when every pair, and the workspace bounds, certify the whole path on their own.
     pub(super) fn pairs_free(&self, sweep: &Sweep) -> bool {
@@ -199,7 +235,12 @@ impl CollisionChecker<'_> {
     /// True when the object's part `pa` keeps clear of the obstacle part `pb` placed at `b`.
     fn pair_free(&self, sweep: &Sweep, pa: &ConvexPart, pb: &ConvexPart, b: &PlacedPart) -> bool {
         self.advance(sweep, |q, reach| {
-            separation(&(q * pa.offset), pa, &b.iso, pb, reach)
+            let ia = q * pa.offset;
+            if b.fills_aabb && pa.box_like && axis_aligned(&ia.rotation) {
+                box_separation(&pa.shape.compute_aabb(&ia), &b.aabb, reach)
+            } else {
+                separation(&ia, pa, &b.iso, pb, reach)
+            }
         })
     }
 
