@@ -130,8 +130,9 @@ impl Obstacle {
         (self.motion.is_none()).then_some((self.placed.as_slice(), &self.part_tree))
     }
 
-    /// [`Self::parts_at`] with the obstacle's pose at that time already computed.
-    fn parts_at_pose(
+    /// [`Self::parts_at`] with the obstacle's pose at that time ([`Self::pose_at`]) already
+    /// computed.
+    pub fn parts_at_pose(
         &self,
         pose: Isometry3<f64>,
     ) -> impl Iterator<Item = (&ConvexPart, PlacedPart)> + '_ {
@@ -150,7 +151,7 @@ impl Obstacle {
     /// as [`Shape::intersects`], without allocation and with the fixed parts' bounds cached.
     pub fn intersects_at(&self, t: f64, shape: &Shape, pose: &Isometry3<f64>) -> bool {
         let op = self.pose_at(t);
-        let wo = self.aabb_at(t);
+        let wo = self.aabb_at_pose(&op);
         let ws = shape.local_aabb.transform_by(pose);
         if !aabb_overlap(&wo, &ws) {
             return false;
@@ -184,6 +185,15 @@ impl Obstacle {
     pub fn aabb_at(&self, t: f64) -> Aabb {
         match &self.motion {
             Some(m) => self.shape.local_aabb.transform_by(&m.pose_at(t)),
+            None => self.fixed_aabb,
+        }
+    }
+
+    /// [`Self::aabb_at`] with the obstacle's pose at that time ([`Self::pose_at`]) already
+    /// computed.
+    pub fn aabb_at_pose(&self, pose: &Isometry3<f64>) -> Aabb {
+        match &self.motion {
+            Some(_) => self.shape.local_aabb.transform_by(pose),
             None => self.fixed_aabb,
         }
     }

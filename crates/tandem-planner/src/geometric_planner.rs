@@ -170,7 +170,8 @@ impl<'a> CollisionChecker<'a> {
             return 0.0;
         }
         for o in &self.model.scene.obstacles {
-            if aabb_gap(&ob, &o.aabb_at(self.time)) >= best {
+            let op = o.pose_at(self.time);
+            if aabb_gap(&ob, &o.aabb_at_pose(&op)) >= best {
                 continue;
             }
             if let Some((parts, tree)) = o.fixed_parts() {
@@ -181,7 +182,7 @@ impl<'a> CollisionChecker<'a> {
                     self.parts_distance(pose, placed.as_ref(), &o.shape.parts[i], &parts[i], best)
                 });
             } else {
-                for (pb, b) in o.parts_at(self.time) {
+                for (pb, b) in o.parts_at_pose(op) {
                     if aabb_gap(&ob, &b.aabb) >= best {
                         continue;
                     }
@@ -195,7 +196,6 @@ impl<'a> CollisionChecker<'a> {
                 return 0.0;
             }
             if let Some(s) = &o.shape.surface {
-                let op = o.pose_at(self.time);
                 for pa in &self.shape.parts {
                     let ia = pose * pa.offset;
                     let d = parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape)

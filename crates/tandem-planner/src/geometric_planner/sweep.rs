@@ -201,7 +201,8 @@ impl CollisionChecker<'_> {
     /// clear of obstacle `o`.
     fn part_clear_of(&self, sweep: &Sweep, pa: &ConvexPart, reach: &Aabb, o: &Obstacle) -> bool {
         let eps = self.epsilon;
-        if aabb_gap(reach, &o.aabb_at(self.time)) >= eps {
+        let op = o.pose_at(self.time);
+        if aabb_gap(reach, &o.aabb_at_pose(&op)) >= eps {
             return true;
         }
         let free = match o.fixed_parts() {
@@ -214,12 +215,11 @@ impl CollisionChecker<'_> {
                 });
                 clear > 0.0
             }
-            None => o.parts_at(self.time).all(|(pb, b)| {
+            None => o.parts_at_pose(op).all(|(pb, b)| {
                 aabb_gap(reach, &b.aabb) >= eps || self.pair_free(sweep, pa, pb, &b)
             }),
         };
         free && o.shape.surface.as_ref().is_none_or(|s| {
-            let op = o.pose_at(self.time);
             self.advance(sweep, |q, _| {
                 let ia = q * pa.offset;
                 let distance =
