@@ -4,7 +4,7 @@ use crate::border::{Border, Contact, compute_borders};
 use crate::error::{Location, ModelError, Result};
 use crate::free_space::{CellClass, CellCounts, FreeSpace};
 use crate::ids::{BorderId, PlaceId};
-use crate::obstacle::Obstacle;
+use crate::obstacle::{Obstacle, ObstacleIndex};
 use crate::place::{Complexity, Place, Region};
 use crate::place_identification::{
     IdentificationParams, MAX_IDENTIFICATION_CELLS, identify_places,
@@ -56,6 +56,8 @@ pub struct EnvironmentModel {
     /// Problems found while building that do not stop the model from being used (see
     /// [`ModelSummary::warnings`]).
     pub warnings: Vec<String>,
+    /// The scene's obstacles indexed for queries near a box.
+    pub obstacle_index: ObstacleIndex,
 }
 
 impl EnvironmentModel {
@@ -79,6 +81,7 @@ impl EnvironmentModel {
         }
         let borders = borders_through_free_space(&places, &free_space);
         let graph = TopologicalGraph::build(&places, &borders);
+        let obstacle_index = ObstacleIndex::new(&scene.obstacles);
         let mut model = EnvironmentModel {
             scene,
             free_space,
@@ -86,6 +89,7 @@ impl EnvironmentModel {
             borders,
             graph,
             warnings: Vec::new(),
+            obstacle_index,
         };
         model.warnings = model.scene.warnings.clone();
         model.warn_isolated_places(use_declared);
@@ -202,10 +206,19 @@ impl EnvironmentModel {
     /// True if `shape` at `pose` collides with a fixed obstacle, or with a moving obstacle at
     /// its pose at session time `t`.
     pub fn collides_at(&self, shape: &Shape, pose: &Isometry3<f64>, t: f64) -> bool {
-        self.scene
-            .obstacles
-            .iter()
-            .any(|o| o.intersects_at(t, shape, pose))
+        // Only obstacles whose bounds touch the shape's can intersect it (`intersects_at`
+        // tests these same bounds first).
+        let target = shape.local_aabb.transform_by(pose);
+        let clear = self
+            .obstacle_index
+            .nearest_first(&target, f64::MIN_POSITIVE, |i, bound| {
+                if self.scene.obstacles[i].intersects_at(t, shape, pose) {
+                    0.0
+                } else {
+                    bound
+                }
+            });
+        clear <= 0.0
     }
 
     /// True if `shape` at `pose` collides with a fixed obstacle.

@@ -199,6 +199,61 @@ impl Obstacle {
     }
 }
 
+/// The obstacles of a scene for queries near a box: the moving ones, and a tree over the
+/// fixed ones' world bounds, so that a query visits only the fixed obstacles near it (a
+/// generated building floor has thousands).
+#[derive(Clone, Debug, Default)]
+pub struct ObstacleIndex {
+    /// Scene indices of the fixed obstacles: the tree's part `i` is obstacle `fixed[i]`.
+    fixed: Vec<u32>,
+    /// Scene indices of the moving obstacles.
+    moving: Vec<u32>,
+    /// The tree over the fixed obstacles' world bounds.
+    tree: PartTree,
+}
+
+impl ObstacleIndex {
+    /// The index of `obstacles` (a scene's, in scene order).
+    pub fn new(obstacles: &[Obstacle]) -> Self {
+        let (mut fixed, mut moving) = (Vec::new(), Vec::new());
+        for (i, o) in obstacles.iter().enumerate() {
+            if o.motion.is_some() {
+                moving.push(i as u32);
+            } else {
+                fixed.push(i as u32);
+            }
+        }
+        let boxes: Vec<Aabb> = fixed
+            .iter()
+            .map(|&i| obstacles[i as usize].fixed_aabb)
+            .collect();
+        Self {
+            tree: PartTree::new(&boxes),
+            fixed,
+            moving,
+        }
+    }
+
+    /// Visits every moving obstacle, then, nearest first, every fixed obstacle whose bounds
+    /// are less than `best` away from `target`: `visit(scene index, best)` returns the new
+    /// `best` (never larger). Stops early when `best` reaches 0. Returns the final `best`.
+    pub fn nearest_first(
+        &self,
+        target: &Aabb,
+        mut best: f64,
+        mut visit: impl FnMut(usize, f64) -> f64,
+    ) -> f64 {
+        for &i in &self.moving {
+            best = visit(i as usize, best);
+            if best <= 0.0 {
+                return best;
+            }
+        }
+        self.tree
+            .nearest_first(target, best, |i, best| visit(self.fixed[i] as usize, best))
+    }
+}
+
 /// Number of interpolation segments used to hull a rotating motion's sweep.
 const SWEEP_SEGMENTS: usize = 8;
 

@@ -338,8 +338,10 @@ fn cached_obstacle_test_agrees_with_shape_test() {
             let rot = UnitQuaternion::from_scaled_axis(axis * 1.5);
             let pose = Isometry3::from_parts(Translation3::from(p), rot);
             let t = rng.range(0.0, 20.0);
+            let mut any = false;
             for o in &m.scene.obstacles {
                 let reference = o.shape.intersects(&o.pose_at(t), &obj.shape, &pose);
+                any |= reference;
                 assert_eq!(
                     o.intersects_at(t, &obj.shape, &pose),
                     reference,
@@ -353,6 +355,13 @@ fn cached_obstacle_test_agrees_with_shape_test() {
                     misses += 1;
                 }
             }
+            // The model's test through its obstacle index says the same as all of them.
+            assert_eq!(
+                m.collides_at(&obj.shape, &pose, t),
+                any,
+                "{} at {p:?}",
+                obj.name
+            );
         }
     }
     assert!(hits > 100 && misses > 100, "hits {hits}, misses {misses}");

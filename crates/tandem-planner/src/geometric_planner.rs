@@ -25,6 +25,7 @@ use parry3d_f64::shape::SupportMap;
 use serde::{Deserialize, Serialize};
 use sweep::Sweep;
 use tandem_model::border::Border;
+use tandem_model::obstacle::Obstacle;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
 use tandem_model::scene::inside_workspace;
@@ -169,42 +170,60 @@ impl<'a> CollisionChecker<'a> {
         if best <= 0.0 {
             return 0.0;
         }
-        for o in &self.model.scene.obstacles {
-            let op = o.pose_at(self.time);
-            if aabb_gap(&ob, &o.aabb_at_pose(&op)) >= best {
-                continue;
-            }
-            if let Some((parts, tree)) = o.fixed_parts() {
-                best = tree.nearest_first(&ob, best, |i, best| {
-                    if aabb_gap(&ob, &parts[i].aabb) >= best {
-                        return best;
-                    }
-                    self.parts_distance(pose, placed.as_ref(), &o.shape.parts[i], &parts[i], best)
-                });
-            } else {
-                for (pb, b) in o.parts_at_pose(op) {
-                    if aabb_gap(&ob, &b.aabb) >= best {
-                        continue;
-                    }
-                    best = self.parts_distance(pose, placed.as_ref(), pb, &b, best);
-                    if best <= 0.0 {
-                        break;
-                    }
+        let obstacles = &self.model.scene.obstacles;
+        let best = self
+            .model
+            .obstacle_index
+            .nearest_first(&ob, best, |i, best| {
+                self.obstacle_clearance(&obstacles[i], pose, placed.as_ref(), &ob, best)
+            });
+        best.max(0.0)
+    }
+
+    /// `best` lowered to the distance between the object at `pose` (its `placed` parts, its
+    /// world bounds `ob`) and obstacle `o`, if that is nearer (0 when colliding).
+    fn obstacle_clearance(
+        &self,
+        o: &Obstacle,
+        pose: &Isometry3<f64>,
+        placed: Option<&PlacedObject>,
+        ob: &Aabb,
+        mut best: f64,
+    ) -> f64 {
+        let op = o.pose_at(self.time);
+        if aabb_gap(ob, &o.aabb_at_pose(&op)) >= best {
+            return best;
+        }
+        if let Some((parts, tree)) = o.fixed_parts() {
+            best = tree.nearest_first(ob, best, |i, best| {
+                if aabb_gap(ob, &parts[i].aabb) >= best {
+                    return best;
                 }
-            }
-            if best <= 0.0 {
-                return 0.0;
-            }
-            if let Some(s) = &o.shape.surface {
-                for pa in &self.shape.parts {
-                    let ia = pose * pa.offset;
-                    let d = parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape)
-                        .unwrap_or(0.0);
-                    best = best.min(d);
+                self.parts_distance(pose, placed, &o.shape.parts[i], &parts[i], best)
+            });
+        } else {
+            for (pb, b) in o.parts_at_pose(op) {
+                if aabb_gap(ob, &b.aabb) >= best {
+                    continue;
+                }
+                best = self.parts_distance(pose, placed, pb, &b, best);
+                if best <= 0.0 {
+                    break;
                 }
             }
         }
-        best.max(0.0)
+        if best <= 0.0 {
+            return 0.0;
+        }
+        if let Some(s) = &o.shape.surface {
+            for pa in &self.shape.parts {
+                let ia = pose * pa.offset;
+                let d =
+                    parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape).unwrap_or(0.0);
+                best = best.min(d);
+            }
+        }
+        best
     }
 
     /// `best` lowered to the distance between the object's parts at `pose` and one obstacle

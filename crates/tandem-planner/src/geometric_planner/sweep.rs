@@ -187,13 +187,20 @@ impl CollisionChecker<'_> {
         if !self.workspace_free(sweep) {
             return false;
         }
+        let obstacles = &self.model.scene.obstacles;
         self.shape.parts.iter().all(|pa| {
             let reach = sweep.swept(&pa.shape.compute_aabb(&(sweep.a * pa.offset)), 0.0);
-            self.model
-                .scene
-                .obstacles
-                .iter()
-                .all(|o| self.part_clear_of(sweep, pa, &reach, o))
+            let clear = self
+                .model
+                .obstacle_index
+                .nearest_first(&reach, self.epsilon, |i, eps| {
+                    if self.part_clear_of(sweep, pa, &reach, &obstacles[i]) {
+                        eps
+                    } else {
+                        0.0
+                    }
+                });
+            clear > 0.0
         })
     }
 
