@@ -92,14 +92,12 @@ impl Sweep {
         isotropic.max((gap - 0.5 * epsilon) / approach)
     }
 
-    /// Bounds holding every placement along the path of what `aabb` holds at `a`, widened by
-    /// `margin`.
-    fn swept(&self, aabb: &Aabb, margin: f64) -> Aabb {
+    /// Bounds holding every placement along the path of what `aabb` holds at `a`.
+    fn swept(&self, aabb: &Aabb) -> Aabb {
         let mut out = *aabb;
         for k in 0..3 {
-            let grow = self.turn + margin;
-            out.mins[k] = aabb.mins[k].min(aabb.mins[k] + self.dp[k]) - grow;
-            out.maxs[k] = aabb.maxs[k].max(aabb.maxs[k] + self.dp[k]) + grow;
+            out.mins[k] = aabb.mins[k].min(aabb.mins[k] + self.dp[k]) - self.turn;
+            out.maxs[k] = aabb.maxs[k].max(aabb.maxs[k] + self.dp[k]) + self.turn;
         }
         out
     }
@@ -189,7 +187,7 @@ impl CollisionChecker<'_> {
         }
         let obstacles = &self.model.scene.obstacles;
         self.shape.parts.iter().all(|pa| {
-            let reach = sweep.swept(&pa.shape.compute_aabb(&(sweep.a * pa.offset)), 0.0);
+            let reach = sweep.swept(&pa.shape.compute_aabb(&(sweep.a * pa.offset)));
             let clear = self
                 .model
                 .obstacle_index
