@@ -23,24 +23,16 @@
 //! * `summary`: counts of parts, exact boxes and exact bounds.
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use nalgebra::{Isometry3, Point3, UnitQuaternion};
+use nalgebra::{Isometry3, Point3};
 use parry3d_f64::bounding_volume::Aabb;
 use serde_json::{Value, json};
 use std::path::Path;
-use tandem_model::shape::{ConvexPart, PlacedPart};
+use tandem_model::shape::{ConvexPart, PlacedPart, axis_aligned};
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 
 /// `[x, y, z]` of a point.
 fn xyz(p: &Point3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
-}
-
-/// True if `r` maps axes to axes: every entry of its matrix is 0 or ±1 within 1e-12.
-fn axis_aligned(r: &UnitQuaternion<f64>) -> bool {
-    r.to_rotation_matrix()
-        .matrix()
-        .iter()
-        .all(|v| v.abs() < 1e-12 || (v.abs() - 1.0).abs() < 1e-12)
 }
 
 /// True if the hull points of `part`, placed by `pose`, include all 8 corners of `aabb`
@@ -62,20 +54,8 @@ fn part_json(part: &ConvexPart, placed: &PlacedPart, pose: &Isometry3<f64>) -> V
     })
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    if args.len() != 3 {
-        eprintln!("usage: obstacle_boxes SCENE.toml OBJECT");
-        std::process::exit(2);
-    }
-    let path = Path::new(&args[1]);
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut resolve = |m: &str| std::fs::read(dir.join(m)).map_err(|e| e.to_string());
-    let scene = Scene::parse(&path.display().to_string(), &text, &mut resolve).unwrap();
-    let model = EnvironmentModel::build(scene, &BuildOptions::default()).unwrap();
-    let scene = &model.scene;
-
+/// Every obstacle's JSON entry, and the counts of parts, exact boxes and exact bounds.
+fn obstacles_json(scene: &Scene) -> (Vec<Value>, (usize, usize, usize)) {
     let (mut parts, mut boxes, mut exact) = (0usize, 0usize, 0usize);
     let mut obstacles = Vec::new();
     for o in &scene.obstacles {
@@ -111,6 +91,24 @@ fn main() {
             "parts": entries,
         }));
     }
+    (obstacles, (parts, boxes, exact))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() != 3 {
+        eprintln!("usage: obstacle_boxes SCENE.toml OBJECT");
+        std::process::exit(2);
+    }
+    let path = Path::new(&args[1]);
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut resolve = |m: &str| std::fs::read(dir.join(m)).map_err(|e| e.to_string());
+    let scene = Scene::parse(&path.display().to_string(), &text, &mut resolve).unwrap();
+    let model = EnvironmentModel::build(scene, &BuildOptions::default()).unwrap();
+    let scene = &model.scene;
+
+    let (obstacles, (parts, boxes, exact)) = obstacles_json(scene);
 
     let Some(obj) = scene.object(&args[2]) else {
         let names: Vec<&str> = scene.objects.iter().map(|o| o.name.as_str()).collect();
