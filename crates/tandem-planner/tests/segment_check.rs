@@ -1,8 +1,8 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 //! The certified local-path test (`CollisionChecker::segment_free`, pair by pair) against the
 //! whole-object conservative advancement it replaced and against dense sampling, on random
-//! 6-DoF segments in the shapes scene (the pierced wall), env1 and the corridors scene (a
-//! moving obstacle).
+//! 6-DoF segments in the shapes scene (the pierced wall), env1, the corridors scene (a
+//! moving obstacle) and the housing (a closed mesh).
 
 mod common;
 
@@ -124,6 +124,14 @@ fn pair_by_pair_agrees_with_whole_object_in_shapes() {
     for (k, object) in ["triangle", "star", "circle"].into_iter().enumerate() {
         check(&m, object, 1.3, 600, 11 + k as u64);
     }
+}
+
+#[test]
+fn pair_by_pair_agrees_with_whole_object_around_a_closed_mesh() {
+    // The housing is a solid mesh: its surface is one more pair of the advancement.
+    let m = paper_scene("housing").unwrap();
+    let object = m.scene.objects[0].name.clone();
+    check(&m, &object, 0.0, 600, 9);
 }
 
 #[test]
