@@ -1,9 +1,9 @@
-//! Planning benchmarks: coarse planning alone (target < 20 µs) and full
-//! planning, coarse + fine (target p99 < 1 ms), on the paper scenes and the four-room office
-//! (identified places, issue 17's comparison with OMPL). Criterion reports the median; the p99 is
-//! measured here over 2000 runs with `Instant` (printed before criterion's output). "Full"
-//! reuses one planner, so its fit-test cache is warm; "cold" builds a new planner for each of
-//! 200 plans, so the fit tests of the holes crossed are included.
+//! Planning benchmarks: coarse planning alone (target < 20 µs) and full planning, coarse + fine
+//! (target p99 < 1 ms), on the paper scenes and the four-room office (identified places, issue 17's
+//! comparison with OMPL). Criterion reports the median; the p99 is measured here over 2000 runs
+//! with `Instant` (printed before criterion's output). "Full" reuses one planner, so its fit-test
+//! cache is warm; "cold" builds a new planner for each of 200 plans, so the fit tests of the holes
+//! crossed are included.
 #![allow(missing_docs, clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -308,6 +308,17 @@ impl<'a> CollisionChecker<'a> {
 #[inline]
 pub fn config_distance(a: &Isometry3<f64>, b: &Isometry3<f64>, rotation_weight: f64) -> f64 {
     let dp = (b.translation.vector - a.translation.vector).norm();
+    with_rotation_term(dp, a, b, rotation_weight)
+}
+
+/// [`config_distance`] of `a` and `b` from its position term `dp` (`|Δp|`, already computed).
+#[inline]
+pub(crate) fn with_rotation_term(
+    dp: f64,
+    a: &Isometry3<f64>,
+    b: &Isometry3<f64>,
+    rotation_weight: f64,
+) -> f64 {
     if rotation_weight == 0.0 {
         return dp;
     }

@@ -2,11 +2,11 @@
 //! [`crate::geometric_planner`].
 //!
 //! The metric is the planner's configuration distance `d = |Δp| + w·θ`
-//! ([`config_distance`](crate::geometric_planner::config_distance)), with `θ` the angle of the relative rotation. Its rotational term is
-//! not a coordinate distance, so a position-only index must search as far as `w·θ` reaches
-//! (a whole place once the tree holds many orientations). This index searches in 7D instead:
-//! each configuration is the point `(p, 2w·q)` of its position and unit quaternion, and a
-//! region of that space is pruned with the lower bound
+//! ([`config_distance`](crate::geometric_planner::config_distance)), with `θ` the angle of the
+//! relative rotation. Its rotational term is not a coordinate distance, so a position-only index
+//! must search as far as `w·θ` reaches (a whole place once the tree holds many orientations). This
+//! index searches in 7D instead: each configuration is the point `(p, 2w·q)` of its position and
+//! unit quaternion, and a region of that space is pruned with the lower bound
 //!
 //! ```text
 //! d(a, b) ≥ |p_a − p_b| + 2w · min(|q_a − q_b|, |q_a + q_b|)
@@ -28,6 +28,7 @@
 //! a region is skipped only when its bound, shrunk by a margin far above rounding,
 //! is *greater* than the best distance found, so no point at the best distance is skipped.
 
+use crate::geometric_planner::with_rotation_term;
 use nalgebra::Isometry3;
 
 /// Points kept in the linear buffer before they go into a tree (the trees of a plan in a
@@ -188,12 +189,7 @@ impl NearestIndex {
         if dp > best.0 {
             return;
         }
-        // `config_distance(pose, q, w)`, its position term already computed (the same bits).
-        let d = if self.w == 0.0 {
-            dp
-        } else {
-            dp + self.w * pose.rotation.angle_to(&q.rotation)
-        };
+        let d = with_rotation_term(dp, pose, q, self.w);
         if d < best.0 || (d == best.0 && i < best.1) {
             *best = (d, i);
         }
