@@ -29,7 +29,7 @@ pub enum RecordingError {
         detail: String,
     },
 
-    /// A message's [`crate::Encoder`] refused its raw bytes.
+    /// A stream's [`crate::Assembler`] could not make a message of its records.
     #[error("encoding a message for topic {topic} at {log_time_ns} ns failed: {detail}")]
     Encode {
         /// The topic.
@@ -38,6 +38,15 @@ pub enum RecordingError {
         log_time_ns: u64,
         /// What the encoder says.
         detail: String,
+    },
+
+    /// A record or flush named a stream the file does not have.
+    #[error("{path}: no stream {index} in this recorder")]
+    NoStream {
+        /// The file.
+        path: PathBuf,
+        /// The stream's index.
+        index: usize,
     },
 
     /// The recorder can write no more: it was finished, or its writer thread stopped (it

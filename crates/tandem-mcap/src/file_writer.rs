@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 use mcap::records::{MessageHeader, Metadata};
 
+use crate::stream::{Assembler, MessageSink};
 use crate::{
     MESSAGE_ENCODING, RecordingError, Result, SCHEMA_ENCODING, error::RecordingError as E,
 };
@@ -25,12 +26,20 @@ pub(crate) enum Op {
     Message {
         /// Its MCAP header.
         header: MessageHeader,
-        /// Its JSON bytes, or the raw bytes `encode` turns into them (the buffer goes back to
-        /// the recorder's pool once written).
+        /// Its JSON bytes (the buffer goes back to the recorder's pool once written).
         data: Vec<u8>,
-        /// Run on `data` where the file is written ([`crate::Encoder`]).
-        encode: Option<crate::writer::Encoder>,
     },
+    /// Add a stream; its index is the number of streams added before it.
+    AddStream(Box<dyn Assembler>),
+    /// The next record of a stream, too long for the writer thread's ring.
+    Record {
+        /// Index of the stream.
+        stream: usize,
+        /// The record.
+        bytes: Vec<u8>,
+    },
+    /// Write what a stream holds open.
+    FlushStream(usize),
     /// Session time has reached this log time (ns).
     Advance(u64),
     /// Register a topic; replies with the channel id.
@@ -71,8 +80,8 @@ pub(crate) struct FileWriter<W: Write + Seek> {
     topic_of: BTreeMap<u16, String>,
     /// Log time of the first message in the currently open chunk, if one is open.
     chunk_start_ns: Option<u64>,
-    /// Scratch for the payloads of encoded messages.
-    encoded: Vec<u8>,
+    /// The streams' assemblers (`None` while one is running).
+    streams: Vec<Option<Box<dyn Assembler>>>,
 }
 
 impl<W: Write + Seek> FileWriter<W> {
@@ -84,7 +93,7 @@ impl<W: Write + Seek> FileWriter<W> {
             writer,
             topic_of: BTreeMap::new(),
             chunk_start_ns: None,
-            encoded: Vec::new(),
+            streams: Vec::new(),
         }
     }
 
@@ -104,11 +113,13 @@ impl<W: Write + Seek> FileWriter<W> {
     /// fire-and-forget op.
     pub(crate) fn handle(&mut self, op: Op) -> Result<()> {
         match op {
-            Op::Message {
-                header,
-                data,
-                encode,
-            } => self.message_encoded(&header, &data, encode),
+            Op::Message { header, data } => self.message(&header, &data),
+            Op::AddStream(assembler) => {
+                self.streams.push(Some(assembler));
+                Ok(())
+            }
+            Op::Record { stream, bytes } => self.record(stream, &bytes),
+            Op::FlushStream(stream) => self.with_stream(stream, |a, sink| a.flush(sink)),
             Op::Advance(now_ns) => self.advance(now_ns),
             Op::Register {
                 topic,
@@ -134,34 +145,34 @@ impl<W: Write + Seek> FileWriter<W> {
         }
     }
 
-    /// Writes one message, closing the open chunk first if it has spanned the interval.
-    /// Writes one message whose payload is `encode(data)` (or `data` itself).
-    pub(crate) fn message_encoded(
+    /// Hands the next record of stream `index` to its assembler.
+    pub(crate) fn record(&mut self, index: usize, record: &[u8]) -> Result<()> {
+        self.with_stream(index, |a, sink| a.push(record, sink))
+    }
+
+    /// Runs `f` on the assembler of stream `index`, with this file as its sink.
+    pub(crate) fn with_stream(
         &mut self,
-        header: &MessageHeader,
-        data: &[u8],
-        encode: Option<crate::writer::Encoder>,
+        index: usize,
+        f: impl FnOnce(&mut dyn Assembler, &mut dyn MessageSink) -> Result<()>,
     ) -> Result<()> {
-        let Some(encode) = encode else {
-            return self.message(header, data);
+        let Some(mut assembler) = self.streams.get_mut(index).and_then(Option::take) else {
+            return Err(E::NoStream {
+                path: self.path.clone(),
+                index,
+            });
         };
-        let mut out = std::mem::take(&mut self.encoded);
-        out.clear();
-        let r = encode(data, &mut out)
-            .map_err(|detail| E::Encode {
-                topic: self
-                    .topic_of
-                    .get(&header.channel_id)
-                    .cloned()
-                    .unwrap_or_default(),
-                log_time_ns: header.log_time,
-                detail,
-            })
-            .and_then(|()| self.message(header, &out));
-        self.encoded = out;
+        let r = f(assembler.as_mut(), self);
+        self.streams[index] = Some(assembler);
         r
     }
 
+    /// Writes what every stream holds open, in the order they were added.
+    pub(crate) fn flush_streams(&mut self) -> Result<()> {
+        (0..self.streams.len()).try_for_each(|i| self.with_stream(i, |a, sink| a.flush(sink)))
+    }
+
+    /// Writes one message, closing the open chunk first if it has spanned the interval.
     pub(crate) fn message(&mut self, header: &MessageHeader, data: &[u8]) -> Result<()> {
         self.advance(header.log_time)?;
         if let Err(source) = self.writer.write_to_known_channel(header, data) {
@@ -237,8 +248,10 @@ impl<W: Write + Seek> FileWriter<W> {
         Ok(())
     }
 
-    /// Closes the last chunk, writes the summary and footer, flushes, returns the writer.
-    pub(crate) fn finish(self) -> Result<W> {
+    /// Writes what the streams hold open, closes the last chunk, writes the summary and
+    /// footer, flushes, returns the writer.
+    pub(crate) fn finish(mut self) -> Result<W> {
+        self.flush_streams()?;
         let Self {
             mut writer, path, ..
         } = self;
@@ -250,5 +263,17 @@ impl<W: Write + Seek> FileWriter<W> {
         let mut inner = writer.into_inner();
         inner.flush().map_err(|e| E::io(path, "flush", e))?;
         Ok(inner)
+    }
+}
+
+impl<W: Write + Seek> MessageSink for FileWriter<W> {
+    fn write(&mut self, channel_id: u16, tick: u64, log_time_ns: u64, data: &[u8]) -> Result<()> {
+        let header = MessageHeader {
+            channel_id,
+            sequence: tick as u32,
+            log_time: log_time_ns,
+            publish_time: log_time_ns,
+        };
+        self.message(&header, data)
     }
 }

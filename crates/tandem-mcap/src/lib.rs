@@ -41,13 +41,16 @@
 //!
 //! The interval is checked by the part of the recorder that owns the file. By default that part
 //! runs on a writer thread ([`RecorderOptions::writer_thread`]): the recording thread serialises
-//! each message into a pooled buffer and enqueues it, and chunk compression and file writes
-//! happen on the writer thread, which handles the queue in order and decides chunk boundaries on
+//! each message into a pooled buffer and enqueues it, or copies a [`stream`] record into the
+//! record ring, and message assembly, chunk compression and file writes happen on the
+//! writer thread, which handles the queue in order and decides chunk boundaries on
 //! log times alone, so the file's bytes are those of the inline mode. What a SIGKILL can lose
 //! then grows by what is still queued: in the steady state the writer thread is at most one poll
 //! ([`WRITER_POLL`], 0.5 ms) plus the time to write one tick behind; if the disk stalls, the
-//! queue holds at most [`WRITER_QUEUE_LEN`] commands and then blocks the recording thread
-//! (nothing is dropped). [`Recorder::flush`], attachments, metadata and topic registration wait
+//! queue holds at most [`WRITER_QUEUE_LEN`] commands and the ring [`RING_BYTES`] of records,
+//! and then they block the recording thread (nothing is dropped). A stream's assembler may hold
+//! its messages back (a block of ticks): what it holds is written when it completes them,
+//! on [`Recorder::flush_stream`] and before the summary. [`Recorder::flush`], attachments, metadata and topic registration wait
 //! for the writer thread, so after they return the file holds everything written before them.
 //!
 //! # Reading
@@ -64,6 +67,7 @@ mod file_writer;
 mod info;
 mod reader;
 mod recover;
+pub mod stream;
 mod summary;
 mod writer;
 mod writer_thread;
@@ -75,9 +79,10 @@ pub use reader::{
     RecordingReader,
 };
 pub use recover::{RecoverReport, recover};
+pub use stream::{Assembler, MessageSink, RING_BYTES, Stream};
 pub use summary::read_attachments_and_metadata;
 pub use writer::{
-    Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, Encoder, MAX_CHUNK_BYTES,
+    Compression, DEFAULT_CHUNK_INTERVAL_NS, DEFAULT_PROFILE, MAX_CHUNK_BYTES,
     MAX_CHUNK_INTERVAL_NS, Recorder, RecorderOptions, Topic, Untyped, library_identifier,
 };
 pub use writer_thread::{POLL as WRITER_POLL, QUEUE_LEN as WRITER_QUEUE_LEN};

@@ -15,6 +15,7 @@ use schemars::JsonSchema;
 use serde::Serialize;
 
 use crate::file_writer::{FileWriter, Op, Reply};
+use crate::stream::{Assembler, Stream};
 use crate::writer_thread::WriterThread;
 use crate::{Result, error::RecordingError as E};
 
@@ -28,12 +29,6 @@ pub const DEFAULT_PROFILE: &str = "tandem";
 /// this, whatever the session time (this only makes chunks smaller, never weakens the
 /// crash-safety contract).
 pub const MAX_CHUNK_BYTES: u64 = 4 * 1024 * 1024;
-
-/// Turns the raw bytes of a message into its payload, where the file is written: on the
-/// writer thread when there is one, so that a costly encoding (a block of ticks) stays off the
-/// recording thread ([`Recorder::write_encoded`]). A plain function, so that handing it over
-/// allocates nothing; its error is reported as [`RecordingError::Encode`](crate::RecordingError::Encode).
-pub type Encoder = fn(raw: &[u8], payload: &mut Vec<u8>) -> std::result::Result<(), String>;
 
 /// The library string written to the MCAP header. It names `tandem-recording`, the crate that
 /// wrote this layer before it was split out (the recordings' header bytes stay the same; the
@@ -254,10 +249,11 @@ enum Backend<W: Write + Seek> {
 ///
 /// See the [crate docs](crate) for the file layout and the crash-safety contract. Call
 /// [`finish`](Self::finish) to close the file and see errors; a recorder dropped without it
-/// still writes the summary and footer (best effort, errors ignored). By default chunk
-/// compression and file writes run on a writer thread ([`RecorderOptions::writer_thread`]):
-/// a write serialises the message into a pooled buffer and enqueues it; an error the writer
-/// thread meets is returned by a later call.
+/// still writes what its streams hold open, the summary and footer (best effort, errors
+/// ignored). By default chunk compression and file writes run on a writer thread
+/// ([`RecorderOptions::writer_thread`]): a write serialises the message into a pooled buffer
+/// and enqueues it, a stream record travels in the queue's slot ([`crate::stream`]); an
+/// error the writer thread meets is returned by a later call.
 pub struct Recorder<W: Write + Seek> {
     id: u64,
     path: PathBuf,
@@ -266,6 +262,7 @@ pub struct Recorder<W: Write + Seek> {
     topics: BTreeMap<String, Registered>,
     scratch: Vec<u8>,
     messages_written: u64,
+    streams: usize,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -311,6 +308,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             topics: BTreeMap::new(),
             scratch: Vec::with_capacity(1024),
             messages_written: 0,
+            streams: 0,
         })
     }
 
@@ -319,7 +317,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         &self.options
     }
 
-    /// Number of messages written so far.
+    /// Number of messages written so far by the `write` calls (not those a stream's
+    /// assembler makes).
     pub fn messages_written(&self) -> u64 {
         self.messages_written
     }
@@ -490,38 +489,53 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         })
     }
 
-    /// A cleared buffer for the raw bytes of a [`write_encoded`](Self::write_encoded)
-    /// message: a written one back from the writer thread when there is one.
-    pub fn buffer(&mut self) -> Vec<u8> {
-        match &self.backend {
-            Backend::Thread(thread) => thread.buffer(),
-            _ => Vec::new(),
+    /// Adds a stream whose records `assembler` turns into messages, where the file is
+    /// written ([`crate::stream`]). The assembler sees the records in the order of this
+    /// recorder's calls, interleaved with its other writes as they were made.
+    pub fn add_stream(&mut self, assembler: Box<dyn Assembler>) -> Result<Stream> {
+        match &mut self.backend {
+            Backend::Inline(file) => file.handle(Op::AddStream(assembler))?,
+            Backend::Thread(thread) => thread.send(Op::AddStream(assembler))?,
+            Backend::Finished => return Err(self.stopped()),
+        }
+        self.streams += 1;
+        Ok(Stream {
+            recorder_id: self.id,
+            index: self.streams - 1,
+        })
+    }
+
+    /// Hands `record` to `stream`'s assembler: on the writer thread, a copy of it travels in
+    /// the recorder's ring (no allocation up to [`RING_BYTES`](crate::RING_BYTES)). The
+    /// assembler's errors are returned by a later call, as a message's are.
+    pub fn record(&mut self, stream: &Stream, record: &[u8]) -> Result<()> {
+        let index = self.stream_index(stream)?;
+        match &mut self.backend {
+            Backend::Inline(file) => file.record(index, record),
+            Backend::Thread(thread) => thread.record(index, record),
+            Backend::Finished => Err(self.stopped()),
         }
     }
 
-    /// Writes a message whose payload is `encode(raw)`, computed where the file is written
-    /// (on the writer thread when there is one): the recording thread only hands `raw` over.
-    /// Same rules as [`write`](Self::write) otherwise.
-    pub fn write_encoded<T>(
-        &mut self,
-        topic: &Topic<T>,
-        tick: u64,
-        log_time_ns: u64,
-        raw: Vec<u8>,
-        encode: Encoder,
-    ) -> Result<()> {
-        let header = self.header(topic, tick, log_time_ns)?;
+    /// Makes `stream`'s assembler write what it holds open, before anything written after
+    /// this call. [`finish`](Self::finish) flushes every stream.
+    pub fn flush_stream(&mut self, stream: &Stream) -> Result<()> {
+        let index = self.stream_index(stream)?;
         match &mut self.backend {
-            Backend::Inline(file) => file.message_encoded(&header, &raw, Some(encode))?,
-            Backend::Thread(thread) => thread.send(Op::Message {
-                header,
-                data: raw,
-                encode: Some(encode),
-            })?,
-            Backend::Finished => return Err(self.stopped()),
+            Backend::Inline(file) => file.handle(Op::FlushStream(index)),
+            Backend::Thread(thread) => thread.send(Op::FlushStream(index)),
+            Backend::Finished => Err(self.stopped()),
         }
-        self.messages_written += 1;
-        Ok(())
+    }
+
+    fn stream_index(&self, stream: &Stream) -> Result<usize> {
+        if stream.recorder_id != self.id {
+            return Err(E::NoStream {
+                path: self.path.clone(),
+                index: stream.index,
+            });
+        }
+        Ok(stream.index)
     }
 
     /// The header of a message on `topic` (which must be this recorder's).
@@ -576,11 +590,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 self.scratch = data;
                 r?;
             }
-            Backend::Thread(thread) => thread.send(Op::Message {
-                header,
-                data,
-                encode: None,
-            })?,
+            Backend::Thread(thread) => thread.send(Op::Message { header, data })?,
             Backend::Finished => return Err(self.stopped()),
         }
         self.messages_written += 1;
@@ -630,6 +640,17 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             Backend::Inline(file) => file.finish(),
             Backend::Thread(thread) => thread.finish(),
             Backend::Finished => Err(self.stopped()),
+        }
+    }
+}
+
+impl<W: Write + Seek> Drop for Recorder<W> {
+    /// An inline recorder dropped without [`finish`](Self::finish) writes what its streams
+    /// hold open (the MCAP writer then writes the summary when it drops); the writer thread
+    /// does the same when its queue closes.
+    fn drop(&mut self) {
+        if let Backend::Inline(file) = &mut self.backend {
+            let _ = file.flush_streams();
         }
     }
 }

@@ -32,11 +32,9 @@
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
 use crate::loop_timing::{LOOP_TIMING_SCHEMA, LOOP_TIMING_TOPIC, LoopTiming};
-use crate::ticks::{
-    BlockBuffer, Mirror, TICKS_SCHEMA, TICKS_TOPIC, TickBlockMsg, encode_block_message,
-};
+use crate::ticks::{TICKS_SCHEMA, TICKS_TOPIC, TickAssembler, TickBlockMsg, TickChannels};
 use crate::{
-    RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Topic, Untyped,
+    RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Stream, Topic, Untyped,
 };
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
@@ -45,9 +43,9 @@ use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::path::Path;
 use tandem_model::Scene;
-use tandem_session::channel::{INPUT, Multiplicity, OutputChannel, TickDecoder};
+use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
 use tandem_session::runner::{BoxError, TickSink};
-use tandem_session::tick_block::BlockTick;
+use tandem_session::tick_block::{self, BlockTick};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionError, TickInput, TickOutput,
 };
@@ -245,14 +243,12 @@ fn media_type(name: &str) -> &'static str {
 /// their human-readable mirror ([`crate::ticks`]).
 pub struct SessionRecorder<W: Write + Seek> {
     rec: Recorder<W>,
-    /// `/device/pose` (the mirror).
-    input: Topic<TickInput>,
-    /// One topic per output channel, in [`OutputChannel::ALL`] order (the mirror).
-    outputs: Vec<Topic<Untyped>>,
-    /// `/session/ticks`.
-    ticks_topic: Topic<TickBlockMsg>,
-    /// The open block and its mirror messages.
-    buffer: BlockBuffer,
+    /// `/session/ticks` and its mirror, made by a [`TickAssembler`] where the file is
+    /// written.
+    ticks_stream: Stream,
+    /// The raw record of the tick being recorded (reused: it stops growing after the first
+    /// ticks, so recording a tick allocates nothing).
+    record: Vec<u8>,
     /// `/session/loop`, once registered.
     loop_timing: Option<Topic<LoopTiming>>,
     last_ns: u64,
@@ -290,12 +286,12 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
     ) -> Result<Self, RecordingError> {
         let info_topic =
             rec.register_topic::<SessionInfo>(topics::SESSION_INFO, SESSION_INFO_SCHEMA)?;
-        let input = rec.register_topic(INPUT.topic, &INPUT.schema_id())?;
+        let input: Topic<TickInput> = rec.register_topic(INPUT.topic, &INPUT.schema_id())?;
         let outputs = OutputChannel::ALL
             .iter()
             .map(|ch| rec.register_with_schema(ch.topic(), &ch.spec().schema_id(), &ch.schema()))
-            .collect::<Result<Vec<_>, _>>()?;
-        let ticks_topic = rec.register_topic(TICKS_TOPIC, TICKS_SCHEMA)?;
+            .collect::<Result<Vec<Topic<Untyped>>, _>>()?;
+        let ticks_topic: Topic<TickBlockMsg> = rec.register_topic(TICKS_TOPIC, TICKS_SCHEMA)?;
         for (name, bytes) in attachments {
             rec.attach(name, media_type(name), bytes, 0)?;
         }
@@ -303,12 +299,16 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         // it reaches /session/info.
         rec.write(&info_topic, 0, 0, info)?;
         rec.metadata("session", session_metadata(info))?;
+        let channels = TickChannels {
+            ticks: ticks_topic.channel_id(),
+            input: input.channel_id(),
+            outputs: outputs.iter().map(Topic::channel_id).collect(),
+        };
+        let ticks_stream = rec.add_stream(Box::new(TickAssembler::new(channels)))?;
         Ok(SessionRecorder {
             rec,
-            input,
-            outputs,
-            ticks_topic,
-            buffer: BlockBuffer::default(),
+            ticks_stream,
+            record: Vec::with_capacity(4096),
             loop_timing: None,
             last_ns: 0,
             ticks: 0,
@@ -340,7 +340,9 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         Ok(())
     }
 
-    /// Records one tick into the open block (written when full) and its mirror messages.
+    /// Records one tick: its raw record goes to the `/session/ticks` stream, whose
+    /// assembler writes the tick's mirror messages and, when full, its block
+    /// ([`crate::ticks`]).
     pub fn record_tick(
         &mut self,
         input: &TickInput,
@@ -349,63 +351,22 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         // Log times never go backwards, even for a rejected input with a wild timestamp.
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
-        if self.buffer.is_empty() {
-            self.buffer.raw = self.rec.buffer();
-        }
-        let full =
-            self.buffer
-                .push(ns, input, out)
-                .map_err(|source| RecordingError::Serialize {
-                    topic: TICKS_TOPIC.to_string(),
-                    schema_name: TICKS_SCHEMA.to_string(),
-                    source,
-                })?;
+        self.record.clear();
+        tick_block::push_raw(&mut self.record, ns, input, out).map_err(|source| {
+            RecordingError::Serialize {
+                topic: TICKS_TOPIC.to_string(),
+                schema_name: TICKS_SCHEMA.to_string(),
+                source,
+            }
+        })?;
+        self.rec.record(&self.ticks_stream, &self.record)?;
         self.ticks += 1;
-        self.write_mirror(ns, input, out)?;
-        if full {
-            self.write_block()?;
-        }
-        Ok(())
-    }
-
-    /// Writes this tick's mirror messages: its every-tick channel if it has one, its plans
-    /// and events.
-    fn write_mirror(
-        &mut self,
-        ns: u64,
-        input: &TickInput,
-        out: &TickOutput,
-    ) -> Result<(), RecordingError> {
-        let tick = input.tick;
-        if let Some(mirror) = self.buffer.mirror(ns) {
-            let mut raw = self.rec.buffer();
-            raw.extend_from_slice(&self.buffer.raw[self.buffer.last.clone()]);
-            let encode = mirror.encoder();
-            match mirror {
-                Mirror::Input => self.rec.write_encoded(&self.input, tick, ns, raw, encode)?,
-                Mirror::Output(ch) => {
-                    let topic = &self.outputs[ch.index()];
-                    self.rec.write_encoded(topic, tick, ns, raw, encode)?
-                }
-            }
-        }
-        for m in out.messages() {
-            let ch = m.channel();
-            if ch.multiplicity() != Multiplicity::EveryTick {
-                self.rec
-                    .write_untyped(&self.outputs[ch.index()], tick, ns, &m)?;
-            }
-        }
         Ok(())
     }
 
     /// Writes the open block (made on the writer thread).
     fn write_block(&mut self) -> Result<(), RecordingError> {
-        let Some((raw, tick, ns)) = self.buffer.take() else {
-            return Ok(());
-        };
-        self.rec
-            .write_encoded(&self.ticks_topic, tick, ns, raw, encode_block_message)
+        self.rec.flush_stream(&self.ticks_stream)
     }
 
     /// Ticks recorded so far.

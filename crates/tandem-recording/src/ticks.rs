@@ -7,25 +7,27 @@
 //! mcap` and Foxglove open it as they open the others). A block holds at most
 //! [`BLOCK_TICKS`] ticks or [`BLOCK_SPAN_NS`] of session time; its log time is its last
 //! tick's. It is written when full, before any `/session/loop` message and when the
-//! recording closes, so a crash loses at most one block more than the chunk interval. The
-//! recording thread only appends each tick's raw row ([`tandem_session::tick_block::push_raw`]);
-//! the block is made on the writer thread ([`tandem_mcap::Encoder`]).
+//! recording closes, so a crash loses at most one block more than the chunk interval.
 //!
 //! The v1 channels (`/device/pose`, `/guidance/torsor`, `/authority/weight`,
 //! `/intent/estimate`, `/scene/obstacles`) are a *mirror* for people and tools that read
 //! JSON: each is written once per [`MIRROR_PERIOD_NS`] of session time, one channel per tick
-//! from the first tick of the period, and plans and events every time, at their tick. The
-//! every-tick ones are made on the writer thread from a copy of the tick's raw record, so the
-//! recording thread serialises no JSON on an ordinary tick. Tandem reads the blocks only.
+//! from the first tick of the period, and plans and events every time, at their tick.
+//!
+//! The recording thread does one thing per tick: it appends the tick's raw record
+//! ([`tandem_session::tick_block::push_raw`]) to a reused buffer and hands a copy to the
+//! recorder's `/session/ticks` stream ([`tandem_mcap::stream`]). Everything else, the mirror
+//! messages, the plans and events (their JSON is the record's blobs) and the blocks, is made
+//! by the stream's [`TickAssembler`] on the writer thread, in the order the ticks came.
 
 use base64::Engine;
 use base64::engine::{Simd, general_purpose};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
+use tandem_mcap::{Assembler, MessageSink, RecordingError};
 use tandem_session::channel::OutputChannel;
-use tandem_session::tick_block::{self, BlockTick};
-use tandem_session::{TickInput, TickOutput};
+use tandem_session::tick_block::{self, BlockTick, RawTick};
 
 /// The base64 engine of the blocks: standard alphabet, padded; SIMD where the CPU has it
 /// (detected once), the same bytes either way.
@@ -76,45 +78,53 @@ const MIRROR_ORDER: [Mirror; 5] = [
     Mirror::Output(OutputChannel::Obstacles),
 ];
 
-/// The raw ticks of the open block, and where the mirror is in its period.
-#[derive(Debug, Default)]
-pub(crate) struct BlockBuffer {
-    /// The ticks so far ([`tick_block::push_raw`]), in a buffer of the recorder's pool.
-    pub raw: Vec<u8>,
-    /// Where the last tick's record is in `raw`.
-    pub last: std::ops::Range<usize>,
+/// The MCAP channels a [`TickAssembler`] writes on.
+#[derive(Clone, Debug)]
+pub(crate) struct TickChannels {
+    /// `/session/ticks`.
+    pub ticks: u16,
+    /// `/device/pose` (the mirror).
+    pub input: u16,
+    /// One per output channel, in [`OutputChannel::ALL`] order (the mirror).
+    pub outputs: Vec<u16>,
+}
+
+/// The `/session/ticks` stream's [`Assembler`], on the writer thread: it takes each tick's
+/// raw record ([`tick_block::push_raw`]) and writes the tick's mirror messages, then its
+/// block when the block is full (or flushed).
+#[derive(Debug)]
+pub(crate) struct TickAssembler {
+    channels: TickChannels,
+    /// The ticks of the open block, as [`tick_block::push_raw`] appended them.
+    raw: Vec<u8>,
     ticks: usize,
+    /// Tick and log time of the open block's first tick.
     first: Option<(u64, u64)>,
     last_ns: u64,
     mirror_bucket: Option<u64>,
     mirror_next: usize,
+    /// The payload being made.
+    payload: Vec<u8>,
 }
 
-impl BlockBuffer {
-    /// True when no tick is open.
-    pub fn is_empty(&self) -> bool {
-        self.ticks == 0
-    }
-
-    /// Adds a tick; true when the block is full and must be written.
-    pub fn push(
-        &mut self,
-        ns: u64,
-        input: &TickInput,
-        out: &TickOutput,
-    ) -> serde_json::Result<bool> {
-        let (_, first_ns) = *self.first.get_or_insert((input.tick, ns));
-        let start = self.raw.len();
-        tick_block::push_raw(&mut self.raw, ns, input, out)?;
-        self.last = start..self.raw.len();
-        self.ticks += 1;
-        self.last_ns = ns;
-        Ok(self.ticks >= BLOCK_TICKS || ns.saturating_sub(first_ns) >= BLOCK_SPAN_NS)
+impl TickAssembler {
+    /// An assembler writing on `channels`.
+    pub fn new(channels: TickChannels) -> Self {
+        TickAssembler {
+            channels,
+            raw: Vec::with_capacity(64 * 1024),
+            ticks: 0,
+            first: None,
+            last_ns: 0,
+            mirror_bucket: None,
+            mirror_next: 0,
+            payload: Vec::with_capacity(64 * 1024),
+        }
     }
 
     /// The mirror channel this tick writes: one per tick, from the first tick of each
-    /// [`MIRROR_PERIOD_NS`] (so no tick serialises more than one mirror message).
-    pub fn mirror(&mut self, ns: u64) -> Option<Mirror> {
+    /// [`MIRROR_PERIOD_NS`] (so no tick makes more than one mirror message).
+    fn mirror(&mut self, ns: u64) -> Option<Mirror> {
         let bucket = ns / MIRROR_PERIOD_NS;
         if self.mirror_bucket != Some(bucket) {
             self.mirror_bucket = Some(bucket);
@@ -125,19 +135,77 @@ impl BlockBuffer {
         m
     }
 
-    /// Takes the open block: its raw ticks, the first tick and the last tick's log time (the
-    /// block message's). `None` when no tick is open.
-    pub fn take(&mut self) -> Option<(Vec<u8>, u64, u64)> {
-        let (first_tick, _) = self.first.take()?;
-        self.ticks = 0;
-        Some((std::mem::take(&mut self.raw), first_tick, self.last_ns))
+    /// Writes the mirror message of `m` made from `record`, a tick at `tick`, `ns`.
+    fn write_mirror(
+        &mut self,
+        m: Mirror,
+        record: &[u8],
+        (tick, ns): (u64, u64),
+        sink: &mut dyn MessageSink,
+    ) -> Result<(), RecordingError> {
+        let (channel, topic) = match m {
+            Mirror::Input => (self.channels.input, tandem_session::channel::INPUT.topic),
+            Mirror::Output(ch) => (self.channels.outputs[ch.index()], ch.topic()),
+        };
+        self.payload.clear();
+        m.encoder()(record, &mut self.payload).map_err(|detail| refused(topic, ns, detail))?;
+        sink.write(channel, tick, ns, &self.payload)
     }
 }
 
+/// The error of a record the assembler cannot make a message of.
+fn refused(topic: &str, log_time_ns: u64, detail: String) -> RecordingError {
+    RecordingError::Encode {
+        topic: topic.to_string(),
+        log_time_ns,
+        detail,
+    }
+}
+
+impl Assembler for TickAssembler {
+    /// Takes one tick: its every-tick mirror message if it has one, its plans and events
+    /// (their JSON is the record's blobs), then the block if this tick fills it.
+    fn push(&mut self, record: &[u8], sink: &mut dyn MessageSink) -> Result<(), RecordingError> {
+        let t = RawTick::parse(record)
+            .map_err(|e| refused(TICKS_TOPIC, self.last_ns, e.to_string()))?;
+        let (tick, ns) = (t.tick, t.log_time_ns);
+        let (_, first_ns) = *self.first.get_or_insert((tick, ns));
+        self.raw.extend_from_slice(record);
+        self.ticks += 1;
+        self.last_ns = ns;
+        if let Some(m) = self.mirror(ns) {
+            self.write_mirror(m, record, (tick, ns), sink)?;
+        }
+        for (ch, json) in t.blobs() {
+            sink.write(self.channels.outputs[ch.index()], tick, ns, json)?;
+        }
+        if self.ticks >= BLOCK_TICKS || ns.saturating_sub(first_ns) >= BLOCK_SPAN_NS {
+            self.flush(sink)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the open block, if a tick is open.
+    fn flush(&mut self, sink: &mut dyn MessageSink) -> Result<(), RecordingError> {
+        let Some((first_tick, _)) = self.first.take() else {
+            return Ok(());
+        };
+        self.payload.clear();
+        let made = encode_block_message(&self.raw, &mut self.payload);
+        self.raw.clear();
+        self.ticks = 0;
+        made.map_err(|detail| refused(TICKS_TOPIC, self.last_ns, detail))?;
+        sink.write(self.channels.ticks, first_tick, self.last_ns, &self.payload)
+    }
+}
+
+/// Makes one mirror channel's message from a tick's raw record.
+type MirrorEncoder = fn(raw: &[u8], out: &mut Vec<u8>) -> Result<(), String>;
+
 impl Mirror {
-    /// The [`tandem_mcap::Encoder`] of this mirror channel: one tick's raw record to the
-    /// channel's JSON message, on the writer thread.
-    pub fn encoder(self) -> tandem_mcap::Encoder {
+    /// The encoder of this mirror channel: one tick's raw record to the channel's JSON
+    /// message.
+    fn encoder(self) -> MirrorEncoder {
         match self {
             Mirror::Input => mirror_input,
             Mirror::Output(OutputChannel::Guidance) => mirror_output::<1>,
@@ -164,8 +232,8 @@ fn mirror_output<const K: usize>(raw: &[u8], out: &mut Vec<u8>) -> Result<(), St
     m.write_json(out).map_err(|e| e.to_string())
 }
 
-/// The [`tandem_mcap::Encoder`] of `/session/ticks`: raw ticks to the block message's JSON.
-/// Runs on the recorder's writer thread.
+/// The `/session/ticks` message of the raw ticks `raw` (the block, base64 in its JSON
+/// envelope). Runs on the recorder's writer thread.
 pub(crate) fn encode_block_message(raw: &[u8], out: &mut Vec<u8>) -> Result<(), String> {
     let mut block = Vec::with_capacity(raw.len());
     let s = tick_block::encode_raw(raw, &mut block).map_err(|e| e.to_string())?;
@@ -267,6 +335,7 @@ pub(crate) fn decode_block(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use tandem_session::{TickInput, TickOutput};
 
     /// What the JSON parser alone makes of an envelope: (first tick, ticks, data decoded).
     fn parsed(data: &[u8]) -> Result<(u64, u32, Vec<u8>), String> {

@@ -139,9 +139,10 @@ fn record_with(path: &Path, ticks: u64, paced: bool, mode: Mode) -> (Vec<f64>, u
     (times, messages)
 }
 
-/// p50 and p99 of the paced ticks (in tick order) by what the recorder does on them at 1 kHz:
-/// ordinary ticks (a row appended), the first five of each 100 ms (also a mirror message
-/// handed over), the last of each 50 (also the block handed over).
+/// p50 and p99 of the paced ticks (in tick order) by what the recorder makes of them at
+/// 1 kHz: ordinary ticks, the first five of each 100 ms (a mirror message each), the last of
+/// each 50 (a block). The recording thread does the same on all three (it copies the tick's
+/// record into the ring); the writer thread makes the messages.
 fn by_class(times: &[f64]) -> String {
     let mut classes: [(&str, Vec<f64>); 3] =
         [("ordinary", vec![]), ("mirror", vec![]), ("block", vec![])];

@@ -322,6 +322,74 @@ impl<'a> Cursor<'a> {
     }
 }
 
+/// One tick [`push_raw`] appended, read without decoding its row: its log time, its tick
+/// and its blobs (the JSON of its plans and events, which is each message's JSON as
+/// [`OutputMessage::write_json`] writes it).
+#[derive(Clone, Copy, Debug)]
+pub struct RawTick<'a> {
+    /// MCAP log time the recorder gave the tick, ns (the row's first word).
+    pub log_time_ns: u64,
+    /// The input's tick (the row's second word).
+    pub tick: u64,
+    blobs: &'a [u8],
+    count: usize,
+}
+
+impl<'a> RawTick<'a> {
+    /// Reads exactly one record of [`push_raw`].
+    pub fn parse(raw: &'a [u8]) -> Result<RawTick<'a>, BlockError> {
+        let mut c = Cursor { b: raw, at: 0 };
+        let n = c.count("raw row length", MAX_ROW_WORDS)?;
+        let words = c.take(n * 8, "raw row")?;
+        if n < 2 {
+            return Err(BlockError::Row {
+                row: 0,
+                detail: format!("{n} words: no log time and tick"),
+            });
+        }
+        let count = c.count("raw blobs", MAX_BLOCK_TICKS)?;
+        let start = c.at;
+        for _ in 0..count {
+            let ch = usize::from(c.take(1, "raw blob channel")?[0]);
+            if ch >= OutputChannel::COUNT {
+                return Err(BlockError::Row {
+                    row: 0,
+                    detail: format!(
+                        "blob channel {ch}: there are {} channels",
+                        OutputChannel::COUNT
+                    ),
+                });
+            }
+            let len = c.u32("raw blob length")? as usize;
+            c.take(len, "raw blob")?;
+        }
+        if c.at != raw.len() {
+            return Err(BlockError::Trailing(raw.len() - c.at));
+        }
+        Ok(RawTick {
+            log_time_ns: word(&words[..8]),
+            tick: word(&words[8..16]),
+            blobs: &raw[start..],
+            count,
+        })
+    }
+
+    /// The blobs in the order [`push_raw`] wrote them ([`OutputChannel::ALL`] order): each
+    /// channel and its message's JSON.
+    pub fn blobs(&self) -> impl Iterator<Item = (OutputChannel, &'a [u8])> + 'a {
+        let mut c = Cursor {
+            b: self.blobs,
+            at: 0,
+        };
+        (0..self.count).filter_map(move |_| {
+            let ch = *c.take(1, "raw blob channel").ok()?.first()?;
+            let len = c.u32("raw blob length").ok()? as usize;
+            let json = c.take(len, "raw blob").ok()?;
+            Some((*OutputChannel::ALL.get(usize::from(ch))?, json))
+        })
+    }
+}
+
 /// Decodes one tick [`push_raw`] appended (exactly one record).
 pub fn decode_raw_tick(raw: &[u8]) -> Result<BlockTick, BlockError> {
     let mut c = Cursor { b: raw, at: 0 };
