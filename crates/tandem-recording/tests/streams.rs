@@ -11,6 +11,7 @@ use common::*;
 use std::io::Cursor;
 use tandem_recording::{
     Assembler, MessageSink, RING_BYTES, Recorder, RecorderOptions, RecordingError, RecordingReader,
+    Stream,
 };
 
 /// Writes its records in groups of `group`: one message per group, saying how many records
@@ -56,6 +57,24 @@ impl Assembler for Groups {
     }
 }
 
+/// Registers `/test/groups` on `rec` and adds a stream writing groups of `group` records
+/// there.
+fn groups_stream<W>(rec: &mut Recorder<W>, group: usize) -> Stream
+where
+    W: std::io::Write + std::io::Seek + Send + 'static,
+{
+    let groups = rec
+        .register_topic::<serde_json::Value>("/test/groups", "test.Group.v1")
+        .unwrap();
+    let assembler = Groups {
+        channel: groups.channel_id(),
+        group,
+        held: vec![],
+        last: (0, 0),
+    };
+    rec.add_stream(Box::new(assembler)).unwrap()
+}
+
 /// The record of `tick`: the tick, then bytes of a length that varies (a few longer than
 /// the ring).
 fn record(tick: u64) -> Vec<u8> {
@@ -72,19 +91,10 @@ fn record(tick: u64) -> Vec<u8> {
 /// stream every 100th, metadata half-way; returns the file.
 fn streamed(options: RecorderOptions, ticks: u64, finish: bool) -> Vec<u8> {
     let mut rec = Recorder::new(Cursor::new(Vec::new()), options).unwrap();
-    let groups = rec
-        .register_topic::<serde_json::Value>("/test/groups", "test.Group.v1")
-        .unwrap();
+    let stream = groups_stream(&mut rec, 5);
     let poses = rec
         .register_topic::<DevicePose>("/device/pose", "tandem.DevicePose.v1")
         .unwrap();
-    let assembler = Groups {
-        channel: groups.channel_id(),
-        group: 5,
-        held: vec![],
-        last: (0, 0),
-    };
-    let stream = rec.add_stream(Box::new(assembler)).unwrap();
     for tick in 0..ticks {
         rec.record(&stream, &record(tick)).unwrap();
         if tick % 7 == 0 {
@@ -173,16 +183,7 @@ fn a_dropped_recorder_writes_what_its_stream_holds() {
         {
             let opts = RecorderOptions::new().writer_thread(writer_thread);
             let mut rec = Recorder::create(&path, opts).unwrap();
-            let groups = rec
-                .register_topic::<serde_json::Value>("/test/groups", "test.Group.v1")
-                .unwrap();
-            let assembler = Groups {
-                channel: groups.channel_id(),
-                group: 5,
-                held: vec![],
-                last: (0, 0),
-            };
-            let stream = rec.add_stream(Box::new(assembler)).unwrap();
+            let stream = groups_stream(&mut rec, 5);
             for tick in 0..13u64 {
                 rec.record(&stream, &tick.to_le_bytes()).unwrap();
             }
@@ -204,16 +205,7 @@ fn a_dropped_recorder_writes_what_its_stream_holds() {
 fn a_stream_of_another_recorder_is_refused() {
     let mut a = Recorder::new(Cursor::new(Vec::new()), RecorderOptions::new()).unwrap();
     let mut b = Recorder::new(Cursor::new(Vec::new()), RecorderOptions::new()).unwrap();
-    let groups = a
-        .register_topic::<serde_json::Value>("/test/groups", "test.Group.v1")
-        .unwrap();
-    let assembler = Groups {
-        channel: groups.channel_id(),
-        group: 1,
-        held: vec![],
-        last: (0, 0),
-    };
-    let stream = a.add_stream(Box::new(assembler)).unwrap();
+    let stream = groups_stream(&mut a, 1);
     let r = b.record(&stream, &[0; 8]);
     assert!(
         matches!(r, Err(RecordingError::NoStream { index: 0, .. })),
