@@ -13,9 +13,11 @@
 
 use crate::Result;
 
-/// Size of a recorder's record ring, bytes (about two seconds of a 1 kHz session's ticks;
-/// a full ring makes the recording thread wait, as a full queue does).
-pub const RING_BYTES: usize = 1 << 20;
+/// Size of a recorder's record ring, bytes: about 14 s of a 1 kHz session's ticks (584 bytes
+/// each in environment 1), what a stalled disk can hold up before the recording thread waits
+/// (as it waits on a full queue). Its pages are touched when the recorder starts (a few
+/// milliseconds).
+pub const RING_BYTES: usize = 8 << 20;
 
 /// Where an [`Assembler`] writes its messages: the file, in order, with the recorder's chunk
 /// rules (the crash-safety contract of the [crate docs](crate)).

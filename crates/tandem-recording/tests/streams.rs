@@ -80,7 +80,7 @@ where
 fn record(tick: u64) -> Vec<u8> {
     let len = match tick {
         _ if tick % 500 == 250 => RING_BYTES + 1000,
-        _ => ((tick * 7919) % 6000) as usize,
+        _ => ((tick * 7919) as usize) % (RING_BYTES / 256),
     };
     let mut r = tick.to_le_bytes().to_vec();
     r.extend((0..len).map(|i| (i as u64 * 13 + tick) as u8));
@@ -158,9 +158,9 @@ fn messages(bytes: Vec<u8>) -> Vec<(String, Vec<u8>)> {
 #[test]
 fn records_keep_their_order_across_the_ring_and_the_queue() {
     let ticks = 2_003;
-    // About 6 MB of records: the ring wraps several times; four records are longer than it.
+    // The ring wraps several times; four records are longer than it.
     let total: usize = (0..ticks).map(|t| record(t).len()).sum();
-    assert!(total > 5 * RING_BYTES, "{total}");
+    assert!(total > 7 * RING_BYTES, "{total}");
     let threaded = streamed(RecorderOptions::new(), ticks, true);
     let got = messages(threaded.clone());
     let want = expected(ticks);
