@@ -141,7 +141,7 @@ impl RecorderOptions {
         &self.profile
     }
 
-    /// Checks the options, returning [`RecordingError::InvalidOptions`] if they are not allowed.
+    /// Checks the options, returning [`RecordingError::InvalidOptions`](crate::RecordingError::InvalidOptions) if they are not allowed.
     pub fn validate(&self) -> Result<()> {
         if self.chunk_interval_ns == 0 {
             return Err(E::InvalidOptions(

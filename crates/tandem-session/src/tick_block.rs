@@ -1,7 +1,7 @@
 //! The compact encoding of a run of ticks (recording schema v2's `/session/ticks`): every
 //! input and every output of up to a few dozen consecutive ticks in one message, lossless.
 //!
-//! Each tick is a *row* of 64-bit words, in a fixed walk of its fields ([`row`]): its log
+//! Each tick is a *row* of 64-bit words, in a fixed walk of its fields (`row`): its log
 //! time, the [`TickInput`], then the every-tick outputs ([`GuidanceMsg`], [`AuthorityMsg`],
 //! [`IntentMsg`], [`ObstaclesMsg`]). Floats are their IEEE bits (NaN payloads, infinities and
 //! −0 are kept), options a presence word then the value (0 when absent), lists a length then
