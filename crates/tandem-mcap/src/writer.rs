@@ -252,7 +252,7 @@ enum Backend<W: Write + Seek> {
 /// still writes what its streams hold open, the summary and footer (best effort, errors
 /// ignored). By default chunk compression and file writes run on a writer thread
 /// ([`RecorderOptions::writer_thread`]): a write serialises the message into a pooled buffer
-/// and enqueues it, a stream record travels in the queue's slot ([`crate::stream`]); an
+/// and enqueues it, a stream record is copied into the record ring ([`crate::stream`]); an
 /// error the writer thread meets is returned by a later call.
 pub struct Recorder<W: Write + Seek> {
     id: u64,

@@ -130,18 +130,16 @@ impl<W: Write + Seek + Send + 'static> WriterThread<W> {
     /// writer thread catches up: no queue command, no allocation. A record longer than the
     /// ring is moved in a command instead.
     pub(crate) fn record(&mut self, stream: usize, bytes: &[u8]) -> Result<()> {
+        self.check()?;
         let total = RECORD_HEADER + bytes.len();
-        let (Ok(index), Ok(len)) = (u32::try_from(stream), u32::try_from(bytes.len())) else {
-            return self.send(Op::Record {
-                stream,
-                bytes: bytes.to_vec(),
-            });
+        let header = match (u32::try_from(stream), u32::try_from(bytes.len())) {
+            (Ok(index), Ok(len)) if total <= RING_BYTES => [index, len],
+            _ => {
+                let bytes = bytes.to_vec();
+                return self.send(Op::Record { stream, bytes });
+            }
         };
-        if total > RING_BYTES {
-            let bytes = bytes.to_vec();
-            return self.send(Op::Record { stream, bytes });
-        }
-        while !write_ring(&mut self.ring, [index, len], bytes) {
+        while !write_ring(&mut self.ring, header, bytes) {
             self.check()?;
             if self.ring.is_abandoned() {
                 return Err(self.stopped());
