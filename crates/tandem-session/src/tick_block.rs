@@ -583,12 +583,12 @@ fn read_rows(
 mod row {
     use super::*;
 
-    /// Words of a row part with a fixed count `N`, built in registers or on the stack (once
-    /// inlined, every index is a constant: no bounds check, no length kept in memory), then
-    /// appended to the row in one go ([`put`]). Writing a row word by word into the `Vec`
-    /// cost 3.5 times as much (a capacity check and a length stored per word).
+    /// A row part of a fixed `N` bytes (little-endian words), built on the stack (once
+    /// inlined, every offset is a constant: no bounds check, no length kept in memory), then
+    /// appended to the row in one copy. Writing a row word by word into the `Vec` cost four
+    /// times as much (a capacity check and a stored length per word).
     struct Fixed<const N: usize> {
-        a: [u64; N],
+        a: [u8; N],
         n: usize,
     }
 
@@ -600,8 +600,8 @@ mod row {
 
         #[inline(always)]
         fn u(&mut self, x: u64) {
-            self.a[self.n] = x;
-            self.n += 1;
+            self.a[self.n..self.n + WORD].copy_from_slice(&x.to_le_bytes());
+            self.n += WORD;
         }
 
         #[inline(always)]
@@ -634,61 +634,51 @@ mod row {
             self.fs(&p.orientation);
         }
 
-        /// The words, all `N` of them written (a part that writes fewer or more is a bug
+        /// The bytes, all `N` of them written (a part that writes fewer or more is a bug
         /// the first test meets).
         #[inline(always)]
-        fn done(self) -> [u64; N] {
-            assert_eq!(self.n, N, "row part of {N} words");
+        fn done(self) -> [u8; N] {
+            assert_eq!(self.n, N, "row part of {N} bytes");
             self.a
         }
     }
 
-    /// Appends `words` to `b`, little-endian: one resize, then a loop over the new bytes.
-    fn put(b: &mut Vec<u8>, words: &[u64]) {
-        let at = b.len();
-        b.resize(at + words.len() * 8, 0);
-        for (dst, w) in b[at..].chunks_exact_mut(8).zip(words) {
-            dst.copy_from_slice(&w.to_le_bytes());
+    /// Appends the words `part` makes of each item.
+    fn put_each<T, const M: usize>(b: &mut Vec<u8>, items: &[T], part: impl Fn(&T) -> [u8; M]) {
+        b.reserve(items.len() * M);
+        for item in items {
+            b.extend_from_slice(&part(item));
         }
     }
 
-    /// Appends the words `part` makes of each item, one resize for them all.
-    fn put_each<T, const M: usize>(b: &mut Vec<u8>, items: &[T], part: impl Fn(&T) -> [u64; M]) {
-        let at = b.len();
-        b.resize(at + items.len() * M * 8, 0);
-        for (dst, item) in b[at..].chunks_exact_mut(M * 8).zip(items) {
-            for (d, w) in dst.chunks_exact_mut(8).zip(part(item)) {
-                d.copy_from_slice(&w.to_le_bytes());
-            }
-        }
-    }
-
-    /// Words of the input part of a row (the log time first).
-    const INPUT: usize = 22;
-    /// Words of a guidance message.
-    const GUIDANCE: usize = 16;
-    /// Words of an authority message.
-    const AUTHORITY: usize = 5;
-    /// Words of an intent message before its candidates.
-    const INTENT_HEAD: usize = 9;
+    /// Bytes of a word.
+    const WORD: usize = 8;
+    /// Bytes of the input part of a row (the log time first).
+    const INPUT: usize = 22 * WORD;
+    /// Bytes of a guidance message.
+    const GUIDANCE: usize = 16 * WORD;
+    /// Bytes of an authority message.
+    const AUTHORITY: usize = 5 * WORD;
+    /// Bytes of an intent message before its candidates.
+    const INTENT_HEAD: usize = 9 * WORD;
 
     /// Appends the row of one tick (little-endian words) to `b`; returns its word count.
     pub(super) fn write(b: &mut Vec<u8>, ns: u64, i: &TickInput, o: &TickOutput) -> usize {
         let at = b.len();
-        put(b, &input(ns, i));
-        put(b, &guidance(&o.guidance));
-        put(b, &authority(&o.authority));
+        b.extend_from_slice(&input(ns, i));
+        b.extend_from_slice(&guidance(&o.guidance));
+        b.extend_from_slice(&authority(&o.authority));
         intent(b, &o.intent);
         obstacles(b, &o.obstacles);
-        (b.len() - at) / 8
+        (b.len() - at) / WORD
     }
 
     /// Appends the words of an every-tick message to `b` (`false`: a rare message, which
     /// has no words but its blob).
     pub(super) fn write_message(b: &mut Vec<u8>, m: &OutputMessage<'_>) -> bool {
         match m {
-            OutputMessage::Guidance(g) => put(b, &guidance(g)),
-            OutputMessage::Authority(a) => put(b, &authority(a)),
+            OutputMessage::Guidance(g) => b.extend_from_slice(&guidance(g)),
+            OutputMessage::Authority(a) => b.extend_from_slice(&authority(a)),
             OutputMessage::Intent(it) => intent(b, it),
             OutputMessage::Obstacles(ob) => obstacles(b, ob),
             OutputMessage::TopologicalPlan(_)
@@ -699,7 +689,7 @@ mod row {
     }
 
     /// The input part of a row, its log time first.
-    fn input(ns: u64, i: &TickInput) -> [u64; INPUT] {
+    fn input(ns: u64, i: &TickInput) -> [u8; INPUT] {
         let mut w = Fixed::new();
         w.u(ns);
         w.u(i.tick);
@@ -711,7 +701,7 @@ mod row {
         w.done()
     }
 
-    fn guidance(g: &GuidanceMsg) -> [u64; GUIDANCE] {
+    fn guidance(g: &GuidanceMsg) -> [u8; GUIDANCE] {
         let mut w = Fixed::new();
         w.u(g.tick);
         w.f(g.time);
@@ -722,7 +712,7 @@ mod row {
         w.done()
     }
 
-    fn authority(a: &AuthorityMsg) -> [u64; AUTHORITY] {
+    fn authority(a: &AuthorityMsg) -> [u8; AUTHORITY] {
         let mut w = Fixed::new();
         w.u(a.tick);
         w.fs(&[a.time, a.alpha, a.disagreement]);
@@ -738,16 +728,23 @@ mod row {
         w.opt(it.planned.map(|b| b.0));
         w.opt(it.most_likely.map(|b| b.0));
         w.u(it.candidates.len() as u64);
-        put(b, &w.done());
+        b.extend_from_slice(&w.done());
         put_each(b, &it.candidates, |c| {
-            [u64::from(c.border.0), c.probability.to_bits()]
+            let mut w = Fixed::<{ 2 * WORD }>::new();
+            w.u(u64::from(c.border.0));
+            w.f(c.probability);
+            w.done()
         });
     }
 
     fn obstacles(b: &mut Vec<u8>, ob: &ObstaclesMsg) {
-        put(b, &[ob.tick, ob.time.to_bits(), ob.obstacles.len() as u64]);
+        let mut w = Fixed::<{ 3 * WORD }>::new();
+        w.u(ob.tick);
+        w.f(ob.time);
+        w.u(ob.obstacles.len() as u64);
+        b.extend_from_slice(&w.done());
         put_each(b, &ob.obstacles, |p| {
-            let mut w = Fixed::<8>::new();
+            let mut w = Fixed::<{ 8 * WORD }>::new();
             w.u(u64::from(p.id.0));
             w.pose(&p.pose);
             w.done()
