@@ -41,7 +41,7 @@
 //!
 //! The interval is checked by the part of the recorder that owns the file. By default that part
 //! runs on a writer thread ([`RecorderOptions::writer_thread`]): the recording thread serialises
-//! each message into a pooled buffer and enqueues it, or copies a [`stream`] record into the
+//! each message into a pooled buffer and enqueues it, or writes a [`stream`] record into the
 //! record ring, and message assembly, chunk compression and file writes happen on the
 //! writer thread, which handles the queue in order and decides chunk boundaries on
 //! log times alone, so the file's bytes are those of the inline mode. What a SIGKILL can lose

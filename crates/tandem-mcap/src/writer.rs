@@ -252,7 +252,7 @@ enum Backend<W: Write + Seek> {
 /// still writes what its streams hold open, the summary and footer (best effort, errors
 /// ignored). By default chunk compression and file writes run on a writer thread
 /// ([`RecorderOptions::writer_thread`]): a write serialises the message into a pooled buffer
-/// and enqueues it, a stream record is copied into the record ring ([`crate::stream`]); an
+/// and enqueues it, a stream record is written into the record ring ([`crate::stream`]); an
 /// error the writer thread meets is returned by a later call.
 pub struct Recorder<W: Write + Seek> {
     id: u64,
@@ -509,10 +509,28 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// the recorder's ring (no allocation up to [`RING_BYTES`](crate::RING_BYTES)). The
     /// assembler's errors are returned by a later call, as a message's are.
     pub fn record(&mut self, stream: &Stream, record: &[u8]) -> Result<()> {
+        self.record_with(stream, record.len(), |b| b.copy_from_slice(record))
+    }
+
+    /// Hands `stream`'s assembler a record of `len` bytes that `fill` writes (the slice it
+    /// gets is `len` long): on the writer thread, straight into the recorder's ring whenever
+    /// the record does not wrap around its end, so the record is written once and copied
+    /// never. Otherwise as [`record`](Self::record).
+    pub fn record_with(
+        &mut self,
+        stream: &Stream,
+        len: usize,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<()> {
         let index = self.stream_index(stream)?;
         match &mut self.backend {
-            Backend::Inline(file) => file.record(index, record),
-            Backend::Thread(thread) => thread.record(index, record),
+            Backend::Inline(file) => {
+                self.scratch.clear();
+                self.scratch.resize(len, 0);
+                fill(&mut self.scratch);
+                file.record(index, &self.scratch)
+            }
+            Backend::Thread(thread) => thread.record_with(index, len, fill),
             Backend::Finished => Err(self.stopped()),
         }
     }

@@ -1,6 +1,6 @@
 //! The recorder's writer thread: it owns the [`FileWriter`] (chunk compression, file writes)
 //! and takes [`Command`]s from a bounded queue, so the thread that records (the 1 kHz session
-//! loop) only serialises messages into pooled buffers and enqueues them, or copies a stream
+//! loop) only serialises messages into pooled buffers and enqueues them, or writes a stream
 //! record into the record ring ([`crate::stream`]).
 //!
 //! The writer thread polls its queue (every [`POLL`] when idle) instead of blocking on it, so a
@@ -8,7 +8,7 @@
 //! call. A full queue (the disk stalled for [`QUEUE_LEN`] messages) blocks the sender rather than
 //! dropping data. Written buffers go back to the recorder through a pool channel, so a
 //! recording in its steady state allocates nothing per message. The record ring is
-//! written over once when the thread starts, so a record copied into it meets no page fault.
+//! written over once when the thread starts, so a record written into it meets no page fault.
 
 use std::io::{Seek, Write};
 use std::path::PathBuf;
@@ -69,6 +69,8 @@ pub(crate) struct WriterThread<W> {
     ring: rtrb::Producer<u8>,
     /// Bytes written to `ring` so far.
     ring_pos: u64,
+    /// Where a record that wraps around the ring's end is made before it is copied in.
+    wrapped: Vec<u8>,
     pool: Receiver<Vec<u8>>,
     failure: Arc<Failure>,
     handle: Option<JoinHandle<()>>,
@@ -98,6 +100,7 @@ impl<W: Write + Seek + Send + 'static> WriterThread<W> {
             tx: Some(tx),
             ring,
             ring_pos: 0,
+            wrapped: Vec::new(),
             pool,
             failure,
             handle: Some(handle),
@@ -126,27 +129,62 @@ impl<W: Write + Seek + Send + 'static> WriterThread<W> {
         tx.send(queued).map_err(|_| self.stopped())
     }
 
-    /// Enqueues the next record of stream `stream` in the ring, waiting for room while the
-    /// writer thread catches up: no queue command, no allocation. A record longer than the
-    /// ring is moved in a command instead.
-    pub(crate) fn record(&mut self, stream: usize, bytes: &[u8]) -> Result<()> {
+    /// Enqueues the next record of stream `stream` in the ring, `len` bytes that `fill`
+    /// writes there (into a scratch buffer first when the record wraps around the ring's
+    /// end), waiting for room while the writer thread catches up: no queue command, no
+    /// allocation. A record longer than the ring is moved in a command instead.
+    pub(crate) fn record_with(
+        &mut self,
+        stream: usize,
+        len: usize,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> Result<()> {
         self.check()?;
-        let total = RECORD_HEADER + bytes.len();
-        let header = match (u32::try_from(stream), u32::try_from(bytes.len())) {
-            (Ok(index), Ok(len)) if total <= RING_BYTES => [index, len],
+        let total = RECORD_HEADER + len;
+        let header = match (u32::try_from(stream), u32::try_from(len)) {
+            (Ok(index), Ok(len)) if total <= RING_BYTES => record_header(index, len),
             _ => {
-                let bytes = bytes.to_vec();
+                let mut bytes = vec![0; len];
+                fill(&mut bytes);
                 return self.send(Op::Record { stream, bytes });
             }
         };
-        while !write_ring(&mut self.ring, header, bytes) {
+        // (An uninitialised chunk, dropped unused, asks for room without writing over it;
+        // it sees the reader's progress only when the room it last saw runs out.)
+        if self.ring.write_chunk_uninit(total).is_err() {
+            self.wait_for_room(total)?;
+        }
+        let Self { ring, path, .. } = self;
+        let mut chunk = ring
+            .write_chunk(total)
+            .map_err(|_| E::WriterStopped { path: path.clone() })?;
+        match chunk.as_mut_slices() {
+            (a, _) if a.len() >= total => {
+                a[..RECORD_HEADER].copy_from_slice(&header);
+                fill(&mut a[RECORD_HEADER..total]);
+            }
+            (a, b) => {
+                self.wrapped.clear();
+                self.wrapped.resize(len, 0);
+                fill(&mut self.wrapped);
+                put(a, b, 0, &header);
+                put(a, b, RECORD_HEADER, &self.wrapped);
+            }
+        }
+        chunk.commit_all();
+        self.ring_pos += total as u64;
+        Ok(())
+    }
+
+    /// Sleeps until the ring has `total` free bytes, reporting a failure of the thread.
+    fn wait_for_room(&mut self, total: usize) -> Result<()> {
+        while self.ring.slots() < total {
             self.check()?;
             if self.ring.is_abandoned() {
                 return Err(self.stopped());
             }
             std::thread::sleep(POLL);
         }
-        self.ring_pos += total as u64;
         Ok(())
     }
 
@@ -205,19 +243,12 @@ impl<W> Drop for WriterThread<W> {
     }
 }
 
-/// Copies one record (its header, then `bytes`) into the ring; false if there is no room.
-fn write_ring(ring: &mut rtrb::Producer<u8>, [index, len]: [u32; 2], bytes: &[u8]) -> bool {
-    let Ok(mut chunk) = ring.write_chunk(RECORD_HEADER + bytes.len()) else {
-        return false;
-    };
+/// The bytes before a record in the ring ([`RECORD_HEADER`]).
+fn record_header(index: u32, len: u32) -> [u8; RECORD_HEADER] {
     let mut header = [0u8; RECORD_HEADER];
     header[..4].copy_from_slice(&index.to_le_bytes());
     header[4..].copy_from_slice(&len.to_le_bytes());
-    let (a, b) = chunk.as_mut_slices();
-    put(a, b, 0, &header);
-    put(a, b, RECORD_HEADER, bytes);
-    chunk.commit_all();
-    true
+    header
 }
 
 /// Copies `src` to offset `at` of the two slices `a` then `b` taken as one.

@@ -342,7 +342,9 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
 
     /// Records one tick: its raw record goes to the `/session/ticks` stream, whose
     /// assembler writes the tick's mirror messages and, when full, its block
-    /// ([`crate::ticks`]).
+    /// ([`crate::ticks`]). A tick without plans or events (nearly all) is written straight
+    /// into the recorder's ring; the others are made here first (their JSON's length is
+    /// known only once written).
     pub fn record_tick(
         &mut self,
         input: &TickInput,
@@ -351,6 +353,24 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
         // Log times never go backwards, even for a rejected input with a wild timestamp.
         let ns = to_ns(out.time).max(self.last_ns);
         self.last_ns = ns;
+        match tick_block::raw_len_without_blobs(out) {
+            Some(len) => self.rec.record_with(&self.ticks_stream, len, |b| {
+                tick_block::write_raw_without_blobs(b, ns, input, out)
+            })?,
+            None => self.record_with_blobs(ns, input, out)?,
+        }
+        self.ticks += 1;
+        Ok(())
+    }
+
+    /// Records a tick with plans or events: its raw record is made in a reused buffer, then
+    /// handed over.
+    fn record_with_blobs(
+        &mut self,
+        ns: u64,
+        input: &TickInput,
+        out: &TickOutput,
+    ) -> Result<(), RecordingError> {
         self.record.clear();
         tick_block::push_raw(&mut self.record, ns, input, out).map_err(|source| {
             RecordingError::Serialize {
@@ -359,9 +379,7 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
                 source,
             }
         })?;
-        self.rec.record(&self.ticks_stream, &self.record)?;
-        self.ticks += 1;
-        Ok(())
+        self.rec.record(&self.ticks_stream, &self.record)
     }
 
     /// Writes the open block (made on the writer thread).

@@ -109,26 +109,25 @@ pub struct BlockTick {
 /// Appends one tick to `raw`, the row-major form a block is made from ([`encode_raw`]):
 /// its row (a `u32` word count, then the words) and its blobs (a `u32` count; per blob the
 /// channel's index as a byte, a `u32` length, the JSON). Appending is all a recording thread
-/// does per tick; the block is made where the file is written.
+/// does per tick; the block is made where the file is written. A tick without blobs (no
+/// plan, no event: nearly all of them) can also be written in place
+/// ([`raw_len_without_blobs`], [`write_raw_without_blobs`]).
 pub fn push_raw(
     raw: &mut Vec<u8>,
     log_time_ns: u64,
     input: &TickInput,
     out: &TickOutput,
 ) -> serde_json::Result<()> {
+    let words = row::words(out);
+    put_u32(raw, words as u32);
     let at = raw.len();
-    put_u32(raw, 0);
-    let words = row::write(raw, log_time_ns, input, out);
-    raw[at..at + 4].copy_from_slice(&(words as u32).to_le_bytes());
+    row::write(raw, log_time_ns, input, out);
+    debug_assert_eq!(raw.len() - at, words * row::WORD, "row of {words} words");
     let at = raw.len();
     put_u32(raw, 0);
     let mut blobs = 0u32;
-    for m in out.messages() {
-        let ch = m.channel();
-        if ch.multiplicity() == crate::channel::Multiplicity::EveryTick {
-            continue;
-        }
-        raw.push(ch.index() as u8);
+    for m in out.messages().filter(|m| !is_every_tick(m)) {
+        raw.push(m.channel().index() as u8);
         let len_at = raw.len();
         put_u32(raw, 0);
         m.write_json(raw)?;
@@ -138,6 +137,36 @@ pub fn push_raw(
     }
     raw[at..at + 4].copy_from_slice(&blobs.to_le_bytes());
     Ok(())
+}
+
+/// Whether `m` goes in its tick's row (else it is a blob).
+fn is_every_tick(m: &OutputMessage<'_>) -> bool {
+    m.channel().multiplicity() == crate::channel::Multiplicity::EveryTick
+}
+
+/// The length in bytes of the raw record [`push_raw`] makes of a tick without blobs (no plan,
+/// no event), which [`write_raw_without_blobs`] can write in place; `None` for a tick with
+/// blobs.
+pub fn raw_len_without_blobs(out: &TickOutput) -> Option<usize> {
+    if !out.messages().all(|m| is_every_tick(&m)) {
+        return None;
+    }
+    Some(4 + row::words(out) * row::WORD + 4)
+}
+
+/// Writes into `buf` the bytes [`push_raw`] appends for a tick without blobs; `buf` must be
+/// [`raw_len_without_blobs`] long (other lengths are a bug: the call panics).
+pub fn write_raw_without_blobs(
+    buf: &mut [u8],
+    log_time_ns: u64,
+    input: &TickInput,
+    out: &TickOutput,
+) {
+    let mut b = row::Slice { b: buf, at: 0 };
+    row::Put::put(&mut b, &(row::words(out) as u32).to_le_bytes());
+    row::write(&mut b, log_time_ns, input, out);
+    row::Put::put(&mut b, &0u32.to_le_bytes());
+    assert_eq!(b.at, b.b.len(), "raw record of {} bytes", b.b.len());
 }
 
 /// Appends the *wire form* of one output message to `buf`: the words its row holds
@@ -643,16 +672,42 @@ mod row {
         }
     }
 
+    /// Where a row's bytes go: the end of a `Vec`, or an exact-size slice ([`Slice`]).
+    pub(super) trait Put {
+        /// Appends `bytes`.
+        fn put(&mut self, bytes: &[u8]);
+    }
+
+    impl Put for Vec<u8> {
+        #[inline(always)]
+        fn put(&mut self, bytes: &[u8]) {
+            self.extend_from_slice(bytes);
+        }
+    }
+
+    /// A slice filled from the front (writing past its end is a bug: a panic).
+    pub(super) struct Slice<'a> {
+        pub(super) b: &'a mut [u8],
+        pub(super) at: usize,
+    }
+
+    impl Put for Slice<'_> {
+        #[inline(always)]
+        fn put(&mut self, bytes: &[u8]) {
+            self.b[self.at..self.at + bytes.len()].copy_from_slice(bytes);
+            self.at += bytes.len();
+        }
+    }
+
     /// Appends the words `part` makes of each item.
-    fn put_each<T, const M: usize>(b: &mut Vec<u8>, items: &[T], part: impl Fn(&T) -> [u8; M]) {
-        b.reserve(items.len() * M);
+    fn put_each<T, const M: usize>(b: &mut impl Put, items: &[T], part: impl Fn(&T) -> [u8; M]) {
         for item in items {
-            b.extend_from_slice(&part(item));
+            b.put(&part(item));
         }
     }
 
     /// Bytes of a word.
-    const WORD: usize = 8;
+    pub(super) const WORD: usize = 8;
     /// Bytes of the input part of a row (the log time first).
     const INPUT: usize = 22 * WORD;
     /// Bytes of a guidance message.
@@ -661,16 +716,27 @@ mod row {
     const AUTHORITY: usize = 5 * WORD;
     /// Bytes of an intent message before its candidates.
     const INTENT_HEAD: usize = 9 * WORD;
+    /// Bytes of an intent candidate.
+    const CANDIDATE: usize = 2 * WORD;
+    /// Bytes of an obstacles message before its obstacles.
+    const OBSTACLES_HEAD: usize = 3 * WORD;
+    /// Bytes of one obstacle.
+    const OBSTACLE: usize = 8 * WORD;
 
-    /// Appends the row of one tick (little-endian words) to `b`; returns its word count.
-    pub(super) fn write(b: &mut Vec<u8>, ns: u64, i: &TickInput, o: &TickOutput) -> usize {
-        let at = b.len();
-        b.extend_from_slice(&input(ns, i));
-        b.extend_from_slice(&guidance(&o.guidance));
-        b.extend_from_slice(&authority(&o.authority));
+    /// The number of words [`write`] makes of a tick.
+    pub(super) fn words(o: &TickOutput) -> usize {
+        let fixed = INPUT + GUIDANCE + AUTHORITY + INTENT_HEAD + OBSTACLES_HEAD;
+        let lists = o.intent.candidates.len() * CANDIDATE + o.obstacles.obstacles.len() * OBSTACLE;
+        (fixed + lists) / WORD
+    }
+
+    /// Appends the row of one tick (little-endian words, [`words`] of them) to `b`.
+    pub(super) fn write(b: &mut impl Put, ns: u64, i: &TickInput, o: &TickOutput) {
+        b.put(&input(ns, i));
+        b.put(&guidance(&o.guidance));
+        b.put(&authority(&o.authority));
         intent(b, &o.intent);
         obstacles(b, &o.obstacles);
-        (b.len() - at) / WORD
     }
 
     /// Appends the words of an every-tick message to `b` (`false`: a rare message, which
@@ -720,7 +786,7 @@ mod row {
         w.done()
     }
 
-    fn intent(b: &mut Vec<u8>, it: &IntentMsg) {
+    fn intent(b: &mut impl Put, it: &IntentMsg) {
         let mut w = Fixed::<INTENT_HEAD>::new();
         w.u(it.tick);
         w.f(it.time);
@@ -728,23 +794,23 @@ mod row {
         w.opt(it.planned.map(|b| b.0));
         w.opt(it.most_likely.map(|b| b.0));
         w.u(it.candidates.len() as u64);
-        b.extend_from_slice(&w.done());
+        b.put(&w.done());
         put_each(b, &it.candidates, |c| {
-            let mut w = Fixed::<{ 2 * WORD }>::new();
+            let mut w = Fixed::<CANDIDATE>::new();
             w.u(u64::from(c.border.0));
             w.f(c.probability);
             w.done()
         });
     }
 
-    fn obstacles(b: &mut Vec<u8>, ob: &ObstaclesMsg) {
-        let mut w = Fixed::<{ 3 * WORD }>::new();
+    fn obstacles(b: &mut impl Put, ob: &ObstaclesMsg) {
+        let mut w = Fixed::<OBSTACLES_HEAD>::new();
         w.u(ob.tick);
         w.f(ob.time);
         w.u(ob.obstacles.len() as u64);
-        b.extend_from_slice(&w.done());
+        b.put(&w.done());
         put_each(b, &ob.obstacles, |p| {
-            let mut w = Fixed::<{ 8 * WORD }>::new();
+            let mut w = Fixed::<OBSTACLE>::new();
             w.u(u64::from(p.id.0));
             w.pose(&p.pose);
             w.done()
@@ -1053,6 +1119,32 @@ mod tests {
                 assert!(same(a, b), "{a:?}\n{b:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_record_written_in_place_is_the_one_push_raw_makes() {
+        for (candidates, events) in [(0, false), (1, false), (3, false), (3, true), (0, true)] {
+            let t = tick(7, candidates, events);
+            let mut pushed = vec![0xee];
+            push_raw(&mut pushed, t.log_time_ns, &t.input, &t.output).unwrap();
+            let Some(len) = raw_len_without_blobs(&t.output) else {
+                assert!(events, "{candidates} candidates: no length without blobs");
+                continue;
+            };
+            assert!(!events, "a tick with events has blobs");
+            assert_eq!(len, pushed.len() - 1);
+            let mut placed = vec![0xdd; len];
+            write_raw_without_blobs(&mut placed, t.log_time_ns, &t.input, &t.output);
+            assert_eq!(placed, pushed[1..]);
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "raw record")]
+    fn a_record_of_the_wrong_length_is_a_bug_caught() {
+        let t = tick(7, 2, false);
+        let len = raw_len_without_blobs(&t.output).unwrap();
+        write_raw_without_blobs(&mut vec![0; len + 8], t.log_time_ns, &t.input, &t.output);
     }
 
     #[test]
