@@ -161,6 +161,22 @@ fn by_class(times: &[f64]) -> String {
     format!("{} µs", parts.join(" · "))
 }
 
+/// How steady the tail is: the p99 of each 5 s of paced ticks (a shared machine has noisy
+/// spells, when the floor of the measurement rises too) and the share of ticks over 3 µs.
+fn by_window(times: &[f64]) -> String {
+    let mut p99: Vec<f64> = times
+        .chunks(5000)
+        .map(|w| pct(&mut w.to_vec(), 0.99))
+        .collect();
+    let over = times.iter().filter(|t| **t > 3.0).count();
+    let share = 100.0 * over as f64 / times.len().max(1) as f64;
+    let (min, max) = (pct(&mut p99, 0.0), pct(&mut p99, 1.0));
+    let median = pct(&mut p99, 0.5);
+    format!(
+        "p99 of each 5 s: min {min:.2} median {median:.2} max {max:.2} µs · {share:.1} % of ticks over 3 µs"
+    )
+}
+
 fn vm_hwm_kib() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
@@ -220,6 +236,7 @@ fn main() {
         let n = (paced_s * 1000.0) as u64;
         let (mut paced, _) = record_with(&dir.join("paced.mcap"), n, true, opts);
         let classes = by_class(&paced);
+        let windows = by_window(&paced);
         println!(
             "  {mode:<16} overhead per tick: p50 {:.2} µs, p99 {:.2} µs, max {:.1} µs",
             pct(&mut paced, 0.5),
@@ -227,6 +244,7 @@ fn main() {
             pct(&mut paced, 1.0)
         );
         println!("{:>20}{classes}", "");
+        println!("{:>20}{windows}", "");
     }
     let t0 = Instant::now();
     let (mut times, messages) = record(&long, ticks, false);
