@@ -1,6 +1,8 @@
 //! Schema v2: ticks recorded in `/session/ticks` blocks read back bit for bit (NaN inputs,
-//! events, plans, a change of the candidate count), the 10 Hz mirror, and damaged or cut
-//! files read up to the damage without a panic, and the same when read ahead on a thread.
+//! events, plans, a change of the candidate count), the 10 Hz mirror, the writer thread's
+//! bytes equal the inline mode's (a session longer than its record ring included), and damaged
+//! or cut files read up to the damage without a panic, and the same when read ahead on a
+//! thread.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 mod common;
@@ -207,6 +209,23 @@ fn blocks_made_on_the_writer_thread_give_the_inline_bytes() {
     record_with(&a, RecorderOptions::new().writer_thread(true));
     record_with(&b, RecorderOptions::new().writer_thread(false));
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
+/// A session longer than the writer thread's record ring (a record that wraps around its end
+/// is made aside and copied in two parts; the others are written in place) gives the inline
+/// bytes too, and reads back whole.
+#[test]
+fn a_session_that_wraps_the_record_ring_gives_the_inline_bytes() {
+    let one = tandem_session::tick_block::raw_len_without_blobs(&tick(1).1).unwrap();
+    let ticks = (tandem_recording::RING_BYTES / one * 3 / 2) as u64;
+    let d = common::tmp_dir("ticks-wrap");
+    let (a, b) = (d.join("thread.mcap"), d.join("inline.mcap"));
+    record_ticks(&a, RecorderOptions::new().writer_thread(true), ticks);
+    record_ticks(&b, RecorderOptions::new().writer_thread(false), ticks);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let mut r = SessionReader::open(&a).unwrap();
+    let (read, error) = sequence(|| r.next_tick());
+    assert_eq!((read.len() as u64, error.is_none()), (ticks, true));
 }
 
 #[test]
