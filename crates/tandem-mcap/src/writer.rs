@@ -509,7 +509,11 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// the recorder's ring (no allocation up to [`RING_BYTES`](crate::RING_BYTES)). The
     /// assembler's errors are returned by a later call, as a message's are.
     pub fn record(&mut self, stream: &Stream, record: &[u8]) -> Result<()> {
-        self.record_with(stream, record.len(), |b| b.copy_from_slice(record))
+        let index = self.stream_index(stream)?;
+        match &mut self.backend {
+            Backend::Inline(file) => file.record(index, record),
+            _ => self.record_with(stream, record.len(), |b| b.copy_from_slice(record)),
+        }
     }
 
     /// Hands `stream`'s assembler a record of `len` bytes that `fill` writes (the slice it

@@ -118,11 +118,7 @@ pub fn push_raw(
     input: &TickInput,
     out: &TickOutput,
 ) -> serde_json::Result<()> {
-    let words = row::words(out);
-    put_u32(raw, words as u32);
-    let at = raw.len();
-    row::write(raw, log_time_ns, input, out);
-    debug_assert_eq!(raw.len() - at, words * row::WORD, "row of {words} words");
+    put_row(raw, log_time_ns, input, out);
     let at = raw.len();
     put_u32(raw, 0);
     let mut blobs = 0u32;
@@ -163,10 +159,15 @@ pub fn write_raw_without_blobs(
     out: &TickOutput,
 ) {
     let mut b = row::Slice { b: buf, at: 0 };
-    row::Put::put(&mut b, &(row::words(out) as u32).to_le_bytes());
-    row::write(&mut b, log_time_ns, input, out);
+    put_row(&mut b, log_time_ns, input, out);
     row::Put::put(&mut b, &0u32.to_le_bytes());
     assert_eq!(b.at, b.b.len(), "raw record of {} bytes", b.b.len());
+}
+
+/// Puts a raw record's row: its word count (`u32`), then its words.
+fn put_row(b: &mut impl row::Put, log_time_ns: u64, input: &TickInput, out: &TickOutput) {
+    b.put(&(row::words(out) as u32).to_le_bytes());
+    row::write(b, log_time_ns, input, out);
 }
 
 /// Appends the *wire form* of one output message to `buf`: the words its row holds
@@ -743,8 +744,8 @@ mod row {
     /// has no words but its blob).
     pub(super) fn write_message(b: &mut Vec<u8>, m: &OutputMessage<'_>) -> bool {
         match m {
-            OutputMessage::Guidance(g) => b.extend_from_slice(&guidance(g)),
-            OutputMessage::Authority(a) => b.extend_from_slice(&authority(a)),
+            OutputMessage::Guidance(g) => b.put(&guidance(g)),
+            OutputMessage::Authority(a) => b.put(&authority(a)),
             OutputMessage::Intent(it) => intent(b, it),
             OutputMessage::Obstacles(ob) => obstacles(b, ob),
             OutputMessage::TopologicalPlan(_)
