@@ -302,7 +302,14 @@ fn main() {
 /// The participant fit and the closed-loop replay of the long recording (in process).
 fn fit_and_closed_loop(long: &Path, ticks: u64) {
     let t = Instant::now();
-    let fit = tandem_replay::fit_file(long).unwrap();
+    let fit = match tandem_replay::fit_file(long) {
+        Ok(fit) => fit,
+        // A short run (`--minutes 0.1`) may hold too little of the operator to fit.
+        Err(e) => {
+            println!("participant fit refused ({e}); closed-loop replay skipped (it needs a fit)");
+            return;
+        }
+    };
     let secs = t.elapsed().as_secs_f64();
     let p = fit.fit.params;
     println!(
