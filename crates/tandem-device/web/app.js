@@ -88,6 +88,7 @@ function onControl(m) {
       xrSupported().then((xr) => {
         T.xr.supported = !!xr && T.webgl;
         $('xr-button').classList.toggle('hidden', !T.xr.supported);
+        if (T.phase === 'waiting') setPhase('waiting');
         send({ type: 'hello', user_agent: navigator.userAgent, xr: !!xr });
       });
       break;
@@ -175,6 +176,7 @@ function setPhase(p) {
   scr.classList.remove('good', 'bad', 'warn');
   const ready = $('ready-button');
   ready.classList.add('hidden');
+  $('xr-card-button').classList.add('hidden');
   $('screen-instructions').classList.add('hidden');
   let kicker = '', title = '', text = '', hint = '';
   const tr = T.trial;
@@ -205,6 +207,7 @@ function setPhase(p) {
         $('screen-instructions').classList.remove('hidden');
       }
       ready.classList.remove('hidden');
+      $('xr-card-button').classList.toggle('hidden', !T.xr.supported || T.xr.active);
       hint = T.xr.active ? 'In VR: press A or X on a controller to start.' : 'Press the button (or Enter) when you are ready. The clock starts then.';
       if (!T.webgl) hint += ' (No WebGL here: the 3D view is unavailable.)';
       break;
@@ -540,6 +543,7 @@ view.onXRFrame = (frame, refSpace) => {
   }
 };
 
+$('xr-card-button').addEventListener('click', () => $('xr-button').click());
 $('xr-button').addEventListener('click', async () => {
   if (T.xr.active) {
     const s = view.renderer.xr.getSession();
@@ -553,6 +557,7 @@ $('xr-button').addEventListener('click', async () => {
     view.enterXRLayout();
     T.xr.active = true;
     $('xr-button').textContent = 'Leave VR';
+    if (T.phase === 'waiting') setPhase('waiting');
     session.addEventListener('end', () => {
       T.xr.active = false;
       T.xr.grabbing = false;

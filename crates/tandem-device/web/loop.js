@@ -197,9 +197,12 @@ self.onmessage = (e) => {
     case 'send': send(m.obj); break;
     case 'start': start(); break;
     case 'stop': stop(); break;
-    case 'velocity': vel = m.v; angVel = m.w; buttons = m.buttons >>> 0; break;
+    case 'velocity':
+      if (![...m.v, ...m.w].every(Number.isFinite)) break;
+      vel = m.v; angVel = m.w; buttons = m.buttons >>> 0;
+      break;
     case 'delta':
-      if (!running) break;
+      if (!running || ![...m.dp, ...m.dq].every(Number.isFinite)) break;
       for (let i = 0; i < 3; i++) dpAcc[i] += m.dp[i];
       dqAcc = qnorm(qmul(m.dq, dqAcc));
       break;
