@@ -24,6 +24,7 @@ const T = {
   xr: { supported: false, active: false, grabbing: false },
   lastSent: null, // { seq, tNs, position, orientation }
   webgl: true,
+  everConnected: false,
 };
 window.tandem = T;
 
@@ -83,7 +84,9 @@ async function xrSupported() {
 function onControl(m) {
   switch (m.type) {
     case 'welcome':
+      // A (re)connection: the station sends the trial that waits, if any.
       T.everConnected = true;
+      T.trial = null;
       setPhase('waiting');
       xrSupported().then((xr) => {
         T.xr.supported = !!xr && T.webgl;
@@ -187,6 +190,7 @@ function setPhase(p) {
       tr.condition ? `condition “${tr.condition}”` : null].filter(Boolean).join(' · ');
     $('trial-condition').textContent = cond;
     $('coupling').textContent = tr.coupling === 'pseudo-haptic' ? 'pseudo-haptic' : 'display only';
+    $('trial-object').textContent = `blue ${objName(tr)}`;
   }
   switch (p) {
     case 'connecting':
@@ -201,7 +205,7 @@ function setPhase(p) {
       }
       kicker = [trialLine, tr.condition ? `condition “${tr.condition}”` : null].filter(Boolean).join(' · ');
       title = 'Get ready';
-      text = `Move the blue cube into the green ghost (GOAL). The orange arrow shows where the system suggests you go. You have ${Math.round(tr.duration_s)} s.`;
+      text = `Move the blue ${objName(tr)} into the green ghost (GOAL). The orange arrow shows where the system suggests you go. You have ${Math.round(tr.duration_s)} s.`;
       if (tr.instructions) {
         $('screen-instructions').textContent = tr.instructions;
         $('screen-instructions').classList.remove('hidden');
@@ -249,11 +253,24 @@ function setPhase(p) {
   $('screen-text').textContent = text;
   $('screen-hint').textContent = hint;
   if (p === 'waiting' && tr) ready.focus();
-  view.setStatus && view.setStatus(p === 'waiting' && tr ? `${trialLine}\nPress A / X to start` : title);
+  if (T.webgl) {
+    const vr = {
+      waiting: tr ? `${trialLine}\nMove the ${objName(tr)} into the green ghost\nPress A or X when ready` : title,
+      running: '',
+      between: `${title}\n${hint}`,
+    };
+    view.setStatus(p in vr ? vr[p] : `${title}\n${hint}`);
+  }
+}
+
+function objName(tr) {
+  const n = tr.scene && tr.scene.object && tr.scene.object.name;
+  return n ? String(n).replace(/[_-]+/g, ' ') : 'object';
 }
 
 function showGoal(on) {
   $('banner').classList.toggle('hidden', !on);
+  if (T.webgl && on && T.xr.active) view.setStatus('Goal reached!');
   if (T.webgl) view.setGoalReached(on);
 }
 

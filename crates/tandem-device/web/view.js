@@ -15,7 +15,8 @@ const COLORS = {
   force: 0xff7a1a,
   torque: 0xd46bff,
   plan: 0xffe14d,
-  place: { room: 0x5a7fa8, passage: 0x9b59ff, cluttered: 0xff5a5a },
+  // places by complexity (the scene's `kind`)
+  place: { low: 0x6f93bf, average: 0xa77bff, high: 0xffa040, very_high: 0xff5a5a },
 };
 
 const v3 = (a) => new THREE.Vector3(a[0], a[1], a[2]);
@@ -264,9 +265,8 @@ export class View {
 
     // Overlay (experimenter's aids): places and the plan.
     for (const p of sc.places || []) {
-      const kind = p.cluttered ? 'cluttered' : (p.kind === 'room' ? 'room' : 'passage');
-      const col = COLORS.place[kind] ?? COLORS.place.passage;
-      const label = textSprite(p.name, '#' + col.toString(16).padStart(6, '0'), 0.035 * this.extent);
+      const col = COLORS.place[p.kind] ?? COLORS.place.average;
+      const label = textSprite(p.cluttered ? `${p.name} · cluttered` : p.name, '#' + col.toString(16).padStart(6, '0'), 0.035 * this.extent);
       const c = v3(p.min).add(v3(p.max)).multiplyScalar(0.5);
       const fullHeight = p.max[2] - p.min[2] >= 0.9 * size.z;
       if (fullHeight) {
@@ -418,6 +418,40 @@ export class View {
   }
 
   // ---- WebXR ------------------------------------------------------------------------
+  /** A text panel floating above the model, seen only in the headset (the page's HTML is not). */
+  setStatus(text) {
+    if (this.statusText === text) return;
+    this.statusText = text;
+    if (this.status) {
+      this.scene.remove(this.status);
+      disposeTree(this.status);
+      this.status = null;
+    }
+    if (!text) return;
+    const lines = text.split('\n');
+    const c = document.createElement('canvas');
+    c.width = 1024; c.height = 80 + 70 * lines.length;
+    const ctx = c.getContext('2d');
+    ctx.fillStyle = 'rgba(16,21,31,0.9)';
+    ctx.fillRect(0, 0, c.width, c.height);
+    ctx.fillStyle = '#f2f5fa';
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'middle';
+    lines.forEach((l, i) => {
+      ctx.font = i === 0 ? 'bold 60px system-ui, sans-serif' : '46px system-ui, sans-serif';
+      ctx.fillText(l, c.width / 2, 75 + 70 * i);
+    });
+    const tex = new THREE.CanvasTexture(c);
+    tex.colorSpace = THREE.SRGBColorSpace;
+    const sprite = new THREE.Sprite(new THREE.SpriteMaterial({ map: tex, depthTest: false, transparent: true }));
+    sprite.scale.set(0.9, (0.9 * c.height) / c.width, 1);
+    sprite.position.set(0, 1.75, -1.1);
+    sprite.renderOrder = 20;
+    sprite.visible = !!(this.renderer && this.renderer.xr.isPresenting);
+    this.status = sprite;
+    this.scene.add(sprite);
+  }
+
   /** Puts the world in front of a standing or seated participant as a table-top model. */
   enterXRLayout() {
     const s = Math.min(0.35, 1.2 / this.extent);
@@ -427,12 +461,14 @@ export class View {
     // scene c → three (c.x, c.z, −c.y)·s; move it to (0, 1.0, −0.8).
     this.world.position.set(-c.x * s, 1.0 - c.z * s, -0.8 + c.y * s);
     this.updateClipping();
+    if (this.status) this.status.visible = true;
   }
 
   leaveXRLayout() {
     this.world.scale.setScalar(1);
     this.world.position.set(0, 0, 0);
     this.updateClipping();
+    if (this.status) this.status.visible = false;
     this.updateCamera();
     this.resize();
   }
