@@ -298,7 +298,7 @@ export class View {
     const c = this.wsMin.clone().add(this.wsMax).multiplyScalar(0.5);
     c.z = this.wsMin.z + 0.25 * (this.wsMax.z - this.wsMin.z);
     this.orbit.target.copy(c);
-    this.orbit.dist = 3.1 * this.extent;
+    this.orbit.dist = 2.6 * this.extent;
     this.orbit.az = 0;
     this.orbit.el = 1.12; // rad above the horizon
     this.updateCamera();
@@ -391,11 +391,11 @@ export class View {
     if (show) {
       const dir = f.clone().divideScalar(fn);
       const len = this.objectRadius + this.arrowMax * (0.15 + 0.85 * fr);
-      const head = Math.min(0.35 * len, 0.3 * this.arrowMax);
+      const head = Math.min(0.4 * len, 0.3 * this.arrowMax);
       this.forceArrow.setDirection(dir);
-      this.forceArrow.setLength(len, head, 0.5 * head);
+      this.forceArrow.setLength(len, head, 0.6 * head);
       const shaftLen = len - head;
-      this.forceShaft.scale.set(0.012 * this.extent, shaftLen, 0.012 * this.extent);
+      this.forceShaft.scale.set(0.016 * this.extent, shaftLen, 0.016 * this.extent);
       this.forceShaft.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), dir);
       this.forceShaft.position.copy(this.object.position).addScaledVector(dir, shaftLen / 2);
     }
