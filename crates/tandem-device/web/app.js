@@ -128,9 +128,15 @@ function onTrial(trial) {
   const s = trial.scene.object.start;
   T.pose = { position: s.position.slice(), orientation: s.orientation.slice() };
   if (T.webgl) {
-    view.setTrial(trial);
-    view.setPose(T.pose.position, T.pose.orientation);
-    view.setGuidance([0, 0, 0], [0, 0, 0], 1, 1);
+    try {
+      view.setTrial(trial);
+      view.setPose(T.pose.position, T.pose.orientation);
+      view.setGuidance([0, 0, 0], [0, 0, 0], 1, 1);
+    } catch (err) {
+      // A scene the view cannot draw must not stop the trial: the loop does not need it.
+      T.viewError = String(err && err.stack ? err.stack : err);
+      console.error('cannot draw the scene:', err);
+    }
   }
   T.overlay = trial.overlay !== false;
   $('overlay-toggle').checked = T.overlay;
@@ -237,7 +243,7 @@ function setPhase(p) {
       title = 'This station is busy';
       scr.classList.add('bad');
       text = T.message;
-      hint = 'Another page is already connected and drives the trial. Close this page, or close the other one and reload.';
+      hint = 'Only one page can drive a trial. Close this page, or close the other one and reload this one.';
       break;
     case 'lost':
       title = 'Connection to Tandem lost';

@@ -22,6 +22,7 @@ const dpAcc = [0, 0, 0];
 let dqAcc = [0, 0, 0, 1];
 let guidance = { force: [0, 0, 0], torque: [0, 0, 0], alpha: 0, goalReached: false, seq: -1, rejected: false };
 const sentAt = new Map();
+const MAX_STEP_NS = 200000000n;
 let rttAll = [], rttPending = [];
 let stats = freshStats();
 let lastSent = null;
@@ -145,7 +146,11 @@ function tick() {
   }
   quat = qnorm(qmul(qexp(w, dt), qmul(dqAcc, quat)));
   dqAcc = [0, 0, 0, 1];
+  // Timestamps: ns since Ready, strictly increasing. After a stall (a busy machine holding the
+  // worker) they advance at most MAX_STEP_NS per tick, so the session does not refuse the
+  // pose as a time jump (max_time_jump_s, 0.25 s); they catch up with the clock in a few ticks.
   let tNs = BigInt(Math.max(1, Math.round((now - t0) * 1e6)));
+  if (tNs - lastTns > MAX_STEP_NS && seq > 0) tNs = lastTns + MAX_STEP_NS;
   if (tNs <= lastTns) tNs = lastTns + 1n;
   lastTns = tNs;
   ws.send(encodePose(seq, tNs, pos, quat, buttons));
