@@ -56,6 +56,8 @@ console.log(`  headless Chromium ${version}, loopback, poses at ${rate} Hz for $
 console.log(`  cores: ${os.cpus().length}, load average: ${load}`);
 console.log(`  poses sent ${s.stats.sent} (${(s.last.seq / (s.last.tNs / 1e9)).toFixed(1)} per second of session time), guidance received ${s.stats.received}, bad ${s.stats.badPackets}, page phase ${s.phase}`);
 console.log(`  round trip pose → guidance, ms: n ${r.count}  p50 ${f(r.p50)}  p99 ${f(r.p99)}  max ${f(r.max)}`);
+const iv = s.stats.interval;
+if (iv) console.log(`  interval between poses sent, ms (nominal ${f(1000 / rate)}): p50 ${f(iv.p50)}  p99 ${f(iv.p99)}  max ${f(iv.max)}`);
 const ok = r.count > 0 && r.p99 <= TARGET_P99_MS;
 console.log(`  target p99 <= ${TARGET_P99_MS} ms: ${ok ? 'met' : 'MISSED'}`);
 process.exit(CHECK && !ok ? 1 : 0);

@@ -46,8 +46,46 @@ export async function startTandem(args, { timeoutMs = 120000, cwd = REPO } = {})
     exit.then(({ code }) => { clearTimeout(timer); reject(new Error(`tandem exited (${code}) before listening; stderr:\n${err}`)); });
   });
   const kill = () => { if (proc.exitCode === null && proc.signalCode === null) proc.kill('SIGINT'); };
+  const pageUrl = process.env.TANDEM_PAGE_FROM ? await pageFromDisk(url, path.resolve(REPO, process.env.TANDEM_PAGE_FROM)) : url;
   process.on('exit', () => { if (proc.exitCode === null) proc.kill('SIGKILL'); });
-  return { url, proc, exit, kill, out: () => out, err: () => err };
+  return { url: pageUrl, stationUrl: url, proc, exit, kill, out: () => out, err: () => err };
+}
+
+/**
+ * Development aid: TANDEM_PAGE_FROM=crates/tandem-device/web serves the page's files from disk
+ * instead of the copy embedded in the binary (which changes only when it is rebuilt), and
+ * passes /ws through to the binary. Returns the proxy's URL.
+ */
+async function pageFromDisk(stationUrl, root) {
+  const http = await import('node:http');
+  const net = await import('node:net');
+  const target = new URL(stationUrl);
+  const types = { '.html': 'text/html', '.js': 'text/javascript', '.css': 'text/css', '.svg': 'image/svg+xml', '.png': 'image/png' };
+  const server = http.createServer((req, res) => {
+    const u = new URL(req.url, 'http://x');
+    const rel = u.pathname === '/' ? 'index.html' : decodeURIComponent(u.pathname.slice(1));
+    const file = path.join(root, rel);
+    if (!file.startsWith(root) || !fs.existsSync(file) || fs.statSync(file).isDirectory()) { res.writeHead(404); res.end(); return; }
+    res.writeHead(200, { 'content-type': types[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-store' });
+    res.end(fs.readFileSync(file));
+  });
+  server.on('upgrade', (req, socket, head) => {
+    const up = net.connect(Number(target.port), target.hostname, () => {
+      const lines = [`${req.method} ${req.url} HTTP/1.1`];
+      for (let i = 0; i < req.rawHeaders.length; i += 2) lines.push(`${req.rawHeaders[i]}: ${req.rawHeaders[i + 1]}`);
+      up.write(lines.join('\r\n') + '\r\n\r\n');
+      if (head && head.length) up.write(head);
+      up.pipe(socket);
+      socket.pipe(up);
+    });
+    up.setNoDelay(true);
+    socket.setNoDelay(true);
+    const end = () => { up.destroy(); socket.destroy(); };
+    up.on('error', end); socket.on('error', end); up.on('close', end); socket.on('close', end);
+  });
+  await new Promise((r) => server.listen(0, '127.0.0.1', r));
+  server.unref();
+  return `http://127.0.0.1:${server.address().port}/`;
 }
 
 /** Waits for a process's exit at most `ms`; rejects with its output otherwise. */

@@ -26,12 +26,16 @@ test('a three-trial study through the Ready flow gives three recordings and a ma
       assert.match(await page.textContent('#screen-instructions'), /green ghost/);
       await page.click('#ready-button');
       await until(page, () => window.tandem.phase === 'running');
-      // Nobody drives: the trial ends by time-out (3 s of session time).
-      await until(page, () => window.tandem.phase === 'between' || window.tandem.phase === 'done', undefined, 60000);
-      const e = (await state(page)).ended;
-      assert.ok(e, 'an `ended` message');
+      // Nobody drives: the trial ends by time-out (3 s of session time), and the page shows
+      // the between-trials screen (at least 3 s, even when the next trial is announced at once).
+      await until(page, (i) => window.tandem.history.length >= i, i, 60000);
+      const e = (await state(page)).history[i - 1];
+      assert.equal(e.index, i);
+      assert.equal(e.reason, 'duration', JSON.stringify(e));
+      assert.equal(e.more, i < 3, JSON.stringify(e));
       if (i < 3) {
-        assert.equal(e.more, true, JSON.stringify(e));
+        assert.equal(await page.evaluate(() => window.tandem.phase), 'between');
+        assert.match(await page.textContent('#screen-title'), /time is up/i);
         assert.match(await page.textContent('#screen-hint'), /next trial/i);
       }
     }

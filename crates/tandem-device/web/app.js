@@ -25,6 +25,7 @@ const T = {
   lastSent: null, // { seq, tNs, position, orientation }
   webgl: true,
   everConnected: false,
+  history: [], // the `ended` messages of this page, with the trial's index
 };
 window.tandem = T;
 
@@ -99,9 +100,18 @@ function onControl(m) {
       T.message = m.reason || 'Another page already drives this station.';
       setPhase('refused');
       break;
-    case 'trial':
-      onTrial(m.trial);
+    case 'trial': {
+      // The next trial may be announced right after `ended`: the between-trials screen stays
+      // at least BETWEEN_MIN_MS so the participant can read what happened.
+      const shown = performance.now() - betweenSince;
+      clearTimeout(pendingTrial);
+      if (T.phase === 'between' && shown < BETWEEN_MIN_MS) {
+        pendingTrial = setTimeout(() => { pendingTrial = null; onTrial(m.trial); }, BETWEEN_MIN_MS - shown);
+      } else {
+        onTrial(m.trial);
+      }
       break;
+    }
     case 'state':
       onState(m);
       break;
@@ -109,6 +119,7 @@ function onControl(m) {
       onEnded(m);
       break;
     case 'done':
+      clearTimeout(pendingTrial);
       T.message = m.message || 'The session is over.';
       setPhase('done');
       break;
@@ -166,8 +177,14 @@ const REASONS = {
   interrupted: ['Trial interrupted', 'warn', 'The experimenter interrupted the trial.'],
 };
 
+const BETWEEN_MIN_MS = 3000;
+let betweenSince = -Infinity;
+let pendingTrial = null;
+
 function onEnded(m) {
   T.ended = m;
+  T.history.push({ index: T.trial ? T.trial.index : null, ...m });
+  betweenSince = performance.now();
   setPhase('between');
 }
 
@@ -219,6 +236,12 @@ function setPhase(p) {
       ready.classList.remove('hidden');
       $('xr-card-button').classList.toggle('hidden', !T.xr.supported || T.xr.active);
       hint = T.xr.active ? 'In VR: press A or X on a controller to start.' : 'Press the button (or Enter) when you are ready. The clock starts then.';
+      if (T.history.length) {
+        const last = T.history[T.history.length - 1];
+        const [lt] = REASONS[last.reason] || [`ended (${last.reason})`];
+        const secs = typeof last.duration_s === 'number' ? ` after ${last.duration_s.toFixed(1)} s` : '';
+        hint = `Last trial: ${lt.replace(/!$/, '').toLowerCase()}${secs}. ${hint}`;
+      }
       if (!T.webgl) hint += ' (No WebGL here: the 3D view is unavailable.)';
       break;
     case 'running':

@@ -28,8 +28,11 @@ let stats = freshStats();
 let lastSent = null;
 
 function freshStats() {
-  return { sent: 0, received: 0, rejected: 0, badPackets: 0, rtt: { count: 0, p50: 0, p99: 0, max: 0 } };
+  return { sent: 0, received: 0, rejected: 0, badPackets: 0, rtt: { count: 0, p50: 0, p99: 0, max: 0 },
+    interval: { count: 0, p50: 0, p99: 0, max: 0 } };
 }
+let intervals = [];
+let lastSendAt = 0;
 
 // Quaternions [x, y, z, w]; a ⊗ b applies b first.
 function qmul(a, b) {
@@ -93,7 +96,7 @@ function setTrial(t) {
   quat = qnorm(s.orientation);
   guidance = { force: [0, 0, 0], torque: [0, 0, 0], alpha: 0, goalReached: false, seq: -1, rejected: false };
   stats = freshStats();
-  rttAll = []; rttPending = [];
+  rttAll = []; rttPending = []; intervals = [];
   sentAt.clear();
   lastSent = null;
 }
@@ -154,6 +157,9 @@ function tick() {
   if (tNs <= lastTns) tNs = lastTns + 1n;
   lastTns = tNs;
   ws.send(encodePose(seq, tNs, pos, quat, buttons));
+  const sendAt = performance.now();
+  if (seq > 0 && intervals.length < 500000) intervals.push(sendAt - lastSendAt);
+  lastSendAt = sendAt;
   sentAt.set(seq, now);
   if (sentAt.size > 4096) sentAt.delete(sentAt.keys().next().value);
   lastSent = { seq, tNs: Number(tNs), position: pos.slice(), orientation: quat.slice() };
@@ -189,9 +195,14 @@ function reportRtt() {
     send({ type: 'rtt', samples_ms: rttPending.map((x) => Math.round(x * 1000) / 1000) });
     rttPending = [];
   }
-  const s = rttAll.slice().sort((a, b) => a - b);
+  stats.rtt = summary(rttAll);
+  stats.interval = summary(intervals); // between the poses sent, ms (the loop's own timing)
+}
+
+function summary(xs) {
+  const s = xs.slice().sort((a, b) => a - b);
   const q = (f) => (s.length ? s[Math.min(s.length - 1, Math.floor(f * s.length))] : 0);
-  stats.rtt = { count: s.length, p50: q(0.5), p99: q(0.99), max: s.length ? s[s.length - 1] : 0 };
+  return { count: s.length, p50: q(0.5), p99: q(0.99), max: s.length ? s[s.length - 1] : 0 };
 }
 
 let buttons = 0;
