@@ -217,7 +217,8 @@ export class View {
     g.add(goal);
     this.goal = goal;
     const goalLabel = textSprite('GOAL', '#2ee07a', 0.06 * this.extent);
-    goalLabel.position.copy(v3(ob.goal.position)).add(new THREE.Vector3(0, 0, this.objectRadius + 0.05 * this.extent));
+    goalLabel.position.copy(v3(ob.goal.position)).add(new THREE.Vector3(0, 0, this.objectRadius + 0.09 * this.extent));
+    goalLabel.renderOrder = 12; // over the experimenter's labels
     g.add(goalLabel);
 
     const start = new THREE.Mesh(
@@ -227,7 +228,8 @@ export class View {
     start.position.copy(v3(ob.start.position));
     g.add(start);
     const startLabel = textSprite('START', '#bfc7d5', 0.045 * this.extent);
-    startLabel.position.copy(v3(ob.start.position)).add(new THREE.Vector3(0, 0, this.objectRadius + 0.05 * this.extent));
+    startLabel.position.copy(v3(ob.start.position)).add(new THREE.Vector3(0, 0, this.objectRadius + 0.09 * this.extent));
+    startLabel.renderOrder = 12;
     g.add(startLabel);
 
     // Height cues: a line from the object down to the floor and a shadow disc on the floor.
@@ -275,7 +277,7 @@ export class View {
         const [a, b] = [p.min, p.max];
         const pts = [[a[0], a[1]], [b[0], a[1]], [b[0], b[1]], [a[0], b[1]]].map(([x, y]) => new THREE.Vector3(x, y, z));
         this.overlay.add(new THREE.LineLoop(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color: col })));
-        label.position.set(a[0] + 0.06 * this.extent, a[1] + 0.04 * this.extent, z);
+        label.position.set(c.x, c.y, z);
       } else {
         this.overlay.add(new THREE.Box3Helper(new THREE.Box3(v3(p.min), v3(p.max)), col));
         label.position.set(c.x, c.y, p.max[2] + 0.03 * this.extent);
