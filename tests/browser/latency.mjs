@@ -24,7 +24,7 @@ const TARGET_P99_MS = 5;
 
 const dir = scratch('latency');
 const t = await startTandem(['run', '--device', 'web', '--bind', '127.0.0.1:0', '--scene', ENV1, '--object', 'cube',
-  '--rate', String(RATE), '--duration', String(SECONDS + 30), '--record', path.join(dir, 'latency.mcap'), '--quiet']);
+  '--rate', String(RATE), '--coupling', 'none', '--duration', String(SECONDS + 30), '--record', path.join(dir, 'latency.mcap'), '--quiet']);
 const b = await launch();
 let s, version, rate;
 try {
