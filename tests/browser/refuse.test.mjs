@@ -64,3 +64,26 @@ test('the page says so when the connection to Tandem drops', { timeout: 120000 }
     t.kill();
   }
 });
+
+test('a page reloaded before Ready gets the waiting trial again and can start it', { timeout: 120000 }, async () => {
+  checkPrerequisites();
+  const dir = scratch('reload');
+  const t = await startTandem(['run', '--device', 'web', '--bind', '127.0.0.1:0', '--scene', ENV1, '--object', 'cube',
+    '--record', path.join(dir, 'reload.mcap'), '--coupling', 'none', '--duration', '3']);
+  const b = await launch();
+  try {
+    await b.page.goto(t.url);
+    await until(b.page, () => window.tandem.phase === 'waiting' && !!window.tandem.trial);
+    await b.page.reload();
+    await until(b.page, () => window.tandem.phase === 'waiting' && !!window.tandem.trial && window.tandem.trial.index === 1);
+    await b.page.click('#ready-button');
+    await until(b.page, () => window.tandem.history.length === 1, undefined, 30000);
+    const h = await b.page.evaluate(() => window.tandem.history[0]);
+    assert.equal(h.reason, 'duration', JSON.stringify(h));
+    const { code } = await waitExit(t, 30000);
+    assert.equal(code, 0, `exit ${code}\n${t.err()}`);
+  } finally {
+    await b.close();
+    t.kill();
+  }
+});
