@@ -25,7 +25,7 @@ test('gamepad stick and mouse drags move the object; the pad rumbles with the gu
   checkPrerequisites();
   const dir = scratch('input');
   const t = await startTandem(['run', '--device', 'web', '--bind', '127.0.0.1:0', '--scene', ENV1, '--object', 'cube',
-    '--record', path.join(dir, 'input.mcap'), '--coupling', 'none', '--duration', '15']);
+    '--record', path.join(dir, 'input.mcap'), '--coupling', 'none', '--duration', '120']);
   const b = await launch({ initScripts: [fakeGamepad] });
   try {
     const { page } = b;
@@ -75,8 +75,10 @@ test('gamepad stick and mouse drags move the object; the pad rumbles with the gu
     const dot = Math.abs(q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]);
     assert.ok(dot < 0.99, `right drag rotates: |q0·q1| = ${dot}`);
     assert.equal(b.errors.length, 0, `page errors: ${b.errors.join('; ')}`);
+    assert.equal(await page.evaluate(() => window.tandem.phase), 'running');
+    await page.close(); // ends the trial (device-silent)
     const { code } = await waitExit(t, 60000);
-    assert.equal(code, 0, `exit ${code}\n${t.err()}`);
+    assert.equal(code, 6, `exit ${code}\n${t.err()}`);
   } finally {
     await b.close();
     t.kill();

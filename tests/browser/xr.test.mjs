@@ -22,7 +22,7 @@ test('WebXR (emulated Quest 3): grip and move the controller, the object follows
   const dir = scratch('xr');
   const rec = path.join(dir, 'xr.mcap');
   const t = await startTandem(['run', '--device', 'web', '--bind', '127.0.0.1:0', '--scene', ENV1, '--object', 'cube',
-    '--record', rec, '--coupling', 'none', '--duration', '12']);
+    '--record', rec, '--coupling', 'none', '--duration', '120']);
   const b = await launch({ initScripts: [{ path: IWER }, installHeadset] });
   let before, after, s;
   try {
@@ -41,19 +41,22 @@ test('WebXR (emulated Quest 3): grip and move the controller, the object follows
     await until(page, () => window.tandem.stats.received > 10, undefined, 10000);
     before = (await state(page)).lastSent.position;
 
-    // Squeeze, then move the hand 12 cm to the right and 6 cm up in 1.2 s, then let go.
+    // Squeeze, then move the hand 12 cm to the right and 6 cm up in 1.2 s, then let go. The
+    // page samples the grip pose once per XR frame: wait until a frame has seen the grab and
+    // the final position (frames are slow with software rendering on a busy machine).
     await ctl(() => window.__xrDevice.controllers.right.updateButtonValue('squeeze', 1));
-    await page.waitForTimeout(200);
+    await until(page, () => window.tandem.xr.grabbing, undefined, 10000);
     for (let i = 1; i <= 12; i++) {
       await ctl((i) => window.__xrDevice.controllers.right.position.set(0.2 + 0.01 * i, 1.0 + 0.005 * i, -0.4), i);
       await page.waitForTimeout(100);
     }
-    await page.waitForTimeout(300);
+    const f0 = await page.evaluate(() => window.tandem.xr.frames);
+    await until(page, (f0) => window.tandem.xr.frames > f0 + 1, f0, 10000);
     await ctl(() => window.__xrDevice.controllers.right.updateButtonValue('squeeze', 0));
+    await until(page, () => !window.tandem.xr.grabbing, undefined, 10000);
     await page.waitForTimeout(300);
     s = await state(page);
     after = s.lastSent.position;
-    if (process.env.DEBUG_XR) console.log(JSON.stringify({ before, after, xr: s.xr, input: s.input, pulses: s.hapticPulses, phase: s.phase, sent: s.stats.sent }));
     // The table-top model is scaled by xrScale: 12 cm of hand = 0.12 / scale m of scene.
     const scale = await page.evaluate(() => window.tandem.view.xrScale);
     assert.ok(scale > 0 && scale <= 1, `scale ${scale}`);
@@ -64,8 +67,10 @@ test('WebXR (emulated Quest 3): grip and move the controller, the object follows
     assert.equal(s.input, 'xr');
     assert.ok(s.hapticPulses > 0, `hapticPulses ${s.hapticPulses}`);
     assert.equal(b.errors.length, 0, `page errors: ${b.errors.join('; ')}`);
-    const { code } = await waitExit(t, 60000); // --duration 12
-    assert.equal(code, 0, `exit ${code}\n${t.err()}`);
+    assert.equal(s.phase, 'running');
+    await page.close(); // ends the trial (device-silent); the recording is closed
+    const { code } = await waitExit(t, 60000);
+    assert.equal(code, 6, `exit ${code}\n${t.err()}`);
   } finally {
     await b.close();
     t.kill();

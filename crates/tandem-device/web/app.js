@@ -580,6 +580,8 @@ view.onXRFrame = (frame, refSpace) => {
     h.prevQuat = h.quat.clone();
     anyGrab = anyGrab || grab;
   }
+  T.xr.frames = (T.xr.frames || 0) + 1;
+  T.xr.grips = Object.fromEntries(Object.entries(xrHands).map(([k, h]) => [k, [h.pos.x, h.pos.y, h.pos.z]]));
   if (anyGrab !== T.xr.grabbing) { T.xr.grabbing = anyGrab; pushVelocity(); }
   if (anyGrab) {
     setInput('xr');
