@@ -452,6 +452,7 @@ function pushVelocity() {
 
 $('overlay-toggle').addEventListener('change', (e) => {
   T.overlay = e.target.checked;
+  e.target.blur(); // the keys go back to driving the object
   if (T.webgl) view.setOverlay(T.overlay);
 });
 
