@@ -105,19 +105,6 @@ impl Device for UdpDevice {
     }
 
     fn counters(&self) -> Option<BTreeMap<String, u64>> {
-        let s = self.bridge.stats();
-        Some(BTreeMap::from([
-            ("accepted".to_string(), s.accepted),
-            ("malformed".to_string(), s.malformed),
-            ("oversized".to_string(), s.oversized),
-            ("out_of_order".to_string(), s.out_of_order),
-            ("duplicate".to_string(), s.duplicate),
-            ("stale_time".to_string(), s.stale_time),
-            ("foreign_peer".to_string(), s.foreign_peer),
-            ("sent".to_string(), s.sent),
-            ("resynced".to_string(), s.resynced),
-            ("lost".to_string(), s.lost),
-            ("seq_gaps".to_string(), s.seq_gaps),
-        ]))
+        Some(self.bridge.stats().counters())
     }
 }

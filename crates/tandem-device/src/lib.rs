@@ -7,11 +7,13 @@
 //! dropped and counted ([`udp::BridgeStats`]); nothing a peer sends can stop a session.
 //! [`device::UdpDevice`] is the bridge as a device of the session loop
 //! (`tandem_session::runner::Device`): poses in, guidance back, `device-silent` after 10 s
-//! without a packet.
+//! without a packet. [`web`] is the operator station: the same packets over a WebSocket from
+//! a page served by the session, so a person drives a trial from a browser or a headset.
 
 pub mod device;
 pub mod protocol;
 pub mod udp;
+pub mod web;
 
 pub use device::UdpDevice;
 pub use protocol::{GuidancePacket, PosePacket, ProtocolError};

@@ -1,6 +1,7 @@
 //! The UDP endpoint of a session.
 
 use crate::protocol::{GuidancePacket, POSE_PACKET_LEN, PosePacket, ProtocolError};
+use std::collections::BTreeMap;
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
 use std::time::Duration;
@@ -42,6 +43,23 @@ pub struct BridgeStats {
 pub const RESYNC_AFTER: u32 = 8;
 
 impl BridgeStats {
+    /// The counters by name, as stored with the session (`bridge.<name>` in `session_end`).
+    pub fn counters(&self) -> BTreeMap<String, u64> {
+        BTreeMap::from([
+            ("accepted".to_string(), self.accepted),
+            ("malformed".to_string(), self.malformed),
+            ("oversized".to_string(), self.oversized),
+            ("out_of_order".to_string(), self.out_of_order),
+            ("duplicate".to_string(), self.duplicate),
+            ("stale_time".to_string(), self.stale_time),
+            ("foreign_peer".to_string(), self.foreign_peer),
+            ("sent".to_string(), self.sent),
+            ("resynced".to_string(), self.resynced),
+            ("lost".to_string(), self.lost),
+            ("seq_gaps".to_string(), self.seq_gaps),
+        ])
+    }
+
     /// All dropped packets.
     pub fn dropped(&self) -> u64 {
         self.malformed
