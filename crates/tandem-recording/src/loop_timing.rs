@@ -62,6 +62,11 @@ pub struct LoopTiming {
     /// `false`: a simulation run as fast as it computes (its rate and jitter say nothing of
     /// a live loop).
     pub paced: bool,
+    /// Round trips the device measured in the window, ms: from sending a pose to receiving
+    /// the guidance that answers it (the operator page reports them; absent for devices
+    /// that do not).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub round_trip_ms: Vec<f64>,
 }
 
 /// A fixed log-scale histogram of tick intervals: [`HIST_BINS`] bins, bin `i` holding

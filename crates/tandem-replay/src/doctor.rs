@@ -30,10 +30,19 @@ use tandem_recording::session::{RecordedTick, SessionReader, topics};
 
 /// The default minimum rate, as a fraction of the recording's nominal rate.
 pub const DEFAULT_MIN_RATE_FRACTION: f64 = 0.95;
-/// Default [`Thresholds::max_p99_jitter_ms`].
+/// Default [`Thresholds::max_p99_jitter_ms`]: this, or [`DEFAULT_JITTER_PERIODS`] of the
+/// nominal period if more (a 1 kHz device: 1 ms; a 90 Hz browser: 5.6 ms).
 pub const DEFAULT_MAX_P99_JITTER_MS: f64 = 1.0;
-/// Default [`Thresholds::max_gap_ms`].
+/// Default jitter allowed, in nominal periods (see [`DEFAULT_MAX_P99_JITTER_MS`]).
+pub const DEFAULT_JITTER_PERIODS: f64 = 0.5;
+/// Default [`Thresholds::max_gap_ms`]: this, or [`DEFAULT_GAP_PERIODS`] nominal periods if
+/// more (a 1 kHz device: 10 ms; a 90 Hz browser: 33 ms).
 pub const DEFAULT_MAX_GAP_MS: f64 = 10.0;
+/// Default gap, in nominal periods (see [`DEFAULT_MAX_GAP_MS`]).
+pub const DEFAULT_GAP_PERIODS: f64 = 3.0;
+/// Default [`Thresholds::max_round_trip_p99_ms`]: pose sent to its guidance received, as the
+/// device measured it (the operator page).
+pub const DEFAULT_MAX_ROUND_TRIP_P99_MS: f64 = 20.0;
 /// Default [`Thresholds::max_rejected_pct`].
 pub const DEFAULT_MAX_REJECTED_PCT: f64 = 1.0;
 /// Default [`Thresholds::max_dropped_pct`].
@@ -46,11 +55,15 @@ pub const LATE_STEP_FACTOR: f64 = 2.0;
 pub struct Thresholds {
     /// Lowest tick rate achieved on the wall clock, Hz (`None`: 95 % of the nominal rate).
     pub min_rate_hz: Option<f64>,
-    /// Largest p99 jitter (p99 tick interval minus the nominal period), ms.
-    pub max_p99_jitter_ms: f64,
+    /// Largest p99 jitter (p99 tick interval minus the nominal period), ms (`None`: the
+    /// default for the recording's rate, [`DEFAULT_MAX_P99_JITTER_MS`]).
+    pub max_p99_jitter_ms: Option<f64>,
     /// A tick interval this long or longer is a gap, ms (counted to a histogram bin: the
-    /// threshold is rounded up to the next bin edge; 1, 10 and 100 ms are edges).
-    pub max_gap_ms: f64,
+    /// threshold is rounded up to the next bin edge; 1, 10 and 100 ms are edges; `None`: the
+    /// default for the recording's rate, [`DEFAULT_MAX_GAP_MS`]).
+    pub max_gap_ms: Option<f64>,
+    /// Largest p99 round trip the device measured, ms (devices that report it).
+    pub max_round_trip_p99_ms: f64,
     /// Gaps allowed.
     pub max_gaps: u64,
     /// Largest share of inputs the stack refused, %.
@@ -64,8 +77,9 @@ impl Thresholds {
     pub fn validate(&self) -> Result<(), DoctorError> {
         let all = [
             ("min_rate_hz", self.min_rate_hz.unwrap_or(0.0)),
-            ("max_p99_jitter_ms", self.max_p99_jitter_ms),
-            ("max_gap_ms", self.max_gap_ms),
+            ("max_p99_jitter_ms", self.max_p99_jitter_ms.unwrap_or(0.0)),
+            ("max_gap_ms", self.max_gap_ms.unwrap_or(0.0)),
+            ("max_round_trip_p99_ms", self.max_round_trip_p99_ms),
             ("max_rejected_pct", self.max_rejected_pct),
             ("max_dropped_pct", self.max_dropped_pct),
         ];
@@ -77,14 +91,45 @@ impl Thresholds {
             None => Ok(()),
         }
     }
+
+    /// The gap threshold, ms (its default at 1 kHz when not filled in by [`Self::for_rate`]).
+    pub fn gap_ms(&self) -> f64 {
+        self.max_gap_ms.unwrap_or(DEFAULT_MAX_GAP_MS)
+    }
+
+    /// The jitter threshold, ms (its default at 1 kHz when not filled in).
+    pub fn jitter_ms(&self) -> f64 {
+        self.max_p99_jitter_ms.unwrap_or(DEFAULT_MAX_P99_JITTER_MS)
+    }
+
+    /// The thresholds with every default filled in for a device of `rate_hz`.
+    pub fn for_rate(&self, rate_hz: f64) -> Thresholds {
+        let period_ms = if rate_hz > 0.0 { 1e3 / rate_hz } else { 0.0 };
+        Thresholds {
+            min_rate_hz: Some(
+                self.min_rate_hz
+                    .unwrap_or(DEFAULT_MIN_RATE_FRACTION * rate_hz),
+            ),
+            max_p99_jitter_ms: Some(
+                self.max_p99_jitter_ms
+                    .unwrap_or(DEFAULT_MAX_P99_JITTER_MS.max(DEFAULT_JITTER_PERIODS * period_ms)),
+            ),
+            max_gap_ms: Some(
+                self.max_gap_ms
+                    .unwrap_or(DEFAULT_MAX_GAP_MS.max(DEFAULT_GAP_PERIODS * period_ms)),
+            ),
+            ..*self
+        }
+    }
 }
 
 impl Default for Thresholds {
     fn default() -> Self {
         Thresholds {
             min_rate_hz: None,
-            max_p99_jitter_ms: DEFAULT_MAX_P99_JITTER_MS,
-            max_gap_ms: DEFAULT_MAX_GAP_MS,
+            max_p99_jitter_ms: None,
+            max_gap_ms: None,
+            max_round_trip_p99_ms: DEFAULT_MAX_ROUND_TRIP_P99_MS,
             max_gaps: 0,
             max_rejected_pct: DEFAULT_MAX_REJECTED_PCT,
             max_dropped_pct: DEFAULT_MAX_DROPPED_PCT,
@@ -124,6 +169,39 @@ pub struct LoopReport {
     pub final_lag_ms: f64,
     /// The non-empty histogram bins: `[from_ms, to_ms, count]`.
     pub histogram: Vec<(f64, f64, u64)>,
+    /// Round trips the device measured, if it reports them (the operator page).
+    pub round_trip: Option<RoundTripReport>,
+}
+
+/// Pose → guidance round trips as the device measured them (exact quantiles of the samples).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RoundTripReport {
+    /// Samples.
+    pub samples: u64,
+    /// Median, ms.
+    pub p50_ms: f64,
+    /// 99th percentile (nearest rank), ms.
+    pub p99_ms: f64,
+    /// Longest, ms.
+    pub max_ms: f64,
+}
+
+impl RoundTripReport {
+    /// The report of `samples` (ms; non-finite ones left out), `None` if there are none.
+    pub fn of(samples: impl IntoIterator<Item = f64>) -> Option<RoundTripReport> {
+        let mut v: Vec<f64> = samples.into_iter().filter(|s| s.is_finite()).collect();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+        Some(RoundTripReport {
+            samples: v.len() as u64,
+            p50_ms: rank(0.5),
+            p99_ms: rank(0.99),
+            max_ms: v[v.len() - 1],
+        })
+    }
 }
 
 /// Inputs the stack refused.
@@ -280,6 +358,7 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
     let pstr = path.display().to_string();
     let mut reader = SessionReader::open(path)?;
     let info = reader.info().clone();
+    let limits = &limits.for_rate(info.rate_hz);
     let nominal = 1.0 / info.rate_hz;
     let mut g = Gathered::default();
     loop {
@@ -301,7 +380,7 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
         .map(|m| m.metadata.clone());
     g.rejected.pct = pct(g.rejected.total, g.ticks);
     let first_time = g.first_time.unwrap_or(0.0);
-    let loop_timing = loop_report(&g.windows, limits.max_gap_ms, first_time);
+    let loop_timing = loop_report(&g.windows, limits.gap_ms(), first_time);
     let bridge = end.as_ref().and_then(bridge_report);
     let mut report = DoctorReport {
         recording: pstr,
@@ -457,6 +536,9 @@ fn loop_report(windows: &[LoopTiming], gap_ms: f64, first_time: f64) -> Option<L
             * 1e3,
         final_lag_ms: last.lag_s * 1e3,
         histogram,
+        round_trip: RoundTripReport::of(
+            windows.iter().flat_map(|w| w.round_trip_ms.iter().copied()),
+        ),
     })
 }
 
@@ -517,7 +599,7 @@ fn check(name: &str, value: f64, limit: f64, at_least: bool, what: &str) -> Chec
 
 /// The gap check: intervals of at least `max_gap_ms` against `max_gaps`.
 fn gap_check(l: &LoopReport, t: &Thresholds) -> Check {
-    let what = format!("tick intervals >= {} ms", t.max_gap_ms);
+    let what = format!("tick intervals >= {} ms", round3(t.gap_ms()));
     let mut c = check("gap", l.gaps as f64, t.max_gaps as f64, false, &what);
     let _ = write!(c.detail, " (longest {:.3} ms)", l.interval_max_ms);
     c
@@ -555,7 +637,7 @@ fn checks(r: &DoctorReport, t: &Thresholds) -> Vec<Check> {
             check(
                 "jitter",
                 l.jitter_p99_ms,
-                t.max_p99_jitter_ms,
+                t.jitter_ms(),
                 false,
                 "p99 jitter, ms,",
             ),
@@ -569,7 +651,7 @@ fn checks(r: &DoctorReport, t: &Thresholds) -> Vec<Check> {
             };
             vec![
                 skipped("rate", min_rate, why),
-                skipped("jitter", t.max_p99_jitter_ms, why),
+                skipped("jitter", t.jitter_ms(), why),
                 skipped("gap", t.max_gaps as f64, why),
             ]
         }
@@ -591,6 +673,22 @@ fn checks(r: &DoctorReport, t: &Thresholds) -> Vec<Check> {
         ),
         None => skipped("dropped", t.max_dropped_pct, "no UDP bridge"),
     });
+    out.push(
+        match r.loop_timing.as_ref().and_then(|l| l.round_trip.as_ref()) {
+            Some(rt) => check(
+                "round_trip",
+                rt.p99_ms,
+                t.max_round_trip_p99_ms,
+                false,
+                "p99 pose -> guidance round trip, ms,",
+            ),
+            None => skipped(
+                "round_trip",
+                t.max_round_trip_p99_ms,
+                "the device reported no round trips",
+            ),
+        },
+    );
     let complete = r.damage.is_none() && r.ended_by.is_some();
     out.push(Check {
         name: "complete".to_string(),
@@ -677,8 +775,15 @@ impl DoctorReport {
             l.interval_max_ms,
             l.late,
             l.gaps,
-            self.thresholds.max_gap_ms
+            round3(self.thresholds.gap_ms())
         );
+        if let Some(r) = &l.round_trip {
+            let _ = writeln!(
+                s,
+                "round trip pose -> guidance as the device measured it: p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms ({} samples)",
+                r.p50_ms, r.p99_ms, r.max_ms, r.samples
+            );
+        }
         let _ = writeln!(
             s,
             "lag        behind real time: at most {:.3} ms, {:.3} ms at the end",

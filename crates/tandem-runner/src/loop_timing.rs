@@ -9,6 +9,7 @@
 use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::time::Instant;
+use tandem_device::web::RoundTrips;
 use tandem_recording::RecordingError;
 use tandem_recording::loop_timing::{IntervalHistogram, LoopTiming};
 use tandem_recording::session::SessionRecorder;
@@ -134,6 +135,7 @@ impl LoopTimer {
             max_lag_s: w.max_lag_s.unwrap_or(0.0),
             nominal_period_s: self.nominal_period_s,
             paced: self.paced,
+            round_trip_ms: Vec::new(),
         })
     }
 }
@@ -143,20 +145,38 @@ impl LoopTimer {
 pub struct TimedRecorder<W: Write + Seek + Send + 'static> {
     recorder: SessionRecorder<W>,
     timer: LoopTimer,
+    round_trips: Option<RoundTrips>,
 }
 
 impl<W: Write + Seek + Send + 'static> TimedRecorder<W> {
     /// Records into `recorder` (registering `/session/loop` now), timing with `timer`.
     pub fn new(mut recorder: SessionRecorder<W>, timer: LoopTimer) -> Result<Self, RecordingError> {
         recorder.register_loop_timing()?;
-        Ok(TimedRecorder { recorder, timer })
+        Ok(TimedRecorder {
+            recorder,
+            timer,
+            round_trips: None,
+        })
+    }
+
+    /// Also records the round trips the device reports, with the window they came in.
+    pub fn with_round_trips(mut self, round_trips: Option<RoundTrips>) -> Self {
+        self.round_trips = round_trips;
+        self
+    }
+
+    fn record_window(&mut self, mut m: LoopTiming) -> Result<(), RecordingError> {
+        if let Some(r) = &self.round_trips {
+            m.round_trip_ms = r.take();
+        }
+        self.recorder.record_loop_timing(&m)
     }
 
     /// Records the last, partial window (call once the loop ended) and gives the recorder
     /// back, to be finished.
     pub fn finish(mut self) -> Result<SessionRecorder<W>, RecordingError> {
         if let Some(m) = self.timer.finish() {
-            self.recorder.record_loop_timing(&m)?;
+            self.record_window(m)?;
         }
         Ok(self.recorder)
     }
@@ -172,7 +192,7 @@ impl<W: Write + Seek + Send + 'static> TickSink for TimedRecorder<W> {
         let now = Instant::now();
         self.recorder.record_tick(input, out)?;
         if let Some(m) = self.timer.observe(now, input.tick, out.time) {
-            self.recorder.record_loop_timing(&m)?;
+            self.record_window(m)?;
         }
         Ok(ControlFlow::Continue(()))
     }

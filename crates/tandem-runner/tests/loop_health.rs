@@ -75,8 +75,8 @@ impl TickSink for Starve {
 fn generous() -> Thresholds {
     Thresholds {
         min_rate_hz: Some(800.0),
-        max_p99_jitter_ms: 50.0,
-        max_gap_ms: 50.0,
+        max_p99_jitter_ms: Some(50.0),
+        max_gap_ms: Some(50.0),
         max_gaps: 3,
         ..Thresholds::default()
     }
@@ -207,6 +207,7 @@ fn a_loop_timing_message_with_the_wrong_bins_is_an_error_naming_file_and_tick() 
         max_lag_s: 0.0,
         nominal_period_s: 0.001,
         paced: true,
+        round_trip_ms: Vec::new(),
     })
     .unwrap();
     rec.finish(BTreeMap::new()).unwrap();
