@@ -8,6 +8,9 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
+use tandem_device::web::{
+    Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation,
+};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
@@ -108,11 +111,124 @@ pub fn build_stamp() -> BuildStamp {
     }
 }
 
-/// The device of a session.
-pub fn device_spec(d: &DeviceArgs, script: OperatorScript, realtime: bool) -> DeviceSpec {
-    match d.device {
-        DeviceKind::Sim => DeviceSpec::Sim { script, realtime },
-        DeviceKind::Udp => DeviceSpec::Udp { bind: d.bind },
+/// The device of a session; `web` is the station and the trial for `--device web`.
+pub fn device_spec(
+    d: &DeviceArgs,
+    script: OperatorScript,
+    realtime: bool,
+    web: Option<(&Arc<WebStation>, TrialInfo)>,
+) -> Result<DeviceSpec> {
+    Ok(match (d.device, web) {
+        (DeviceKind::Sim, _) => DeviceSpec::Sim { script, realtime },
+        (DeviceKind::Udp, _) => DeviceSpec::Udp {
+            bind: d.bind_addr(),
+        },
+        (DeviceKind::Web, Some((station, trial))) => DeviceSpec::Web {
+            station: Arc::clone(station),
+            trial: Box::new(trial),
+        },
+        (DeviceKind::Web, None) => anyhow::bail!("--device web needs an operator station"),
+    })
+}
+
+/// Opens the operator station of `--device web` and says where to point the browser.
+pub fn open_station(d: &DeviceArgs) -> Result<Arc<WebStation>> {
+    let addr = d.bind_addr();
+    let station = WebStation::bind(addr)
+        .with_context(|| format!("cannot open the operator station on {addr}"))?;
+    eprintln!(
+        "operator station: {} (open it in a browser; setup: docs/operator-station.md)",
+        station.url()
+    );
+    Ok(station)
+}
+
+/// Where a trial stands in its sequence, for the operator page.
+#[derive(Clone, Debug, Default)]
+pub struct TrialPlace {
+    /// Study id.
+    pub study: Option<String>,
+    /// Participant.
+    pub participant: Option<String>,
+    /// Index, 1-based.
+    pub index: u32,
+    /// Trials in all.
+    pub total: u32,
+    /// Condition.
+    pub condition: Option<String>,
+    /// Practice trial.
+    pub practice: bool,
+    /// Instructions.
+    pub instructions: String,
+    /// The condition's coupling, if it sets one.
+    pub coupling: Option<Coupling>,
+}
+
+/// The trial as the operator page is told it.
+pub fn trial_info(
+    d: &DeviceArgs,
+    model: &EnvironmentModel,
+    object: &str,
+    config: &SessionConfig,
+    duration_s: f64,
+    at: TrialPlace,
+) -> Result<TrialInfo> {
+    let scene = SceneView::new(model, object)
+        .with_context(|| format!("the scene '{}' has no object '{object}'", model.scene.name))?;
+    for (name, v) in [
+        ("--coupling-gain", d.coupling_gain),
+        ("--coupling-gain-rot", d.coupling_gain_rot),
+    ] {
+        anyhow::ensure!(
+            v.is_finite() && v >= 0.0,
+            "{name} {v}: must be a finite number >= 0"
+        );
+    }
+    Ok(TrialInfo {
+        study: at.study,
+        participant: at.participant,
+        index: at.index,
+        total: at.total,
+        condition: at.condition,
+        practice: at.practice,
+        instructions: at.instructions,
+        coupling: at.coupling.unwrap_or_else(|| d.coupling.into()),
+        coupling_gain: d.coupling_gain,
+        coupling_gain_rot: d.coupling_gain_rot,
+        input_rate_hz: config.rate_hz,
+        duration_s,
+        force_limit_n: config.planner.force_limit,
+        torque_limit_nm: config.planner.torque_limit,
+        overlay: !d.no_overlay,
+        scene,
+    })
+}
+
+/// Tells the operator page how the trial of `rep` ended; `more`: another trial follows.
+pub fn tell_ended(station: &WebStation, rep: &RunReport, more: bool) {
+    station.trial_ended(&ServerMsg::Ended {
+        reason: &rep.ended_by,
+        goal_reached: rep.goal_reached,
+        ticks: rep.ticks,
+        duration_s: rep.duration_s,
+        more,
+    });
+}
+
+/// Tells the operator page the session is over, and gives its writer a moment to send it
+/// before the process exits.
+pub fn tell_done(station: &WebStation, message: &str) {
+    station.done(message);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+}
+
+/// What the page says at the end of `tandem run`.
+fn done_message(rep: &RunReport) -> String {
+    match rep.ended_by.as_str() {
+        "goal" => "Goal reached. The trial is over: thank you!".to_string(),
+        "duration" => "Time is up. The trial is over: thank you!".to_string(),
+        "interrupted" => "The experimenter stopped the trial.".to_string(),
+        e => format!("The trial ended ({e}). Please tell the experimenter."),
     }
 }
 
@@ -122,8 +238,9 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     let model = Arc::clone(&spec.model);
     let object = spec.object.clone();
     let force_limit = spec.config.planner.force_limit;
+    let udp = matches!(spec.device, DeviceSpec::Udp { .. });
     let run = SessionRun::prepare(spec)?;
-    if let Some(addr) = run.device_address() {
+    if let Some(addr) = run.device_address().filter(|_| udp) {
         eprintln!("listening for device poses on udp://{addr} (protocol: docs/device-protocol.md)");
     }
     let Some(v) = view else {
@@ -151,22 +268,43 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
 /// Runs `tandem run`.
 pub fn run_cmd(c: &RunCmd, stop: &AtomicBool) -> Result<RunReport> {
     let (scene, model) = load_scene(c.setup.scene.as_deref())?;
-    let config = load_config(c.config.as_deref(), c.rate)?;
+    let web = c.device.device == DeviceKind::Web;
+    // The page sends at the session's rate: 90 Hz by default, a headset's display rate.
+    let rate = c.rate.or(web.then_some(DEFAULT_INPUT_RATE_HZ));
+    let config = load_config(c.config.as_deref(), rate)?;
     let script = load_script(c.script.as_deref())?;
+    let station = web.then(|| open_station(&c.device)).transpose()?;
+    let trial = match &station {
+        Some(st) => {
+            let at = TrialPlace {
+                index: 1,
+                total: 1,
+                ..TrialPlace::default()
+            };
+            let info = trial_info(&c.device, &model, &c.setup.object, &config, c.duration, at)?;
+            Some((st, info))
+        }
+        None => None,
+    };
     let spec = RunSpec {
         scene,
         model,
         object: c.setup.object.clone(),
         seed: c.setup.seed,
         config,
-        device: device_spec(&c.device, script, c.realtime),
+        device: device_spec(&c.device, script, c.realtime, trial)?,
         duration_s: c.duration,
         record: c.record.clone(),
         labels: parse_labels(&c.labels)?,
         build: build_stamp(),
         status: !c.quiet,
     };
-    execute(spec, c.view.as_deref(), stop)
+    let report = execute(spec, c.view.as_deref(), stop)?;
+    if let Some(st) = &station {
+        tell_ended(st, &report, false);
+        tell_done(st, &done_message(&report));
+    }
+    Ok(report)
 }
 
 /// What `tandem run` prints at the end.

@@ -5,7 +5,7 @@
 //! condition, see [`crate::run`]) and talks to the operator. Format and behaviour:
 //! `docs/studies.md`.
 
-use crate::args::DeviceArgs;
+use crate::args::{DeviceArgs, DeviceKind};
 use crate::run;
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
@@ -13,6 +13,7 @@ use std::io::{BufRead as _, IsTerminal as _};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use tandem_device::web::{DEFAULT_INPUT_RATE_HZ, WebStation};
 use tandem_runner::RunSpec;
 use tandem_study::manifest::{self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name};
 use tandem_study::{Condition, PlannedTrial, Study};
@@ -263,8 +264,12 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
     let width = total.to_string().len().max(2);
     let mut stopped: Option<&str> = None;
     let status_line = !a.unattended && std::io::stderr().is_terminal();
+    // With the operator page, its Ready button starts each trial (no prompt here).
+    let station = (a.device.device == DeviceKind::Web)
+        .then(|| run::open_station(&a.device))
+        .transpose()?;
     while let Some(next) = m.next_unfinished().cloned() {
-        if !a.unattended {
+        if !a.unattended && station.is_none() {
             match ask(&m, &next)? {
                 Answer::Start => {}
                 Answer::Stop => {
@@ -335,7 +340,8 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             ("repetition".to_string(), next.repetition.to_string()),
             ("practice".to_string(), next.practice.to_string()),
         ]);
-        let spec = trial_spec(a, cond, &next, record.clone(), labels, status_line)?;
+        let web = station.as_ref().map(|st| (st, &study, total));
+        let spec = trial_spec(a, cond, &next, record.clone(), labels, status_line, web)?;
         in_trial.store(true, Ordering::SeqCst);
         let result = run::execute(spec, None, &stop);
         in_trial.store(false, Ordering::SeqCst);
@@ -363,13 +369,37 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
         rec.ended_by = Some(rep.ended_by.clone());
         rec.sha256 = Some(manifest::sha256_hex(&bytes));
         let interrupted = rep.ended_by == "interrupted";
+        let device_failed = rep.ended_by.starts_with("device-");
         rec.status = if interrupted {
             TrialStatus::Interrupted
         } else {
             TrialStatus::Finished
         };
         m.set_record(rec);
+        if device_failed {
+            // The device gave up (the page closed or reloaded, a UDP device went silent):
+            // the attempt is kept aside and the same trial is run again, never counted.
+            if let Some(rec) = m.take_record(next.index) {
+                let file = move_aside(&dir, &rec.file, "device-failure")?.unwrap_or_default();
+                println!(
+                    "trial {} ({}) ended by {}: it will be run again; the attempt is kept as {file}",
+                    next.index, next.condition, rep.ended_by
+                );
+                m.discarded.push(Discarded {
+                    index: next.index,
+                    file,
+                    reason: rep.ended_by.clone(),
+                    record: Some(rec),
+                });
+            }
+        }
         m.save(&mpath, now_unix_s())?;
+        if let Some(st) = &station {
+            run::tell_ended(st, &rep, m.next_unfinished().is_some() && !interrupted);
+        }
+        if device_failed {
+            continue;
+        }
         println!(
             "trial {:0width$}/{total} {}{}: {} after {:.3} s, {} ticks, {} re-plans -> {}",
             next.index,
@@ -391,6 +421,13 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
         }
     }
     let done = m.finished();
+    if let Some(st) = &station {
+        let message = match stopped {
+            None => "All trials are done. Thank you for taking part!",
+            Some(_) => "The experimenter paused the study. Please wait.",
+        };
+        run::tell_done(st, message);
+    }
     match stopped {
         None => out.push_str(&format!(
             "participant {} finished study '{}': {done}/{total} trials in {}\n",
@@ -415,18 +452,47 @@ fn trial_spec(
     record: PathBuf,
     labels: BTreeMap<String, String>,
     status: bool,
+    web: Option<(&Arc<WebStation>, &Study, usize)>,
 ) -> Result<RunSpec> {
     let (scene, model) = run::load_scene(Some(&cond.scene))?;
     let name = format!("condition '{}'", cond.name);
-    let config = run::config_with(Some((&name, &cond.config_toml)), None)?;
+    // The page sends at 90 Hz unless the condition sets its own rate.
+    let sets_rate =
+        toml::from_str::<toml::Table>(&cond.config_toml).is_ok_and(|t| t.contains_key("rate_hz"));
+    let rate = (web.is_some() && !sets_rate).then_some(DEFAULT_INPUT_RATE_HZ);
+    let config = run::config_with(Some((&name, &cond.config_toml)), rate)?;
     let script = run::load_script(cond.script.as_deref())?;
+    let web = match web {
+        Some((station, study, total)) => {
+            let at = run::TrialPlace {
+                study: Some(study.id.clone()),
+                participant: Some(a.participant.clone()),
+                index: next.index,
+                total: u32::try_from(total).unwrap_or(u32::MAX),
+                condition: Some(cond.name.clone()),
+                practice: next.practice,
+                instructions: cond.instructions.clone(),
+                coupling: cond.coupling,
+            };
+            let info = run::trial_info(
+                &a.device,
+                &model,
+                &cond.object,
+                &config,
+                cond.duration_s,
+                at,
+            )?;
+            Some((station, info))
+        }
+        None => None,
+    };
     Ok(RunSpec {
         scene,
         model,
         object: cond.object.clone(),
         seed: next.seed,
         config,
-        device: run::device_spec(&a.device, script, cond.realtime),
+        device: run::device_spec(&a.device, script, cond.realtime, web)?,
         duration_s: cond.duration_s,
         record,
         labels,

@@ -10,7 +10,7 @@
 //! it to `/session/loop` once per second of session time, for `tandem doctor`.
 //!
 //! The loop and the devices that need no IO are in `tandem-session`; this crate adds what
-//! does IO: files, the UDP device of `tandem-device`, wall-clock pacing ([`Paced`]) and the
+//! does IO: files, the UDP device and the operator station of `tandem-device`, wall-clock pacing ([`Paced`]) and the
 //! status line on standard error.
 
 mod loop_timing;
@@ -27,6 +27,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_device::UdpDevice;
+use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
 use tandem_recording::{RecorderOptions, RecordingError};
@@ -37,7 +38,7 @@ use tandem_session::{
 };
 
 /// Which device drives the session.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum DeviceSpec {
     /// The simulated operator following `script`; `realtime` paces it at wall-clock time.
     Sim {
@@ -50,6 +51,13 @@ pub enum DeviceSpec {
     Udp {
         /// Address to listen on.
         bind: SocketAddr,
+    },
+    /// A person at the operator page of `station` (a browser or a WebXR headset).
+    Web {
+        /// The station serving the page (one for a whole study).
+        station: Arc<WebStation>,
+        /// The trial as the page is told it (coupling, rate, instructions, scene).
+        trial: Box<TrialInfo>,
     },
 }
 
@@ -86,7 +94,7 @@ impl RunSpec {
     pub fn paced(&self) -> bool {
         match &self.device {
             DeviceSpec::Sim { realtime, .. } => *realtime,
-            DeviceSpec::Udp { .. } => true,
+            DeviceSpec::Udp { .. } | DeviceSpec::Web { .. } => true,
         }
     }
 }
@@ -150,6 +158,7 @@ pub struct SessionRun {
     stack: SessionStack,
     device: Box<dyn Device>,
     device_address: Option<SocketAddr>,
+    round_trips: Option<RoundTrips>,
     recorder: SessionRecorder<std::io::BufWriter<std::fs::File>>,
 }
 
@@ -163,13 +172,14 @@ impl SessionRun {
             spec.config.clone(),
             spec.seed,
         )?;
-        let (device, device_address) = make_device(&spec)?;
-        let recorder = create_recorder(&spec, device.kind())?;
+        let made = make_device(&spec)?;
+        let recorder = create_recorder(&spec, made.device.kind())?;
         Ok(SessionRun {
             spec,
             stack,
-            device,
-            device_address,
+            device: made.device,
+            device_address: made.address,
+            round_trips: made.round_trips,
             recorder,
         })
     }
@@ -191,7 +201,8 @@ impl SessionRun {
             .status
             .then(|| StatusLine::new(Arc::clone(&self.spec.model)));
         let timer = LoopTimer::new(self.spec.config.rate_hz, self.spec.paced());
-        let mut recorder = TimedRecorder::new(self.recorder, timer)?;
+        let mut recorder =
+            TimedRecorder::new(self.recorder, timer)?.with_round_trips(self.round_trips.take());
         let outcome = {
             let mut sinks: Vec<&mut dyn TickSink> = vec![&mut recorder];
             sinks.extend(extra.iter_mut().map(|s| &mut **s));
@@ -254,9 +265,16 @@ pub fn run(spec: RunSpec, interrupt: &AtomicBool) -> Result<RunReport, RunError>
     SessionRun::prepare(spec)?.run(&mut [], interrupt)
 }
 
-/// The device of `spec`, and the address it serves on (UDP).
-fn make_device(spec: &RunSpec) -> Result<(Box<dyn Device>, Option<SocketAddr>), RunError> {
-    Ok(match &spec.device {
+/// A session's device, the address it serves on (UDP) and the round trips it reports (web).
+struct MadeDevice {
+    device: Box<dyn Device>,
+    address: Option<SocketAddr>,
+    round_trips: Option<RoundTrips>,
+}
+
+/// The device of `spec`.
+fn make_device(spec: &RunSpec) -> Result<MadeDevice, RunError> {
+    let (device, address, round_trips): (Box<dyn Device>, _, _) = match &spec.device {
         DeviceSpec::Sim { script, realtime } => {
             let op = SimulatedOperator::new(
                 &spec.model,
@@ -266,12 +284,11 @@ fn make_device(spec: &RunSpec) -> Result<(Box<dyn Device>, Option<SocketAddr>), 
                 spec.config.rate_hz,
                 spec.config.planner.force_limit,
             )?;
-            let d: Box<dyn Device> = if *realtime {
-                Box::new(Paced::new(op))
+            if *realtime {
+                (Box::new(Paced::new(op)), None, None)
             } else {
-                Box::new(op)
-            };
-            (d, None)
+                (Box::new(op), None, None)
+            }
         }
         DeviceSpec::Udp { bind } => {
             let bind_err = |source| RunError::Bind {
@@ -280,8 +297,18 @@ fn make_device(spec: &RunSpec) -> Result<(Box<dyn Device>, Option<SocketAddr>), 
             };
             let d = UdpDevice::bind(*bind).map_err(bind_err)?;
             let addr = d.local_addr().map_err(bind_err)?;
-            (Box::new(d), Some(addr))
+            (Box::new(d), Some(addr), None)
         }
+        DeviceSpec::Web { station, trial } => {
+            let d = WebDevice::new(Arc::clone(station), Arc::clone(&spec.model), trial);
+            let rt = d.round_trips();
+            (Box::new(d), Some(station.local_addr()), Some(rt))
+        }
+    };
+    Ok(MadeDevice {
+        device,
+        address,
+        round_trips,
     })
 }
 
@@ -292,8 +319,12 @@ fn create_recorder(
 ) -> Result<SessionRecorder<std::io::BufWriter<std::fs::File>>, RunError> {
     let script = match &spec.device {
         DeviceSpec::Sim { script, .. } => Some(script),
-        DeviceSpec::Udp { .. } => None,
+        DeviceSpec::Udp { .. } | DeviceSpec::Web { .. } => None,
     };
+    let mut labels = spec.labels.clone();
+    if let DeviceSpec::Web { trial, .. } = &spec.device {
+        labels.extend(web_labels(trial));
+    }
     let header = SessionHeader::new(&SessionSetup {
         scene: &spec.scene,
         object: &spec.object,
@@ -301,7 +332,7 @@ fn create_recorder(
         device,
         config: &spec.config,
         script,
-        labels: &spec.labels,
+        labels: &labels,
         build: &spec.build,
     })?;
     if let Some(dir) = spec.record.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -313,6 +344,19 @@ fn create_recorder(
         &header.info,
         &header.attachments,
     )?)
+}
+
+/// What a recording says of the operator page's trial: the coupling and the input rate.
+fn web_labels(t: &TrialInfo) -> BTreeMap<String, String> {
+    BTreeMap::from([
+        ("coupling".to_string(), t.coupling.name().to_string()),
+        ("coupling_gain".to_string(), t.coupling_gain.to_string()),
+        (
+            "coupling_gain_rot".to_string(),
+            t.coupling_gain_rot.to_string(),
+        ),
+        ("input_rate_hz".to_string(), t.input_rate_hz.to_string()),
+    ])
 }
 
 fn create_dir(dir: &Path) -> Result<(), RunError> {

@@ -6,6 +6,7 @@
 use crate::pattern::Pattern;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
+use tandem_device::web::Coupling;
 use tandem_model::Location;
 use tandem_recording::scene_file;
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
@@ -74,6 +75,11 @@ pub struct Condition {
     pub duration_s: f64,
     /// Pace the simulated operator at wall-clock time.
     pub realtime: bool,
+    /// What the participant is told before each trial (shown on the operator page and at
+    /// the prompt; may be empty).
+    pub instructions: String,
+    /// How the operator page applies the guidance (`None`: the command line's choice).
+    pub coupling: Option<Coupling>,
     /// The planner / session configuration override, as TOML text (may be empty).
     pub config_toml: String,
     /// The resulting session configuration.
@@ -145,6 +151,10 @@ struct RawCondition {
     duration: Option<Spanned<Seconds>>,
     #[serde(default)]
     realtime: bool,
+    #[serde(default)]
+    instructions: String,
+    #[serde(default)]
+    coupling: Option<Coupling>,
     #[serde(default)]
     config: Option<Spanned<toml::Table>>,
 }
@@ -322,6 +332,8 @@ impl Study {
                 script,
                 duration_s,
                 realtime: c.realtime,
+                instructions: c.instructions.trim().to_string(),
+                coupling: c.coupling,
                 config_toml,
                 config,
                 location: at(rc.span()),
