@@ -163,10 +163,14 @@ impl UdpBridge {
             .set_read_timeout(Some(timeout.max(Duration::from_micros(1))))?;
         let (n, from) = match self.socket.recv_from(&mut self.buf) {
             Ok(v) => v,
+            // A signal (Ctrl-C) interrupting the wait is a time-out: the session loop then
+            // sees its interrupt flag and ends the session as `interrupted`, recording closed.
             Err(e)
                 if matches!(
                     e.kind(),
-                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                    io::ErrorKind::WouldBlock
+                        | io::ErrorKind::TimedOut
+                        | io::ErrorKind::Interrupted
                 ) =>
             {
                 return Ok(Received::Timeout);

@@ -1,0 +1,128 @@
+//! Ctrl-C ends a session the same way on every device: the recording closed with
+//! `session_end` (ended by `interrupted`, the ticks counted), exit 130. A UDP session used to
+//! die with "Interrupted system call" (the signal broke the socket's wait) and no
+//! `session_end`.
+#![allow(clippy::unwrap_used, missing_docs)]
+
+mod common;
+use common::*;
+use std::io::{BufRead, BufReader};
+use std::net::UdpSocket;
+use std::process::{Child, Stdio};
+use std::time::Duration;
+use tandem_device::PosePacket;
+use tandem_recording::session::SessionReader;
+
+/// Starts `tandem run` with `args`; returns it and the first stderr line naming `scheme://`.
+fn start(rec: &std::path::Path, args: &[&str], scheme: &str) -> (Child, String) {
+    let mut child = tandem()
+        .args(["run", "--quiet", "--duration", "60"])
+        .args(args)
+        .arg("--record")
+        .arg(rec)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    let addr = line
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix(scheme))
+        .unwrap_or_else(|| panic!("no {scheme} address in {line:?}"))
+        .trim_end_matches('/')
+        .to_string();
+    // Keep reading stderr so that the child never blocks on a full pipe.
+    std::thread::spawn(move || for _ in err.lines() {});
+    (child, addr)
+}
+
+fn interrupt(child: &Child) {
+    let st = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+}
+
+/// `session_end` of a recording (read to the end).
+fn session_end(rec: &std::path::Path) -> std::collections::BTreeMap<String, String> {
+    let mut r = SessionReader::open(rec).unwrap();
+    while r.next_tick().unwrap().is_some() {}
+    r.raw()
+        .metadata()
+        .iter()
+        .find(|m| m.name == "session_end")
+        .expect("session_end metadata")
+        .metadata
+        .clone()
+}
+
+fn pose(seq: u32) -> PosePacket {
+    PosePacket {
+        seq,
+        timestamp_ns: u64::from(seq + 1) * 1_000_000,
+        position: [0.6, 3.2, 1.0],
+        orientation: [0.0, 0.0, 0.0, 1.0],
+        buttons: 0,
+    }
+}
+
+#[test]
+fn ctrl_c_during_a_udp_session_closes_the_recording_and_exits_130() {
+    let d = tmp("sigint-udp");
+    let rec = d.join("udp.mcap");
+    let (child, addr) = start(
+        &rec,
+        &["--device", "udp", "--bind", "127.0.0.1:0"],
+        "udp://",
+    );
+    let dev = UdpSocket::bind("127.0.0.1:0").unwrap();
+    dev.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut buf = [0u8; 256];
+    for seq in 0..300 {
+        dev.send_to(&pose(seq).encode(), &addr).unwrap();
+        dev.recv_from(&mut buf).unwrap();
+    }
+    // Interrupted while the session waits in the socket for the next pose.
+    std::thread::sleep(Duration::from_millis(200));
+    interrupt(&child);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    let end = session_end(&rec);
+    assert_eq!(end["ended_by"], "interrupted");
+    assert_eq!(end["ticks"], "300");
+}
+
+#[test]
+fn ctrl_c_while_a_udp_session_waits_for_its_device_exits_130_with_a_closed_recording() {
+    let d = tmp("sigint-udp-idle");
+    let rec = d.join("udp.mcap");
+    let (child, _) = start(
+        &rec,
+        &["--device", "udp", "--bind", "127.0.0.1:0"],
+        "udp://",
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    interrupt(&child);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    assert_eq!(session_end(&rec)["ended_by"], "interrupted");
+}
+
+#[test]
+fn ctrl_c_while_the_operator_page_waits_for_ready_exits_130_with_a_closed_recording() {
+    let d = tmp("sigint-web");
+    let rec = d.join("web.mcap");
+    let (child, _) = start(
+        &rec,
+        &["--device", "web", "--bind", "127.0.0.1:0"],
+        "http://",
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    interrupt(&child);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    assert_eq!(session_end(&rec)["ended_by"], "interrupted");
+}
