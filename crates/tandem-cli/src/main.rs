@@ -9,6 +9,7 @@ mod exit;
 mod export_cmd;
 mod plan_cmd;
 mod progress;
+mod prompt;
 mod record_tools;
 mod replay_cmd;
 mod run;

@@ -6,10 +6,11 @@
 //! `docs/studies.md`.
 
 use crate::args::{DeviceArgs, DeviceKind};
+use crate::prompt::Prompt;
 use crate::run;
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
-use std::io::{BufRead as _, IsTerminal as _};
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -58,7 +59,8 @@ pub struct StudyReportArgs {
 /// The operator's answer at a pause.
 enum Answer {
     Start,
-    Redo,
+    /// Redo the last finished trial, for this reason.
+    Redo(String),
     Stop,
 }
 
@@ -166,37 +168,47 @@ fn move_aside(dir: &Path, file: &str, tag: &str) -> Result<Option<String>> {
     Ok(to.file_name().map(|s| s.to_string_lossy().to_string()))
 }
 
-fn ask(m: &Manifest, next: &PlannedTrial) -> Result<Answer> {
+/// Asks the experimenter what to do before trial `next` (its instructions shown); only a key
+/// pressed at this prompt counts.
+fn ask(prompt: &mut Prompt, m: &Manifest, next: &PlannedTrial, instructions: &str) -> Answer {
     let total = m.sequence.len();
     let last = m.last_finished();
+    if !instructions.is_empty() {
+        eprintln!("instructions for the participant: {instructions}");
+    }
     loop {
         let redo = last.map_or(String::new(), |l| {
             format!(", r = redo trial {} ({})", l.index, l.condition)
         });
-        eprint!(
+        let question = format!(
             "next: trial {}/{total} '{}'{} — Enter = start{redo}, q = stop > ",
             next.index,
             next.condition,
             if next.practice { " (practice)" } else { "" }
         );
-        let mut line = String::new();
-        let n = std::io::stdin()
-            .lock()
-            .read_line(&mut line)
-            .context("cannot read standard input")?;
-        if n == 0 {
+        let Some(line) = prompt.ask(&question) else {
             eprintln!(
                 "\nstandard input is closed: stopping here (use --unattended to run without pauses)"
             );
-            return Ok(Answer::Stop);
-        }
+            return Answer::Stop;
+        };
         match line.trim() {
-            "" => return Ok(Answer::Start),
-            "q" | "Q" => return Ok(Answer::Stop),
-            "r" | "R" if last.is_some() => return Ok(Answer::Redo),
+            "" => return Answer::Start,
+            "q" | "Q" => return Answer::Stop,
+            "r" | "R" if last.is_some() => return Answer::Redo(redo_reason(prompt)),
             "r" | "R" => eprintln!("no finished trial to redo"),
             other => eprintln!("unknown answer '{other}' (Enter, r or q)"),
         }
+    }
+}
+
+/// Asks why a trial is redone (kept in the manifest with the set-aside recording).
+fn redo_reason(prompt: &mut Prompt) -> String {
+    eprint!("reason for the redo (kept in the manifest) > ");
+    let reason = prompt.read().unwrap_or_default();
+    match reason.trim() {
+        "" => "redo".to_string(),
+        r => format!("redo: {r}"),
     }
 }
 
@@ -268,15 +280,19 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
     let station = (a.device.device == DeviceKind::Web)
         .then(|| run::open_station(&a.device))
         .transpose()?;
+    let mut prompt = (!a.unattended && station.is_none()).then(Prompt::stdin);
     while let Some(next) = m.next_unfinished().cloned() {
-        if !a.unattended && station.is_none() {
-            match ask(&m, &next)? {
+        if let Some(prompt) = prompt.as_mut() {
+            let instructions = study
+                .condition(&next.condition)
+                .map_or("", |c| c.instructions.as_str());
+            match ask(prompt, &m, &next, instructions) {
                 Answer::Start => {}
                 Answer::Stop => {
                     stopped = Some("by the operator");
                     break;
                 }
-                Answer::Redo => {
+                Answer::Redo(reason) => {
                     let Some(last) = m.last_finished().map(|l| l.index) else {
                         continue;
                     };
@@ -288,7 +304,7 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
                     m.discarded.push(Discarded {
                         index: last,
                         file,
-                        reason: "redo".into(),
+                        reason,
                         record: Some(rec),
                     });
                     m.save(&mpath, now_unix_s())?;

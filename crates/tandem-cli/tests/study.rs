@@ -453,8 +453,11 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
     );
 }
 
-/// Runs attended, feeding `answers` to the pauses.
-fn attended(study: &Path, rec: &Path, participant: &str, answers: &str) -> String {
+/// Runs attended, as an experimenter at the terminal: `answers[k]` is typed when the k-th
+/// prompt (a line of standard error ending in `> `) is shown, and standard input is closed
+/// after the last one has been answered and another prompt shows.
+fn attended(study: &Path, rec: &Path, participant: &str, answers: &[&str]) -> String {
+    use std::io::Read as _;
     let mut child = tandem()
         .args(["study", "run"])
         .arg(study)
@@ -465,13 +468,23 @@ fn attended(study: &Path, rec: &Path, participant: &str, answers: &str) -> Strin
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(answers.as_bytes())
-        .unwrap();
-    ok(&child.wait_with_output().unwrap())
+    let mut stdin = child.stdin.take();
+    let mut err = child.stderr.take().unwrap();
+    let (mut seen, mut byte, mut next) = (Vec::new(), [0u8; 1], 0);
+    while err.read(&mut byte).unwrap() == 1 {
+        seen.push(byte[0]);
+        if seen.ends_with(b"> ") {
+            match (answers.get(next), stdin.as_mut()) {
+                (Some(a), Some(w)) => w.write_all(a.as_bytes()).unwrap(),
+                _ => stdin = None,
+            }
+            next += 1;
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    let mut s = ok(&out);
+    s.push_str(&String::from_utf8_lossy(&seen));
+    s
 }
 
 #[test]
@@ -481,7 +494,7 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     let rec = d.join("recordings");
     let pdir = rec.join("attended/P02");
     // Start trial 1, then `q`: one trial done.
-    let out = attended(&study, &rec, "P02", "\nq\n");
+    let out = attended(&study, &rec, "P02", &["\n", "q\n"]);
     assert!(
         out.contains("stopped by the operator: 1/5 trials finished"),
         "{out}"
@@ -489,8 +502,14 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     let m = manifest(&pdir.join("study.json"));
     assert_eq!(m["complete"], false);
     assert_eq!(m["trials"].as_array().unwrap().len(), 1);
-    // Resume: trial 2, then redo it (`r`), run it again, then standard input closes: stop.
-    let out = attended(&study, &rec, "P02", "\nr\n\n");
+    // Resume: trial 2, then redo it (`r`, with a reason), run it again, then standard input
+    // closes: stop.
+    let out = attended(
+        &study,
+        &rec,
+        "P02",
+        &["\n", "r\n", "participant sneezed\n", "\n"],
+    );
     assert!(out.contains("trial 2 will be run again"), "{out}");
     assert!(
         out.contains("stopped by the operator: 2/5 trials finished"),
@@ -499,7 +518,7 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     let m = manifest(&pdir.join("study.json"));
     let disc = m["discarded"].as_array().unwrap();
     assert_eq!(disc.len(), 1);
-    assert_eq!(disc[0]["reason"], "redo");
+    assert_eq!(disc[0]["reason"], "redo: participant sneezed");
     assert_eq!(disc[0]["file"], "02-unguided.redo-1.mcap");
     assert_eq!(
         deterministic_part(&pdir.join("02-unguided.redo-1.mcap")),
@@ -510,6 +529,27 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     let out = ok(&study_run(&study, &rec, "P02", &["--unattended"]));
     assert!(out.contains("5/5 trials"), "{out}");
     assert_eq!(manifest(&pdir.join("study.json"))["complete"], true);
+}
+
+#[test]
+fn keys_typed_while_a_trial_runs_do_not_start_the_next_trials() {
+    let d = tmp("study-typeahead");
+    let study = write_study(&d, "typeahead");
+    let rec = d.join("recordings");
+    // Enter at the first prompt starts trial 1; the two Enters typed right after it come
+    // while the trial runs. They are thrown away at the next prompt, which then waits for
+    // a fresh answer (standard input closes: stop).
+    let out = attended(&study, &rec, "P03", &["\n\n\n"]);
+    assert!(
+        out.contains("2 line(s) typed before this prompt were ignored"),
+        "{out}"
+    );
+    assert!(
+        out.contains("stopped by the operator: 1/5 trials finished"),
+        "{out}"
+    );
+    let m = manifest(&rec.join("typeahead/P03/study.json"));
+    assert_eq!(m["trials"].as_array().unwrap().len(), 1);
 }
 
 #[test]
