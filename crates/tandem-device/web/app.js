@@ -2,7 +2,6 @@
 // (protocol: docs/operator-station.md). It draws the trial, turns keyboard, mouse, gamepad
 // or a WebXR controller into one pose packet per tick, and shows (and, in VR or with a
 // gamepad, plays) the guidance each pose is answered with.
-import { encodePose, decodeGuidance } from './protocol.js';
 import { View, THREE } from './view.js';
 
 const $ = (id) => document.getElementById(id);
