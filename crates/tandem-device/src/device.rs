@@ -1,5 +1,6 @@
 //! The UDP bridge as a session [`Device`]: each valid pose packet becomes a [`TickInput`]
-//! (tick = count of poses accepted, time = the packet's timestamp), and each tick's output
+//! (tick = count of poses accepted, time = the packet's timestamp less the first accepted
+//! one's: [`DeviceClock`]), and each tick's output
 //! goes back to the device as a [`GuidancePacket`] answering that pose.
 
 use crate::protocol::{GuidancePacket, PosePacket};
@@ -24,6 +25,7 @@ pub struct UdpDevice {
     tick: u64,
     last_rx: Instant,
     answering: Option<PosePacket>,
+    clock: DeviceClock,
 }
 
 impl UdpDevice {
@@ -34,6 +36,7 @@ impl UdpDevice {
             tick: 0,
             last_rx: Instant::now(),
             answering: None,
+            clock: DeviceClock::default(),
         })
     }
 
@@ -48,11 +51,50 @@ impl UdpDevice {
     }
 }
 
-/// The session input of a pose packet.
-pub fn tick_input(tick: u64, p: &PosePacket) -> TickInput {
+/// How the device's clock maps to session time: session time starts at the first accepted
+/// pose, whatever the device's clock read then (a VR app's clock at 40 s, Unix nanoseconds).
+/// Kept in `session_end` (`bridge.clock_offset_ns`, `bridge.clock_anchor_unix_ns`: the wall
+/// clock when that pose was accepted), so that a recording can be aligned with other devices
+/// of the lab: `device time = session time + offset`, `wall time ≈ anchor + session time`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceClock {
+    /// The device's timestamp of the first accepted pose, ns.
+    pub offset_ns: Option<u64>,
+    /// Unix time when it was accepted, ns.
+    pub anchor_unix_ns: Option<u64>,
+}
+
+impl DeviceClock {
+    /// Session time of a device timestamp, s (the first one call fixes the offset). A later
+    /// timestamp before the first (a device clock that jumped back) gives a negative time,
+    /// which the stack refuses as time going backwards, as it would the raw timestamp.
+    pub fn session_time(&mut self, timestamp_ns: u64) -> f64 {
+        let t0 = *self.offset_ns.get_or_insert_with(|| {
+            self.anchor_unix_ns = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .ok()
+                .and_then(|d| u64::try_from(d.as_nanos()).ok());
+            timestamp_ns
+        });
+        (i128::from(timestamp_ns) - i128::from(t0)) as f64 * 1e-9
+    }
+
+    /// The mapping as `session_end` counters.
+    pub fn counters(&self) -> impl Iterator<Item = (String, u64)> {
+        [
+            ("clock_offset_ns", self.offset_ns),
+            ("clock_anchor_unix_ns", self.anchor_unix_ns),
+        ]
+        .into_iter()
+        .filter_map(|(k, v)| Some((k.to_string(), v?)))
+    }
+}
+
+/// The session input of a pose packet at session time `time` (see [`DeviceClock`]).
+pub fn tick_input(tick: u64, time: f64, p: &PosePacket) -> TickInput {
     TickInput {
         tick,
-        time: p.timestamp_ns as f64 * 1e-9,
+        time,
         pose: PoseMsg {
             position: p.position,
             orientation: p.orientation,
@@ -89,7 +131,8 @@ impl Device for UdpDevice {
             Received::Timeout | Received::Dropped(_) => DeviceInput::Idle,
             Received::Pose(p) => {
                 self.last_rx = Instant::now();
-                let input = tick_input(self.tick, &p);
+                let time = self.clock.session_time(p.timestamp_ns);
+                let input = tick_input(self.tick, time, &p);
                 self.tick += 1;
                 self.answering = Some(p);
                 DeviceInput::Pose(input)
@@ -105,6 +148,8 @@ impl Device for UdpDevice {
     }
 
     fn counters(&self) -> Option<BTreeMap<String, u64>> {
-        Some(self.bridge.stats().counters())
+        let mut c = self.bridge.stats().counters();
+        c.extend(self.clock.counters());
+        Some(c)
     }
 }

@@ -201,9 +201,8 @@ fn poses_count_after_ready_and_each_is_answered_with_guidance() {
     };
     assert_eq!(input.tick, 0);
     assert_eq!(
-        input.time,
-        1_000.0 * 1e-9,
-        "the page's clock, in ns since Ready"
+        input.time, 0.0,
+        "session time starts at the first accepted pose"
     );
 
     let mut stack = SessionStack::new(Arc::clone(&m), "cube", SessionConfig::default(), 1).unwrap();

@@ -9,7 +9,7 @@
 
 use super::messages::{PageMsg, ServerMsg, StateMsg, TrialInfo};
 use super::station::{Event, Outgoing, WebStation};
-use crate::device::{guidance_packet, tick_input};
+use crate::device::{DeviceClock, guidance_packet, tick_input};
 use crate::protocol::PosePacket;
 use crate::udp::{PacketFilter, Received};
 use std::collections::BTreeMap;
@@ -63,6 +63,7 @@ pub struct WebDevice {
     round_trips: RoundTrips,
     before_ready: u64,
     sent: u64,
+    clock: DeviceClock,
 }
 
 impl std::fmt::Debug for WebDevice {
@@ -93,6 +94,7 @@ impl WebDevice {
             round_trips: RoundTrips::default(),
             before_ready: 0,
             sent: 0,
+            clock: DeviceClock::default(),
         }
     }
 
@@ -156,7 +158,8 @@ impl WebDevice {
         self.last_rx = Instant::now();
         match self.filter.classify(bytes, peer) {
             Received::Pose(p) => {
-                let input = tick_input(self.tick, &p);
+                let time = self.clock.session_time(p.timestamp_ns);
+                let input = tick_input(self.tick, time, &p);
                 self.tick += 1;
                 self.answering = Some(p);
                 DeviceInput::Pose(input)
@@ -236,6 +239,7 @@ impl Device for WebDevice {
         stats.sent = self.sent;
         let w = self.station.stats();
         let mut c = stats.counters();
+        c.extend(self.clock.counters());
         c.extend([
             ("before_ready".to_string(), self.before_ready),
             ("web_refused_peers".to_string(), w.refused_peers),
