@@ -305,8 +305,13 @@ fn run_cli(cli: Cli) -> Result<u8> {
         Some(Command::Study {
             command: StudyCommand::Run(a),
         }) => {
-            print!("{}", study_cmd::study_run(&a)?);
-            Ok(0)
+            let outcome = study_cmd::study_run(&a)?;
+            print!("{}", outcome.text);
+            Ok(if outcome.interrupted {
+                exit::INTERRUPTED
+            } else {
+                exit::OK
+            })
         }
         Some(Command::Study {
             command: StudyCommand::Report(a),

@@ -212,8 +212,16 @@ fn redo_reason(prompt: &mut Prompt) -> String {
     }
 }
 
+/// What `tandem study run` says, and whether Ctrl-C stopped it (exit 130).
+pub struct StudyRunOutcome {
+    /// The closing text.
+    pub text: String,
+    /// A trial was interrupted by Ctrl-C.
+    pub interrupted: bool,
+}
+
 /// Runs `tandem study run`.
-pub fn study_run(a: &StudyRunArgs) -> Result<String> {
+pub fn study_run(a: &StudyRunArgs) -> Result<StudyRunOutcome> {
     let study = Study::load(&a.study)?;
     study.check_participant(&a.participant)?;
     let sequence = study.sequence(&a.participant)?;
@@ -456,7 +464,10 @@ pub fn study_run(a: &StudyRunArgs) -> Result<String> {
             dir.display()
         )),
     }
-    Ok(out)
+    Ok(StudyRunOutcome {
+        text: out,
+        interrupted: stop.load(Ordering::SeqCst),
+    })
 }
 
 /// The session of one trial, from its condition (scene, object, configuration override,

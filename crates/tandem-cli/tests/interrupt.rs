@@ -126,3 +126,71 @@ fn ctrl_c_while_the_operator_page_waits_for_ready_exits_130_with_a_closed_record
     assert_eq!(out.status.code(), Some(130), "{out:?}");
     assert_eq!(session_end(&rec)["ended_by"], "interrupted");
 }
+
+/// A one-condition, two-trial study driven over UDP.
+fn udp_study(dir: &std::path::Path) -> std::path::PathBuf {
+    let p = dir.join("udp-study.toml");
+    let text = format!(
+        r#"id = "udp-study"
+participants = "^P[0-9]{{2}}$"
+trials_per_condition = 2
+order = "fixed"
+duration = 30
+
+[[conditions]]
+name = "guided"
+scene = "{}"
+object = "cube"
+"#,
+        repo().join("experiments/scenes/env1.toml").display()
+    );
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn ctrl_c_during_a_udp_study_trial_keeps_its_ticks_in_the_manifest_and_exits_130() {
+    let d = tmp("sigint-udp-study");
+    let study = udp_study(&d);
+    let recs = d.join("recordings");
+    let mut child = tandem()
+        .args(["study", "run"])
+        .arg(&study)
+        .args(["--participant", "P01", "--unattended", "--device", "udp"])
+        .args(["--bind", "127.0.0.1:0", "--recordings"])
+        .arg(&recs)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut addr = None;
+    let mut line = String::new();
+    while addr.is_none() && err.read_line(&mut line).unwrap() > 0 {
+        addr = line
+            .split_whitespace()
+            .find_map(|w| w.strip_prefix("udp://"))
+            .map(str::to_string);
+        line.clear();
+    }
+    std::thread::spawn(move || for _ in err.lines() {});
+    let addr = addr.expect("the study says where the device should send");
+    let dev = UdpSocket::bind("127.0.0.1:0").unwrap();
+    dev.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    let mut buf = [0u8; 256];
+    for seq in 0..500 {
+        dev.send_to(&pose(seq).encode(), &addr).unwrap();
+        dev.recv_from(&mut buf).unwrap();
+    }
+    interrupt(&child);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    let pdir = recs.join("udp-study/P01");
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(pdir.join("study.json")).unwrap()).unwrap();
+    let t = &m["trials"][0];
+    assert_eq!(t["status"], "interrupted", "{m}");
+    assert_eq!(t["ticks"], 500, "{m}");
+    assert_eq!(t["ended_by"], "interrupted", "{m}");
+    assert_eq!(session_end(&pdir.join("01-guided.mcap"))["ticks"], "500");
+}
