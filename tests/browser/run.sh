@@ -35,4 +35,8 @@ fi
 if [ "$#" -eq 0 ]; then
   set -- *.test.mjs
 fi
-exec node --test --test-concurrency=1 "$@"
+# One test file at a time (each starts a binary and a browser); Node < 20.10 has no flag for it.
+if node --help 2>/dev/null | grep -q -- '--test-concurrency'; then
+  exec node --test --test-concurrency=1 "$@"
+fi
+exec node --test "$@"
