@@ -48,7 +48,15 @@ fn a_realtime_run_is_healthy_at_one_kilohertz_and_a_strict_threshold_fails_it() 
         .collect();
     assert_eq!(
         names,
-        ["rate", "jitter", "gap", "rejected", "dropped", "complete"]
+        [
+            "rate",
+            "jitter",
+            "gap",
+            "rejected",
+            "dropped",
+            "round_trip",
+            "complete"
+        ]
     );
 
     // No paced loop reaches 2 kHz at a 1 kHz rate: exit code 7, the rate check named.
@@ -88,7 +96,10 @@ fn an_old_recording_has_no_loop_timing_and_passes_on_the_rest() {
         .iter()
         .filter(|c| c["status"] == "skipped")
         .count();
-    assert_eq!(skipped, 4, "rate, jitter, gap and dropped: {json}");
+    assert_eq!(
+        skipped, 5,
+        "rate, jitter, gap, dropped and round trip: {json}"
+    );
 }
 
 #[test]
@@ -111,4 +122,70 @@ fn unreadable_input_and_bad_thresholds_are_errors() {
     assert_eq!(code(&o), 1);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("max_gap_ms = -1"), "{err}");
+}
+
+/// A steady 500 Hz UDP device, recorded with the default `rate_hz` of 1 kHz: doctor measures
+/// the device's rate from its clock and judges the loop against it (the rate check failed
+/// with "499.999 < 950" before, unless `rate_hz` was set).
+#[test]
+fn a_steady_500_hz_device_is_judged_at_its_own_rate() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let d = tmp("doctor-500hz");
+    let rec = d.join("udp.mcap");
+    let mut child = tandem()
+        .args(["run", "--quiet", "--device", "udp", "--bind", "127.0.0.1:0"])
+        .args(["--duration", "1.5", "--record"])
+        .arg(&rec)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    let addr = line
+        .split_whitespace()
+        .find_map(|w| w.strip_prefix("udp://"))
+        .unwrap()
+        .to_string();
+    let dev = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    dev.set_read_timeout(Some(std::time::Duration::from_millis(500)))
+        .unwrap();
+    let start = std::time::Instant::now();
+    let mut buf = [0u8; 256];
+    for seq in 0..1000u32 {
+        // Paced at 2 ms on the wall clock, timestamps exactly 2 ms apart.
+        let due = start + std::time::Duration::from_micros(2000 * u64::from(seq));
+        std::thread::sleep(due.saturating_duration_since(std::time::Instant::now()));
+        let p = tandem_device::PosePacket {
+            seq,
+            timestamp_ns: 7_000_000_000 + u64::from(seq) * 2_000_000,
+            position: [0.6, 3.2, 1.0],
+            orientation: [0.0, 0.0, 0.0, 1.0],
+            buttons: 0,
+        };
+        dev.send_to(&p.encode(), &addr).unwrap();
+        if dev.recv_from(&mut buf).is_err() {
+            break;
+        }
+    }
+    ok(&child.wait_with_output().unwrap());
+    let o = tandem()
+        .args(["doctor", "--json"])
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let measured = json["device_clock"]["rate_hz"].as_f64().unwrap();
+    assert!((measured - 500.0).abs() < 1e-6, "{measured}");
+    let rate = json["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "rate")
+        .unwrap()
+        .clone();
+    assert_eq!(rate["limit"].as_f64().unwrap(), 0.95 * measured, "{rate}");
+    assert_eq!(rate["status"], "pass", "{json}");
 }

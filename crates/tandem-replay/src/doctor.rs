@@ -13,7 +13,10 @@
 //!   (`input_rejected` events);
 //! - the `session_end` counters: how the session ended, the bridge's dropped packets by cause;
 //!
-//! and sets them against [`Thresholds`]. A recording without loop timing (made before it was
+//! and sets them against [`Thresholds`]. The rate, jitter and gap thresholds default to the
+//! device's own rate, measured from its clock (accepted inputs per second of session time),
+//! not to the configuration's nominal `rate_hz`: a steady 500 Hz device recorded with the
+//! default 1 kHz is judged as a 500 Hz device, a 90 Hz browser as a 90 Hz one. A recording without loop timing (made before it was
 //! recorded, or by a replay) is diagnosed on the rest; a run that was not paced (a simulation
 //! as fast as it computes) has its rate, jitter and gaps reported but not checked.
 //!
@@ -222,6 +225,10 @@ pub struct DeviceClockReport {
     pub max_step_ms: f64,
     /// Steps longer than twice the nominal period (lost or late device samples).
     pub late_steps: u64,
+    /// The device's own rate: accepted inputs per second of its clock (`None` with fewer
+    /// than two). The rate, jitter and gap thresholds follow it, so that a steady 500 Hz
+    /// device recorded with the default 1 kHz `rate_hz` is judged as a 500 Hz device.
+    pub rate_hz: Option<f64>,
 }
 
 /// The UDP bridge's counters (`session_end`).
@@ -358,7 +365,6 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
     let pstr = path.display().to_string();
     let mut reader = SessionReader::open(path)?;
     let info = reader.info().clone();
-    let limits = &limits.for_rate(info.rate_hz);
     let nominal = 1.0 / info.rate_hz;
     let mut g = Gathered::default();
     loop {
@@ -380,6 +386,10 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
         .map(|m| m.metadata.clone());
     g.rejected.pct = pct(g.rejected.total, g.ticks);
     let first_time = g.first_time.unwrap_or(0.0);
+    let accepted = g.ticks - g.rejected.total;
+    let span = g.last_time - first_time;
+    g.clock.rate_hz = (accepted >= 2 && span > 0.0).then(|| (accepted - 1) as f64 / span);
+    let limits = &limits.for_rate(g.clock.rate_hz.unwrap_or(info.rate_hz));
     let loop_timing = loop_report(&g.windows, limits.gap_ms(), first_time);
     let bridge = end.as_ref().and_then(bridge_report);
     let mut report = DoctorReport {
@@ -624,7 +634,7 @@ fn round3(v: f64) -> f64 {
 fn checks(r: &DoctorReport, t: &Thresholds) -> Vec<Check> {
     let min_rate = t
         .min_rate_hz
-        .unwrap_or(DEFAULT_MIN_RATE_FRACTION * r.rate_hz);
+        .unwrap_or(DEFAULT_MIN_RATE_FRACTION * r.device_clock.rate_hz.unwrap_or(r.rate_hz));
     let mut out = match &r.loop_timing {
         Some(l) if l.paced => vec![
             check(
@@ -727,8 +737,14 @@ impl DoctorReport {
         let c = &self.device_clock;
         let _ = writeln!(
             s,
-            "device     clock steps: longest {:.3} ms, {} longer than {} periods",
-            c.max_step_ms, c.late_steps, LATE_STEP_FACTOR
+            "device     clock steps: longest {:.3} ms, {} longer than {} periods; {}",
+            c.max_step_ms,
+            c.late_steps,
+            LATE_STEP_FACTOR,
+            c.rate_hz
+                .map_or("no rate (fewer than two inputs)".to_string(), |r| format!(
+                    "{r:.3} inputs per second of its clock (thresholds follow it)"
+                ))
         );
         let reasons = join_counts(&self.rejected.by_reason);
         let _ = writeln!(
