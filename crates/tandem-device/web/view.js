@@ -6,7 +6,7 @@ import * as THREE from './vendor/three.module.min.js';
 
 const COLORS = {
   background: 0x10141c,
-  obstacle: 0x8fa3bf,
+  obstacle: 0x9aaac4,
   moving: 0xe0a040,
   edge: 0xd8e2f0,
   object: 0x3d8bff,
@@ -184,7 +184,7 @@ export class View {
       const geom = meshGeometry(o.mesh);
       const color = o.moving ? COLORS.moving : COLORS.obstacle;
       const m = new THREE.Mesh(geom, new THREE.MeshLambertMaterial({
-        color, transparent: true, opacity: o.moving ? 0.55 : 0.28, depthWrite: false, side: THREE.DoubleSide,
+        color, transparent: true, opacity: o.moving ? 0.6 : 0.42, depthWrite: false, side: THREE.DoubleSide,
         clippingPlanes: this.clipWorld,
       }));
       const edges = new THREE.LineSegments(new THREE.EdgesGeometry(geom, 25),
