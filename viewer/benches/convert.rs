@@ -6,6 +6,10 @@
 //! candidate borders and the moving obstacle are recorded, with a re-plan (the real plan again)
 //! every 30 s and milestone events.
 #![allow(clippy::unwrap_used, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "synthetic input data: any values do (issue 37)"
+)]
 
 #[path = "../tests/common/mod.rs"]
 mod common;

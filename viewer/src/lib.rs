@@ -27,6 +27,10 @@
 // The viewer's errors carry the recording reader's damage report (a large enum); they are
 // returned once per file, not per tick, so their size costs nothing.
 #![allow(clippy::result_large_err)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "drawing only (feature edges, the camera): nothing here reaches a tick, a plan or a digest (issue 37)"
+)]
 
 mod blueprint;
 mod compare;

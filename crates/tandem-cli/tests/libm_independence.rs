@@ -116,7 +116,12 @@ fn shim(dir: &Path) -> Option<PathBuf> {
     if !have("a C compiler (cc)", Command::new("cc").arg("--version")) {
         return None;
     }
-    let so = cc(dir, "libm-shim.so", SHIM_C, &["-shared", "-fPIC", "-ldl", "-lm"]);
+    let so = cc(
+        dir,
+        "libm-shim.so",
+        SHIM_C,
+        &["-shared", "-fPIC", "-ldl", "-lm"],
+    );
     let probe = cc(dir, "probe", PROBE_C, &["-lm"]);
     let run = |preload: bool| {
         let mut c = Command::new(&probe);

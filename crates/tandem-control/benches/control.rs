@@ -1,6 +1,10 @@
 //! One haptic tick of the control-sharing layer: a trajectory push, an authority update
 //! and an intent update (the three run together at 1 kHz).
 #![allow(missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "synthetic input data: any values do (issue 37)"
+)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;

@@ -187,7 +187,7 @@ impl AuthorityConfig {
     /// `None` when `d_raw ≤ enter_exploring` (it never leaves *Following*).
     pub fn time_to_alpha_min_bound(&self, d_raw: f64) -> Option<f64> {
         (d_raw > self.enter_exploring).then(|| {
-            self.disagreement_tau_s * (d_raw / (d_raw - self.enter_exploring)).ln()
+            self.disagreement_tau_s * libm::log(d_raw / (d_raw - self.enter_exploring))
                 + (1.0 - self.alpha_min) / self.alpha_rate_min
         })
     }
@@ -196,7 +196,7 @@ impl AuthorityConfig {
     /// the user follows the guidance (`d_raw = 0`), not counting tick discretisation.
     pub fn recovery_time_bound(&self, level: f64) -> f64 {
         let detect = if self.leave_exploring > 0.0 {
-            self.disagreement_tau_s * (1.0 / self.leave_exploring).ln().max(0.0)
+            self.disagreement_tau_s * libm::log(1.0 / self.leave_exploring).max(0.0)
         } else {
             f64::INFINITY
         };
@@ -322,7 +322,7 @@ impl AuthorityController {
 
         if let Some(raw) = raw {
             s.raw_disagreement = raw;
-            let k = 1.0 - (-dt / c.disagreement_tau_s).exp();
+            let k = 1.0 - libm::exp(-dt / c.disagreement_tau_s);
             s.disagreement = (s.disagreement + k * (raw - s.disagreement)).clamp(0.0, 1.0);
         }
 
@@ -342,7 +342,7 @@ impl AuthorityController {
         };
         let e = target - s.alpha;
         if e != 0.0 && dt > 0.0 {
-            let first_order = e.abs() * (1.0 - (-dt / c.alpha_tau_s).exp());
+            let first_order = e.abs() * (1.0 - libm::exp(-dt / c.alpha_tau_s));
             let step = first_order
                 .clamp(c.alpha_rate_min * dt, c.alpha_rate_max * dt)
                 .min(e.abs());

@@ -402,7 +402,7 @@ impl IntentPredictor {
         };
         let total: f64 = sorted.iter().map(weight).sum();
         for (i, c) in sorted.iter().enumerate() {
-            self.log_prior[i] = (weight(c) / total).ln();
+            self.log_prior[i] = libm::log(weight(c) / total);
         }
         self.candidates = sorted;
         self.planned = planned;
@@ -475,7 +475,7 @@ impl IntentPredictor {
         }
         let mut sum = 0.0;
         for l in &mut log_w[..n] {
-            *l = (*l - max).exp();
+            *l = libm::exp(*l - max);
             sum += *l;
         }
         let mut probabilities = InlineVec::new();

@@ -1,4 +1,8 @@
 #![allow(clippy::unwrap_used, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "test inputs and expected values with tolerances (issue 37)"
+)]
 
 use tandem_control::{ControlError, Ring, Trajectory, TrajectoryConfig};
 use tandem_model::Pose;

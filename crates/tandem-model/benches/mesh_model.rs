@@ -6,6 +6,10 @@
 //! inside, and outside the sphere within its bounds.
 //! `cargo bench -p tandem-model --bench mesh_model`.
 #![allow(missing_docs, clippy::unwrap_used)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "a synthetic mesh: any values do (issue 37)"
+)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};

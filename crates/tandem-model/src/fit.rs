@@ -230,7 +230,7 @@ fn symmetry_order(shape: &Shape) -> u32 {
     let n = p.len() as u32;
     let scale = p
         .iter()
-        .map(|q| q[0].hypot(q[1]))
+        .map(|q| libm::hypot(q[0], q[1]))
         .fold(0.0, f64::max)
         .max(1e-12);
     for k in (2..=n).rev() {
@@ -238,7 +238,7 @@ fn symmetry_order(shape: &Shape) -> u32 {
             continue;
         }
         let a = std::f64::consts::TAU / f64::from(k);
-        let (s, c) = a.sin_cos();
+        let (s, c) = libm::sincos(a);
         let maps = p.iter().all(|q| {
             let r = [c * q[0] - s * q[1], s * q[0] + c * q[1]];
             p.iter()
@@ -311,12 +311,15 @@ pub fn passes_through_with(
         }
     }
     offsets.sort_by(|a, b| {
-        (a[0].hypot(a[1]))
-            .total_cmp(&b[0].hypot(b[1]))
+        libm::hypot(a[0], a[1])
+            .total_cmp(&libm::hypot(b[0], b[1]))
             .then(a[0].total_cmp(&b[0]))
             .then(a[1].total_cmp(&b[1]))
     });
-    let max_off = offsets.iter().map(|o| o[0].hypot(o[1])).fold(0.0, f64::max);
+    let max_off = offsets
+        .iter()
+        .map(|o| libm::hypot(o[0], o[1]))
+        .fold(0.0, f64::max);
 
     // The object's extent along the axis once aligned (independent of θ).
     let along: Vec<f64> = points.iter().map(|p| (align * p).coords.dot(&n)).collect();

@@ -37,7 +37,7 @@ impl Motion {
                 period,
                 phase,
             } => {
-                let s = 0.5 * (1.0 - (std::f64::consts::TAU * (t / period + phase)).cos());
+                let s = 0.5 * (1.0 - libm::cos(std::f64::consts::TAU * (t / period + phase)));
                 interpolate(from, to, s)
             }
         }

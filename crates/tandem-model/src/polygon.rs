@@ -139,7 +139,7 @@ impl ProfileSpec {
         (0..n)
             .map(|k| {
                 let a = phase + rot + std::f64::consts::TAU * k as f64 / n as f64;
-                [r * a.cos(), r * a.sin()]
+                [r * libm::cos(a), r * libm::sin(a)]
             })
             .collect()
     }

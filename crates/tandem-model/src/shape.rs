@@ -641,9 +641,9 @@ fn sphere_geometry(radius: f64) -> Result<Geometry, ShapeBuildError> {
         for j in 0..16 {
             let ph = std::f64::consts::TAU * j as f64 / 16.0;
             pts.push(Point3::new(
-                r * th.sin() * ph.cos(),
-                r * th.sin() * ph.sin(),
-                r * th.cos(),
+                r * libm::sin(th) * libm::cos(ph),
+                r * libm::sin(th) * libm::sin(ph),
+                r * libm::cos(th),
             ));
         }
     }
@@ -664,7 +664,7 @@ fn cylinder_geometry(radius: f64, half_height: f64) -> Result<Geometry, ShapeBui
     let circle: Vec<[f64; 2]> = (0..n)
         .map(|k| {
             let a = std::f64::consts::TAU * k as f64 / n as f64;
-            [r * a.cos(), r * a.sin()]
+            [r * libm::cos(a), r * libm::sin(a)]
         })
         .collect();
     let pts = prism_points(&circle, -hh, hh);
@@ -931,7 +931,7 @@ mod tests {
         // Centre is inside, a point between two branches (angle of an inner vertex, radius 0.7) is not.
         assert!(star.intersects(&id, &probe, &id));
         let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI / 5.0;
-        let gap = Isometry3::translation(0.8 * a.cos(), 0.8 * a.sin(), 0.0);
+        let gap = Isometry3::translation(0.8 * libm::cos(a), 0.8 * libm::sin(a), 0.0);
         assert!(!star.intersects(&id, &probe, &gap));
         let tip = Isometry3::translation(0.0, 0.9, 0.0);
         assert!(star.intersects(&id, &probe, &tip));
@@ -1031,7 +1031,7 @@ mod tests {
             })
             .sum();
         let tri = 3.0 * 3f64.sqrt() / 4.0 * 0.25;
-        let circle = 0.5 * 48.0 * 0.16 * (std::f64::consts::TAU / 48.0).sin();
+        let circle = 0.5 * 48.0 * 0.16 * libm::sin(std::f64::consts::TAU / 48.0);
         assert!((area - (8.0 - tri - circle)).abs() < 1e-9, "area {area}");
     }
 

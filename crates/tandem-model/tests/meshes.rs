@@ -4,6 +4,10 @@
 //! equivalent box does, a 100k-triangle mesh builds, the shipped housing scene is watertight,
 //! and bad mesh input is a located error, never a panic.
 #![allow(clippy::unwrap_used, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "test meshes: any values do (issue 37)"
+)]
 
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;

@@ -360,10 +360,10 @@ pub fn uniform_rotation(rng: &mut SeededRng) -> UnitQuaternion<f64> {
     let tau = std::f64::consts::TAU;
     let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
     UnitQuaternion::new_normalize(Quaternion::new(
-        b * (tau * u3).cos(),
-        a * (tau * u2).sin(),
-        a * (tau * u2).cos(),
-        b * (tau * u3).sin(),
+        b * libm::cos(tau * u3),
+        a * libm::sin(tau * u2),
+        a * libm::cos(tau * u2),
+        b * libm::sin(tau * u3),
     ))
 }
 

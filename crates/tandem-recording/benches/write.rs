@@ -4,6 +4,10 @@
 //! recording overhead per message (MCAP framing, indexing, compression, chunk closing every
 //! 250 ms of session time at a 1 kHz tick).
 #![allow(clippy::unwrap_used, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "synthetic ticks: any values do (issue 37)"
+)]
 
 use std::{hint::black_box, io::Cursor};
 

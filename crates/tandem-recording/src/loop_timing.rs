@@ -82,6 +82,10 @@ impl Default for IntervalHistogram {
 
 impl IntervalHistogram {
     /// The bin of an interval of `s` seconds (non-finite or negative: bin 0).
+    #[expect(
+        clippy::disallowed_methods,
+        reason = "a wall-clock interval, measured, never replayed or digested (issue 37)"
+    )]
     pub fn bin_of(s: f64) -> usize {
         if s.is_nan() || s <= HIST_MIN_S {
             return 0;
@@ -96,6 +100,10 @@ impl IntervalHistogram {
     }
 
     /// Lower edge of bin `i`, s.
+    #[expect(
+        clippy::disallowed_methods,
+        reason = "bins of wall-clock intervals, never replayed or digested (issue 37)"
+    )]
     pub fn lower_edge(i: usize) -> f64 {
         HIST_MIN_S * 10f64.powf(i as f64 / BINS_PER_DECADE as f64)
     }

@@ -4,6 +4,10 @@
 //! or cut files read up to the damage without a panic, and the same when read ahead on a
 //! thread.
 #![allow(clippy::unwrap_used, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "synthetic ticks: any values do (issue 37)"
+)]
 
 mod common;
 

@@ -14,6 +14,10 @@
 //!   and Planner Arena).
 //!
 //! Renderings are returned as strings (or a [`ReportError`]); callers write the files.
+#![allow(
+    clippy::disallowed_methods,
+    reason = "report-only statistics and chart layout: nothing here reaches a tick, a plan or a digest (issue 37)"
+)]
 
 pub mod batch;
 pub mod chart;

@@ -1007,7 +1007,7 @@ mod tests {
             time,
             force: [1.0 / 3.0, -0.0, f64::MIN_POSITIVE],
             torque: [0.0, 1e-300, -2.5],
-            raw_force: [time.sin(), time.cos(), 7.0],
+            raw_force: [time * 0.5, 1.0 - time, 7.0],
             raw_torque: [0.0; 3],
             milestone: t.is_multiple_of(2).then_some(t as u32),
         };

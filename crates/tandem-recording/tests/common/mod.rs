@@ -1,5 +1,9 @@
 //! Shared helpers for the integration tests.
 #![allow(clippy::unwrap_used, dead_code, missing_docs)]
+#![allow(
+    clippy::disallowed_methods,
+    reason = "synthetic ticks: any values do (issue 37)"
+)]
 
 use std::{
     collections::BTreeMap,
