@@ -70,14 +70,14 @@ fn a_realtime_run_is_healthy_at_one_kilohertz_and_a_strict_threshold_fails_it() 
 #[test]
 fn an_old_recording_has_no_loop_timing_and_passes_on_the_rest() {
     let o = tandem()
-        .args(["doctor", "recordings/golden/env1-fig11a.mcap"])
+        .args(["doctor", "recordings/v1/env1-fig11a.mcap"])
         .output()
         .unwrap();
     let text = ok(&o);
     assert!(text.contains("no loop timing recorded"), "{text}");
     assert!(text.contains("verdict    healthy"), "{text}");
     let o = tandem()
-        .args(["doctor", "--json", "recordings/golden/env1-fig11a.mcap"])
+        .args(["doctor", "--json", "recordings/v1/env1-fig11a.mcap"])
         .output()
         .unwrap();
     let json: serde_json::Value = serde_json::from_str(&ok(&o)).unwrap();
