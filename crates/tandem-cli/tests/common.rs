@@ -55,3 +55,43 @@ pub fn sim_run(rec: &Path, extra: &[&str]) -> String {
     c.args(["run", "--quiet", "--record"]).arg(rec).args(extra);
     ok(&c.output().unwrap())
 }
+
+/// Spawns `cmd` (standard output and error piped) and reads its standard error until a word
+/// `SCHEME://ADDR` names where it listens (`udp://`, `http://`); returns the child and `ADDR`
+/// (without a trailing `/`). The rest of standard error is drained on a thread, so that the
+/// child never blocks on a full pipe.
+pub fn spawn_listening(cmd: &mut Command, scheme: &str) -> (std::process::Child, String) {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let mut addr = None;
+    while addr.is_none() && err.read_line(&mut line).unwrap() > 0 {
+        addr = line
+            .split_whitespace()
+            .find_map(|w| w.strip_prefix(scheme))
+            .map(|a| a.trim_end_matches('/').to_string());
+        line.clear();
+    }
+    std::thread::spawn(move || for _ in err.lines() {});
+    let addr = addr.unwrap_or_else(|| panic!("the child never said where it listens ({scheme})"));
+    (child, addr)
+}
+
+/// The `session_end` metadata of a recording (read to its end).
+pub fn session_end(rec: &Path) -> std::collections::BTreeMap<String, String> {
+    let mut r = tandem_recording::session::SessionReader::open(rec).unwrap();
+    while r.next_tick().unwrap().is_some() {}
+    r.raw()
+        .metadata()
+        .iter()
+        .find(|m| m.name == "session_end")
+        .expect("session_end metadata")
+        .metadata
+        .clone()
+}

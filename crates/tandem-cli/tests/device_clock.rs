@@ -5,9 +5,7 @@
 
 mod common;
 use common::*;
-use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::Stdio;
 use std::time::Duration;
 use tandem_device::PosePacket;
 use tandem_recording::session::SessionReader;
@@ -16,22 +14,11 @@ use tandem_recording::session::SessionReader;
 fn a_device_clock_in_unix_nanoseconds_gives_a_trial_of_the_full_duration() {
     let d = tmp("device-clock");
     let rec = d.join("udp.mcap");
-    let mut child = tandem()
-        .args(["run", "--quiet", "--device", "udp", "--bind", "127.0.0.1:0"])
+    let mut cmd = tandem();
+    cmd.args(["run", "--quiet", "--device", "udp", "--bind", "127.0.0.1:0"])
         .args(["--duration", "2", "--record"])
-        .arg(&rec)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    err.read_line(&mut line).unwrap();
-    let addr = line
-        .split_whitespace()
-        .find_map(|w| w.strip_prefix("udp://"))
-        .unwrap()
-        .to_string();
+        .arg(&rec);
+    let (child, addr) = spawn_listening(&mut cmd, "udp://");
     let dev = UdpSocket::bind("127.0.0.1:0").unwrap();
     dev.set_read_timeout(Some(Duration::from_millis(500)))
         .unwrap();
@@ -62,15 +49,8 @@ fn a_device_clock_in_unix_nanoseconds_gives_a_trial_of_the_full_duration() {
     let mut r = SessionReader::open(&rec).unwrap();
     let first = r.next_tick().unwrap().unwrap();
     assert_eq!(first.input.unwrap().time, 0.0);
-    while r.next_tick().unwrap().is_some() {}
-    let end = r
-        .raw()
-        .metadata()
-        .iter()
-        .find(|m| m.name == "session_end")
-        .unwrap()
-        .metadata
-        .clone();
+    drop(r);
+    let end = session_end(&rec);
     assert_eq!(end["bridge.clock_offset_ns"], t0.to_string());
     let anchor: u64 = end["bridge.clock_anchor_unix_ns"].parse().unwrap();
     assert!(

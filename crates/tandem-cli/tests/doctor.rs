@@ -129,26 +129,13 @@ fn unreadable_input_and_bad_thresholds_are_errors() {
 /// with "499.999 < 950" before, unless `rate_hz` was set).
 #[test]
 fn a_steady_500_hz_device_is_judged_at_its_own_rate() {
-    use std::io::{BufRead, BufReader};
-    use std::process::Stdio;
     let d = tmp("doctor-500hz");
     let rec = d.join("udp.mcap");
-    let mut child = tandem()
-        .args(["run", "--quiet", "--device", "udp", "--bind", "127.0.0.1:0"])
+    let mut cmd = tandem();
+    cmd.args(["run", "--quiet", "--device", "udp", "--bind", "127.0.0.1:0"])
         .args(["--duration", "1.5", "--record"])
-        .arg(&rec)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    err.read_line(&mut line).unwrap();
-    let addr = line
-        .split_whitespace()
-        .find_map(|w| w.strip_prefix("udp://"))
-        .unwrap()
-        .to_string();
+        .arg(&rec);
+    let (child, addr) = spawn_listening(&mut cmd, "udp://");
     let dev = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     dev.set_read_timeout(Some(std::time::Duration::from_millis(500)))
         .unwrap();

@@ -6,36 +6,19 @@
 
 mod common;
 use common::*;
-use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
-use std::process::{Child, Stdio};
+use std::process::Child;
 use std::time::Duration;
 use tandem_device::PosePacket;
-use tandem_recording::session::SessionReader;
 
-/// Starts `tandem run` with `args`; returns it and the first stderr line naming `scheme://`.
+/// Starts `tandem run` with `args`; returns it and the address it names after `scheme://`.
 fn start(rec: &std::path::Path, args: &[&str], scheme: &str) -> (Child, String) {
-    let mut child = tandem()
-        .args(["run", "--quiet", "--duration", "60"])
+    let mut cmd = tandem();
+    cmd.args(["run", "--quiet", "--duration", "60"])
         .args(args)
         .arg("--record")
-        .arg(rec)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    err.read_line(&mut line).unwrap();
-    let addr = line
-        .split_whitespace()
-        .find_map(|w| w.strip_prefix(scheme))
-        .unwrap_or_else(|| panic!("no {scheme} address in {line:?}"))
-        .trim_end_matches('/')
-        .to_string();
-    // Keep reading stderr so that the child never blocks on a full pipe.
-    std::thread::spawn(move || for _ in err.lines() {});
-    (child, addr)
+        .arg(rec);
+    spawn_listening(&mut cmd, scheme)
 }
 
 fn interrupt(child: &Child) {
@@ -44,19 +27,6 @@ fn interrupt(child: &Child) {
         .status()
         .unwrap();
     assert!(st.success());
-}
-
-/// `session_end` of a recording (read to the end).
-fn session_end(rec: &std::path::Path) -> std::collections::BTreeMap<String, String> {
-    let mut r = SessionReader::open(rec).unwrap();
-    while r.next_tick().unwrap().is_some() {}
-    r.raw()
-        .metadata()
-        .iter()
-        .find(|m| m.name == "session_end")
-        .expect("session_end metadata")
-        .metadata
-        .clone()
 }
 
 fn pose(seq: u32) -> PosePacket {
@@ -153,28 +123,13 @@ fn ctrl_c_during_a_udp_study_trial_keeps_its_ticks_in_the_manifest_and_exits_130
     let d = tmp("sigint-udp-study");
     let study = udp_study(&d);
     let recs = d.join("recordings");
-    let mut child = tandem()
-        .args(["study", "run"])
+    let mut cmd = tandem();
+    cmd.args(["study", "run"])
         .arg(&study)
         .args(["--participant", "P01", "--unattended", "--device", "udp"])
         .args(["--bind", "127.0.0.1:0", "--recordings"])
-        .arg(&recs)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut addr = None;
-    let mut line = String::new();
-    while addr.is_none() && err.read_line(&mut line).unwrap() > 0 {
-        addr = line
-            .split_whitespace()
-            .find_map(|w| w.strip_prefix("udp://"))
-            .map(str::to_string);
-        line.clear();
-    }
-    std::thread::spawn(move || for _ in err.lines() {});
-    let addr = addr.expect("the study says where the device should send");
+        .arg(&recs);
+    let (child, addr) = spawn_listening(&mut cmd, "udp://");
     let dev = UdpSocket::bind("127.0.0.1:0").unwrap();
     dev.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let mut buf = [0u8; 256];

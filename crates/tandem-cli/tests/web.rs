@@ -7,9 +7,8 @@
 
 mod common;
 use common::*;
-use std::io::{BufRead, BufReader};
 use std::net::TcpStream;
-use std::process::{Child, ChildStderr, Stdio};
+use std::process::Child;
 use std::time::Duration;
 use tandem_device::{GuidancePacket, PosePacket};
 use tandem_recording::session::SessionReader;
@@ -18,28 +17,14 @@ use tungstenite::{Message, WebSocket};
 
 type Client = WebSocket<MaybeTlsStream<TcpStream>>;
 
-/// Starts `tandem run --device web` and reads the station's address from its first line.
-fn start(rec: &std::path::Path, extra: &[&str]) -> (Child, String, BufReader<ChildStderr>) {
-    let mut child = tandem()
-        .args(["run", "--quiet", "--device", "web", "--bind", "127.0.0.1:0"])
+/// Starts `tandem run --device web`; returns it and the station's address.
+fn start(rec: &std::path::Path, extra: &[&str]) -> (Child, String) {
+    let mut cmd = tandem();
+    cmd.args(["run", "--quiet", "--device", "web", "--bind", "127.0.0.1:0"])
         .arg("--record")
         .arg(rec)
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = BufReader::new(child.stderr.take().unwrap());
-    let mut line = String::new();
-    err.read_line(&mut line).unwrap();
-    let url = line
-        .split_whitespace()
-        .find(|w| w.starts_with("http://"))
-        .unwrap_or_else(|| panic!("no station address in {line:?}"))
-        .trim_end_matches('/')
-        .trim_start_matches("http://")
-        .to_string();
-    (child, url, err)
+        .args(extra);
+    spawn_listening(&mut cmd, "http://")
 }
 
 fn connect(addr: &str) -> Client {
@@ -86,7 +71,7 @@ fn send_pose(ws: &mut Client, seq: u32, position: [f64; 3]) {
 fn a_page_following_the_guidance_reaches_the_goal_and_the_recording_replays_identical() {
     let d = tmp("web-goal");
     let rec = d.join("web.mcap");
-    let (child, addr, _err) = start(&rec, &["--duration", "120"]);
+    let (child, addr) = start(&rec, &["--duration", "120"]);
     let mut ws = connect(&addr);
     let trial = wait_for(&mut ws, "trial")["trial"].clone();
     assert_eq!(trial["input_rate_hz"], 90.0);
@@ -158,7 +143,7 @@ fn a_page_following_the_guidance_reaches_the_goal_and_the_recording_replays_iden
 fn closing_the_page_mid_trial_ends_it_device_silent_with_the_recording_kept() {
     let d = tmp("web-close");
     let rec = d.join("web.mcap");
-    let (child, addr, _err) = start(&rec, &["--duration", "60"]);
+    let (child, addr) = start(&rec, &["--duration", "60"]);
     let mut ws = connect(&addr);
     let trial = wait_for(&mut ws, "trial")["trial"].clone();
     let start = &trial["scene"]["object"]["start"]["position"];
