@@ -36,6 +36,10 @@ fn a_realtime_run_is_healthy_at_one_kilohertz_and_a_strict_threshold_fails_it() 
     assert_eq!(l["paced"], true);
     let rate = l["rate_hz"].as_f64().unwrap();
     assert!((rate - 1000.0).abs() < 30.0, "{rate}");
+    // The median interval from the intervals themselves (their bin's mean), not the edge of
+    // the bin 1 ms starts (1.334 ms).
+    let p50 = l["interval_p50_ms"].as_f64().unwrap();
+    assert!((0.9..1.1).contains(&p50), "p50 {p50} ms");
     assert_eq!(json["healthy"], true);
     assert_eq!(json["ticks"], 2001);
     assert_eq!(json["rejected"]["total"], 0);

@@ -62,6 +62,12 @@ pub struct LoopTiming {
     /// `false`: a simulation run as fast as it computes (its rate and jitter say nothing of
     /// a live loop).
     pub paced: bool,
+    /// The sum of the intervals counted in each bin, s ([`HIST_BINS`] values; absent in
+    /// recordings made before it was recorded): a quantile is then the mean of the intervals
+    /// in its bin ([`IntervalHistogram::quantile_mean`]), exact for a steady device, instead
+    /// of the bin's upper edge.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub interval_sums_s: Vec<f64>,
     /// Round trips the device measured in the window, ms: from sending a pose to receiving
     /// the guidance that answers it (the operator page reports them; absent for devices
     /// that do not).
@@ -157,6 +163,36 @@ impl IntervalHistogram {
         self.counts.iter().skip(from).sum()
     }
 
+    /// The bin holding the `q` quantile (0..=1), `None` when empty.
+    fn quantile_bin(&self, q: f64) -> Option<usize> {
+        let total = self.total();
+        if total == 0 {
+            return None;
+        }
+        let rank = ((q.clamp(0.0, 1.0) * total as f64).ceil() as u64).max(1);
+        let mut seen = 0u64;
+        for (i, c) in self.counts.iter().enumerate() {
+            seen += c;
+            if seen >= rank {
+                return Some(i);
+            }
+        }
+        Some(HIST_BINS - 1)
+    }
+
+    /// The `q` quantile as the mean of the intervals in the bin holding it, from `sums` (the
+    /// sum of the intervals of each bin, [`LoopTiming::interval_sums_s`] added up): exact when
+    /// the bin holds one value (a steady device's 2.000 ms is 2.000 ms, not the bin's edge
+    /// 2.371 ms), within the bin otherwise. The upper edge ([`Self::quantile`]) when `sums`
+    /// does not have [`HIST_BINS`] values.
+    pub fn quantile_mean(&self, q: f64, sums: &[f64]) -> Option<f64> {
+        let i = self.quantile_bin(q)?;
+        if sums.len() != HIST_BINS || self.counts[i] == 0 {
+            return self.quantile(q);
+        }
+        Some(sums[i] / self.counts[i] as f64)
+    }
+
     /// The `q` quantile (0..=1) as the upper edge of the bin holding it: at least that
     /// fraction of the intervals is at most this long. `None` when empty.
     pub fn quantile(&self, q: f64) -> Option<f64> {
@@ -219,6 +255,22 @@ mod tests {
         assert_eq!(h.count_from(10e-3), 1);
         assert_eq!(h.count_from(2e-3), 2);
         assert_eq!(h.total(), 100);
+    }
+
+    #[test]
+    fn a_quantile_from_the_bin_sums_is_the_intervals_own_value() {
+        let mut h = IntervalHistogram::default();
+        let mut sums = vec![0.0; HIST_BINS];
+        for _ in 0..500 {
+            h.add(2e-3);
+            sums[IntervalHistogram::bin_of(2e-3)] += 2e-3;
+        }
+        let edge = h.quantile(0.5).expect("not empty");
+        assert!(edge > 2.3e-3, "the bin's edge: {edge}");
+        let mean = h.quantile_mean(0.5, &sums).expect("not empty");
+        assert!((mean - 2e-3).abs() < 1e-15, "{mean}");
+        assert_eq!(h.quantile_mean(0.5, &[]), Some(edge), "no sums: the edge");
+        assert_eq!(IntervalHistogram::default().quantile_mean(0.5, &sums), None);
     }
 
     #[test]

@@ -5,9 +5,10 @@
 //! inputs the stack refused, packets the UDP bridge dropped. [`diagnose`] reads
 //!
 //! - the wall-clock loop timing of `/session/loop` ([`tandem_recording::loop_timing`]; live
-//!   runs only): the rate achieved, tick-interval quantiles (exact to a histogram bin, about
-//!   ±15 %), jitter (the p99 interval minus the nominal period), late ticks, gaps, the lag
-//!   behind real time;
+//!   runs only): the rate achieved, tick-interval quantiles (the mean of the intervals in the
+//!   quantile's histogram bin, exact for a steady device; recordings without the bins' sums:
+//!   the bin's upper edge, about +15 %), jitter (the p99 interval minus the nominal period),
+//!   late ticks, gaps, the lag behind real time;
 //! - the recorded inputs: steps of the device's own clock between accepted inputs (a UDP
 //!   device's lost packets show as long steps), and the inputs the stack refused, by reason
 //!   (`input_rejected` events);
@@ -154,9 +155,10 @@ pub struct LoopReport {
     /// Tick intervals per wall-clock second (a paced loop timed from when it was on time:
     /// see `achieved_rate`).
     pub rate_hz: f64,
-    /// Median tick interval, ms (the upper edge of its histogram bin).
+    /// Median tick interval, ms (the mean of the intervals in its histogram bin; the bin's
+    /// upper edge for recordings without bin sums).
     pub interval_p50_ms: f64,
-    /// 99th percentile tick interval, ms (the upper edge of its bin, at most the longest).
+    /// 99th percentile tick interval, ms (likewise, at most the longest).
     pub interval_p99_ms: f64,
     /// Longest tick interval, ms.
     pub interval_max_ms: f64,
@@ -509,9 +511,20 @@ fn loop_report(windows: &[LoopTiming], gap_ms: f64, first_time: f64) -> Option<L
     for w in windows {
         h.merge(&w.intervals);
     }
+    // Bin sums when every window has them (older recordings do not: bin edges then).
+    let sums: Vec<f64> = if windows.iter().all(|w| w.interval_sums_s.len() == HIST_BINS) {
+        (0..HIST_BINS)
+            .map(|i| windows.iter().map(|w| w.interval_sums_s[i]).sum())
+            .collect()
+    } else {
+        Vec::new()
+    };
     let ticks: u64 = windows.iter().map(|w| w.ticks).sum();
     let max_s = windows.iter().map(|w| w.max_interval_s).fold(0.0, f64::max);
-    let q = |p| h.quantile(p).map_or(0.0, |s: f64| s.min(max_s) * 1e3);
+    let q = |p| {
+        h.quantile_mean(p, &sums)
+            .map_or(0.0, |s: f64| s.min(max_s) * 1e3)
+    };
     let p99 = q(0.99);
     let histogram = h
         .counts()

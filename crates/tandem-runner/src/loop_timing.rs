@@ -11,7 +11,7 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 use tandem_device::web::RoundTrips;
 use tandem_recording::RecordingError;
-use tandem_recording::loop_timing::{IntervalHistogram, LoopTiming};
+use tandem_recording::loop_timing::{HIST_BINS, IntervalHistogram, LoopTiming};
 use tandem_recording::session::SessionRecorder;
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
@@ -22,10 +22,21 @@ pub const WINDOW_S: f64 = 1.0;
 pub const LATE_FACTOR: f64 = 2.0;
 
 /// The current window's counts.
+/// The sum of the intervals of each histogram bin, s (`LoopTiming::interval_sums_s`).
+#[derive(Clone, Copy, Debug)]
+struct BinSums([f64; HIST_BINS]);
+
+impl Default for BinSums {
+    fn default() -> Self {
+        BinSums([0.0; HIST_BINS])
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 struct Window {
     ticks: u64,
     intervals: IntervalHistogram,
+    sums: BinSums,
     max_interval_s: f64,
     late: u64,
     last_tick: u64,
@@ -80,6 +91,7 @@ impl LoopTimer {
             let dt = now.saturating_duration_since(last).as_secs_f64();
             let w = &mut self.window;
             w.intervals.add(dt);
+            w.sums.0[IntervalHistogram::bin_of(dt)] += dt;
             w.max_interval_s = w.max_interval_s.max(dt);
             w.late += u64::from(dt > LATE_FACTOR * self.nominal_period_s);
         }
@@ -128,6 +140,7 @@ impl LoopTimer {
             time: w.last_time,
             ticks: w.ticks,
             intervals: w.intervals.counts().to_vec(),
+            interval_sums_s: w.sums.0.to_vec(),
             max_interval_s: w.max_interval_s,
             late: w.late,
             wall_s,

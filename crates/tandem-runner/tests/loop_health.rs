@@ -200,6 +200,7 @@ fn a_loop_timing_message_with_the_wrong_bins_is_an_error_naming_file_and_tick() 
         time: 0.042,
         ticks: 3,
         intervals: vec![1, 2, 3],
+        interval_sums_s: Vec::new(),
         max_interval_s: 0.001,
         late: 0,
         wall_s: 0.042,
