@@ -188,7 +188,7 @@ impl IntervalHistogram {
     pub fn quantile_mean(&self, q: f64, sums: &[f64]) -> Option<f64> {
         let i = self.quantile_bin(q)?;
         if sums.len() != HIST_BINS || self.counts[i] == 0 {
-            return self.quantile(q);
+            return Some(Self::upper_edge(i));
         }
         Some(sums[i] / self.counts[i] as f64)
     }
@@ -196,19 +196,7 @@ impl IntervalHistogram {
     /// The `q` quantile (0..=1) as the upper edge of the bin holding it: at least that
     /// fraction of the intervals is at most this long. `None` when empty.
     pub fn quantile(&self, q: f64) -> Option<f64> {
-        let total = self.total();
-        if total == 0 {
-            return None;
-        }
-        let rank = ((q.clamp(0.0, 1.0) * total as f64).ceil() as u64).max(1);
-        let mut seen = 0u64;
-        for (i, c) in self.counts.iter().enumerate() {
-            seen += c;
-            if seen >= rank {
-                return Some(Self::upper_edge(i));
-            }
-        }
-        Some(Self::upper_edge(HIST_BINS - 1))
+        self.quantile_bin(q).map(Self::upper_edge)
     }
 }
 
