@@ -4,10 +4,20 @@
 use std::path::{Path, PathBuf};
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("web");
+    // Read at run time, not compiled in (`env!`): a build-script binary is reused from the
+    // cache for a checkout at another path, and would then embed the old path's files (or
+    // none at all when that path is gone).
+    let manifest_dir =
+        std::env::var_os("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let root = Path::new(&manifest_dir).join("web");
     println!("cargo:rerun-if-changed={}", root.display());
     let mut files = Vec::new();
     collect(&root, &root, &mut files);
+    assert!(
+        files.iter().any(|(rel, _)| rel == "index.html"),
+        "the operator page is missing: no index.html in {}",
+        root.display()
+    );
     files.sort();
     let mut out = String::from("/// The page's files, by path relative to `web/`, sorted.\n");
     out.push_str("pub static ASSETS: &[(&str, &[u8])] = &[\n");

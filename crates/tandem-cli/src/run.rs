@@ -11,6 +11,7 @@ use std::sync::atomic::AtomicBool;
 use tandem_device::web::{
     Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation,
 };
+use tandem_device::{ControlPose, TrialStart};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
@@ -111,21 +112,24 @@ pub fn build_stamp() -> BuildStamp {
     }
 }
 
-/// The device of a session; `web` is the station and the trial for `--device web`.
+/// The device of a session, told about `trial` (the operator page; a UDP device that says
+/// hello); `station` is the operator station of `--device web`.
 pub fn device_spec(
     d: &DeviceArgs,
     script: OperatorScript,
     realtime: bool,
-    web: Option<(&Arc<WebStation>, TrialInfo)>,
+    station: Option<&Arc<WebStation>>,
+    trial: &TrialContext<'_>,
 ) -> Result<DeviceSpec> {
-    Ok(match (d.device, web) {
+    Ok(match (d.device, station) {
         (DeviceKind::Sim, _) => DeviceSpec::Sim { script, realtime },
         (DeviceKind::Udp, _) => DeviceSpec::Udp {
             bind: d.bind_addr(),
+            trial: Some(Box::new(udp_trial(trial)?)),
         },
-        (DeviceKind::Web, Some((station, trial))) => DeviceSpec::Web {
+        (DeviceKind::Web, Some(station)) => DeviceSpec::Web {
             station: Arc::clone(station),
-            trial: Box::new(trial),
+            trial: Box::new(trial_info(d, trial)?),
         },
         (DeviceKind::Web, None) => anyhow::bail!("--device web needs an operator station"),
     })
@@ -164,15 +168,53 @@ pub struct TrialPlace {
     pub coupling: Option<Coupling>,
 }
 
+/// A trial as its device is told it: the scene, the session's settings and its place in
+/// the sequence.
+pub struct TrialContext<'a> {
+    /// The scene's model.
+    pub model: &'a EnvironmentModel,
+    /// Manipulated object.
+    pub object: &'a str,
+    /// Session configuration.
+    pub config: &'a SessionConfig,
+    /// Time limit, s.
+    pub duration_s: f64,
+    /// Where it stands in its sequence.
+    pub at: TrialPlace,
+}
+
+/// The trial as a UDP device that says hello is told it (`docs/device-protocol.md`).
+pub fn udp_trial(t: &TrialContext<'_>) -> Result<TrialStart> {
+    let obj = t.model.object(t.object).with_context(|| {
+        format!(
+            "the scene '{}' has no object '{}'",
+            t.model.scene.name, t.object
+        )
+    })?;
+    let at = &t.at;
+    Ok(TrialStart {
+        protocol: tandem_device::trial_control::CONTROL_VERSION,
+        study: at.study.clone(),
+        participant: at.participant.clone(),
+        trial: at.index,
+        trials: at.total,
+        condition: at.condition.clone(),
+        practice: at.practice,
+        instructions: at.instructions.clone(),
+        scene: t.model.scene.name.clone(),
+        object: t.object.to_string(),
+        start: ControlPose::from(&obj.start),
+        goal: ControlPose::from(&obj.goal),
+        duration_s: t.duration_s,
+        rate_hz: t.config.rate_hz,
+    })
+}
+
 /// The trial as the operator page is told it.
-pub fn trial_info(
-    d: &DeviceArgs,
-    model: &EnvironmentModel,
-    object: &str,
-    config: &SessionConfig,
-    duration_s: f64,
-    at: TrialPlace,
-) -> Result<TrialInfo> {
+pub fn trial_info(d: &DeviceArgs, t: &TrialContext<'_>) -> Result<TrialInfo> {
+    let (model, object, config) = (t.model, t.object, t.config);
+    let at = t.at.clone();
+    let duration_s = t.duration_s;
     let scene = SceneView::new(model, object)
         .with_context(|| format!("the scene '{}' has no object '{object}'", model.scene.name))?;
     for (name, v) in [
@@ -274,25 +316,25 @@ pub fn run_cmd(c: &RunCmd, stop: &AtomicBool) -> Result<RunReport> {
     let config = load_config(c.config.as_deref(), rate)?;
     let script = load_script(c.script.as_deref())?;
     let station = web.then(|| open_station(&c.device)).transpose()?;
-    let trial = match &station {
-        Some(st) => {
-            let at = TrialPlace {
-                index: 1,
-                total: 1,
-                ..TrialPlace::default()
-            };
-            let info = trial_info(&c.device, &model, &c.setup.object, &config, c.duration, at)?;
-            Some((st, info))
-        }
-        None => None,
+    let trial = TrialContext {
+        model: &model,
+        object: &c.setup.object,
+        config: &config,
+        duration_s: c.duration,
+        at: TrialPlace {
+            index: 1,
+            total: 1,
+            ..TrialPlace::default()
+        },
     };
+    let device = device_spec(&c.device, script, c.realtime, station.as_ref(), &trial)?;
     let spec = RunSpec {
         scene,
         model,
         object: c.setup.object.clone(),
         seed: c.setup.seed,
         config,
-        device: device_spec(&c.device, script, c.realtime, trial)?,
+        device,
         duration_s: c.duration,
         record: c.record.clone(),
         labels: parse_labels(&c.labels)?,

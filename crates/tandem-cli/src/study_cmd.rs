@@ -221,14 +221,17 @@ pub struct StudyRunOutcome {
 }
 
 /// Runs `tandem study run`.
-pub fn study_run(a: &StudyRunArgs) -> Result<StudyRunOutcome> {
+pub fn study_run(args: &StudyRunArgs) -> Result<StudyRunOutcome> {
+    // `--bind` with port 0 becomes the port the first trial was given, so that a UDP device
+    // finds every later trial of the study where it found the first.
+    let mut a = args.clone();
     let study = Study::load(&a.study)?;
     study.check_participant(&a.participant)?;
     let sequence = study.sequence(&a.participant)?;
     let dir = a.recordings.join(&study.id).join(&a.participant);
     let mpath = dir.join(manifest::FILE_NAME);
     let mut out = String::new();
-    let mut m = open_manifest(a, &study, &sequence, &dir)?;
+    let mut m = open_manifest(&a, &study, &sequence, &dir)?;
     std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
 
     // Trials left `running` (the runner died) or `interrupted` (Ctrl-C) are run again from
@@ -364,14 +367,19 @@ pub fn study_run(a: &StudyRunArgs) -> Result<StudyRunOutcome> {
             ("repetition".to_string(), next.repetition.to_string()),
             ("practice".to_string(), next.practice.to_string()),
         ]);
-        let web = station.as_ref().map(|st| (st, &study, total));
-        let spec = trial_spec(a, cond, &next, record.clone(), labels, status_line, web)?;
+        let at = (station.as_ref(), &study, total);
+        let spec = trial_spec(&a, cond, &next, record.clone(), labels, status_line, at)?;
         in_trial.store(true, Ordering::SeqCst);
         let result = run::execute(spec, None, &stop);
         in_trial.store(false, Ordering::SeqCst);
         rec.ended_unix_s = Some(now_unix_s());
         let rep = match result {
-            Ok(rep) => rep,
+            Ok(rep) => {
+                if a.device.device == DeviceKind::Udp {
+                    a.device.bind = rep.device_address.or(a.device.bind);
+                }
+                rep
+            }
             Err(e) => {
                 rec.status = TrialStatus::Interrupted;
                 rec.ended_by = Some(format!("error: {}", crate::exit::message(&e)));
@@ -479,47 +487,41 @@ fn trial_spec(
     record: PathBuf,
     labels: BTreeMap<String, String>,
     status: bool,
-    web: Option<(&Arc<WebStation>, &Study, usize)>,
+    at: (Option<&Arc<WebStation>>, &Study, usize),
 ) -> Result<RunSpec> {
     let (scene, model) = run::load_scene(Some(&cond.scene))?;
     let name = format!("condition '{}'", cond.name);
     // The page sends at 90 Hz unless the condition sets its own rate.
     let sets_rate =
         toml::from_str::<toml::Table>(&cond.config_toml).is_ok_and(|t| t.contains_key("rate_hz"));
-    let rate = (web.is_some() && !sets_rate).then_some(DEFAULT_INPUT_RATE_HZ);
+    let rate = (at.0.is_some() && !sets_rate).then_some(DEFAULT_INPUT_RATE_HZ);
     let config = run::config_with(Some((&name, &cond.config_toml)), rate)?;
     let script = run::load_script(cond.script.as_deref())?;
-    let web = match web {
-        Some((station, study, total)) => {
-            let at = run::TrialPlace {
-                study: Some(study.id.clone()),
-                participant: Some(a.participant.clone()),
-                index: next.index,
-                total: u32::try_from(total).unwrap_or(u32::MAX),
-                condition: Some(cond.name.clone()),
-                practice: next.practice,
-                instructions: cond.instructions.clone(),
-                coupling: cond.coupling,
-            };
-            let info = run::trial_info(
-                &a.device,
-                &model,
-                &cond.object,
-                &config,
-                cond.duration_s,
-                at,
-            )?;
-            Some((station, info))
-        }
-        None => None,
+    let (station, study, total) = at;
+    let trial = run::TrialContext {
+        model: &model,
+        object: &cond.object,
+        config: &config,
+        duration_s: cond.duration_s,
+        at: run::TrialPlace {
+            study: Some(study.id.clone()),
+            participant: Some(a.participant.clone()),
+            index: next.index,
+            total: u32::try_from(total).unwrap_or(u32::MAX),
+            condition: Some(cond.name.clone()),
+            practice: next.practice,
+            instructions: cond.instructions.clone(),
+            coupling: cond.coupling,
+        },
     };
+    let device = run::device_spec(&a.device, script, cond.realtime, station, &trial)?;
     Ok(RunSpec {
         scene,
         model,
         object: cond.object.clone(),
         seed: next.seed,
         config,
-        device: run::device_spec(&a.device, script, cond.realtime, web)?,
+        device,
         duration_s: cond.duration_s,
         record,
         labels,

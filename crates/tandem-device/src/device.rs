@@ -4,12 +4,13 @@
 //! goes back to the device as a [`GuidancePacket`] answering that pose.
 
 use crate::protocol::{GuidancePacket, PosePacket};
+use crate::trial_control::{self, ButtonWatch, TrialEnd, TrialStart};
 use crate::udp::{BridgeStats, Received, UdpBridge};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 use tandem_session::io::PoseMsg;
-use tandem_session::runner::{BoxError, Device, DeviceInput};
+use tandem_session::runner::{BoxError, Device, DeviceInput, EndReason, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// How long a receive waits before the loop looks at its interrupt flag again.
@@ -26,7 +27,26 @@ pub struct UdpDevice {
     last_rx: Instant,
     answering: Option<PosePacket>,
     clock: DeviceClock,
+    control: TrialControl,
 }
+
+/// What the device knows of trial control (protocol version 2): the trial message, which
+/// peer said hello, the buttons, the counts.
+#[derive(Debug, Default)]
+struct TrialControl {
+    /// The trial message, framed (`None`: `tandem run` with no trial to tell).
+    trial: Option<(u32, u32, Vec<u8>)>,
+    /// The last peer that said hello.
+    peer: Option<SocketAddr>,
+    watch: ButtonWatch,
+    pending: Option<ParticipantEnd>,
+    hellos: u64,
+    trial_sent: u64,
+    end_sent: u64,
+}
+
+/// How many times the end message is sent (a datagram may be lost; repeats are equal).
+pub const END_REPEATS: u32 = 3;
 
 impl UdpDevice {
     /// Binds `addr` (see [`UdpBridge::bind`]).
@@ -37,7 +57,52 @@ impl UdpDevice {
             last_rx: Instant::now(),
             answering: None,
             clock: DeviceClock::default(),
+            control: TrialControl::default(),
         })
+    }
+
+    /// Tells a device that says hello (protocol version 2) about `trial`; refused when its
+    /// message is too long for one datagram.
+    pub fn with_trial(
+        mut self,
+        trial: &TrialStart,
+    ) -> Result<UdpDevice, trial_control::ControlError> {
+        let framed = trial_control::encode_control(trial_control::TRIAL_MAGIC, trial)?;
+        self.control.trial = Some((trial.trial, trial.trials, framed));
+        Ok(self)
+    }
+
+    /// True when the device served said hello: its buttons mean something and it is told
+    /// the end.
+    fn speaks_control(&self) -> bool {
+        self.control.peer.is_some() && self.control.peer == self.bridge.peer()
+    }
+
+    /// Answers a hello with the trial message: any peer before the first pose, then only
+    /// the device served (a stranger cannot make the session send for it).
+    fn on_hello(&mut self, from: SocketAddr) -> std::io::Result<()> {
+        self.control.hellos += 1;
+        if self.bridge.peer().is_some_and(|p| p != from) {
+            return Ok(());
+        }
+        self.control.peer = Some(from);
+        if let Some((_, _, framed)) = &self.control.trial {
+            self.bridge.send_control(framed, from)?;
+            self.control.trial_sent += 1;
+        }
+        Ok(())
+    }
+
+    fn on_pose(&mut self, p: PosePacket) -> DeviceInput {
+        self.last_rx = Instant::now();
+        let time = self.clock.session_time(p.timestamp_ns);
+        let input = tick_input(self.tick, time, &p);
+        self.tick += 1;
+        self.answering = Some(p);
+        if self.speaks_control() {
+            self.control.pending = self.control.watch.press(p.buttons);
+        }
+        DeviceInput::Pose(input)
     }
 
     /// The bound address.
@@ -124,19 +189,19 @@ impl Device for UdpDevice {
     }
 
     fn next(&mut self, _: Option<&TickOutput>) -> Result<DeviceInput, BoxError> {
+        if let Some(end) = self.control.pending.take() {
+            return Ok(DeviceInput::Participant(end));
+        }
         Ok(match self.bridge.recv(POLL)? {
             Received::Timeout if self.tick > 0 && self.last_rx.elapsed() > SILENCE => {
                 DeviceInput::Ended("device-silent".to_string())
             }
             Received::Timeout | Received::Dropped(_) => DeviceInput::Idle,
-            Received::Pose(p) => {
-                self.last_rx = Instant::now();
-                let time = self.clock.session_time(p.timestamp_ns);
-                let input = tick_input(self.tick, time, &p);
-                self.tick += 1;
-                self.answering = Some(p);
-                DeviceInput::Pose(input)
+            Received::Hello { from, .. } => {
+                self.on_hello(from)?;
+                DeviceInput::Idle
             }
+            Received::Pose(p) => self.on_pose(p),
         })
     }
 
@@ -150,6 +215,39 @@ impl Device for UdpDevice {
     fn counters(&self) -> Option<BTreeMap<String, u64>> {
         let mut c = self.bridge.stats().counters();
         c.extend(self.clock.counters());
+        let t = &self.control;
+        c.extend([
+            ("hellos".to_string(), t.hellos),
+            ("trial_sent".to_string(), t.trial_sent),
+            ("end_sent".to_string(), t.end_sent),
+        ]);
         Some(c)
+    }
+
+    /// Tells a device that said hello how the trial ended ([`END_REPEATS`] times; a send
+    /// that fails is not retried: the recording is what counts).
+    fn session_ended(&mut self, ended_by: &EndReason, last: &TickOutput, ticks: u64) {
+        let (Some(peer), true) = (self.control.peer, self.speaks_control() || self.tick == 0)
+        else {
+            return;
+        };
+        let (trial, trials) = self.control.trial.as_ref().map_or((1, 1), |t| (t.0, t.1));
+        let end = TrialEnd {
+            protocol: trial_control::CONTROL_VERSION,
+            trial,
+            reason: ended_by.as_str().to_string(),
+            goal_reached: last.goal_reached,
+            ticks,
+            duration_s: last.time,
+            more: trial < trials,
+        };
+        let Ok(framed) = trial_control::encode_control(trial_control::END_MAGIC, &end) else {
+            return;
+        };
+        for _ in 0..END_REPEATS {
+            if self.bridge.send_control(&framed, peer).is_ok() {
+                self.control.end_sent += 1;
+            }
+        }
     }
 }

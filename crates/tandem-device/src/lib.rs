@@ -12,9 +12,11 @@
 
 pub mod device;
 pub mod protocol;
+pub mod trial_control;
 pub mod udp;
 pub mod web;
 
 pub use device::UdpDevice;
 pub use protocol::{GuidancePacket, PosePacket, ProtocolError};
+pub use trial_control::{ButtonWatch, ControlPose, TrialEnd, TrialStart};
 pub use udp::{BridgeStats, UdpBridge};

@@ -8,10 +8,10 @@
 //! | 4 | 1 | protocol version (1) |
 //! | 5 | 3 | reserved, zero |
 //! | 8 | 4 | sequence number `u32` (strictly increasing) |
-//! | 12 | 8 | timestamp `u64`, nanoseconds of session time (strictly increasing) |
+//! | 12 | 8 | timestamp `u64`, nanoseconds of the device's clock, any origin (strictly increasing) |
 //! | 20 | 24 | position `[f64; 3]`, metres |
 //! | 44 | 32 | orientation quaternion `[x, y, z, w]` as `[f64; 4]` |
-//! | 76 | 4 | buttons `u32` bit mask |
+//! | 76 | 4 | buttons `u32` bit mask (meaning: [`crate::trial_control::buttons`]) |
 //! | 80 | 4 | CRC-32 (IEEE) of bytes 0..80 |
 //!
 //! **Guidance packet** (Tandem → device), [`GUIDANCE_PACKET_LEN`] = 88 bytes:
@@ -78,7 +78,8 @@ pub enum ProtocolError {
 pub struct PosePacket {
     /// Sequence number.
     pub seq: u32,
-    /// Session time, nanoseconds.
+    /// The device's clock, nanoseconds (any origin; session time starts at the first
+    /// accepted pose).
     pub timestamp_ns: u64,
     /// Position, metres.
     pub position: [f64; 3],

@@ -1,6 +1,7 @@
 //! The UDP endpoint of a session.
 
 use crate::protocol::{GuidancePacket, POSE_PACKET_LEN, PosePacket, ProtocolError};
+use crate::trial_control;
 use std::collections::BTreeMap;
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -107,6 +108,13 @@ pub enum Received {
     Dropped(DropReason),
     /// Nothing arrived within the timeout.
     Timeout,
+    /// A trial-control hello (protocol version 2, [`crate::trial_control`]) from `from`.
+    Hello {
+        /// Who said it.
+        from: SocketAddr,
+        /// The protocol version it speaks.
+        version: u8,
+    },
 }
 
 /// Why a datagram was dropped.
@@ -177,7 +185,22 @@ impl UdpBridge {
             }
             Err(e) => return Err(e),
         };
-        Ok(self.filter.classify(&self.buf[..n], from))
+        let datagram = &self.buf[..n];
+        if datagram.starts_with(&trial_control::HELLO_MAGIC) {
+            return Ok(match trial_control::decode_hello(datagram) {
+                Ok(version) => Received::Hello { from, version },
+                Err(_) => {
+                    self.filter.stats.malformed += 1;
+                    Received::Dropped(DropReason::Malformed)
+                }
+            });
+        }
+        Ok(self.filter.classify(datagram, from))
+    }
+
+    /// Sends one trial-control datagram to `to` (a hello's sender or the device served).
+    pub fn send_control(&self, datagram: &[u8], to: SocketAddr) -> io::Result<()> {
+        self.socket.send_to(datagram, to).map(|_| ())
     }
 
     /// Sends guidance to the device being served (no-op before the first valid pose).

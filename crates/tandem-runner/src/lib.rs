@@ -26,8 +26,8 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tandem_device::UdpDevice;
 use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
+use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
 use tandem_recording::{RecorderOptions, RecordingError};
@@ -51,6 +51,8 @@ pub enum DeviceSpec {
     Udp {
         /// Address to listen on.
         bind: SocketAddr,
+        /// The trial told to a device that says hello (trial control, protocol version 2).
+        trial: Option<Box<TrialStart>>,
     },
     /// A person at the operator page of `station` (a browser or a WebXR headset).
     Web {
@@ -118,6 +120,8 @@ pub struct RunReport {
     pub ended_by: String,
     /// Bridge counters (UDP only).
     pub bridge: Option<BTreeMap<String, u64>>,
+    /// The address the device was served on (UDP, operator station).
+    pub device_address: Option<SocketAddr>,
 }
 
 /// Why a run could not start or finish.
@@ -141,6 +145,9 @@ pub enum RunError {
         #[source]
         source: std::io::Error,
     },
+    /// The trial message for the device cannot be made.
+    #[error(transparent)]
+    Trial(#[from] tandem_device::trial_control::ControlError),
     /// The UDP address could not be bound.
     #[error("cannot bind UDP {addr}: {source}")]
     Bind {
@@ -235,6 +242,7 @@ impl SessionRun {
             rejected: c.rejected,
             ended_by,
             bridge,
+            device_address: self.device_address,
         })
     }
 }
@@ -290,12 +298,15 @@ fn make_device(spec: &RunSpec) -> Result<MadeDevice, RunError> {
                 (Box::new(op), None, None)
             }
         }
-        DeviceSpec::Udp { bind } => {
+        DeviceSpec::Udp { bind, trial } => {
             let bind_err = |source| RunError::Bind {
                 addr: *bind,
                 source,
             };
-            let d = UdpDevice::bind(*bind).map_err(bind_err)?;
+            let mut d = UdpDevice::bind(*bind).map_err(bind_err)?;
+            if let Some(t) = trial {
+                d = d.with_trial(t)?;
+            }
             let addr = d.local_addr().map_err(bind_err)?;
             (Box::new(d), Some(addr), None)
         }

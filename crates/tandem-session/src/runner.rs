@@ -42,6 +42,18 @@ pub enum DeviceInput {
     Idle,
     /// The device ended the session, saying why (e.g. `device-silent`).
     Ended(String),
+    /// The participant ended the trial with the device's buttons (after the pose that
+    /// carried the press, which is recorded).
+    Participant(ParticipantEnd),
+}
+
+/// How a participant ends a trial from the device (`docs/device-protocol.md`, buttons).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParticipantEnd {
+    /// The participant says the task is done.
+    Done,
+    /// The participant gives up.
+    GaveUp,
 }
 
 /// A source of session inputs: the simulated operator, a UDP device, recorded inputs, or the
@@ -62,6 +74,12 @@ pub trait Device {
     /// Counters to store with the session (a bridge's packet counts), if the device keeps any.
     fn counters(&self) -> Option<BTreeMap<String, u64>> {
         None
+    }
+
+    /// Told once how the session ended, after its last tick (a device that speaks trial
+    /// control tells the VR app). `last` is the last tick's output.
+    fn session_ended(&mut self, ended_by: &EndReason, last: &TickOutput, ticks: u64) {
+        let _ = (ended_by, last, ticks);
     }
 }
 
@@ -126,13 +144,16 @@ pub enum EndReason {
     Sink,
     /// The device ended it, saying why.
     Device(String),
+    /// The participant ended it with the device's buttons.
+    Participant(ParticipantEnd),
     /// The stack refused [`MAX_REJECTED_IN_A_ROW`] inputs in a row.
     DeviceInvalid,
 }
 
 impl EndReason {
     /// The name recorded in `session_end` and study manifests: `goal`, `duration`,
-    /// `interrupted`, `sink`, `device-invalid`, or the device's reason (e.g. `device-silent`).
+    /// `interrupted`, `sink`, `device-invalid`, `participant-done`, `participant-gave-up`, or
+    /// the device's reason (e.g. `device-silent`).
     pub fn as_str(&self) -> &str {
         match self {
             EndReason::Goal => "goal",
@@ -140,6 +161,8 @@ impl EndReason {
             EndReason::Interrupted => "interrupted",
             EndReason::Sink => "sink",
             EndReason::Device(why) => why,
+            EndReason::Participant(ParticipantEnd::Done) => "participant-done",
+            EndReason::Participant(ParticipantEnd::GaveUp) => "participant-gave-up",
             EndReason::DeviceInvalid => "device-invalid",
         }
     }
@@ -179,6 +202,7 @@ pub fn run_session<'s>(
             DeviceInput::Pose(input) => input,
             DeviceInput::Idle => continue,
             DeviceInput::Ended(why) => break EndReason::Device(why),
+            DeviceInput::Participant(p) => break EndReason::Participant(p),
         };
         stack.tick(&input, &mut out);
         ticks += 1;
@@ -193,6 +217,7 @@ pub fn run_session<'s>(
             break EndReason::DeviceInvalid;
         }
     };
+    device.session_ended(&ended_by, &out, ticks);
     Ok(RunOutcome {
         ended_by,
         ticks,

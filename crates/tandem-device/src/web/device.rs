@@ -164,7 +164,7 @@ impl WebDevice {
                 self.answering = Some(p);
                 DeviceInput::Pose(input)
             }
-            Received::Dropped(_) | Received::Timeout => DeviceInput::Idle,
+            Received::Dropped(_) | Received::Timeout | Received::Hello { .. } => DeviceInput::Idle,
         }
     }
 
