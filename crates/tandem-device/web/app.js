@@ -27,6 +27,9 @@ const T = {
   history: [], // the `ended` messages of this page, with the trial's index
 };
 window.tandem = T;
+/** The done / give-up bit the participant pressed this trial (0: none). */
+let endPress = 0;
+let giveUpArmedUntil = 0;
 
 const params = new URLSearchParams(location.search);
 const view = new View($('view'));
@@ -174,6 +177,8 @@ const REASONS = {
   'device-silent': ['Trial stopped', 'bad', 'Tandem stopped hearing from this page (device failure).'],
   'device-invalid': ['Trial stopped', 'bad', 'Tandem refused the poses from this page (device failure).'],
   interrupted: ['Trial interrupted', 'warn', 'The experimenter interrupted the trial.'],
+  'participant-done': ['Trial over', 'good', 'You said you were done.'],
+  'participant-gave-up': ['Trial stopped', 'warn', 'You gave up this trial. That is fine: it is recorded as such.'],
 };
 
 const BETWEEN_MIN_MS = 3000;
@@ -197,6 +202,8 @@ function setPhase(p) {
     $(id).classList.toggle('hidden', !(haveTrial && (running || p === 'waiting' || p === 'between')));
   }
   if (!running) showGoal(false);
+  $('trial-actions').classList.toggle('hidden', !running);
+  if (!running && endPress) { endPress = 0; pushVelocity(); }
   const scr = $('screen');
   scr.classList.remove('good', 'bad', 'warn');
   const ready = $('ready-button');
@@ -442,12 +449,34 @@ function pushVelocity() {
   const g = padCmd;
   const v = [k.v.x + g.v.x, k.v.y + g.v.y, k.v.z + g.v.z];
   const w = [k.w.x + g.w.x, k.w.y + g.w.y, k.w.z + g.w.z];
-  const buttons = (T.xr.grabbing ? 1 : 0) | (dragging ? 2 : 0);
+  // Bits 0 and 1 are the protocol's done and give up (docs/device-protocol.md); the
+  // page's own states go above, recorded only.
+  const buttons = endPress | (T.xr.grabbing ? 1 << 8 : 0) | (dragging ? 1 << 9 : 0);
   const key = JSON.stringify([v, w, buttons]);
   if (key === lastVelocity || !loop) return;
   lastVelocity = key;
   loop.postMessage({ cmd: 'velocity', v, w, buttons });
 }
+
+// ---- Done and Give up: the protocol's buttons (bit 0 done, bit 1 give up) ----------
+// The press goes out with the next pose; Tandem ends the trial right after it. Give up asks
+// once more (a second click within 3 s), so that a stray click does not end a trial.
+const BUTTON_DONE = 1;
+const BUTTON_GIVE_UP = 2;
+function pressEnd(bit) {
+  if (T.phase !== 'running') return;
+  endPress = bit;
+  pushVelocity();
+}
+$('done-button').addEventListener('click', (e) => { e.currentTarget.blur(); pressEnd(BUTTON_DONE); });
+$('give-up-button').addEventListener('click', (e) => {
+  const b = e.currentTarget;
+  b.blur();
+  if (performance.now() < giveUpArmedUntil) { pressEnd(BUTTON_GIVE_UP); return; }
+  giveUpArmedUntil = performance.now() + 3000;
+  b.textContent = 'Click again to give up';
+  setTimeout(() => { b.textContent = 'Give up'; giveUpArmedUntil = 0; }, 3000);
+});
 
 $('overlay-toggle').addEventListener('change', (e) => {
   T.overlay = e.target.checked;

@@ -11,6 +11,7 @@ use super::messages::{PageMsg, ServerMsg, StateMsg, TrialInfo};
 use super::station::{Event, Outgoing, WebStation};
 use crate::device::{DeviceClock, guidance_packet, tick_input};
 use crate::protocol::PosePacket;
+use crate::trial_control::ButtonWatch;
 use crate::udp::{PacketFilter, Received};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
@@ -18,7 +19,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use tandem_model::EnvironmentModel;
 use tandem_session::io::Mode;
-use tandem_session::runner::{BoxError, Device, DeviceInput};
+use tandem_session::runner::{BoxError, Device, DeviceInput, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// State messages per second of session time.
@@ -64,6 +65,8 @@ pub struct WebDevice {
     before_ready: u64,
     sent: u64,
     clock: DeviceClock,
+    watch: ButtonWatch,
+    pending: Option<ParticipantEnd>,
 }
 
 impl std::fmt::Debug for WebDevice {
@@ -95,6 +98,8 @@ impl WebDevice {
             before_ready: 0,
             sent: 0,
             clock: DeviceClock::default(),
+            watch: ButtonWatch::default(),
+            pending: None,
         }
     }
 
@@ -162,6 +167,8 @@ impl WebDevice {
                 let input = tick_input(self.tick, time, &p);
                 self.tick += 1;
                 self.answering = Some(p);
+                // The page's Done and Give up buttons are the protocol's buttons.
+                self.pending = self.watch.press(p.buttons);
                 DeviceInput::Pose(input)
             }
             Received::Dropped(_) | Received::Timeout | Received::Hello { .. } => DeviceInput::Idle,
@@ -213,6 +220,9 @@ impl Device for WebDevice {
     }
 
     fn next(&mut self, _: Option<&TickOutput>) -> Result<DeviceInput, BoxError> {
+        if let Some(end) = self.pending.take() {
+            return Ok(DeviceInput::Participant(end));
+        }
         Ok(match self.station.next_event(crate::device::POLL) {
             None => self.on_timeout(),
             Some(e) => self.on_event(e),
