@@ -1,4 +1,5 @@
 //! Scene files: the human-editable TOML format, and the validated [`Scene`] built from it.
+//! Every key, with its unit, range and default: `docs/scene-format.md`.
 //!
 //! A scene file looks like this (all lengths in metres, angles in degrees, times in seconds):
 //!
@@ -112,7 +113,8 @@ pub struct IdentificationSpec {
     /// How far an identified passage place reaches into its neighbours, metres
     /// (default: 4 octree cells).
     pub margin: Option<f64>,
-    /// Smallest side of a place, metres (default: the largest object's diameter).
+    /// Smallest side of an identified room, metres (default: 3 octree cells; rooms found
+    /// in what the lattice left also need the largest object's diameter).
     pub min_extent: Option<f64>,
 }
 

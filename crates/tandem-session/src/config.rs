@@ -1,4 +1,5 @@
-//! Configuration of a session: every parameter of the planner stack, as data.
+//! Configuration of a session: every parameter of the planner stack, as data. Every key,
+//! with its unit, range and default: `docs/config.md`.
 
 use serde::{Deserialize, Serialize};
 use tandem_control::ControlError;
