@@ -11,17 +11,24 @@
 //! - [`report::build`] gathers the recordings' metrics (or replays them with a variant) into
 //!   tables and plots; [`trial_results`] adds UXF's one-row-per-trial `trial_results.csv`.
 //!
-//! Running trials is the `tandem study run` command's job (it records each trial with
-//! `tandem run`'s machinery).
+//! - [`StudyRunner`] runs a participant's sequence: resume, crashed and interrupted trials,
+//!   device failures, redos, the manifest's transitions and fsync order; one trial is run by
+//!   a [`TrialRunner`] (`tandem study run` records a session with `tandem run`'s machinery)
+//!   and the experimenter is asked through an [`Operator`].
 
 pub mod manifest;
 pub mod pattern;
 pub mod report;
 pub mod sequence;
 pub mod study;
+pub mod study_runner;
 pub mod trial_results;
 
 pub use manifest::{Manifest, TrialRecord, TrialStatus};
 pub use pattern::{Pattern, PatternError};
 pub use sequence::{PlannedTrial, trial_seed};
 pub use study::{Condition, Grouping, Order, Study, StudyError};
+pub use study_runner::{
+    Answer, Operator, StudyEvent, StudyRunConfig, StudyRunError, StudyRunOutcome, StudyRunner,
+    StudyStop, TrialOutcome, TrialRun, TrialRunner, Unattended,
+};
