@@ -5,8 +5,7 @@
 //!
 //! The interval is Student's t: `mean ± t(0.975, n − 1) · sd / √n` over the recordings of a
 //! condition that have the metric on both sides (time to goal only when both reached it).
-//! The t quantiles are a table (n − 1 up to 30, then the normal 1.96): a statistics crate
-//! would be a dependency for 31 numbers.
+//! The t quantiles are `statrs`'s Student-t inverse CDF ([`crate::stats::t975`]).
 
 use crate::ReportError;
 use crate::stats::Stats;
@@ -85,20 +84,10 @@ pub fn counterfactual_csv(rows: &[SummaryRow]) -> Result<String, ReportError> {
     table.finish()
 }
 
-/// `t(0.975, df)` for df = 1…30; beyond, the normal quantile.
-fn t975(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    T.get(df.wrapping_sub(1)).copied().unwrap_or(1.96)
-}
-
 /// Mean change and the half-width of its 95 % interval (`None` with fewer than two values).
 fn change(values: &[f64]) -> (Stats, Option<f64>) {
     let s = Stats::of(values);
-    let half = s.sd.map(|sd| t975(s.n - 1) * sd / (s.n as f64).sqrt());
+    let half = s.ci95_half_width();
     (s, half)
 }
 
@@ -235,13 +224,5 @@ mod tests {
             csv.lines().nth(1).unwrap().starts_with("r0.mcap,a,,ok,"),
             "{csv}"
         );
-    }
-
-    #[test]
-    fn t_quantiles() {
-        assert_eq!(t975(1), 12.706);
-        assert_eq!(t975(30), 2.042);
-        assert_eq!(t975(31), 1.96);
-        assert_eq!(t975(0), 1.96);
     }
 }

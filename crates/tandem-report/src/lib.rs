@@ -5,7 +5,10 @@
 //!
 //! - [`CsvTable`]: CSV on the `csv` crate, serde rows under an explicit header, numbers as
 //!   [`Fixed`] decimals or shortest round-trip [`Num`]s;
-//! - [`Stats`]: mean and sample standard deviation;
+//! - [`Stats`]: mean and sample standard deviation; [`MeanCi`] adds the median and the
+//!   Student-t 95 % interval, [`Paired`] compares two conditions over the same participants
+//!   (paired t-test, Cohen's d_z, Wilcoxon signed-rank; distributions from `statrs`);
+//! - [`sig`], [`sig_fixed`], [`Sig`]: numbers with a fixed count of significant digits;
 //! - [`BarChart`]: grouped bar charts with ±sd whiskers, dots, units and a legend, as SVG
 //!   (plotters' SVG backend, no fonts);
 //! - [`experiment`]: the tables and the figure of planning experiments (paper Fig. 10 / 14)
@@ -29,10 +32,10 @@ pub mod stats;
 pub mod table;
 
 pub use batch::summary_csv;
-pub use chart::{Bar, BarChart, YScale};
+pub use chart::{Bar, BarChart, GroupMean, PairedChart, Subject, YAxis, YScale};
 pub use counterfactual::{counterfactual_csv, counterfactual_markdown};
 pub use error::ReportError;
 pub use experiment::{CaseStats, experiment_csv, experiment_markdown, experiment_svg};
 pub use ompl_log::{OmplExperiment, OmplLog, ompl_logs};
-pub use stats::Stats;
-pub use table::{CsvTable, Fixed, Num, header_of};
+pub use stats::{Interval, MeanCi, Paired, Stats, Wilcoxon};
+pub use table::{CsvTable, Fixed, Num, Sig, header_of, p_value, sig, sig_fixed};
