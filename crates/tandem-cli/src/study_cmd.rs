@@ -54,6 +54,9 @@ pub struct StudyReportArgs {
     /// Folder for the report (default: recordings/<study>/report).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Summarise the recordings ended by a device failure too (listed as excluded otherwise).
+    #[arg(long)]
+    pub include_device_failures: bool,
 }
 
 /// The operator's answer at a pause.
@@ -554,19 +557,22 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
         a.recordings.join(&study.id).join(name)
     });
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let report = tandem_study::report::build(&study, &a.recordings, variant.as_ref(), threads)?;
+    let options = tandem_study::report::ReportOptions {
+        include_device_failures: a.include_device_failures,
+    };
+    let report = tandem_study::report::build_with(
+        &study,
+        &a.recordings,
+        variant.as_ref(),
+        threads,
+        options,
+    )?;
     let files = report.write(&out)?;
-    let md = report.markdown();
-    let by_condition: String = md
-        .split("## ")
-        .find(|s| s.starts_with("By condition"))
-        .map(|s| format!("## {s}"))
-        .unwrap_or_default();
+    let by_condition = report.terminal_summary();
     let mut text = format!(
-        "study '{}': {} trials of {} participants{}\n",
+        "study '{}': {}{}\n",
         study.id,
-        report.trials.len(),
-        report.participants.len(),
+        report.headline(),
         report
             .variant
             .as_ref()

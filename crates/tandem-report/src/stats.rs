@@ -115,10 +115,25 @@ pub struct MeanCi {
     pub ci95: Option<Interval>,
 }
 
+/// Relative size below which a standard deviation is rounding noise of equal values (the
+/// sum of n equal doubles is not always n times the value): it is taken as 0.
+pub const SD_NOISE: f64 = 1e-12;
+
+/// `s` with a standard deviation below [`SD_NOISE`] × the largest magnitude of `values` set
+/// to 0 (equal values give exactly 0, not `1.4e-16`).
+fn denoised(values: &[f64]) -> Stats {
+    let mut s = Stats::of(values);
+    let scale = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if s.sd.is_some_and(|sd| sd <= SD_NOISE * scale) {
+        s.sd = Some(0.0);
+    }
+    s
+}
+
 impl MeanCi {
     /// The summary of `values` (NaNs are the caller's to leave out).
     pub fn of(values: &[f64]) -> MeanCi {
-        let s = Stats::of(values);
+        let s = denoised(values);
         let ci95 = s
             .mean
             .zip(s.ci95_half_width())
@@ -183,7 +198,7 @@ impl Paired {
     /// The comparison of the pairs `(a, b)` (`None` without pairs).
     pub fn of(pairs: &[(f64, f64)]) -> Option<Paired> {
         let d: Vec<f64> = pairs.iter().map(|(a, b)| b - a).collect();
-        let s = Stats::of(&d);
+        let s = denoised(&d);
         let mean = s.mean?;
         let df = s.n - 1;
         let sd = s.sd.filter(|sd| *sd > 0.0);
@@ -376,6 +391,9 @@ mod tests {
         close(ci.high - 4.0, half, 1e-3);
         close(4.0 - ci.low, half, 1e-3);
         assert_eq!(MeanCi::of(&[5.0]).ci95, None);
+        // Equal values: sd exactly 0, whatever the rounding of their sum.
+        let alpha = 0.726_000_000_000_1;
+        assert_eq!(MeanCi::of(&[alpha, alpha, alpha]).sd, Some(0.0));
         assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
         assert_eq!(median(&[]), None);
     }

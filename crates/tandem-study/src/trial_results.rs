@@ -4,7 +4,9 @@
 //! Columns: `experiment` (the study id), `ppid` (participant), `session_num`, `block_num`,
 //! `trial_num`, `trial_num_in_block`, `condition`, `start_time`, `end_time`, then
 //! `repetition`, `seed`, `ended_by`, `goal_reached`, the report's metrics ([`METRICS`], the
-//! values of `trials.csv`) and `recording` (the file).
+//! values of `trials.csv`: 12 significant digits, counts as integers) and `recording` (the
+//! file). The rows are the report's included trials (practice, redone, partial and
+//! device-failure recordings are not among them).
 //!
 //! - **session_num** is 1: a participant runs a study in one session (a resumed run goes on
 //!   with the same sequence and manifest).
@@ -24,7 +26,7 @@ use crate::report::{METRICS, Report, ReportError};
 use crate::sequence::PlannedTrial;
 use crate::study::Grouping;
 use serde::Serialize;
-use tandem_report::{CsvTable, Num};
+use tandem_report::CsvTable;
 
 /// The fixed columns of `trial_results.csv`, before the metrics.
 pub const FIXED_COLUMNS: [&str; 13] = [
@@ -119,11 +121,7 @@ impl Report {
                 ended_by: &t.ended_by,
                 goal_reached: t.metrics.goal_reached,
             };
-            let metrics: Vec<Option<Num>> = METRICS
-                .iter()
-                .map(|m| (m.value)(&t.metrics).map(Num))
-                .collect();
-            table.row(&(row, metrics, [&t.file]))?;
+            table.row(&(row, Report::trial_metrics(t), [&t.file]))?;
         }
         Ok(table.finish()?)
     }
