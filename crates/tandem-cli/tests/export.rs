@@ -36,7 +36,7 @@ fn export_writes_one_row_per_tick_and_reports_damage() {
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(
-        header.starts_with("recording,participant,tick,time,rejected"),
+        header.starts_with("recording,status,device,participant,tick,time,rejected"),
         "{header}"
     );
     assert_eq!(lines.count() as u64, n);

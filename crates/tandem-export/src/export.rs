@@ -2,7 +2,7 @@
 //! columns, written beside each other in the folder's layout).
 
 use crate::sink::{CsvSink, FileSink, ParquetSink};
-use crate::table::{BorderKey, Layout, RowWriter};
+use crate::table::{BorderKey, Layout, RecordingInfo, RowWriter};
 use crate::{Damage, ExportError};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -202,7 +202,7 @@ fn write_table(
     let dir = out.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let tmp = dir.join(format!(".{}.partial", file_name(out)));
-    let written = fill(opened, layout, name, &tmp, format)
+    let written = fill(opened, layout, path, name, &tmp, format)
         .and_then(|r| std::fs::rename(&tmp, out).map_err(io(out)).map(|()| r));
     let (rows, damage) = written.inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
@@ -227,13 +227,19 @@ fn write_table(
 fn fill(
     mut opened: Opened,
     layout: &Layout,
+    path: &Path,
     name: &str,
     tmp: &Path,
     format: Format,
 ) -> Result<(u64, Option<Damage>), ExportError> {
     let mut sink = create_sink(format, tmp, layout)?;
     let labels = opened.reader.info().labels.clone();
-    let mut rows = RowWriter::new(layout, name, &labels, &opened.model);
+    let info = RecordingInfo {
+        name: name.to_string(),
+        status: study_status(path),
+        device: opened.reader.info().device.clone(),
+    };
+    let mut rows = RowWriter::new(layout, &info, &labels, &opened.model);
     let mut decoder = TickDecoder::new(Some(Arc::clone(&opened.model)));
     let mut tick = TickOutput::default();
     let mut count = 0u64;
@@ -259,4 +265,22 @@ fn fill(
     }
     sink.finish(&notes)?;
     Ok((count, damage))
+}
+
+/// The recording's fate in the study manifest (`study.json`) of its folder: `finished`,
+/// `redo`, `partial`, `device-failure`, `unlisted` when the manifest does not list it; ""
+/// without a readable manifest.
+pub fn study_status(path: &Path) -> String {
+    let (Some(dir), Some(file)) = (path.parent(), path.file_name()) else {
+        return String::new();
+    };
+    let mpath = dir.join(tandem_study::manifest::FILE_NAME);
+    let Ok(m) = tandem_study::Manifest::load(&mpath) else {
+        return String::new();
+    };
+    let file = file.to_string_lossy();
+    tandem_study::report::recordings(&m)
+        .iter()
+        .find(|r| r.file == file)
+        .map_or("unlisted".to_string(), |r| r.status.as_str().to_string())
 }

@@ -1,7 +1,9 @@
 //! # tandem-export — recordings out to the tools analysts use
 //!
 //! `tandem export REC|DIR --format csv|parquet` writes one row per recorded input: time,
-//! pose, velocity, the guidance sent, α and disagreement, the intent probability of every
+//! the recording's status in its study (from the manifest: a redone or partial attempt is
+//! told apart from the trial that counts) and its device, pose, velocity, the guidance sent,
+//! α and disagreement, the intent probability of every
 //! border of the scene, place and step, the tick's events, rejected inputs marked, and the
 //! recording's study labels ([`table`] lists the columns).
 //!
@@ -19,7 +21,7 @@ pub mod export;
 mod sink;
 pub mod table;
 
-pub use export::{DirExport, Exported, Format, export_dir, export_file};
+pub use export::{DirExport, Exported, Format, export_dir, export_file, study_status};
 pub use sink::BATCH_ROWS;
 pub use table::{Column, ColumnType, Layout};
 

@@ -76,9 +76,17 @@ impl TableSink for CsvSink {
                 }
                 &self.field
             }
-            Cell::Int(v) => {
+            Cell::Int(v) | Cell::NullableInt(Some(v)) => {
                 let _ = write!(self.field, "{v}");
                 &self.field
+            }
+            Cell::NullableInt(None) | Cell::NullableBool(None) => "",
+            Cell::NullableBool(Some(b)) => {
+                if b {
+                    "true"
+                } else {
+                    "false"
+                }
             }
             Cell::Bool(b) => {
                 if b {
@@ -129,8 +137,12 @@ impl Builder {
     fn new(ty: ColumnType) -> Builder {
         match ty {
             ColumnType::Float => Builder::Float(Float64Builder::with_capacity(BATCH_ROWS)),
-            ColumnType::Int => Builder::Int(Int64Builder::with_capacity(BATCH_ROWS)),
-            ColumnType::Bool => Builder::Bool(BooleanBuilder::with_capacity(BATCH_ROWS)),
+            ColumnType::Int | ColumnType::NullableInt => {
+                Builder::Int(Int64Builder::with_capacity(BATCH_ROWS))
+            }
+            ColumnType::Bool | ColumnType::NullableBool => {
+                Builder::Bool(BooleanBuilder::with_capacity(BATCH_ROWS))
+            }
             ColumnType::Text => Builder::Text(StringBuilder::with_capacity(BATCH_ROWS, 0)),
         }
     }
@@ -140,7 +152,9 @@ impl Builder {
         match (self, cell) {
             (Builder::Float(b), Cell::Float(v)) => b.append_option(v),
             (Builder::Int(b), Cell::Int(v)) => b.append_value(v),
+            (Builder::Int(b), Cell::NullableInt(v)) => b.append_option(v),
             (Builder::Bool(b), Cell::Bool(v)) => b.append_value(v),
+            (Builder::Bool(b), Cell::NullableBool(v)) => b.append_option(v),
             (Builder::Text(b), Cell::Text(v)) => b.append_value(v),
             _ => return false,
         }
@@ -157,12 +171,14 @@ impl Builder {
     }
 }
 
-/// The Arrow type of a column (nullable floats only).
+/// The Arrow type of a column (nullable: floats and the typed labels).
 fn arrow_field(c: &Column) -> Field {
     match c.ty {
         ColumnType::Float => Field::new(&c.name, DataType::Float64, true),
         ColumnType::Int => Field::new(&c.name, DataType::Int64, false),
+        ColumnType::NullableInt => Field::new(&c.name, DataType::Int64, true),
         ColumnType::Bool => Field::new(&c.name, DataType::Boolean, false),
+        ColumnType::NullableBool => Field::new(&c.name, DataType::Boolean, true),
         ColumnType::Text => Field::new(&c.name, DataType::Utf8, false),
     }
 }

@@ -4,7 +4,10 @@
 //! | columns | type | content |
 //! |---|---|---|
 //! | `recording` | text | the recording's path (relative to the exported folder) |
-//! | one per label (`participant`, `condition`, `trial`…) | text | `/session/info` labels, "" when a recording has none |
+//! | `status` | text | from the study manifest (`study.json`) beside the recording: `finished`, `redo`, `partial`, `device-failure` (`tandem_study::report::RecordingStatus`); `unlisted` for a recording the manifest does not know, "" outside a study folder |
+//! | `device` | text | the recording's device (`/session/info`: `sim`, `udp`, `web`) |
+//! | one per label (`participant`, `condition`…) | text | `/session/info` labels, "" when a recording has none |
+//! | labels `practice`; `trial`, `repetition` | bool; int | typed: null when a recording lacks the label or its value does not parse |
 //! | `tick` | int | tick index |
 //! | `time` | float | session time, s |
 //! | `rejected`, `reject_reason` | bool, text | the input was refused (`non_finite`, `outside_workspace`, `time_backwards`, `time_jump`) |
@@ -31,8 +34,12 @@ pub enum ColumnType {
     Float,
     /// 64-bit signed integer.
     Int,
+    /// 64-bit signed integer, nullable.
+    NullableInt,
     /// Boolean.
     Bool,
+    /// Boolean, nullable.
+    NullableBool,
     /// UTF-8 text ("" for none).
     Text,
 }
@@ -53,8 +60,12 @@ pub enum Cell<'a> {
     Float(Option<f64>),
     /// An integer.
     Int(i64),
+    /// An integer or null.
+    NullableInt(Option<i64>),
     /// A boolean.
     Bool(bool),
+    /// A boolean or null.
+    NullableBool(Option<bool>),
     /// Text.
     Text(&'a str),
 }
@@ -98,6 +109,25 @@ pub const FIXED: [(&str, ColumnType); 33] = {
         ("events", Text),
     ]
 };
+
+/// The columns after `recording`, before the labels: the recording's fate in its study and
+/// its device.
+pub const RECORDING_COLUMNS: [&str; 2] = ["status", "device"];
+
+/// Labels written as typed columns (the others are text).
+pub const TYPED_LABELS: [(&str, ColumnType); 3] = [
+    ("practice", ColumnType::NullableBool),
+    ("trial", ColumnType::NullableInt),
+    ("repetition", ColumnType::NullableInt),
+];
+
+/// The column type of label `key`.
+pub fn label_type(key: &str) -> ColumnType {
+    TYPED_LABELS
+        .iter()
+        .find(|(k, _)| *k == key)
+        .map_or(ColumnType::Text, |(_, t)| *t)
+}
 
 /// Prefix of the per-border intent columns.
 pub const INTENT_PREFIX: &str = "intent_";
@@ -148,8 +178,9 @@ impl Layout {
         borders.dedup();
         let width = borders.last().map_or(1, |b| b.id.to_string().len());
         let mut columns = vec![col("recording", ColumnType::Text)];
+        columns.extend(RECORDING_COLUMNS.iter().map(|n| col(n, ColumnType::Text)));
         for k in &labels {
-            columns.push(col(&label_column(k), ColumnType::Text));
+            columns.push(col(&label_column(k), label_type(k)));
         }
         columns.extend(FIXED.iter().map(|(n, t)| col(n, *t)));
         for b in &borders {
@@ -180,6 +211,7 @@ fn col(name: &str, ty: ColumnType) -> Column {
 /// with a fixed or intent column.
 pub fn label_column(key: &str) -> String {
     let clash = key == "recording"
+        || RECORDING_COLUMNS.contains(&key)
         || key.starts_with(INTENT_PREFIX)
         || key.starts_with("label_")
         || FIXED.iter().any(|(n, _)| *n == key);
@@ -201,7 +233,9 @@ pub trait TableSink {
 /// Turns the decoded ticks of one recording into rows of a [`Layout`].
 pub struct RowWriter<'a> {
     recording: String,
-    labels: Vec<String>,
+    status: String,
+    device: String,
+    labels: Vec<LabelCell>,
     model: &'a EnvironmentModel,
     /// Border index in the model → position among the layout's border columns.
     slots: Vec<Option<usize>>,
@@ -210,11 +244,48 @@ pub struct RowWriter<'a> {
     last_accepted: Option<(f64, [f64; 3])>,
 }
 
+/// A label's value, typed as its column.
+#[derive(Clone, Debug, PartialEq)]
+enum LabelCell {
+    Text(String),
+    Int(Option<i64>),
+    Bool(Option<bool>),
+}
+
+impl LabelCell {
+    fn of(key: &str, value: Option<&String>) -> LabelCell {
+        match label_type(key) {
+            ColumnType::NullableInt => LabelCell::Int(value.and_then(|v| v.trim().parse().ok())),
+            ColumnType::NullableBool => LabelCell::Bool(value.and_then(|v| v.trim().parse().ok())),
+            _ => LabelCell::Text(value.cloned().unwrap_or_default()),
+        }
+    }
+
+    fn cell(&self) -> Cell<'_> {
+        match self {
+            LabelCell::Text(t) => Cell::Text(t),
+            LabelCell::Int(v) => Cell::NullableInt(*v),
+            LabelCell::Bool(v) => Cell::NullableBool(*v),
+        }
+    }
+}
+
+/// What a row says of its recording besides the ticks.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RecordingInfo {
+    /// Path relative to the exported folder.
+    pub name: String,
+    /// Fate in its study (`finished`, `redo`…; see the module documentation).
+    pub status: String,
+    /// Device.
+    pub device: String,
+}
+
 impl<'a> RowWriter<'a> {
     /// Rows of recording `recording` (its `labels`) in `model`, laid out as `layout`.
     pub fn new(
         layout: &Layout,
-        recording: &str,
+        recording: &RecordingInfo,
         labels: &BTreeMap<String, String>,
         model: &'a EnvironmentModel,
     ) -> RowWriter<'a> {
@@ -223,11 +294,13 @@ impl<'a> RowWriter<'a> {
             .map(|k| layout.borders.binary_search(k).ok())
             .collect();
         RowWriter {
-            recording: recording.to_string(),
+            recording: recording.name.clone(),
+            status: recording.status.clone(),
+            device: recording.device.clone(),
             labels: layout
                 .labels
                 .iter()
-                .map(|k| labels.get(k).cloned().unwrap_or_default())
+                .map(|k| LabelCell::of(k, labels.get(k)))
                 .collect(),
             model,
             slots,
@@ -245,8 +318,10 @@ impl<'a> RowWriter<'a> {
         sink: &mut dyn TableSink,
     ) -> Result<(), crate::ExportError> {
         sink.cell(Cell::Text(&self.recording))?;
+        sink.cell(Cell::Text(&self.status))?;
+        sink.cell(Cell::Text(&self.device))?;
         for l in &self.labels {
-            sink.cell(Cell::Text(l))?;
+            sink.cell(l.cell())?;
         }
         sink.cell(Cell::Int(out.tick as i64))?;
         sink.cell(Cell::Float(Some(out.time)))?;

@@ -58,6 +58,16 @@ def main():
     check_columns(ds, "dataset")
     assert types.is_string_dtype(ds["participant"]), ds["participant"].dtype
     assert sorted(ds["participant"].unique()) == ["P01", "P02"], ds["participant"].unique()
+    # Typed study labels (nullable: a recording without them has nulls) and the status column.
+    assert str(ds["practice"].dtype) in ("bool", "boolean", "object"), ds["practice"].dtype
+    assert ds["trial"].dtype in ("float64", "Int64") or str(ds["trial"].dtype) == "Int64", ds["trial"].dtype
+    assert types.is_string_dtype(ds["status"]), ds["status"].dtype
+    per_recording = ds.groupby("recording")["status"].first().to_dict()
+    assert per_recording["P01/01-guided.mcap"] == "finished", per_recording
+    assert per_recording["P01/01-guided.redo-1.mcap"] == "redo", per_recording
+    counted = list(ds[ds["status"] == "finished"]["recording"].unique())
+    assert counted == ["P01/01-guided.mcap"], ("the redo is not counted", counted)
+    assert set(ds["device"].unique()) == {"sim"}, ds["device"].unique()
     assert ds.groupby("recording").size().sum() == ds_rows
 
     print(f"export check: OK ({rows} rows, {len(p.columns)} columns, dataset {len(ds)} rows)")

@@ -174,7 +174,14 @@ fn a_trial_exports_one_row_per_tick_with_every_column() {
     assert_eq!(header, names, "CSV and Parquet have the same columns");
     assert_eq!(rows.len() as u64, ticks);
     // recording, the labels (sorted), the fixed columns, one intent column per border.
-    let mut want = vec!["recording", "condition", "participant", "trial"];
+    let mut want = vec![
+        "recording",
+        "status",
+        "device",
+        "condition",
+        "participant",
+        "trial",
+    ];
     want.extend(tandem_export::table::FIXED.iter().map(|(n, _)| *n));
     let want: Vec<String> = want
         .into_iter()
@@ -190,6 +197,18 @@ fn a_trial_exports_one_row_per_tick_with_every_column() {
     assert_eq!(ty("rejected"), DataType::Boolean);
     assert_eq!(ty("place"), DataType::Utf8);
     assert_eq!(ty("participant"), DataType::Utf8);
+    assert_eq!(ty("trial"), DataType::Int64, "typed label");
+    assert_eq!(ty("status"), DataType::Utf8);
+    let trial = batch
+        .column_by_name("trial")
+        .unwrap()
+        .as_primitive::<Int64Type>();
+    assert!((0..trial.len()).all(|i| trial.value(i) == 2));
+    assert!(texts(&batch, "device").iter().all(|d| d == "sim"));
+    assert!(
+        texts(&batch, "status").iter().all(String::is_empty),
+        "no study manifest beside it"
+    );
 
     // Values against the decoded recording, tick by tick.
     let ticks_read = decoded(&rec);
@@ -361,6 +380,19 @@ fn a_folder_is_one_dataset_with_study_labels() {
             ("block", "1"),
         ],
     );
+    // P01's folder is a study participant's: its trial and a redone attempt of it.
+    let redo = record(
+        &src.join("P01/01-guided.redo-1.mcap"),
+        0.2,
+        &[
+            ("participant", "P01"),
+            ("condition", "guided"),
+            ("practice", "false"),
+            ("trial", "1"),
+            ("repetition", "1"),
+        ],
+    );
+    write_manifest(&src.join("P01"));
     let out = d.join("out");
     let r = export_dir(&src, &out, Format::Parquet).unwrap();
     assert!(r.failed.is_empty(), "{:?}", r.failed);
@@ -369,11 +401,36 @@ fn a_folder_is_one_dataset_with_study_labels() {
         files,
         [
             (out.join("P01/01-guided.parquet"), a),
+            (out.join("P01/01-guided.redo-1.parquet"), redo),
             (out.join("P02/01-unguided.parquet"), b)
         ]
     );
     let (pa, _) = read_parquet(&files[0].0);
-    let (pb, _) = read_parquet(&files[1].0);
+    let (pr, _) = read_parquet(&files[1].0);
+    let (pb, _) = read_parquet(&files[2].0);
+    assert_eq!(texts(&pa, "status")[0], "finished");
+    assert_eq!(
+        texts(&pr, "status")[0],
+        "redo",
+        "the redone attempt is told apart"
+    );
+    assert_eq!(texts(&pb, "status")[0], "", "no manifest in P02's folder");
+    let schema = pr.schema();
+    assert_eq!(
+        schema.field_with_name("practice").unwrap().data_type(),
+        &DataType::Boolean
+    );
+    assert_eq!(
+        schema.field_with_name("repetition").unwrap().data_type(),
+        &DataType::Int64
+    );
+    let practice = pr.column_by_name("practice").unwrap().as_boolean();
+    assert!(!practice.value(0) && practice.is_valid(0));
+    let pa_practice = pa.column_by_name("practice").unwrap();
+    assert!(
+        pa_practice.is_null(0),
+        "a recording without the label: null"
+    );
     assert_eq!(
         pa.schema().fields(),
         pb.schema().fields(),
@@ -392,7 +449,29 @@ fn a_folder_is_one_dataset_with_study_labels() {
     std::fs::create_dir_all(&empty).unwrap();
     let err = export_dir(&empty, &out, Format::Csv).unwrap_err();
     assert!(err.to_string().contains("no recording"), "{err}");
-    check_with_pandas(&d, &src, &out, a + b);
+    check_with_pandas(&d, &src, &out, a + redo + b);
+}
+
+/// A participant manifest listing `01-guided.mcap` as finished and
+/// `01-guided.redo-1.mcap` as set aside by a redo.
+fn write_manifest(dir: &Path) {
+    let record = |file: &str| {
+        serde_json::json!({
+            "index": 1, "file": file, "seed": 7, "condition": "guided", "practice": false,
+            "status": "finished", "ended_by": "duration", "started_unix_s": 1
+        })
+    };
+    let m = serde_json::json!({
+        "format": "tandem-study-manifest/1", "study": "s", "study_file": "s.toml",
+        "study_digest": "0", "participant": "P01", "device": "sim",
+        "sequence": [{ "index": 1, "condition": "guided", "practice": false, "repetition": 1,
+                       "seed": 7, "file": "01-guided.mcap" }],
+        "trials": [record("01-guided.mcap")],
+        "discarded": [{ "index": 1, "file": "01-guided.redo-1.mcap", "reason": "redo: test",
+                        "record": record("01-guided.mcap") }],
+        "complete": true, "created_unix_s": 1, "updated_unix_s": 1
+    });
+    std::fs::write(dir.join("study.json"), m.to_string()).unwrap();
 }
 
 /// True if pandas and pyarrow are importable; in CI a missing one fails.
