@@ -154,13 +154,19 @@ fn read_csv(path: &Path) -> Vec<BTreeMap<String, String>> {
         .collect()
 }
 
+/// `cell` is `a` to the report's trial precision (12 significant digits).
 fn close(a: Option<f64>, cell: &str, what: &str) {
+    close_to(a, cell, what, 1e-9);
+}
+
+/// `cell` is `a` within `rel` (relative; absolute below 1).
+fn close_to(a: Option<f64>, cell: &str, what: &str, rel: f64) {
     match a {
         None => assert!(cell.is_empty(), "{what}: expected empty, got {cell}"),
         Some(a) => {
             let b: f64 = cell.parse().unwrap_or_else(|_| panic!("{what}: '{cell}'"));
             assert!(
-                (a - b).abs() <= 1e-9 * a.abs().max(1.0),
+                (a - b).abs() <= rel * a.abs().max(1.0),
                 "{what}: {a} vs {b}"
             );
         }
@@ -292,9 +298,10 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
                 && svg.contains("xmlns=\"http://www.w3.org/2000/svg\"")
                 && svg.trim_end().ends_with("</svg>")
         );
+        // A dot per participant and condition with a value, and the legend's dot.
         assert_eq!(
             svg.matches("<circle").count(),
-            if m == "time_to_goal_s" { 3 } else { 6 },
+            if m == "time_to_goal_s" { 3 + 1 } else { 6 + 1 },
             "{m}"
         );
     }
@@ -337,15 +344,17 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
         );
         for (k, col) in METRIC_COLUMNS.iter().enumerate() {
             let vals: Vec<f64> = cell.iter().filter_map(|s| metric_values(s)[k]).collect();
-            close(
+            // Statistics are written with 6 significant digits.
+            close_to(
                 mean(&vals),
                 &row[&format!("{col}_mean")],
                 &format!("{row:?} {col}"),
+                1e-5,
             );
         }
     }
     let md = std::fs::read_to_string(out_dir.join("report.md")).unwrap();
-    assert!(md.contains("| P02 / unguided (2, 0) |"), "{md}");
+    assert!(md.contains("| P02 | sim | unguided | 2 | 0 |"), "{md}");
     assert!(md.contains("![Path length](path_length_m.svg)"));
 
     // With a variant that changes nothing, the replayed metrics equal the recorded ones; the
@@ -529,6 +538,29 @@ fn the_operator_pauses_between_trials_stops_and_redoes() {
     let out = ok(&study_run(&study, &rec, "P02", &["--unattended"]));
     assert!(out.contains("5/5 trials"), "{out}");
     assert_eq!(manifest(&pdir.join("study.json"))["complete"], true);
+    // The report counts trial 2 once and lists the redone attempt with its reason.
+    let out_dir = d.join("report");
+    let text = ok(&tandem()
+        .args(["study", "report"])
+        .arg(&study)
+        .arg("--recordings")
+        .arg(&rec)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap());
+    assert!(
+        text.contains(
+            "4 trials of 1 participant (device: sim); excluded recordings: practice 1, redone 1"
+        ),
+        "{text}"
+    );
+    assert_eq!(read_csv(&out_dir.join("trials.csv")).len(), 4);
+    let excluded = read_csv(&out_dir.join("excluded.csv"));
+    let redo: Vec<_> = excluded.iter().filter(|r| r["reason"] == "redo").collect();
+    assert_eq!(redo.len(), 1, "{excluded:?}");
+    assert_eq!(redo[0]["trial"], "2");
+    assert_eq!(redo[0]["detail"], "redo: participant sneezed");
 }
 
 #[test]

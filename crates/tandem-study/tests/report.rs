@@ -207,8 +207,8 @@ fn the_report_counts_participants_compares_pairs_and_lists_exclusions() {
     assert_eq!(rep.participants_with_trials(), 3);
     assert!(
         rep.headline().starts_with(
-            "12 trials of 3 participants (device: sim); excluded: 4 practice, 1 redone, 1 \
-             partial, 1 device failures"
+            "12 trials of 3 participants (device: sim); excluded recordings: practice 4, \
+             redone 1, partial 1, device failure 1"
         ),
         "{}",
         rep.headline()

@@ -369,9 +369,14 @@ impl Report {
             format!(" (device: {})", self.devices.join(", "))
         };
         let count = |r: &str| self.excluded.iter().filter(|e| e.reason == r).count();
+        let participants = if with == 1 {
+            "participant"
+        } else {
+            "participants"
+        };
         format!(
-            "{} trials of {with} participants{devices}; excluded: {} practice, {} redone, {} \
-             partial, {} device failures",
+            "{} trials of {with} {participants}{devices}; excluded recordings: practice {}, \
+             redone {}, partial {}, device failure {}",
             self.trials.len(),
             count("practice"),
             count("redo"),
