@@ -398,6 +398,7 @@ impl PairedChart {
                 .draw()?;
             self.draw_subjects(&mut chart)?;
             self.draw_means(&mut chart)?;
+            self.draw_no_data(&mut chart, lo + 0.03 * (hi - lo))?;
             self.draw_legend(&side)?;
             root.present()?;
         }
@@ -490,6 +491,25 @@ impl PairedChart {
             }
             chart.draw_series(parts)?;
         }
+        Ok(())
+    }
+
+    /// "no data" over the conditions where no participant has a value.
+    fn draw_no_data<'a, DB: DrawingBackend + 'a>(
+        &self,
+        chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+        y: f64,
+    ) -> Result<(), ReportError> {
+        let empty = (0..self.conditions.len()).filter(|c| {
+            self.subjects
+                .iter()
+                .all(|s| s.values.get(*c).copied().flatten().is_none())
+        });
+        let style = (FONT, 14)
+            .into_font()
+            .color(&GREY)
+            .pos(Pos::new(HPos::Center, VPos::Bottom));
+        chart.draw_series(empty.map(|c| Text::new("no data", (c as f64, y), style.clone())))?;
         Ok(())
     }
 
