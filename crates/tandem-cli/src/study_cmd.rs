@@ -8,16 +8,18 @@
 use crate::args::{DeviceArgs, DeviceKind};
 use crate::prompt::Prompt;
 use crate::run;
-use anyhow::{Context, Result, bail};
-use std::collections::BTreeMap;
+use anyhow::{Context, Result};
 use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tandem_device::web::{DEFAULT_INPUT_RATE_HZ, WebStation};
-use tandem_runner::RunSpec;
-use tandem_study::manifest::{self, Discarded, Manifest, TrialRecord, TrialStatus, aside_name};
-use tandem_study::{Condition, PlannedTrial, Study};
+use tandem_runner::{RunReport, RunSpec};
+use tandem_study::study_runner::BoxError;
+use tandem_study::{
+    Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunner,
+    StudyStop, TrialOutcome, TrialRun, TrialRunner,
+};
 
 /// Arguments of `tandem study run`.
 #[derive(Clone, Debug, clap::Args)]
@@ -59,116 +61,84 @@ pub struct StudyReportArgs {
     pub include_device_failures: bool,
 }
 
-/// The operator's answer at a pause.
-enum Answer {
-    Start,
-    /// Redo the last finished trial, for this reason.
-    Redo(String),
-    Stop,
+/// The experimenter at the terminal: asked before each trial (unless `--unattended` or the
+/// operator page drives), told what happened on standard output.
+struct Terminal {
+    prompt: Option<Prompt>,
+    total: usize,
 }
 
-/// Moves an existing participant folder aside as `<participant>.replaced-N`.
-fn set_aside(dir: &Path) -> Result<PathBuf> {
-    let name = dir
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let parent = dir.parent().unwrap_or(Path::new("."));
-    let to = (1..)
-        .map(|n| parent.join(format!("{name}.replaced-{n}")))
-        .find(|p| !p.exists())
-        .unwrap_or_else(|| parent.join(format!("{name}.replaced")));
-    std::fs::rename(dir, &to).with_context(|| format!("cannot move {} aside", dir.display()))?;
-    Ok(to)
-}
-
-/// Loads the participant's manifest, or starts a new one; applies `--force`.
-fn open_manifest(
-    a: &StudyRunArgs,
-    study: &Study,
-    sequence: &[PlannedTrial],
-    dir: &Path,
-) -> Result<Manifest> {
-    let mpath = dir.join(manifest::FILE_NAME);
-    let device = a.device.device.name();
-    if !mpath.exists() {
-        return Ok(Manifest::new(
-            study,
-            &a.participant,
-            device,
-            sequence.to_vec(),
-            now_unix_s(),
-        ));
+impl Operator for Terminal {
+    fn ask(&mut self, m: &Manifest, next: &PlannedTrial, instructions: &str) -> Answer {
+        match self.prompt.as_mut() {
+            Some(p) => ask(p, m, next, instructions),
+            None => Answer::Start,
+        }
     }
-    let refusal = match Manifest::load(&mpath) {
-        Err(e) => Err(format!("{e}")),
-        Ok(m) => {
-            if m.study != study.id || m.participant != a.participant {
-                Err(format!(
-                    "{} belongs to study '{}', participant '{}'",
-                    mpath.display(),
-                    m.study,
-                    m.participant
-                ))
-            } else if m.study_digest != study.digest {
-                Err(format!(
-                    "the study file {} changed since participant {} started (manifest {}); the recorded \
-                     trials followed the old protocol",
-                    study.file.display(),
-                    a.participant,
-                    mpath.display()
-                ))
-            } else if m.sequence != sequence {
-                Err(format!(
-                    "the planned sequence of participant {} differs from the one in {} (a different Tandem version?)",
-                    a.participant,
-                    mpath.display()
-                ))
-            } else if m.complete {
-                Err(format!(
-                    "participant {} already finished study '{}' ({} trials in {})",
-                    a.participant,
-                    study.id,
-                    m.sequence.len(),
-                    dir.display()
-                ))
+
+    fn tell(&mut self, event: &StudyEvent<'_>) {
+        println!("{}", event_text(event, self.total));
+    }
+}
+
+/// What the terminal says of `event`.
+fn event_text(event: &StudyEvent<'_>, total: usize) -> String {
+    match event {
+        StudyEvent::Replaced { why, to } => {
+            format!("{why}: --force, previous folder moved to {}", to.display())
+        }
+        StudyEvent::Rerun {
+            index,
+            crashed,
+            kept_as,
+        } => {
+            let how = if *crashed {
+                "did not finish (the runner died)"
             } else {
-                Ok(m)
-            }
+                "was interrupted"
+            };
+            let kept = kept_as.map_or(String::new(), |f| {
+                format!("\n  its partial recording is kept as {f}")
+            });
+            format!("trial {index} {how}: it is run again from the start{kept}")
         }
-    };
-    match refusal {
-        Ok(mut m) => {
-            m.device = device.to_string();
-            Ok(m)
+        StudyEvent::Redo { index, kept_as } => {
+            format!("trial {index} will be run again; its recording is kept as {kept_as}")
         }
-        Err(why) if a.force => {
-            let to = set_aside(dir)?;
-            println!("{why}: --force, previous folder moved to {}", to.display());
-            Ok(Manifest::new(
-                study,
-                &a.participant,
-                device,
-                sequence.to_vec(),
-                now_unix_s(),
-            ))
-        }
-        Err(why) => bail!(
-            "{why}. Nothing was changed; --force starts the participant over (the old folder is kept, renamed)"
+        StudyEvent::DeviceFailed {
+            trial,
+            outcome,
+            kept_as,
+        } => format!(
+            "trial {} ({}) ended by {}: it will be run again; the attempt is kept as {kept_as}",
+            trial.index, trial.condition, outcome.ended_by
         ),
+        StudyEvent::TrialEnded {
+            trial,
+            outcome,
+            record,
+        } => trial_line(trial, outcome, record, total),
     }
 }
 
-/// Moves `file` (in `dir`) aside as `<stem>.<tag>-N.mcap` if it exists; returns the new name.
-fn move_aside(dir: &Path, file: &str, tag: &str) -> Result<Option<String>> {
-    let p = dir.join(file);
-    if !p.exists() {
-        return Ok(None);
-    }
-    let to = aside_name(dir, file, tag);
-    std::fs::rename(&p, &to).with_context(|| format!("cannot move {} aside", p.display()))?;
-    manifest::sync_dir(dir)?;
-    Ok(to.file_name().map(|s| s.to_string_lossy().to_string()))
+/// `trial 03/12 firm: goal after 8.412 s, 8412 ticks, 2 re-plans -> …/03-firm.mcap`.
+fn trial_line(t: &PlannedTrial, o: &TrialOutcome, record: &Path, total: usize) -> String {
+    let width = total.to_string().len().max(2);
+    format!(
+        "trial {:0width$}/{total} {}{}: {} after {:.3} s, {} ticks, {} re-plans -> {}",
+        t.index,
+        t.condition,
+        if t.practice { " (practice)" } else { "" },
+        if o.goal_reached {
+            "goal".to_string()
+        } else {
+            format!("ended by {}", o.ended_by)
+        },
+        o.duration_s,
+        o.ticks,
+        o.plans.saturating_sub(1),
+        record.display()
+    )
 }
 
 /// Asks the experimenter what to do before trial `next` (its instructions shown); only a key
@@ -223,275 +193,140 @@ pub struct StudyRunOutcome {
     pub interrupted: bool,
 }
 
-/// Runs `tandem study run`.
-pub fn study_run(args: &StudyRunArgs) -> Result<StudyRunOutcome> {
-    // `--bind` with port 0 becomes the port the first trial was given, so that a UDP device
-    // finds every later trial of the study where it found the first.
-    let mut a = args.clone();
-    let study = Study::load(&a.study)?;
-    study.check_participant(&a.participant)?;
-    let sequence = study.sequence(&a.participant)?;
-    let dir = a.recordings.join(&study.id).join(&a.participant);
-    let mpath = dir.join(manifest::FILE_NAME);
-    let mut out = String::new();
-    let mut m = open_manifest(&a, &study, &sequence, &dir)?;
-    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+/// Each trial a recorded session of `tandem-runner`, set up in memory from its condition.
+struct SessionTrials<'a> {
+    /// The arguments; `--bind` with port 0 becomes the port the first trial was given, so
+    /// that a UDP device finds every later trial where it found the first.
+    args: StudyRunArgs,
+    study: &'a Study,
+    station: Option<Arc<WebStation>>,
+    stop: Arc<AtomicBool>,
+    in_trial: Arc<AtomicBool>,
+    status_line: bool,
+    last: Option<RunReport>,
+}
 
-    // Trials left `running` (the runner died) or `interrupted` (Ctrl-C) are run again from
-    // scratch; their recordings are kept as `<nn>-<condition>.partial-N.mcap`.
-    let stale: Vec<u32> = m
-        .trials
-        .iter()
-        .filter(|t| t.status != TrialStatus::Finished)
-        .map(|t| t.index)
-        .collect();
-    for index in stale {
-        let Some(rec) = m.take_record(index) else {
-            continue;
+impl TrialRunner for SessionTrials<'_> {
+    fn run(&mut self, t: &TrialRun<'_>) -> Result<TrialOutcome, BoxError> {
+        let at = (self.station.as_ref(), self.study, t.total);
+        let spec = trial_spec(&self.args, t, self.status_line, at)
+            .map_err(|e| BoxError::from(crate::exit::message(&e)))?;
+        self.in_trial.store(true, Ordering::SeqCst);
+        let result = run::execute(spec, None, &self.stop);
+        self.in_trial.store(false, Ordering::SeqCst);
+        let rep = result.map_err(|e| BoxError::from(crate::exit::message(&e)))?;
+        if self.args.device.device == DeviceKind::Udp {
+            self.args.device.bind = rep.device_address.or(self.args.device.bind);
+        }
+        let outcome = TrialOutcome {
+            ended_by: rep.ended_by.clone(),
+            ticks: rep.ticks,
+            duration_s: rep.duration_s,
+            goal_reached: rep.goal_reached,
+            plans: rep.plans,
         };
-        let (reason, how) = if rec.status == TrialStatus::Running {
-            ("crashed", "did not finish (the runner died)")
-        } else {
-            ("interrupted", "was interrupted")
-        };
-        println!("trial {index} {how}: it is run again from the start");
-        if let Some(file) = move_aside(&dir, &rec.file, "partial")? {
-            println!("  its partial recording is kept as {file}");
-            m.discarded.push(Discarded {
-                index,
-                file,
-                reason: reason.to_string(),
-                record: Some(rec),
-            });
+        self.last = Some(rep);
+        Ok(outcome)
+    }
+
+    fn ended(&mut self, _: &TrialOutcome, more: bool) {
+        if let (Some(st), Some(rep)) = (&self.station, &self.last) {
+            run::tell_ended(st, rep, more);
         }
     }
-    m.save(&mpath, now_unix_s())?;
+}
 
-    // Ctrl-C: during a trial it ends the trial (closed recording, re-run on resume); between
-    // trials it exits at once (the manifest is always consistent there).
+/// Ctrl-C: during a trial it ends the trial (closed recording, re-run on resume); between
+/// trials it exits at once (the manifest is always consistent there).
+fn install_ctrl_c(stop: &Arc<AtomicBool>, in_trial: &Arc<AtomicBool>) -> Result<()> {
+    let (stop, in_trial) = (Arc::clone(stop), Arc::clone(in_trial));
+    ctrlc::set_handler(move || {
+        if in_trial.load(Ordering::SeqCst) {
+            stop.store(true, Ordering::SeqCst);
+        } else {
+            eprintln!(
+                "\ninterrupted between trials; nothing is lost, run the same command to resume"
+            );
+            std::process::exit(130);
+        }
+    })
+    .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))
+}
+
+/// Runs `tandem study run`.
+pub fn study_run(a: &StudyRunArgs) -> Result<StudyRunOutcome> {
+    let study = Study::load(&a.study)?;
+    let cfg = StudyRunConfig {
+        participant: &a.participant,
+        device: a.device.device.name(),
+        root: &a.recordings,
+        force: a.force,
+        now_unix_s,
+    };
+    let mut terminal = Terminal {
+        prompt: None,
+        total: 0,
+    };
+    let mut runner = StudyRunner::open(&study, &cfg, &mut terminal)?;
+    terminal.total = runner.manifest().sequence.len();
     let stop = Arc::new(AtomicBool::new(false));
     let in_trial = Arc::new(AtomicBool::new(false));
-    {
-        let (stop, in_trial) = (Arc::clone(&stop), Arc::clone(&in_trial));
-        ctrlc::set_handler(move || {
-            if in_trial.load(Ordering::SeqCst) {
-                stop.store(true, Ordering::SeqCst);
-            } else {
-                eprintln!(
-                    "\ninterrupted between trials; nothing is lost, run the same command to resume"
-                );
-                std::process::exit(130);
-            }
-        })
-        .map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
-    }
-
-    let total = m.sequence.len();
-    let width = total.to_string().len().max(2);
-    let mut stopped: Option<&str> = None;
-    let status_line = !a.unattended && std::io::stderr().is_terminal();
+    install_ctrl_c(&stop, &in_trial)?;
     // With the operator page, its Ready button starts each trial (no prompt here).
     let station = (a.device.device == DeviceKind::Web)
         .then(|| run::open_station(&a.device))
         .transpose()?;
-    let mut prompt = (!a.unattended && station.is_none()).then(Prompt::stdin);
-    while let Some(next) = m.next_unfinished().cloned() {
-        if let Some(prompt) = prompt.as_mut() {
-            let instructions = study
-                .condition(&next.condition)
-                .map_or("", |c| c.instructions.as_str());
-            match ask(prompt, &m, &next, instructions) {
-                Answer::Start => {}
-                Answer::Stop => {
-                    stopped = Some("by the operator");
-                    break;
-                }
-                Answer::Redo(reason) => {
-                    let Some(last) = m.last_finished().map(|l| l.index) else {
-                        continue;
-                    };
-                    let Some(rec) = m.take_record(last) else {
-                        continue;
-                    };
-                    let file = move_aside(&dir, &rec.file, "redo")?.unwrap_or_default();
-                    println!("trial {last} will be run again; its recording is kept as {file}");
-                    m.discarded.push(Discarded {
-                        index: last,
-                        file,
-                        reason,
-                        record: Some(rec),
-                    });
-                    m.save(&mpath, now_unix_s())?;
-                    continue;
-                }
-            }
-        }
-        let Some(cond) = study.condition(&next.condition) else {
-            bail!(
-                "condition '{}' of the manifest is not in the study",
-                next.condition
-            )
-        };
-        // A recording without a finished record (e.g. left by hand) is never overwritten.
-        if let Some(file) = move_aside(&dir, &next.file, "partial")? {
-            m.discarded.push(Discarded {
-                index: next.index,
-                file,
-                reason: "stale".into(),
-                record: None,
-            });
-        }
-        let record = dir.join(&next.file);
-        let started = now_unix_s();
-        let mut rec = TrialRecord {
-            index: next.index,
-            file: next.file.clone(),
-            seed: next.seed,
-            condition: next.condition.clone(),
-            practice: next.practice,
-            status: TrialStatus::Running,
-            ended_by: None,
-            goal_reached: false,
-            ticks: 0,
-            duration_s: 0.0,
-            sha256: None,
-            started_unix_s: started,
-            ended_unix_s: None,
-        };
-        m.set_record(rec.clone());
-        m.save(&mpath, now_unix_s())?;
-
-        let labels = BTreeMap::from([
-            ("study".to_string(), study.id.clone()),
-            ("study_digest".to_string(), study.digest.clone()),
-            ("participant".to_string(), a.participant.clone()),
-            ("condition".to_string(), next.condition.clone()),
-            ("trial".to_string(), next.index.to_string()),
-            ("repetition".to_string(), next.repetition.to_string()),
-            ("practice".to_string(), next.practice.to_string()),
-        ]);
-        let at = (station.as_ref(), &study, total);
-        let spec = trial_spec(&a, cond, &next, record.clone(), labels, status_line, at)?;
-        in_trial.store(true, Ordering::SeqCst);
-        let result = run::execute(spec, None, &stop);
-        in_trial.store(false, Ordering::SeqCst);
-        rec.ended_unix_s = Some(now_unix_s());
-        let rep = match result {
-            Ok(rep) => {
-                if a.device.device == DeviceKind::Udp {
-                    a.device.bind = rep.device_address.or(a.device.bind);
-                }
-                rep
-            }
-            Err(e) => {
-                rec.status = TrialStatus::Interrupted;
-                rec.ended_by = Some(format!("error: {}", crate::exit::message(&e)));
-                m.set_record(rec);
-                m.save(&mpath, now_unix_s())?;
-                return Err(e.context(format!("trial {} ({}) failed", next.index, next.condition)));
-            }
-        };
-        // The recording must be on disk before the manifest says it is finished.
-        let bytes = std::fs::read(&record)
-            .with_context(|| format!("cannot read back {}", record.display()))?;
-        std::fs::File::open(&record)
-            .and_then(|f| f.sync_all())
-            .with_context(|| format!("cannot sync {}", record.display()))?;
-        manifest::sync_dir(&dir)?;
-        rec.ticks = rep.ticks;
-        rec.duration_s = rep.duration_s;
-        rec.goal_reached = rep.goal_reached;
-        rec.ended_by = Some(rep.ended_by.clone());
-        rec.sha256 = Some(manifest::sha256_hex(&bytes));
-        let interrupted = rep.ended_by == "interrupted";
-        let device_failed = rep.ended_by.starts_with("device-");
-        rec.status = if interrupted {
-            TrialStatus::Interrupted
-        } else {
-            TrialStatus::Finished
-        };
-        m.set_record(rec);
-        if device_failed {
-            // The device gave up (the page closed or reloaded, a UDP device went silent):
-            // the attempt is kept aside and the same trial is run again, never counted.
-            if let Some(rec) = m.take_record(next.index) {
-                let file = move_aside(&dir, &rec.file, "device-failure")?.unwrap_or_default();
-                println!(
-                    "trial {} ({}) ended by {}: it will be run again; the attempt is kept as {file}",
-                    next.index, next.condition, rep.ended_by
-                );
-                m.discarded.push(Discarded {
-                    index: next.index,
-                    file,
-                    reason: rep.ended_by.clone(),
-                    record: Some(rec),
-                });
-            }
-        }
-        m.save(&mpath, now_unix_s())?;
-        if let Some(st) = &station {
-            run::tell_ended(st, &rep, m.next_unfinished().is_some() && !interrupted);
-        }
-        if device_failed {
-            continue;
-        }
-        println!(
-            "trial {:0width$}/{total} {}{}: {} after {:.3} s, {} ticks, {} re-plans -> {}",
-            next.index,
-            next.condition,
-            if next.practice { " (practice)" } else { "" },
-            if rep.goal_reached {
-                "goal".to_string()
-            } else {
-                format!("ended by {}", rep.ended_by)
-            },
-            rep.duration_s,
-            rep.ticks,
-            rep.plans.saturating_sub(1),
-            record.display()
-        );
-        if interrupted {
-            stopped = Some("by Ctrl-C (the interrupted trial will be run again)");
-            break;
-        }
-    }
-    let done = m.finished();
-    if let Some(st) = &station {
-        let message = match stopped {
-            None => "All trials are done. Thank you for taking part!",
-            Some(_) => "The experimenter paused the study. Please wait.",
+    terminal.prompt = (!a.unattended && station.is_none()).then(Prompt::stdin);
+    let mut trials = SessionTrials {
+        args: a.clone(),
+        study: &study,
+        station,
+        stop: Arc::clone(&stop),
+        in_trial,
+        status_line: !a.unattended && std::io::stderr().is_terminal(),
+        last: None,
+    };
+    let outcome = runner.run(&mut trials, &mut terminal)?;
+    if let Some(st) = &trials.station {
+        let message = match outcome.stop {
+            StudyStop::Complete => "All trials are done. Thank you for taking part!",
+            _ => "The experimenter paused the study. Please wait.",
         };
         run::tell_done(st, message);
     }
-    match stopped {
-        None => out.push_str(&format!(
-            "participant {} finished study '{}': {done}/{total} trials in {}\n",
-            a.participant,
-            study.id,
-            dir.display()
-        )),
-        Some(how) => out.push_str(&format!(
-            "stopped {how}: {done}/{total} trials finished in {}; run the same command to resume\n",
-            dir.display()
-        )),
-    }
     Ok(StudyRunOutcome {
-        text: out,
+        text: closing_text(&study, &a.participant, &outcome),
         interrupted: stop.load(Ordering::SeqCst),
     })
+}
+
+/// What `tandem study run` says at the end.
+fn closing_text(study: &Study, participant: &str, o: &tandem_study::StudyRunOutcome) -> String {
+    let (done, total, dir) = (o.finished, o.total, o.dir.display());
+    let how = match o.stop {
+        StudyStop::Complete => {
+            return format!(
+                "participant {participant} finished study '{}': {done}/{total} trials in {dir}\n",
+                study.id
+            );
+        }
+        StudyStop::ByOperator => "by the operator",
+        StudyStop::Interrupted => "by Ctrl-C (the interrupted trial will be run again)",
+    };
+    format!(
+        "stopped {how}: {done}/{total} trials finished in {dir}; run the same command to resume\n"
+    )
 }
 
 /// The session of one trial, from its condition (scene, object, configuration override,
 /// script, duration, pacing), held in memory.
 fn trial_spec(
     a: &StudyRunArgs,
-    cond: &Condition,
-    next: &PlannedTrial,
-    record: PathBuf,
-    labels: BTreeMap<String, String>,
+    t: &TrialRun<'_>,
     status: bool,
     at: (Option<&Arc<WebStation>>, &Study, usize),
 ) -> Result<RunSpec> {
+    let (cond, next) = (t.condition, t.trial);
     let (scene, model) = run::load_scene(Some(&cond.scene))?;
     let name = format!("condition '{}'", cond.name);
     // The page sends at 90 Hz unless the condition sets its own rate.
@@ -526,8 +361,8 @@ fn trial_spec(
         config,
         device,
         duration_s: cond.duration_s,
-        record,
-        labels,
+        record: t.record.to_path_buf(),
+        labels: t.labels.clone(),
         build: run::build_stamp(),
         status,
     })

@@ -30,5 +30,5 @@ pub use sequence::{PlannedTrial, trial_seed};
 pub use study::{Condition, Grouping, Order, Study, StudyError};
 pub use study_runner::{
     Answer, Operator, StudyEvent, StudyRunConfig, StudyRunError, StudyRunOutcome, StudyRunner,
-    StudyStop, TrialOutcome, TrialRun, TrialRunner, Unattended,
+    StudyStop, TrialOutcome, TrialRun, TrialRunner,
 };

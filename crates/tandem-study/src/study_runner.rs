@@ -144,18 +144,6 @@ pub trait Operator {
     fn tell(&mut self, event: &StudyEvent<'_>);
 }
 
-/// An operator that never pauses (`--unattended`) and says nothing.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Unattended;
-
-impl Operator for Unattended {
-    fn ask(&mut self, _: &Manifest, _: &PlannedTrial, _: &str) -> Answer {
-        Answer::Start
-    }
-
-    fn tell(&mut self, _: &StudyEvent<'_>) {}
-}
-
 /// Why a study could not be run.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyRunError {
