@@ -95,3 +95,99 @@ pub fn session_end(rec: &Path) -> std::collections::BTreeMap<String, String> {
         .metadata
         .clone()
 }
+
+/// A UDP device (protocol version 2 when it says hello) at `addr`.
+pub struct Dev {
+    pub sock: std::net::UdpSocket,
+    pub addr: String,
+    pub seq: u32,
+}
+
+impl Dev {
+    pub fn new(addr: &str) -> Dev {
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.set_read_timeout(Some(std::time::Duration::from_secs(5)))
+            .unwrap();
+        Dev {
+            sock,
+            addr: addr.to_string(),
+            seq: 0,
+        }
+    }
+
+    pub fn recv(&self) -> Vec<u8> {
+        let mut buf = vec![0u8; 65536];
+        let (n, _) = self.sock.recv_from(&mut buf).unwrap();
+        buf.truncate(n);
+        buf
+    }
+
+    /// Says hello every 50 ms until the trial message comes (20 s at most, as a VR app
+    /// would while the experimenter prepares the trial); anything else that arrives (the
+    /// repeats of the trial before's end message) is skipped.
+    pub fn hello(&self) -> tandem_device::TrialStart {
+        use tandem_device::trial_control::{TRIAL_MAGIC, decode_control, encode_hello};
+        let wait = std::time::Duration::from_millis(50);
+        self.sock.set_read_timeout(Some(wait)).unwrap();
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        let mut buf = vec![0u8; 65536];
+        let trial = loop {
+            assert!(std::time::Instant::now() < deadline, "no trial message");
+            let _ = self.sock.send_to(&encode_hello(2), &self.addr);
+            let Ok((n, _)) = self.sock.recv_from(&mut buf) else {
+                continue;
+            };
+            if let Ok(body) = decode_control(&buf[..n], TRIAL_MAGIC) {
+                break serde_json::from_slice(body).unwrap();
+            }
+        };
+        self.sock
+            .set_read_timeout(Some(std::time::Duration::from_secs(5)))
+            .unwrap();
+        trial
+    }
+
+    /// Sends one pose at `position` with `buttons`; the guidance answering it, or the end
+    /// message if the session ended instead.
+    pub fn pose(
+        &mut self,
+        position: [f64; 3],
+        pressed: u32,
+    ) -> Result<tandem_device::GuidancePacket, tandem_device::TrialEnd> {
+        self.seq += 1;
+        let p = tandem_device::PosePacket {
+            seq: self.seq,
+            // A clock far from zero: session time starts at the first pose anyway.
+            timestamp_ns: 40_000_000_000 + u64::from(self.seq) * 1_000_000,
+            position,
+            orientation: [0.0, 0.0, 0.0, 1.0],
+            buttons: pressed,
+        };
+        self.sock.send_to(&p.encode(), &self.addr).unwrap();
+        self.answer()
+    }
+
+    /// The guidance answering the last pose, or the end message; repeated trial messages
+    /// (answers to extra hellos) are skipped.
+    pub fn answer(&self) -> Result<tandem_device::GuidancePacket, tandem_device::TrialEnd> {
+        loop {
+            let msg = self.recv();
+            if msg.starts_with(&tandem_device::trial_control::TRIAL_MAGIC) {
+                continue;
+            }
+            return match tandem_device::GuidancePacket::decode(&msg) {
+                Ok(g) => Ok(g),
+                Err(_) => Err(self.end_of(&msg)),
+            };
+        }
+    }
+
+    pub fn end_of(&self, msg: &[u8]) -> tandem_device::TrialEnd {
+        let body = tandem_device::trial_control::decode_control(
+            msg,
+            tandem_device::trial_control::END_MAGIC,
+        )
+        .unwrap();
+        serde_json::from_slice(body).unwrap()
+    }
+}

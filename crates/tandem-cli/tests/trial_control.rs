@@ -6,75 +6,8 @@
 
 mod common;
 use common::*;
-use std::net::UdpSocket;
 use std::process::Child;
-use std::time::Duration;
-use tandem_device::trial_control::{self, END_MAGIC, TRIAL_MAGIC, buttons};
-use tandem_device::{GuidancePacket, PosePacket, TrialEnd, TrialStart};
-
-/// A device at `addr`, said hello (or not, `v2` false).
-struct Dev {
-    sock: UdpSocket,
-    addr: String,
-    seq: u32,
-}
-
-impl Dev {
-    fn new(addr: &str) -> Dev {
-        let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        sock.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
-        Dev {
-            sock,
-            addr: addr.to_string(),
-            seq: 0,
-        }
-    }
-
-    fn recv(&self) -> Vec<u8> {
-        let mut buf = vec![0u8; 65536];
-        let (n, _) = self.sock.recv_from(&mut buf).unwrap();
-        buf.truncate(n);
-        buf
-    }
-
-    fn hello(&self) -> TrialStart {
-        self.sock
-            .send_to(&trial_control::encode_hello(2), &self.addr)
-            .unwrap();
-        let msg = self.recv();
-        let body = trial_control::decode_control(&msg, TRIAL_MAGIC).unwrap();
-        serde_json::from_slice(body).unwrap()
-    }
-
-    /// Sends one pose at `position` with `buttons`; the guidance answering it, or the end
-    /// message if the session ended instead.
-    fn pose(&mut self, position: [f64; 3], pressed: u32) -> Result<GuidancePacket, TrialEnd> {
-        self.seq += 1;
-        let p = PosePacket {
-            seq: self.seq,
-            // A clock far from zero: session time starts at the first pose anyway.
-            timestamp_ns: 40_000_000_000 + u64::from(self.seq) * 1_000_000,
-            position,
-            orientation: [0.0, 0.0, 0.0, 1.0],
-            buttons: pressed,
-        };
-        self.sock.send_to(&p.encode(), &self.addr).unwrap();
-        self.answer()
-    }
-
-    fn answer(&self) -> Result<GuidancePacket, TrialEnd> {
-        let msg = self.recv();
-        match GuidancePacket::decode(&msg) {
-            Ok(g) => Ok(g),
-            Err(_) => Err(self.end_of(&msg)),
-        }
-    }
-
-    fn end_of(&self, msg: &[u8]) -> TrialEnd {
-        let body = trial_control::decode_control(msg, END_MAGIC).unwrap();
-        serde_json::from_slice(body).unwrap()
-    }
-}
+use tandem_device::trial_control::buttons;
 
 fn start_run(rec: &std::path::Path, extra: &[&str]) -> (Child, String) {
     let mut cmd = tandem();
