@@ -104,6 +104,33 @@ pub fn load_script(path: Option<&Path>) -> Result<OperatorScript> {
     })
 }
 
+/// The operator script file `path` (the default script without one), checked against the
+/// scene: an intent naming a border or place the scene does not have is an error naming the
+/// script file.
+pub fn load_script_for(
+    path: Option<&Path>,
+    model: &EnvironmentModel,
+    object: &str,
+    config: &SessionConfig,
+) -> Result<OperatorScript> {
+    let script = load_script(path)?;
+    let checked = tandem_session::SimulatedOperator::new(
+        model,
+        object,
+        &script,
+        0,
+        config.rate_hz,
+        config.planner.force_limit,
+    );
+    match (checked, path) {
+        (Err(tandem_session::operator::OperatorError::UnknownObject(_)), _) | (Ok(_), _) => {
+            Ok(script)
+        }
+        (Err(e), Some(p)) => Err(anyhow::Error::new(e).context(p.display().to_string())),
+        (Err(e), None) => Err(e.into()),
+    }
+}
+
 /// This build's version and git revision.
 pub fn build_stamp() -> BuildStamp {
     BuildStamp {
@@ -314,7 +341,10 @@ pub fn run_cmd(c: &RunCmd, stop: &AtomicBool) -> Result<RunReport> {
     // The page sends at the session's rate: 90 Hz by default, a headset's display rate.
     let rate = c.rate.or(web.then_some(DEFAULT_INPUT_RATE_HZ));
     let config = load_config(c.config.as_deref(), rate)?;
-    let script = load_script(c.script.as_deref())?;
+    let script = match c.device.device {
+        DeviceKind::Sim => load_script_for(c.script.as_deref(), &model, &c.setup.object, &config)?,
+        DeviceKind::Udp | DeviceKind::Web => load_script(c.script.as_deref())?,
+    };
     let station = web.then(|| open_station(&c.device)).transpose()?;
     let trial = TrialContext {
         model: &model,

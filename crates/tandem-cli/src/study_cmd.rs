@@ -334,7 +334,12 @@ fn trial_spec(
         toml::from_str::<toml::Table>(&cond.config_toml).is_ok_and(|t| t.contains_key("rate_hz"));
     let rate = (at.0.is_some() && !sets_rate).then_some(DEFAULT_INPUT_RATE_HZ);
     let config = run::config_with(Some((&name, &cond.config_toml)), rate)?;
-    let script = run::load_script(cond.script.as_deref())?;
+    let script = match a.device.device {
+        DeviceKind::Sim => {
+            run::load_script_for(cond.script.as_deref(), &model, &cond.object, &config)?
+        }
+        DeviceKind::Udp | DeviceKind::Web => run::load_script(cond.script.as_deref())?,
+    };
     let (station, study, total) = at;
     let trial = run::TrialContext {
         model: &model,

@@ -94,3 +94,56 @@ fn view_writes_each_cause_once() {
     assert_eq!(e.matches("not an MCAP file").count(), 1, "{e}");
     assert_eq!(e.matches("bad.mcap").count(), 1, "{e}");
 }
+
+#[test]
+fn huge_values_print_short_and_configuration_errors_name_the_key_not_a_rust_type() {
+    let d = tmp("errors-numbers");
+    let e = replay_with(&d, "alpha.toml", "[authority]\nalpha_min = 1e308\n");
+    assert!(e.contains("alpha.toml:2:13"), "{e}");
+    assert!(
+        e.contains("authority.alpha_min must be in (0, 1], got 1e308"),
+        "{e}"
+    );
+    assert!(
+        !e.contains("AuthorityConfig") && !e.contains("00000000"),
+        "{e}"
+    );
+    let rec = d.join("x.mcap");
+    let e = fails(&[
+        "run".as_ref(),
+        "--quiet".as_ref(),
+        "--rate".as_ref(),
+        "1e308".as_ref(),
+        "--record".as_ref(),
+        rec.as_os_str(),
+    ]);
+    assert!(
+        e.contains("rate_hz must be in [1, 100000], got 1e308"),
+        "{e}"
+    );
+    assert!(e.len() < 200, "{e}");
+}
+
+#[test]
+fn a_script_naming_an_unknown_border_is_an_error_naming_the_script() {
+    let d = tmp("errors-script-border");
+    let script = d.join("my-script.toml");
+    std::fs::write(
+        &script,
+        "[[intent]]\nfrom_time = 0.0\nhead_for_border = \"ZZZ\"\n",
+    )
+    .unwrap();
+    let rec = d.join("x.mcap");
+    let e = fails(&[
+        "run".as_ref(),
+        "--quiet".as_ref(),
+        "--script".as_ref(),
+        script.as_os_str(),
+        "--record".as_ref(),
+        rec.as_os_str(),
+    ]);
+    assert!(
+        e.contains("my-script.toml: intent 1: the scene has no border 'ZZZ'"),
+        "{e}"
+    );
+}

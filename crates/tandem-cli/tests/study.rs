@@ -626,3 +626,38 @@ fn bad_study_files_are_reported_with_their_line() {
         assert!(!d.join("r").exists(), "nothing is written for a bad study");
     }
 }
+
+#[test]
+fn a_manifest_naming_a_file_outside_its_folder_is_refused_by_report_and_run() {
+    let d = tmp("study-escape");
+    let study = write_study(&d, "esc");
+    let rec = d.join("rec");
+    let o = study_run(&study, &rec, "P01", &["--unattended"]);
+    assert_eq!(o.status.code(), Some(0), "{o:?}");
+    // A file outside the study the report must not read.
+    std::fs::write(d.join("secret.mcap"), "not yours").unwrap();
+    let mpath = rec.join("esc/P01/study.json");
+    let m = std::fs::read_to_string(&mpath).unwrap();
+    let first = manifest(&mpath)["trials"][1]["file"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    std::fs::write(&mpath, m.replace(&first, "../../../secret.mcap")).unwrap();
+    let report = tandem()
+        .args(["study", "report"])
+        .arg(&study)
+        .arg("--recordings")
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&report.stderr).to_string();
+    assert_eq!(report.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("study.json") && err.contains("not a file name of the participant's folder"),
+        "{err}"
+    );
+    let again = study_run(&study, &rec, "P01", &["--unattended"]);
+    let err = String::from_utf8_lossy(&again.stderr).to_string();
+    assert_eq!(again.status.code(), Some(1), "{err}");
+    assert!(err.contains("../../../secret.mcap"), "{err}");
+}

@@ -56,6 +56,7 @@
 
 use crate::error::{Result, check};
 use serde::{Deserialize, Serialize};
+use tandem_model::ErrNum;
 
 /// Parameters of the H-mode. All times in seconds, speeds in m/s, forces in N.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -106,32 +107,37 @@ impl Default for AuthorityConfig {
 impl AuthorityConfig {
     /// Checks every field and their ordering.
     pub fn validate(&self) -> Result<()> {
-        const C: &str = "AuthorityConfig";
+        const C: &str = "authority";
         let pos = |v: f64| v.is_finite() && v > 0.0;
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         check(
             self.alpha_min.is_finite() && self.alpha_min > 0.0 && self.alpha_min <= 1.0,
             C,
             "alpha_min",
-            || format!("must be in (0, 1], got {}", self.alpha_min),
+            || format!("must be in (0, 1], got {}", ErrNum(self.alpha_min)),
         )?;
         check(
             pos(self.disagreement_tau_s),
             C,
             "disagreement_tau_s",
-            || format!("must be finite and > 0, got {}", self.disagreement_tau_s),
+            || {
+                format!(
+                    "must be finite and > 0, got {}",
+                    ErrNum(self.disagreement_tau_s)
+                )
+            },
         )?;
         check(pos(self.alpha_tau_s), C, "alpha_tau_s", || {
-            format!("must be finite and > 0, got {}", self.alpha_tau_s)
+            format!("must be finite and > 0, got {}", ErrNum(self.alpha_tau_s))
         })?;
         check(pos(self.max_dt_s), C, "max_dt_s", || {
-            format!("must be finite and > 0, got {}", self.max_dt_s)
+            format!("must be finite and > 0, got {}", ErrNum(self.max_dt_s))
         })?;
         check(
             nonneg(self.leave_exploring) && self.leave_exploring < 1.0,
             C,
             "leave_exploring",
-            || format!("must be in [0, 1), got {}", self.leave_exploring),
+            || format!("must be in [0, 1), got {}", ErrNum(self.leave_exploring)),
         )?;
         check(
             self.enter_exploring.is_finite()
@@ -147,7 +153,7 @@ impl AuthorityConfig {
             },
         )?;
         check(nonneg(self.idle_speed), C, "idle_speed", || {
-            format!("must be finite and ≥ 0, got {}", self.idle_speed)
+            format!("must be finite and ≥ 0, got {}", ErrNum(self.idle_speed))
         })?;
         check(
             self.full_speed.is_finite() && self.full_speed > self.idle_speed,
@@ -164,10 +170,18 @@ impl AuthorityConfig {
             nonneg(self.min_guidance_force),
             C,
             "min_guidance_force",
-            || format!("must be finite and ≥ 0, got {}", self.min_guidance_force),
+            || {
+                format!(
+                    "must be finite and ≥ 0, got {}",
+                    ErrNum(self.min_guidance_force)
+                )
+            },
         )?;
         check(pos(self.alpha_rate_min), C, "alpha_rate_min", || {
-            format!("must be finite and > 0, got {}", self.alpha_rate_min)
+            format!(
+                "must be finite and > 0, got {}",
+                ErrNum(self.alpha_rate_min)
+            )
         })?;
         check(
             self.alpha_rate_max.is_finite() && self.alpha_rate_max >= self.alpha_rate_min,

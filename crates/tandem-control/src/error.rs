@@ -11,9 +11,10 @@ use thiserror::Error;
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum ControlError {
     /// A configuration value is out of its allowed range.
-    #[error("invalid {config}: `{field}` {reason}")]
+    #[error("{config}.{field} {reason}")]
     InvalidConfig {
-        /// Which configuration (`AuthorityConfig`, `IntentConfig`, `TrajectoryConfig`).
+        /// Which configuration, as its table is named in configuration files (`authority`,
+        /// `intent`, `trajectory`).
         config: &'static str,
         /// The offending field.
         field: &'static str,

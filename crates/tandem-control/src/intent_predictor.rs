@@ -57,6 +57,7 @@ use crate::error::{ControlError, Result, check};
 use crate::inline_vec::InlineVec;
 use crate::trajectory::Ring;
 use serde::{Deserialize, Serialize};
+use tandem_model::ErrNum;
 use tandem_model::{BorderId, Region};
 
 /// The most candidate borders a place may have for the predictor.
@@ -156,32 +157,38 @@ const MAX_ANCHORS: f64 = 1_000_000.0;
 impl IntentConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        const C: &str = "IntentConfig";
+        const C: &str = "intent";
         let pos = |v: f64| v.is_finite() && v > 0.0;
         check(pos(self.rationality), C, "rationality", || {
-            format!("must be finite and > 0 (1/m), got {}", self.rationality)
+            format!(
+                "must be finite and > 0 (1/m), got {}",
+                ErrNum(self.rationality)
+            )
         })?;
         check(pos(self.planned_prior), C, "planned_prior", || {
-            format!("must be finite and > 0, got {}", self.planned_prior)
+            format!("must be finite and > 0, got {}", ErrNum(self.planned_prior))
         })?;
         check(
             self.threshold > 0.0 && self.threshold <= 1.0,
             C,
             "threshold",
-            || format!("must be in (0, 1], got {}", self.threshold),
+            || format!("must be in (0, 1], got {}", ErrNum(self.threshold)),
         )?;
         check(
             self.dwell_s.is_finite() && self.dwell_s >= 0.0,
             C,
             "dwell_s",
-            || format!("must be finite and ≥ 0, got {}", self.dwell_s),
+            || format!("must be finite and ≥ 0, got {}", ErrNum(self.dwell_s)),
         )?;
         check(pos(self.anchor_period_s), C, "anchor_period_s", || {
-            format!("must be finite and > 0, got {}", self.anchor_period_s)
+            format!(
+                "must be finite and > 0, got {}",
+                ErrNum(self.anchor_period_s)
+            )
         })?;
         if let Some(h) = self.horizon_s {
             check(pos(h), C, "horizon_s", || {
-                format!("must be finite and > 0 when given, got {h}")
+                format!("must be finite and > 0 when given, got {}", ErrNum(h))
             })?;
             check(
                 h / self.anchor_period_s <= MAX_ANCHORS,

@@ -20,6 +20,7 @@
 
 use crate::error::{ControlError, Result, check};
 use serde::{Deserialize, Serialize};
+use tandem_model::ErrNum;
 use tandem_model::Pose;
 
 /// Below this time difference (s) a finite difference is not taken; also the tolerance of
@@ -181,19 +182,27 @@ impl Default for TrajectoryConfig {
 impl TrajectoryConfig {
     /// Checks every field.
     pub fn validate(&self) -> Result<()> {
-        const C: &str = "TrajectoryConfig";
+        const C: &str = "trajectory";
         let nonneg = |v: f64| v.is_finite() && v >= 0.0;
         check(nonneg(self.session_period_s), C, "session_period_s", || {
-            format!("must be finite and ≥ 0, got {}", self.session_period_s)
+            format!(
+                "must be finite and ≥ 0, got {}",
+                ErrNum(self.session_period_s)
+            )
         })?;
         check(nonneg(self.step_period_s), C, "step_period_s", || {
-            format!("must be finite and ≥ 0, got {}", self.step_period_s)
+            format!("must be finite and ≥ 0, got {}", ErrNum(self.step_period_s))
         })?;
         check(
             self.velocity_window_s.is_finite() && self.velocity_window_s > 0.0,
             C,
             "velocity_window_s",
-            || format!("must be finite and > 0, got {}", self.velocity_window_s),
+            || {
+                format!(
+                    "must be finite and > 0, got {}",
+                    ErrNum(self.velocity_window_s)
+                )
+            },
         )?;
         let m = MAX_RING_CAPACITY;
         for (name, v, min) in [

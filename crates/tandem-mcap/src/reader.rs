@@ -221,8 +221,8 @@ pub(crate) fn opcode_name(opcode: u8) -> &'static str {
         op::METADATA_INDEX => "MetadataIndex",
         op::SUMMARY_OFFSET => "SummaryOffset",
         op::DATA_END => "DataEnd",
-        0x80..=0xff => "private record",
-        _ => "unknown record type",
+        0x80..=0xff => "private",
+        _ => "unknown",
     }
 }
 
@@ -950,6 +950,21 @@ mod tests {
         serde_json::from_slice::<TickOnly>(data)
             .ok()
             .map(|t| t.tick)
+    }
+
+    #[test]
+    fn record_names_read_once_in_messages() {
+        // Every message writes "{name} record": a private or unknown opcode must not read
+        // "private record record".
+        let e = crate::error::Damage::HeaderCut {
+            record: opcode_name(0x81),
+            present: 3,
+        };
+        assert_eq!(
+            e.to_string(),
+            "file ends inside the header of a private record (3 of 9 bytes present)"
+        );
+        assert_eq!(format!("{} record", opcode_name(0x7f)), "unknown record");
     }
 
     #[test]

@@ -170,12 +170,29 @@ pub enum MeshLoadError {
     TriMesh(String),
 }
 
+/// A number as a message shows it: as written for everyday magnitudes (`0.25`, `1000`),
+/// in exponent form beyond (`1e308`, `1.5e-7`) instead of Rust's full expansion (`1e308`
+/// would print 309 digits).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ErrNum(pub f64);
+
+impl std::fmt::Display for ErrNum {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if !self.0.is_finite() || a == 0.0 || (1e-4..1e9).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
+        }
+    }
+}
+
 /// Why the geometry of a [`crate::shape::ShapeSpec`] could not be built. Fields a kind needs
 /// are checked by serde when the scene is read; these are the values serde cannot judge.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ShapeBuildError {
     /// A length is zero, negative, not finite or beyond [`crate::shape::MAX_SHAPE_LENGTH`].
-    #[error("{kind}: `{field}` must be a positive number of at most 1e9 m, got {value}")]
+    #[error("{kind}: `{field}` must be a positive number of at most 1e9 m, got {}", ErrNum(*.value))]
     NotPositive {
         /// The shape kind as written in scene files.
         kind: &'static str,

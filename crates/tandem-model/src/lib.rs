@@ -41,7 +41,7 @@ pub mod shape;
 pub mod topological_graph;
 
 pub use environment::{BuildOptions, EnvironmentModel, ModelSummary, PlaceSource};
-pub use error::{Location, ModelError};
+pub use error::{ErrNum, Location, ModelError};
 pub use ids::{BorderId, ObjectId, ObstacleId, PlaceId};
 pub use place::{Complexity, Place, Region};
 pub use pose::Pose;

@@ -603,7 +603,13 @@ impl SessionReader {
         if &*m.topic != topics::SESSION_INFO {
             return Err(not_session());
         }
-        let v: serde_json::Value = m.decode()?;
+        // A damaged /session/info is named with its file (the decoder's error names only
+        // the topic).
+        let damaged = |e: RecordingError| RecordingError::Schema {
+            path: path.to_path_buf(),
+            detail: format!("its /session/info is damaged: {e}"),
+        };
+        let v: serde_json::Value = m.decode().map_err(damaged)?;
         let version = v.get("schema_version").and_then(|x| x.as_u64());
         let readable = u64::from(OLDEST_SCHEMA_VERSION)..=u64::from(SCHEMA_VERSION);
         if !version.is_some_and(|v| readable.contains(&v)) {
@@ -619,7 +625,7 @@ impl SessionReader {
                 },
             });
         }
-        let info = m.decode::<SessionInfo>()?;
+        let info = m.decode::<SessionInfo>().map_err(damaged)?;
         Ok(SessionReader {
             reader,
             info,

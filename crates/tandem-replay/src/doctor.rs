@@ -329,7 +329,7 @@ pub enum DoctorError {
     #[error(transparent)]
     Recording(#[from] RecordingError),
     /// A threshold is negative or not a finite number.
-    #[error("threshold {name} = {value}: must be a finite number >= 0")]
+    #[error("threshold {name} = {}: must be a finite number >= 0", tandem_model::ErrNum(*.value))]
     Threshold {
         /// Its name.
         name: &'static str,

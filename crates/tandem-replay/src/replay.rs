@@ -167,6 +167,22 @@ pub fn replay_config(
             path: path.to_string(),
             detail: format!("recorded configuration does not load: {e}"),
         })?;
+    // A recording's configuration is input like any other: a rate of 0, a negative one or
+    // 1e308 would replay "bit-identical" with infinite metrics.
+    base.validate().map_err(|e| ReplayError::Config {
+        path: path.to_string(),
+        detail: format!("the recorded configuration is invalid: {e}"),
+    })?;
+    if info.rate_hz.to_bits() != base.rate_hz.to_bits() {
+        return Err(ReplayError::Config {
+            path: path.to_string(),
+            detail: format!(
+                "/session/info says rate_hz {} but its configuration says {}",
+                tandem_model::ErrNum(info.rate_hz),
+                tandem_model::ErrNum(base.rate_hz)
+            ),
+        });
+    }
     match over {
         None => Ok(base),
         Some(o) => base

@@ -12,7 +12,7 @@ use tandem_planner::{PlannerConfig, PlannerError};
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// A value of the session itself is out of range.
-    #[error("{field} must be {expected}, got {value}")]
+    #[error("{field} must be {expected}, got {}", tandem_model::ErrNum(*.value))]
     Value {
         /// Field name.
         field: &'static str,
@@ -24,14 +24,14 @@ pub enum ConfigError {
     /// The planner's part.
     #[error("planner: {0}")]
     Planner(#[source] PlannerError),
-    /// The authority controller's part.
-    #[error("authority: {0}")]
+    /// The authority controller's part (its message names the `authority.` key).
+    #[error("{0}")]
     Authority(#[source] ControlError),
-    /// The intent predictor's part.
-    #[error("intent: {0}")]
+    /// The intent predictor's part (its message names the `intent.` key).
+    #[error("{0}")]
     Intent(#[source] ControlError),
-    /// The trajectory buffers' part.
-    #[error("trajectory: {0}")]
+    /// The trajectory buffers' part (its message names the `trajectory.` key).
+    #[error("{0}")]
     Trajectory(#[source] ControlError),
     /// An override is not TOML, or not of the configuration's shape.
     #[error("{0}")]

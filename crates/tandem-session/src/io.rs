@@ -127,7 +127,7 @@ pub struct IntentCandidate {
 pub const MAX_CANDIDATES: usize = 16;
 
 /// `/intent/estimate`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct IntentMsg {
     /// Tick.
     pub tick: u64,
@@ -147,7 +147,7 @@ pub struct IntentMsg {
 }
 
 /// `/scene/obstacles`: poses of the moving obstacles at this tick.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[derive(Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct ObstaclesMsg {
     /// Tick.
     pub tick: u64,
@@ -155,6 +155,47 @@ pub struct ObstaclesMsg {
     pub time: f64,
     /// One entry per moving obstacle, in obstacle id order.
     pub obstacles: Vec<ObstaclePose>,
+}
+
+// `Clone` by hand for the two messages the stack copies every tick (what a rejected input
+// repeats): the derived `clone_from` would replace the vectors, allocating each tick; these
+// reuse their capacity (tests/tick_alloc.rs).
+impl Clone for IntentMsg {
+    fn clone(&self) -> Self {
+        IntentMsg {
+            tick: self.tick,
+            time: self.time,
+            place: self.place,
+            planned: self.planned,
+            candidates: self.candidates.clone(),
+            most_likely: self.most_likely,
+        }
+    }
+
+    fn clone_from(&mut self, from: &Self) {
+        self.tick = from.tick;
+        self.time = from.time;
+        self.place = from.place;
+        self.planned = from.planned;
+        self.candidates.clone_from(&from.candidates);
+        self.most_likely = from.most_likely;
+    }
+}
+
+impl Clone for ObstaclesMsg {
+    fn clone(&self) -> Self {
+        ObstaclesMsg {
+            tick: self.tick,
+            time: self.time,
+            obstacles: self.obstacles.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, from: &Self) {
+        self.tick = from.tick;
+        self.time = from.time;
+        self.obstacles.clone_from(&from.obstacles);
+    }
 }
 
 /// Pose of one moving obstacle.

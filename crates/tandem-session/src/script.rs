@@ -149,7 +149,10 @@ fn in_range(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), Stri
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(format!("{name} must be in [{lo}, {hi}]{unit}, got {v}"))
+        Err(format!(
+            "{name} must be in [{lo}, {hi}]{unit}, got {}",
+            tandem_model::ErrNum(v)
+        ))
     }
 }
 
@@ -184,7 +187,10 @@ impl OperatorParams {
         if p.speed <= 0.0 {
             return Err((
                 "speed",
-                format!("operator.speed must be positive, got {}", p.speed),
+                format!(
+                    "operator.speed must be positive, got {}",
+                    tandem_model::ErrNum(p.speed)
+                ),
             ));
         }
         Ok(())

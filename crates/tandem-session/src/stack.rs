@@ -86,6 +86,9 @@ pub struct SessionCounters {
 /// eighth accepted: 8 ms at 1 kHz). A device whose clock jumped ahead once is not locked out.
 pub const TIME_RESYNC_INPUTS: u32 = 8;
 
+/// Events one tick's output has room for before it would grow (a tick has a handful).
+const EVENTS_RESERVED: usize = 16;
+
 /// The deterministic session state machine.
 pub struct SessionStack {
     model: Arc<EnvironmentModel>,
@@ -165,7 +168,7 @@ impl SessionStack {
         let mut held = TickOutput::default();
         held.intent.candidates.reserve(MAX_CANDIDATES);
         held.obstacles.obstacles.reserve(moving.len());
-        held.events.reserve(16);
+        held.events.reserve(EVENTS_RESERVED);
         held.authority.alpha = 1.0;
         Ok(SessionStack {
             local: LocalPlanner::from_config(&config.planner),
@@ -304,6 +307,7 @@ impl SessionStack {
             }
         };
         self.jumped = None;
+        self.reserve(out);
         let t = input.time;
         self.last_time = Some(t);
         self.counters.accepted += 1;
@@ -480,6 +484,22 @@ impl SessionStack {
         self.held.place = out.place;
         self.held.step = out.step;
         self.held.goal_reached = out.goal_reached;
+    }
+
+    /// Gives the caller's output buffers the capacity a tick can use (events, intent
+    /// candidates, moving obstacles), so that a tick with more events than any before does
+    /// not grow them. Allocates only the first time (a plan tick), then checks capacities.
+    fn reserve(&self, out: &mut TickOutput) {
+        // `reserve(n - len)` makes the capacity at least n; a no-op once it is.
+        let events = EVENTS_RESERVED.saturating_sub(out.events.len());
+        out.events.reserve(events);
+        let candidates = MAX_CANDIDATES.saturating_sub(out.intent.candidates.len());
+        out.intent.candidates.reserve(candidates);
+        let moving = self
+            .moving
+            .len()
+            .saturating_sub(out.obstacles.obstacles.len());
+        out.obstacles.obstacles.reserve(moving);
     }
 
     fn current_step_place(&self) -> Option<PlaceId> {

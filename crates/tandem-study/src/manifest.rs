@@ -165,13 +165,39 @@ impl Manifest {
             path: path.display().to_string(),
             detail: e.to_string(),
         })?;
+        let invalid = |detail: String| ManifestError::Invalid {
+            path: path.display().to_string(),
+            detail,
+        };
         if m.format != FORMAT {
-            return Err(ManifestError::Invalid {
-                path: path.display().to_string(),
-                detail: format!("format '{}', expected '{FORMAT}'", m.format),
-            });
+            return Err(invalid(format!(
+                "format '{}', expected '{FORMAT}'",
+                m.format
+            )));
+        }
+        if m.sequence.is_empty() {
+            return Err(invalid("its sequence plans no trial".to_string()));
+        }
+        if let Some(f) = m.files().find(|f| !is_plain_file_name(f)) {
+            return Err(invalid(format!(
+                "the recording '{}' is not a file name of the participant's folder (a path \
+                 that leaves it, or an absolute one)",
+                tandem_model::error::sanitized(f, 120)
+            )));
         }
         Ok(m)
+    }
+
+    /// Every file name the manifest holds (planned, started, set aside).
+    fn files(&self) -> impl Iterator<Item = &str> {
+        (self.sequence.iter().map(|p| p.file.as_str()))
+            .chain(self.trials.iter().map(|t| t.file.as_str()))
+            .chain(self.discarded.iter().map(|d| d.file.as_str()))
+            .chain(
+                (self.discarded.iter())
+                    .filter_map(|d| d.record.as_ref())
+                    .map(|r| r.file.as_str()),
+            )
     }
 
     /// Writes the manifest atomically to `path`, stamped as updated at `now` (seconds since
@@ -231,6 +257,17 @@ impl Manifest {
             .filter(|t| t.status == TrialStatus::Finished)
             .count()
     }
+}
+
+/// True for a name of a file directly in the participant's folder: not empty, no path
+/// separator, not `.` or `..`. Everything a manifest names is read from that folder, so a
+/// damaged or hostile `study.json` cannot make the report read a file elsewhere.
+pub fn is_plain_file_name(name: &str) -> bool {
+    !name.is_empty()
+        && name != "."
+        && name != ".."
+        && !name.contains(['/', '\\', '\0'])
+        && !Path::new(name).is_absolute()
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same folder, `fsync`, rename
