@@ -30,7 +30,7 @@ fn id(n: u8) -> [u8; 16] {
 }
 
 fn uuid_str(b: &[u8; 16]) -> String {
-    let h: String = b.iter().map(|x| format!("{x:02x}")).collect();
+    let h = hex::encode(b);
     format!(
         "{}-{}-{}-{}-{}",
         &h[0..8],

@@ -58,6 +58,7 @@ use crate::inline_vec::InlineVec;
 use crate::trajectory::Ring;
 use serde::{Deserialize, Serialize};
 use tandem_model::ErrNum;
+use tandem_model::distance as dist;
 use tandem_model::{BorderId, Region};
 
 /// The most candidate borders a place may have for the predictor.
@@ -303,11 +304,6 @@ pub struct IntentPredictor {
     pending: Option<(BorderId, f64)>,
     fired: bool,
     estimate: IntentEstimate,
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 impl IntentPredictor {

@@ -22,6 +22,7 @@ use crate::error::{ControlError, Result, check};
 use serde::{Deserialize, Serialize};
 use tandem_model::ErrNum;
 use tandem_model::Pose;
+use tandem_model::distance as dist;
 
 /// Below this time difference (s) a finite difference is not taken; also the tolerance of
 /// the decimation periods (so that 1 ms ticks keep exactly one sample every 10 ms).
@@ -221,11 +222,6 @@ impl TrajectoryConfig {
 /// Largest ring capacity, samples: an hour at 1 kHz and then some. The rings are allocated
 /// when the stack is built; 2^62 used to panic with "capacity overflow".
 pub const MAX_RING_CAPACITY: usize = 4_000_000;
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-}
 
 /// The paper's *Step trajectory*: the motion since the start *S* of the current
 /// topological step.

@@ -44,7 +44,7 @@ pub use environment::{BuildOptions, EnvironmentModel, ModelSummary, PlaceSource}
 pub use error::{ErrNum, Location, ModelError};
 pub use ids::{BorderId, ObjectId, ObstacleId, PlaceId};
 pub use place::{Complexity, Place, Region};
-pub use pose::Pose;
+pub use pose::{Pose, distance};
 pub use rng::SeededRng;
 pub use scene::Scene;
 pub use semantic_interpreter::{CostFormula, CostModel, SemanticInterpreter};

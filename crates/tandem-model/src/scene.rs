@@ -845,7 +845,7 @@ fn digest(text: &str, meshes: &[(String, Vec<u8>)]) -> String {
         h.update((b.len() as u64).to_le_bytes());
         h.update(b);
     }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    hex::encode(h.finalize())
 }
 
 /// The warning for an obstacle whose mesh is open (not watertight or not consistently

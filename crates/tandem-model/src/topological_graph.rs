@@ -7,6 +7,7 @@
 use crate::border::Border;
 use crate::ids::{BorderId, PlaceId};
 use crate::place::Place;
+use crate::pose::distance as dist;
 use petgraph::graph::{NodeIndex, UnGraph};
 use petgraph::visit::EdgeRef;
 use serde::{Deserialize, Serialize};
@@ -38,10 +39,6 @@ pub struct GraphEdge {
 #[derive(Clone, Debug)]
 pub struct TopologicalGraph {
     graph: UnGraph<BorderId, PlaceEdge>,
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 impl TopologicalGraph {

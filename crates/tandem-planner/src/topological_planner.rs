@@ -27,6 +27,7 @@ use petgraph::visit::EdgeRef;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 use std::ops::Add;
+use tandem_model::distance as dist;
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, SemanticInterpreter};
 
 /// Lexicographic path cost: eq. (2) cost, then total distance (metres).
@@ -124,10 +125,6 @@ impl<'a> TopologicalQuery<'a> {
 struct Arc {
     place: PlaceId,
     weight: PathCost,
-}
-
-fn dist(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// The topological planner over one environment model.

@@ -289,7 +289,7 @@ pub struct ShardReport {
 }
 
 fn hex(d: impl AsRef<[u8]>) -> String {
-    d.as_ref().iter().map(|b| format!("{b:02x}")).collect()
+    hex::encode(d)
 }
 
 /// Digest of a recording list (paths and file sizes).

@@ -304,10 +304,7 @@ pub fn sync_dir(dir: &Path) -> std::io::Result<()> {
 /// Hex SHA-256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest as _;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    hex::encode(sha2::Sha256::digest(bytes))
 }
 
 /// A free name `<stem>.<tag>-N.mcap` next to `file` (N = 1, 2, …).
