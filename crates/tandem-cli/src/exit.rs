@@ -24,6 +24,9 @@ pub const DEVICE_FAILED: u8 = 6;
 /// `doctor`: a health threshold is violated (rate, jitter, gap, refused inputs, dropped
 /// packets, an unclosed or damaged recording).
 pub const UNHEALTHY: u8 = 7;
+/// `replay --closed-loop --require-reliable`: the fit's self-consistency exceeds its
+/// thresholds, so the counterfactual is not a result (docs/counterfactual.md).
+pub const UNRELIABLE: u8 = 8;
 /// `run`, `study run`: interrupted (Ctrl-C); what was recorded is kept and closed.
 pub const INTERRUPTED: u8 = 130;
 

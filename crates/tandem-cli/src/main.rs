@@ -279,7 +279,9 @@ fn run_cli(cli: Cli) -> Result<u8> {
         Some(Command::Replay(a)) => {
             let (text, identical) = replay_cmd::replay_cmd(&a)?;
             print!("{text}");
-            Ok(if a.require_identical && !identical {
+            Ok(if a.require_reliable && a.closed_loop && !identical {
+                exit::UNRELIABLE
+            } else if a.require_identical && !identical {
                 exit::DIVERGED
             } else {
                 exit::OK

@@ -40,6 +40,14 @@ pub struct ReplayArgs {
     /// instead of the recorded poses; the report compares recorded and counterfactual trials.
     #[arg(long, conflicts_with = "require_identical")]
     pub closed_loop: bool,
+    /// Closed loop: K more counterfactual runs over the fit's noise seeds and fold
+    /// parameters; the report gives each metric's range.
+    #[arg(long, default_value_t = 0, requires = "closed_loop")]
+    pub replays: usize,
+    /// Closed loop: exit with status 8 when the fit's self-consistency marks the
+    /// counterfactual unreliable (docs/counterfactual.md).
+    #[arg(long, requires = "closed_loop")]
+    pub require_reliable: bool,
 }
 
 fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
@@ -57,7 +65,7 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     let over = read_override(&a.config)?;
     let single = a.inputs.len() == 1 && a.inputs[0].is_file() && a.shard.is_none();
     if a.closed_loop && single {
-        return closed_loop_cmd(a, over).map(|text| (text, true));
+        return closed_loop_cmd(a, over);
     }
     if single {
         let rep = replay_file(
@@ -202,10 +210,12 @@ pub fn fit_cmd(file: &Path, json: bool) -> Result<String> {
 
 /// `tandem replay REC --closed-loop`: the counterfactual report (Markdown on the terminal;
 /// `--report` as `.md` or JSON).
-fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<String> {
+/// The flag is whether the counterfactual is reliable.
+fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<(String, bool)> {
     let opts = ClosedLoopOptions {
         config_override: over,
         out: a.out.clone(),
+        replays: a.replays,
     };
     let rep = closed_loop_file(&a.inputs[0], &opts)?;
     let mut text = rep.to_markdown();
@@ -216,7 +226,7 @@ fn closed_loop_cmd(a: &ReplayArgs, over: Option<ConfigOverride>) -> Result<Strin
             o.display()
         ));
     }
-    Ok(text)
+    Ok((text, rep.fidelity.reliable))
 }
 
 /// The summary CSV of a batch: the replay summary, or recorded against counterfactual.

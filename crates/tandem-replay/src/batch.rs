@@ -415,6 +415,7 @@ fn closed_loop_row(
     let opts = ClosedLoopOptions {
         config_override: config_override.cloned(),
         out: None,
+        replays: 0,
     };
     let mut row = error_row(index, path);
     match closed_loop_file(path, &opts) {

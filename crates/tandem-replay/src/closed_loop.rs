@@ -10,9 +10,20 @@
 //!
 //! The counterfactual is deterministic: the session seed is the recording's, and so is the
 //! fitted participant's noise seed.
+//!
+//! **Fidelity first** (issue 36): every report carries the fit's self-consistency — the fitted
+//! participant replayed against the *unchanged* recorded stack, compared with the recording
+//! (time to goal, path length, route, time exploring; [`Fidelity`]). Beyond the documented
+//! thresholds ([`fidelity_limits`]) the counterfactual is marked unreliable: the report says
+//! so above its table and `reliable` is false in its JSON (`docs/counterfactual.md`).
+//!
+//! **Uncertainty**: with [`ClosedLoopOptions::replays`] = K > 0, K more counterfactual runs
+//! each draw another noise seed and take the delay and gain of one cross-validation fold of
+//! the fit (a jackknife over time blocks, cycling); the report gives each metric's range
+//! over the K + 1 runs.
 
 use crate::fit::{FitReport, fit_samples, open, read_ticks};
-use crate::replay::{ReplayError, attachments};
+use crate::replay::{ReplayError, attachments, replay_config};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -22,6 +33,7 @@ use std::sync::Arc;
 use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SessionInfo, SessionReader, SessionRecorder};
 use tandem_session::io::EventKind;
+use tandem_session::participant::{FitSample, ParticipantFit, route};
 use tandem_session::runner::{EndConditions, FnSink, TickSink, run_session};
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionStack, SimulatedOperator, TickOutput};
@@ -33,6 +45,64 @@ pub struct ClosedLoopOptions {
     pub config_override: Option<ConfigOverride>,
     /// Write the counterfactual session to this recording.
     pub out: Option<PathBuf>,
+    /// Extra seeded counterfactual runs over the fit's noise and parameter uncertainty.
+    pub replays: usize,
+}
+
+/// The documented thresholds of self-consistency beyond which a counterfactual is unreliable.
+pub mod fidelity_limits {
+    /// Largest relative time-to-goal error.
+    pub const TIME_TO_GOAL: f64 = 0.10;
+    /// Largest relative path-length error.
+    pub const PATH_LENGTH: f64 = 0.15;
+    /// Largest time-exploring error, s, or relative to the recording's, whichever is larger.
+    pub const EXPLORING_S: f64 = 1.0;
+    /// Relative part of the time-exploring threshold.
+    pub const EXPLORING_REL: f64 = 0.5;
+}
+
+/// The fit's self-consistency: the fitted participant on the unchanged stack against the
+/// recording.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fidelity {
+    /// Relative time-to-goal error (`None`: one of the two did not reach the goal).
+    pub time_to_goal_error: Option<f64>,
+    /// Both reached the goal, or neither did.
+    pub same_outcome: bool,
+    /// Relative path-length error.
+    pub path_length_error: f64,
+    /// The same places in the same order.
+    pub same_route: bool,
+    /// Replayed minus recorded time exploring, s.
+    pub exploring_error_s: f64,
+    /// Within every threshold of [`fidelity_limits`].
+    pub reliable: bool,
+    /// The thresholds exceeded.
+    pub reasons: Vec<String>,
+}
+
+/// A metric's range over the seeded runs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Range {
+    /// Smallest value.
+    pub lo: f64,
+    /// Largest value.
+    pub hi: f64,
+}
+
+/// Counterfactual metrics over K seeded runs (noise seeds and fold parameters).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Intervals {
+    /// Runs (the main one included).
+    pub runs: usize,
+    /// Runs that reached the goal.
+    pub goal_reached: usize,
+    /// Time to goal over the runs that reached it, s.
+    pub time_to_goal_s: Option<Range>,
+    /// Path length, m.
+    pub path_length_m: Range,
+    /// Time exploring, s.
+    pub time_exploring_s: Range,
 }
 
 /// A trial's metrics as the report compares them.
@@ -77,6 +147,10 @@ pub struct CounterfactualReport {
     pub ended_by: String,
     /// Where the two part (`None`: they made the same plans).
     pub parting: Option<Parting>,
+    /// The fit's self-consistency (the fitted participant on the unchanged stack).
+    pub fidelity: Fidelity,
+    /// Metric ranges over seeded runs (`None` without `replays`).
+    pub intervals: Option<Intervals>,
 }
 
 /// Plans of a trial: (session time, topological path).
@@ -161,8 +235,192 @@ fn parting(recorded: &Plans, counterfactual: &Plans) -> Option<Parting> {
     })
 }
 
+/// One run of a fitted participant: its metrics, plans, route and how it ended.
+struct Run {
+    metrics: TrialMetrics,
+    plans: Plans,
+    route: Vec<String>,
+    ended_by: String,
+    ticks: u64,
+}
+
+/// What a fitted participant runs on.
+struct RunSetup<'a> {
+    model: &'a Arc<tandem_model::EnvironmentModel>,
+    info: &'a SessionInfo,
+    config: &'a tandem_session::SessionConfig,
+    max_duration_s: f64,
+    pstr: &'a str,
+}
+
+/// Runs `script` as the participant on `setup`'s stack; `extra` sees every tick too.
+fn run_participant(
+    setup: &RunSetup,
+    script: &tandem_session::OperatorScript,
+    extra: Option<&mut dyn TickSink>,
+) -> Result<Run, ReplayError> {
+    let (model, info, config) = (setup.model, setup.info, setup.config);
+    let config_err = |detail: String| ReplayError::Config {
+        path: setup.pstr.to_string(),
+        detail,
+    };
+    let mut stack = SessionStack::new(Arc::clone(model), &info.object, config.clone(), info.seed)
+        .map_err(|e| config_err(e.to_string()))?;
+    let mut participant = SimulatedOperator::new(
+        model,
+        &info.object,
+        script,
+        info.seed,
+        config.rate_hz,
+        config.planner.force_limit,
+    )
+    .map_err(|e| {
+        config_err(format!(
+            "the fitted participant does not fit the scene: {e}"
+        ))
+    })?;
+    let mut metrics = Metrics::new(config.rate_hz);
+    let mut samples = Vec::new();
+    let mut sink = FnSink(|i: &tandem_session::TickInput, o: &TickOutput| {
+        metrics.add(i, o);
+        if o.accepted {
+            samples.push(FitSample {
+                time: i.time,
+                pose: i.pose,
+                force: o.guidance.force,
+                torque: o.guidance.torque,
+                plan: false,
+            });
+        }
+        ControlFlow::Continue(())
+    });
+    let end = EndConditions {
+        goal_linger_s: Some(0.0),
+        max_duration_s: setup.max_duration_s,
+        interrupt: None,
+    };
+    let outcome = {
+        let mut sinks: Vec<&mut dyn TickSink> = vec![&mut sink];
+        if let Some(w) = extra {
+            sinks.push(w);
+        }
+        run_session(&mut stack, &mut participant, &mut sinks, &end)
+            .map_err(|e| config_err(format!("the counterfactual session failed: {e}")))?
+    };
+    let (metrics, plans) = metrics.finish();
+    Ok(Run {
+        metrics,
+        plans,
+        route: route(model, &samples),
+        ended_by: outcome.ended_by.as_str().to_string(),
+        ticks: outcome.ticks,
+    })
+}
+
+/// The self-consistency of `run` (the fitted participant on the unchanged stack) against the
+/// recorded trial.
+fn fidelity(recorded: &TrialMetrics, recorded_route: &[String], run: &Run) -> Fidelity {
+    use fidelity_limits::*;
+    let (r, c) = (&recorded.summary, &run.metrics.summary);
+    let time_to_goal_error = match (r.time_to_goal_s, c.time_to_goal_s) {
+        (Some(a), Some(b)) => Some((b - a) / a.max(1e-9)),
+        _ => None,
+    };
+    let same_outcome = r.goal_reached == c.goal_reached;
+    let path_length_error = (c.path_length_m - r.path_length_m) / r.path_length_m.max(1e-9);
+    let same_route = recorded_route == run.route.as_slice();
+    let exploring_error_s = c.time_exploring_s - r.time_exploring_s;
+    let mut reasons = Vec::new();
+    if !same_outcome {
+        reasons.push(format!(
+            "goal reached {} by the recording, {} by the fitted participant",
+            r.goal_reached, c.goal_reached
+        ));
+    }
+    if let Some(e) = time_to_goal_error.filter(|e| e.abs() > TIME_TO_GOAL) {
+        reasons.push(format!(
+            "time to goal off by {:+.1} % (limit {:.0} %)",
+            100.0 * e,
+            100.0 * TIME_TO_GOAL
+        ));
+    }
+    if path_length_error.abs() > PATH_LENGTH {
+        reasons.push(format!(
+            "path length off by {:+.1} % (limit {:.0} %)",
+            100.0 * path_length_error,
+            100.0 * PATH_LENGTH
+        ));
+    }
+    if !same_route {
+        reasons.push(format!(
+            "route {} instead of {}",
+            run.route.join(" "),
+            recorded_route.join(" ")
+        ));
+    }
+    let exploring_limit = EXPLORING_S.max(EXPLORING_REL * r.time_exploring_s);
+    if exploring_error_s.abs() > exploring_limit {
+        reasons.push(format!(
+            "time exploring off by {exploring_error_s:+.2} s (limit {exploring_limit:.2} s)"
+        ));
+    }
+    Fidelity {
+        time_to_goal_error,
+        same_outcome,
+        path_length_error,
+        same_route,
+        exploring_error_s,
+        reliable: reasons.is_empty(),
+        reasons,
+    }
+}
+
+/// The script of seeded run `k` (1-based): noise seed `seed + k`, the delay and gain of fold
+/// `k − 1` (cycling) of the fit's cross-validation.
+fn seeded_script(fit: &ParticipantFit, seed: u64, k: usize) -> tandem_session::OperatorScript {
+    let mut script = fit.to_script(seed.wrapping_add(k as u64));
+    if let Some(&(delay, gain)) = fit
+        .quality
+        .folds
+        .get((k - 1) % fit.quality.folds.len().max(1))
+    {
+        let p = &mut script.operator;
+        p.reaction_delay = delay.clamp(0.0, tandem_session::script::limits::MAX_REACTION_DELAY);
+        if fit.quality.speed_identified && p.speed > 0.0 {
+            p.compliance = (gain / p.speed).clamp(0.0, 1.0);
+        } else if gain > 0.0 {
+            p.speed = gain.min(tandem_session::script::limits::MAX_SPEED);
+        }
+    }
+    script
+}
+
+/// The ranges of the main run and `runs`.
+fn intervals(main: &Run, runs: &[Run]) -> Intervals {
+    let all: Vec<&TrialSummary> = std::iter::once(main)
+        .chain(runs)
+        .map(|r| &r.metrics.summary)
+        .collect();
+    let range = |f: &dyn Fn(&TrialSummary) -> Option<f64>| {
+        let v: Vec<f64> = all.iter().filter_map(|s| f(s)).collect();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (!v.is_empty()).then_some(Range { lo, hi })
+    };
+    let zero = Range { lo: 0.0, hi: 0.0 };
+    Intervals {
+        runs: all.len(),
+        goal_reached: all.iter().filter(|s| s.goal_reached).count(),
+        time_to_goal_s: range(&|s| s.time_to_goal_s),
+        path_length_m: range(&|s| Some(s.path_length_m)).unwrap_or(zero),
+        time_exploring_s: range(&|s| Some(s.time_exploring_s)).unwrap_or(zero),
+    }
+}
+
 /// Replays the recording at `path` closed loop: its fitted participant drives the current
 /// stack (with the variant configuration), until the goal or twice the recorded duration.
+/// The fit's self-consistency is measured on the unchanged stack (the same run when no
+/// variant is given).
 pub fn closed_loop_file(
     path: &Path,
     opts: &ClosedLoopOptions,
@@ -176,72 +434,65 @@ pub fn closed_loop_file(
         metrics.add(i, out)
     })?;
     let (recorded, recorded_plans) = metrics.finish();
+    let recorded_route = route(&o.model, &samples);
     let fit = fit_samples(&o, &pstr, &samples, damage)?;
     let (reader, model, config, info) = (o.reader, o.model, o.config, o.info);
-    let config_err = |detail: String| ReplayError::Config {
-        path: pstr.clone(),
-        detail,
-    };
     let script = fit.fit.to_script(info.seed);
-    let mut stack = SessionStack::new(Arc::clone(&model), &info.object, config.clone(), info.seed)
-        .map_err(|e| config_err(e.to_string()))?;
-    let mut participant = SimulatedOperator::new(
-        &model,
-        &info.object,
-        &script,
-        info.seed,
-        config.rate_hz,
-        config.planner.force_limit,
-    )
-    .map_err(|e| {
-        config_err(format!(
-            "the fitted participant does not fit the scene: {e}"
-        ))
-    })?;
     let mut writer = match &opts.out {
         Some(out) => Some(counterfactual_writer(
             &reader, &info, &config, &script, &pstr, out,
         )?),
         None => None,
     };
-    let mut metrics = Metrics::new(config.rate_hz);
-    let mut sink = FnSink(|i: &tandem_session::TickInput, o: &TickOutput| {
-        metrics.add(i, o);
-        ControlFlow::Continue(())
-    });
-    let end = EndConditions {
-        goal_linger_s: Some(0.0),
+    let setup = RunSetup {
+        model: &model,
+        info: &info,
+        config: &config,
         max_duration_s: (2.0 * recorded.summary.duration_s).max(10.0),
-        interrupt: None,
+        pstr: &pstr,
     };
-    let outcome = {
-        let mut sinks: Vec<&mut dyn TickSink> = vec![&mut sink];
-        if let Some(w) = writer.as_mut() {
-            sinks.push(w);
-        }
-        run_session(&mut stack, &mut participant, &mut sinks, &end)
-            .map_err(|e| config_err(format!("the counterfactual session failed: {e}")))?
-    };
+    let run = run_participant(
+        &setup,
+        &script,
+        writer.as_mut().map(|w| w as &mut dyn TickSink),
+    )?;
     if let Some(w) = writer {
         let mut end = BTreeMap::new();
-        end.insert("ticks".to_string(), outcome.ticks.to_string());
-        end.insert(
-            "ended_by".to_string(),
-            outcome.ended_by.as_str().to_string(),
-        );
+        end.insert("ticks".to_string(), run.ticks.to_string());
+        end.insert("ended_by".to_string(), run.ended_by.clone());
         end.insert("counterfactual_of".to_string(), pstr.clone());
         w.finish(end)?;
     }
-    let (counterfactual, cf_plans) = metrics.finish();
+    let fidelity = if opts.config_override.is_some() {
+        let unchanged = replay_config(&info, None, &pstr)?;
+        let base = RunSetup {
+            config: &unchanged,
+            ..setup
+        };
+        let own = run_participant(&base, &script, None)?;
+        self::fidelity(&recorded, &recorded_route, &own)
+    } else {
+        self::fidelity(&recorded, &recorded_route, &run)
+    };
+    let intervals = if opts.replays > 0 {
+        let runs = (1..=opts.replays)
+            .map(|k| run_participant(&setup, &seeded_script(&fit.fit, info.seed, k), None))
+            .collect::<Result<Vec<_>, _>>()?;
+        Some(intervals(&run, &runs))
+    } else {
+        None
+    };
     Ok(CounterfactualReport {
         recording: pstr,
         config_overridden: opts.config_override.is_some(),
         labels: info.labels.clone(),
         fit,
-        parting: parting(&recorded_plans, &cf_plans),
+        parting: parting(&recorded_plans, &run.plans),
         recorded,
-        counterfactual,
-        ended_by: outcome.ended_by.as_str().to_string(),
+        counterfactual: run.metrics,
+        ended_by: run.ended_by,
+        fidelity,
+        intervals,
     })
 }
 
@@ -300,6 +551,7 @@ impl CounterfactualReport {
                 "as recorded"
             }
         );
+        self.fidelity_markdown(&mut s);
         let _ = writeln!(s, "| metric | recorded | counterfactual |\n|---|---|---|");
         let time = |t: Option<f64>| t.map_or("-".to_string(), |t| format!("{t:.3} s"));
         let rows = [
@@ -356,6 +608,21 @@ impl CounterfactualReport {
             paths(&rs.topological_paths),
             paths(&cs.topological_paths)
         );
+        if let Some(iv) = &self.intervals {
+            let tg = iv
+                .time_to_goal_s
+                .map_or("-".to_string(), |r| format!("{:.3}–{:.3} s", r.lo, r.hi));
+            let _ = writeln!(
+                s,
+                "\nOver {} seeded runs (noise seeds and the fit's fold parameters): goal reached in {}, time to goal {tg}, path length {:.3}–{:.3} m, time exploring {:.3}–{:.3} s.",
+                iv.runs,
+                iv.goal_reached,
+                iv.path_length_m.lo,
+                iv.path_length_m.hi,
+                iv.time_exploring_s.lo,
+                iv.time_exploring_s.hi
+            );
+        }
         let _ = writeln!(s, "\nCounterfactual ended by: {}.", self.ended_by);
         match &self.parting {
             None => {
@@ -366,5 +633,37 @@ impl CounterfactualReport {
             }
         }
         s
+    }
+
+    /// The fidelity paragraph: reliable or not, and the self-consistency figures.
+    fn fidelity_markdown(&self, s: &mut String) {
+        let f = &self.fidelity;
+        let q = &self.fit.fit.quality;
+        let _ = writeln!(
+            s,
+            "Hand model: {} (held-out R² {:.3}; first order {:.3}), velocities over {:.3} s.\n",
+            q.family.name, q.family.held_out_r2, q.family.first_order_r2, q.smoothing_s
+        );
+        let tg = f
+            .time_to_goal_error
+            .map_or("-".to_string(), |e| format!("{:+.1} %", 100.0 * e));
+        let _ = writeln!(
+            s,
+            "Self-consistency (the fitted participant on the unchanged stack against the recording): time to goal {tg}, path length {:+.1} %, route {}, time exploring {:+.2} s.\n",
+            100.0 * f.path_length_error,
+            if f.same_route {
+                "the same"
+            } else {
+                "different"
+            },
+            f.exploring_error_s
+        );
+        if !f.reliable {
+            let _ = writeln!(
+                s,
+                "**UNRELIABLE: the fitted participant does not reproduce its own recording ({}); the counterfactual below is not a result.**\n",
+                f.reasons.join("; ")
+            );
+        }
     }
 }

@@ -12,6 +12,7 @@
 
 pub mod batch;
 pub mod closed_loop;
+pub mod corpus;
 pub mod doctor;
 pub mod fit;
 pub mod replay;

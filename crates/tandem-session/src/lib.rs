@@ -16,6 +16,7 @@ pub mod channel;
 pub mod config;
 pub mod config_override;
 pub mod digest;
+pub mod hand_fit;
 pub mod io;
 pub mod lossless;
 pub mod operator;

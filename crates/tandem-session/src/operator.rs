@@ -8,9 +8,25 @@
 //! `N(0, noise²)` per axis; its angular velocity is `turn_gain · τ`. While a scripted intent
 //! is active the hand heads straight for the intent's target at `speed` instead
 //! (with 30 % of the guidance still followed unless `ignore_guidance`).
+//!
+//! # Hand model families (issue 36)
+//! The parameters of [`OperatorParams`] select wider families; their defaults are the model
+//! above, whose outputs they leave bit for bit as they were:
+//! * `model = "second-order"`: the velocity above is a command the hand's velocity follows
+//!   through a first-order lag `lag` (mass and impedance: second order in position);
+//! * `response = "saturating"`: the following speed grows as
+//!   `tanh(|f| / saturation_force) / tanh(F / saturation_force)` of `compliance · speed`;
+//! * `intent_profile = "minimum-jerk"`: an own movement has a bell-shaped speed profile of
+//!   peak `speed` and lasts `1.875 · D / speed` (`D` the distance to the target at its start);
+//! * `tremor` (amplitude, m) at `tremor_hz` (each axis at its own frequency within ±0.5 Hz,
+//!   random phase) and `tracker_noise` (white, m) are added to the reported position, not to
+//!   the hand's state; their randomness comes from a generator of their own, so adding them
+//!   leaves the velocity noise's sequence unchanged.
 
 use crate::io::{EventKind, PlanReason, PoseMsg, TickInput, TickOutput};
-use crate::script::{IntentSpec, OperatorParams, OperatorScript};
+use crate::script::{
+    HandOrder, IntentProfile, IntentSpec, OperatorParams, OperatorScript, Response,
+};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, Region, SeededRng};
 
@@ -21,6 +37,8 @@ struct ResolvedIntent {
     region: Region,
     border: Option<BorderId>,
     place: Option<PlaceId>,
+    /// Minimum-jerk movement: its start time and duration, set when it starts.
+    profile: Option<(f64, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -62,6 +80,20 @@ pub struct SimulatedOperator {
     force_limit: f64,
     dt: f64,
     tick: u64,
+    /// The hand's velocity (second order), m/s.
+    velocity: Vector3<f64>,
+    /// Tremor and tracker noise: their own generator, per-axis frequencies and phases.
+    jitter: Option<Jitter>,
+    /// What tremor and tracker noise add to the reported position now.
+    offset: Vector3<f64>,
+}
+
+/// The stochastic part of the reported position: tremor and tracker noise.
+#[derive(Clone, Debug)]
+struct Jitter {
+    rng: SeededRng,
+    hz: [f64; 3],
+    phase: [f64; 3],
 }
 
 impl SimulatedOperator {
@@ -103,6 +135,7 @@ impl SimulatedOperator {
                     region: b.region,
                     border: Some(b.id),
                     place: None,
+                    profile: None,
                 }
             } else {
                 let name = spec.head_for_place.clone().unwrap_or_default();
@@ -125,13 +158,22 @@ impl SimulatedOperator {
                     region: p.region,
                     border: None,
                     place: Some(p.id),
+                    profile: None,
                 }
             };
             intents.push((resolved, IntentState::Waiting));
         }
         let dt = 1.0 / rate_hz;
         let delay_ticks = (script.operator.reaction_delay / dt).round() as usize;
-        Ok(SimulatedOperator {
+        let p = &script.operator;
+        let jitter = (p.tremor > 0.0 || p.tracker_noise > 0.0).then(|| {
+            let mut rng =
+                SeededRng::new(seed ^ p.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x7EE3);
+            let hz = [0; 3].map(|_| p.tremor_hz + rng.range(-0.5, 0.5));
+            let phase = [0; 3].map(|_| rng.range(0.0, std::f64::consts::TAU));
+            Jitter { rng, hz, phase }
+        });
+        let mut op = SimulatedOperator {
             params: script.operator.clone(),
             intents,
             rng: SeededRng::new(seed ^ script.operator.seed.wrapping_mul(0xA24B_AED4_963E_E407)),
@@ -141,7 +183,12 @@ impl SimulatedOperator {
             force_limit: force_limit.max(1e-9),
             dt,
             tick: 0,
-        })
+            velocity: Vector3::zeros(),
+            jitter,
+            offset: Vector3::zeros(),
+        };
+        op.update_offset();
+        Ok(op)
     }
 
     /// The first input (at time 0, at the start pose).
@@ -150,11 +197,27 @@ impl SimulatedOperator {
         self.input()
     }
 
+    /// Draws the tremor and tracker noise of the current tick.
+    fn update_offset(&mut self) {
+        let t = self.tick as f64 * self.dt;
+        let (amp, sd) = (self.params.tremor, self.params.tracker_noise);
+        if let Some(j) = self.jitter.as_mut() {
+            self.offset = Vector3::from_fn(|i, _| {
+                let tremor = amp * libm::sin(std::f64::consts::TAU * j.hz[i] * t + j.phase[i]);
+                tremor + sd * j.rng.normal()
+            });
+        }
+    }
+
     fn input(&self) -> TickInput {
+        let mut pose = self.pose;
+        if self.jitter.is_some() {
+            pose.translation.vector += self.offset;
+        }
         TickInput {
             tick: self.tick,
             time: self.tick as f64 * self.dt,
-            pose: PoseMsg::from(Pose::from_isometry(&self.pose)),
+            pose: PoseMsg::from(Pose::from_isometry(&pose)),
             velocity: None,
             user_force: None,
             buttons: 0,
@@ -193,6 +256,11 @@ impl SimulatedOperator {
                     let by_step = ri.spec.in_step.is_some_and(|s| last.step + 1 == s);
                     if by_time || by_step {
                         *st = IntentState::Active;
+                        if self.params.intent_profile == IntentProfile::MinimumJerk {
+                            let d = (Vector3::from(ri.target) - p).norm();
+                            let speed = self.params.speed.max(1e-9);
+                            ri.profile = Some((t, (1.875 * d / speed).max(self.dt)));
+                        }
                     }
                 }
                 IntentState::Active => {
@@ -209,7 +277,8 @@ impl SimulatedOperator {
                         _ => false,
                     });
                     let expired = ri.spec.until_time.is_some_and(|u| t >= u);
-                    if reached || replanned || expired {
+                    let over = ri.profile.is_some_and(|(t0, d)| t >= t0 + d);
+                    if reached || replanned || expired || over {
                         *st = IntentState::Done;
                     }
                 }
@@ -222,9 +291,8 @@ impl SimulatedOperator {
             .find(|(_, s)| *s == IntentState::Active)
             .map(|(r, _)| r.clone());
 
-        let follow = Vector3::new(felt[0], felt[1], felt[2])
-            * (self.params.compliance * self.params.speed / self.force_limit);
-        let mut v = match &active {
+        let follow = self.follow(Vector3::new(felt[0], felt[1], felt[2]));
+        let command = match &active {
             Some(ri) => {
                 let to = Vector3::from(ri.target) - p;
                 let dir = if to.norm() > 1e-9 {
@@ -232,7 +300,7 @@ impl SimulatedOperator {
                 } else {
                     Vector3::zeros()
                 };
-                let toward = dir * self.params.speed;
+                let toward = dir * (self.params.speed * profile_at(ri.profile, t));
                 if ri.spec.ignore_guidance {
                     toward
                 } else {
@@ -240,6 +308,18 @@ impl SimulatedOperator {
                 }
             }
             None => follow,
+        };
+        let mut v = match self.params.model {
+            HandOrder::FirstOrder => command,
+            HandOrder::SecondOrder => {
+                let a = if self.params.lag > 0.0 {
+                    1.0 - libm::exp(-self.dt / self.params.lag)
+                } else {
+                    1.0
+                };
+                self.velocity += (command - self.velocity) * a;
+                self.velocity
+            }
         };
         if self.params.noise > 0.0 {
             v += Vector3::new(self.rng.normal(), self.rng.normal(), self.rng.normal())
@@ -254,6 +334,36 @@ impl SimulatedOperator {
         let rot = UnitQuaternion::from_scaled_axis(w * self.dt) * self.pose.rotation;
         self.pose = Isometry3::from_parts(Translation3::from(new_p), rot);
         self.tick += 1;
+        self.update_offset();
         self.input()
+    }
+
+    /// The velocity the hand follows the felt force `f` with (linear or saturating).
+    fn follow(&self, f: Vector3<f64>) -> Vector3<f64> {
+        let p = &self.params;
+        match p.response {
+            Response::Linear => f * (p.compliance * p.speed / self.force_limit),
+            Response::Saturating => {
+                let n = f.norm();
+                if n <= 0.0 {
+                    return Vector3::zeros();
+                }
+                let fs = p.saturation_force.max(1e-9);
+                let full = libm::tanh(self.force_limit / fs);
+                f * (p.compliance * p.speed * libm::tanh(n / fs) / (full * n))
+            }
+        }
+    }
+}
+
+/// The fraction of full speed of a movement with `profile` (start, duration) at `t`: 1 for a
+/// constant-speed movement, `16 s²(1 − s)²` of a minimum-jerk one at `s = (t − start) / T`.
+pub fn profile_at(profile: Option<(f64, f64)>, t: f64) -> f64 {
+    match profile {
+        None => 1.0,
+        Some((t0, d)) => {
+            let s = ((t - t0) / d).clamp(0.0, 1.0);
+            16.0 * s * s * (1.0 - s) * (1.0 - s)
+        }
     }
 }

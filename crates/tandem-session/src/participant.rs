@@ -38,10 +38,22 @@
 //! 8. **Route**: the places the hand passed through, in order (a place is left when the hand
 //!    is no longer inside it).
 //!
+//! For hands that are not Tandem's own operator (issue 36, [`crate::hand_fit`]): before step
+//! 2 the stochastic part of the positions (velocity noise, tremor, tracker noise) is
+//! estimated and the velocities and felt forces are averaged over a window chosen from it
+//! (one tick for Tandem's operator: the steps above unchanged); after step 4 the hand-model
+//! family (first or second order, linear or saturating) is chosen by blocked
+//! cross-validation and, if it is not first order, steps 3–4 run again on its regressor; each
+//! intent's speed profile (constant or minimum-jerk) is chosen by least squares.
+//!
 //! Everything is a deterministic function of the samples (no RNG, no clock).
 
+use crate::hand_fit::{self, ChoiceInput, Family, FamilyChoice, Stochastic};
 use crate::io::PoseMsg;
-use crate::script::{IntentSpec, OperatorParams, OperatorScript};
+use crate::operator::profile_at;
+use crate::script::{
+    HandOrder, IntentProfile, IntentSpec, OperatorParams, OperatorScript, Response,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Serialize;
 use std::ops::Range;
@@ -151,8 +163,10 @@ pub struct FittedIntent {
     pub target: FittedTarget,
     /// The guidance played no part while it lasted.
     pub ignore_guidance: bool,
-    /// Hand speed toward the target, m/s.
+    /// Hand speed toward the target (peak speed of a minimum-jerk movement), m/s.
     pub speed: f64,
+    /// A minimum-jerk movement's duration, s (`None`: constant speed).
+    pub duration_s: Option<f64>,
 }
 
 /// How an own intent ended, which says how long a fitted participant keeps it.
@@ -183,6 +197,12 @@ pub struct FitQuality {
     pub speed_identified: bool,
     /// What the fit had to assume or could not tell.
     pub warnings: Vec<String>,
+    /// The velocity smoothing window, s (one tick: raw differences).
+    pub smoothing_s: f64,
+    /// The hand-model family chosen by cross-validation, with its held-out score.
+    pub family: FamilyChoice,
+    /// Per cross-validation fold: (reaction delay s, gain m/s) fitted without that block.
+    pub folds: Vec<(f64, f64)>,
 }
 
 /// A participant model fitted from a recording.
@@ -213,6 +233,18 @@ pub struct FittedParams {
     pub noise: f64,
     /// Rotation gain, rad/s per N·m.
     pub turn_gain: f64,
+    /// Second-order lag, s (0: first order).
+    pub lag: f64,
+    /// Saturating response's bend force, N (`None`: linear).
+    pub saturation_force: Option<f64>,
+    /// Own movements are minimum-jerk (else constant speed).
+    pub minimum_jerk: bool,
+    /// Tremor amplitude per axis, m.
+    pub tremor: f64,
+    /// Tremor frequency, Hz.
+    pub tremor_hz: f64,
+    /// Tracker position noise per axis, m.
+    pub tracker_noise: f64,
 }
 
 impl ParticipantFit {
@@ -228,6 +260,35 @@ impl ParticipantFit {
                 noise: p.noise,
                 seed,
                 turn_gain: p.turn_gain,
+                model: if p.lag > 0.0 {
+                    HandOrder::SecondOrder
+                } else {
+                    HandOrder::FirstOrder
+                },
+                lag: p.lag,
+                response: if p.saturation_force.is_some() {
+                    Response::Saturating
+                } else {
+                    Response::Linear
+                },
+                saturation_force: p
+                    .saturation_force
+                    .unwrap_or(OperatorParams::default().saturation_force),
+                intent_profile: if p.minimum_jerk {
+                    IntentProfile::MinimumJerk
+                } else {
+                    IntentProfile::Constant
+                },
+                tremor: p.tremor,
+                tremor_hz: if p.tremor > 0.0 {
+                    p.tremor_hz.clamp(
+                        crate::script::limits::TREMOR_HZ.0,
+                        crate::script::limits::TREMOR_HZ.1,
+                    )
+                } else {
+                    OperatorParams::default().tremor_hz
+                },
+                tracker_noise: p.tracker_noise,
             },
             intent: self
                 .intents
@@ -262,8 +323,12 @@ struct Kinematics {
     dt: f64,
     v: Vec<Vector3<f64>>,
     w: Vec<Vector3<f64>>,
-    /// Felt force per step, divided by the force limit.
+    /// Felt force per step, divided by the force limit: the family's regressor, smoothed.
     g: Vec<Vector3<f64>>,
+    /// Felt force per step, divided by the force limit, as recorded.
+    g_raw: Vec<Vector3<f64>>,
+    /// Smoothing window, steps.
+    window: usize,
     torque: Vec<Vector3<f64>>,
     pos: Vec<Vector3<f64>>,
     time: Vec<f64>,
@@ -318,6 +383,8 @@ fn kinematics(samples: &[FitSample], opts: &FitOptions) -> Result<Kinematics, Fi
         v: Vec::new(),
         w: Vec::new(),
         g: Vec::new(),
+        g_raw: Vec::new(),
+        window: 1,
         torque: Vec::new(),
         pos: Vec::new(),
         time: Vec::new(),
@@ -328,6 +395,7 @@ fn kinematics(samples: &[FitSample], opts: &FitOptions) -> Result<Kinematics, Fi
         k.v.push((Vector3::from(b.pose.position) - pa) / dt);
         k.w.push((quat(&b.pose) * quat(&a.pose).inverse()).scaled_axis() / dt);
         k.g.push(Vector3::from(a.force) / limit);
+        k.g_raw.push(Vector3::from(a.force) / limit);
         k.torque.push(Vector3::from(a.torque));
         k.pos.push(pa);
         k.time.push(a.time);
@@ -645,33 +713,81 @@ fn intent_end(
     }
 }
 
+/// Three rounds of delay and gain on the following steps, then the own-motion steps.
+fn follow_rounds(
+    k: &Kinematics,
+    max_lag: usize,
+    sigma: f64,
+    mut follow: Vec<bool>,
+) -> (usize, f64, Vec<bool>) {
+    let (mut lag, mut gain) = (0, 0.0);
+    let mut own = Vec::new();
+    for _ in 0..3 {
+        (lag, gain) = delay_and_gain(k, max_lag, &follow);
+        own = own_motion(k, lag, gain, sigma);
+        follow = own.iter().map(|o| !o).collect();
+    }
+    (lag, gain, own)
+}
+
+/// Averages every per-step series of `k` over `m` steps.
+fn smooth(k: &mut Kinematics, m: usize) {
+    k.window = m;
+    if m <= 1 {
+        return;
+    }
+    k.v = hand_fit::moving_average(&k.v, m);
+    k.w = hand_fit::moving_average(&k.w, m);
+    k.g = hand_fit::moving_average(&k.g, m);
+    k.torque = hand_fit::moving_average(&k.torque, m);
+    k.pos = hand_fit::moving_average(&k.pos, m);
+}
+
 /// Fits the participant model to `samples` (one per tick, in order) in `model`'s scene.
 pub fn fit_participant(
     model: &EnvironmentModel,
     samples: &[FitSample],
     opts: &FitOptions,
 ) -> Result<ParticipantFit, FitError> {
-    let k = kinematics(samples, opts)?;
+    let mut k = kinematics(samples, opts)?;
     if k.g.iter().all(|g| g.norm_squared() == 0.0) {
         return Err(FitError::NoGuidance);
     }
-    let sigma = noise_level(&k.v);
+    let positions: Vec<Vector3<f64>> = samples
+        .iter()
+        .map(|s| Vector3::from(s.pose.position))
+        .collect();
+    let stochastic = hand_fit::stochastic(&positions, k.dt);
+    let sigma = stochastic
+        .velocity_noise
+        .unwrap_or_else(|| noise_level(&k.v));
+    let m = hand_fit::window(&stochastic, sigma, k.dt);
+    smooth(&mut k, m);
+    let noise = hand_fit::window_noise(&stochastic, sigma, k.dt, m);
     let max_lag = ((opts.max_delay_s / k.dt).round() as usize).min(k.v.len() / 2);
-    let mut follow = initial_follow(&k, sigma);
-    let (mut lag, mut gain) = (0, 0.0);
-    let mut own = Vec::new();
-    for _ in 0..3 {
-        (lag, gain) = delay_and_gain(&k, max_lag, &follow);
-        own = own_motion(&k, lag, gain, sigma);
-        follow = own.iter().map(|o| !o).collect();
+    let (mut lag, mut gain, mut own) = follow_rounds(&k, max_lag, noise, initial_follow(&k, noise));
+    let limit = opts.force_limit.max(1e-9);
+    let follow: Vec<bool> = own.iter().map(|o| !o).collect();
+    let family = hand_fit::choose_family(&ChoiceInput {
+        v: &k.v,
+        g_raw: &k.g_raw,
+        follow: &follow,
+        window: m,
+        dt: k.dt,
+        limit,
+        max_lag,
+    });
+    if family.chosen != Family::FIRST_ORDER {
+        k.g = hand_fit::moving_average(&family.chosen.transform(&k.g_raw, limit, k.dt), m);
+        (lag, gain, own) = follow_rounds(&k, max_lag, noise, follow);
     }
     let candidates = targets(model);
-    let intents: Vec<(Range<usize>, FittedIntent)> = runs(&own)
+    let fitted: Vec<(Range<usize>, FittedIntent, f64)> = runs(&own)
         .into_iter()
         .filter_map(|r| {
             let first = fit_intent(&k, r.clone(), lag, gain, &candidates)?;
             let r = refine_run(&k, r, &first, (lag, gain), &candidates);
-            let (target, ignore_guidance, speed, _) =
+            let (target, ignore_guidance, speed, sse) =
                 fit_intent(&k, r.clone(), lag, gain, &candidates)?;
             let ended = intent_end(model, samples, &r, &target, k.dt);
             let intent = FittedIntent {
@@ -681,10 +797,12 @@ pub fn fit_participant(
                 target,
                 ignore_guidance,
                 speed,
+                duration_s: None,
             };
-            Some((r, intent))
+            Some((r, intent, sse))
         })
         .collect();
+    let intents = choose_profile(&k, fitted, (lag, gain), &candidates);
     finish(
         model,
         samples,
@@ -695,8 +813,79 @@ pub fn fit_participant(
             gain,
             sigma,
             intents,
+            family,
+            stochastic,
         },
     )
+}
+
+/// The minimum-jerk movement of an intent over `run` at `speed`: (start time, duration).
+fn jerk_profile(
+    k: &Kinematics,
+    run: &Range<usize>,
+    centre: &Vector3<f64>,
+    speed: f64,
+) -> (f64, f64) {
+    let d = (centre - k.pos[run.start]).norm();
+    (k.time[run.start], (1.875 * d / speed.max(1e-9)).max(k.dt))
+}
+
+/// The best minimum-jerk speed of an intent (grid around its constant speed) and its SSE.
+fn fit_jerk(
+    k: &Kinematics,
+    run: &Range<usize>,
+    intent: &FittedIntent,
+    centre: &Vector3<f64>,
+    (lag, gain): (usize, f64),
+) -> (f64, f64) {
+    let base = intent.speed.max(1e-3);
+    (0..=34)
+        .map(|j| base * (0.8 + 0.05 * j as f64))
+        .map(|speed| {
+            let profile = Some(jerk_profile(k, run, centre, speed));
+            let sse: f64 = run
+                .clone()
+                .map(|i| {
+                    let mode = (
+                        intent.ignore_guidance,
+                        speed * profile_at(profile, k.time[i]),
+                    );
+                    (k.v[i] - intent_velocity(k, i, centre, mode, (lag, gain))).norm_squared()
+                })
+                .sum();
+            (speed, sse)
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((base, f64::INFINITY))
+}
+
+/// Chooses constant or minimum-jerk speed profiles for all intents (the least total squared
+/// error, minimum-jerk only if [`hand_fit::PARSIMONY`] better).
+fn choose_profile(
+    k: &Kinematics,
+    fitted: Vec<(Range<usize>, FittedIntent, f64)>,
+    fit: (usize, f64),
+    candidates: &[(FittedTarget, Vector3<f64>)],
+) -> Vec<(Range<usize>, FittedIntent)> {
+    let centre = |t: &FittedTarget| candidates.iter().find(|(c, _)| c == t).map(|(_, c)| *c);
+    let jerk: Vec<Option<(f64, f64)>> = fitted
+        .iter()
+        .map(|(r, i, _)| centre(&i.target).map(|c| fit_jerk(k, r, i, &c, fit)))
+        .collect();
+    let constant: f64 = fitted.iter().map(|(_, _, sse)| sse).sum();
+    let minimum: f64 = jerk.iter().map(|j| j.map_or(f64::INFINITY, |j| j.1)).sum();
+    let use_jerk = !fitted.is_empty() && minimum < constant * (1.0 - hand_fit::PARSIMONY);
+    fitted
+        .into_iter()
+        .zip(jerk)
+        .map(|((r, mut i, _), j)| {
+            if let (true, Some((speed, _)), Some(c)) = (use_jerk, j, centre(&i.target)) {
+                i.speed = speed;
+                i.duration_s = Some(jerk_profile(k, &r, &c, speed).1);
+            }
+            (r, i)
+        })
+        .collect()
 }
 
 /// The estimates [`finish`] turns into a [`ParticipantFit`].
@@ -706,6 +895,8 @@ struct Parts {
     sigma: f64,
     /// Each intent with the steps it spans.
     intents: Vec<(Range<usize>, FittedIntent)>,
+    family: FamilyChoice,
+    stochastic: Stochastic,
 }
 
 fn finish(
@@ -748,6 +939,13 @@ fn finish(
     if turn_gain.is_none() {
         warnings.push("no guidance torque: turn gain not identified (0 assumed)".to_string());
     }
+    let minimum_jerk = p.intents.iter().any(|(_, i)| i.duration_s.is_some());
+    let folds = p
+        .family
+        .folds
+        .iter()
+        .map(|&(lag, gain)| (lag as f64 * k.dt, gain))
+        .collect();
     Ok(ParticipantFit {
         params: FittedParams {
             compliance,
@@ -755,6 +953,12 @@ fn finish(
             speed,
             noise: p.sigma,
             turn_gain: turn_gain.unwrap_or(0.0),
+            lag: p.family.chosen.lag_s,
+            saturation_force: p.family.chosen.saturation_n,
+            minimum_jerk,
+            tremor: p.stochastic.tremor,
+            tremor_hz: p.stochastic.tremor_hz,
+            tracker_noise: p.stochastic.tracker_noise,
         },
         gain: p.gain,
         intents: p.intents.into_iter().map(|(_, i)| i).collect(),
@@ -765,6 +969,9 @@ fn finish(
             residual_rms: rms,
             speed_identified,
             warnings,
+            smoothing_s: k.window as f64 * k.dt,
+            family: p.family,
+            folds,
         },
     })
 }
@@ -779,8 +986,12 @@ fn predict(k: &Kinematics, p: &Parts, model: &EnvironmentModel) -> Vec<Vector3<f
         let Some((_, centre)) = centres.iter().find(|(t, _)| *t == intent.target) else {
             continue;
         };
+        let profile = intent.duration_s.map(|d| (intent.from_time, d));
         for i in run.clone() {
-            let mode = (intent.ignore_guidance, intent.speed);
+            let mode = (
+                intent.ignore_guidance,
+                intent.speed * profile_at(profile, k.time[i]),
+            );
             out[i] = intent_velocity(k, i, centre, mode, (p.lag, p.gain));
         }
     }
@@ -819,7 +1030,7 @@ fn turn_gain(k: &Kinematics, lag: usize, intents: &[(Range<usize>, FittedIntent)
 
 /// The places the hand passed through, in order: the place it is in is kept while it stays
 /// inside; on leaving it, the lowest-id place containing the hand is next.
-fn route(model: &EnvironmentModel, samples: &[FitSample]) -> Vec<String> {
+pub fn route(model: &EnvironmentModel, samples: &[FitSample]) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     let mut current = None;
     for s in samples {

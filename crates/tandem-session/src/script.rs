@@ -9,6 +9,14 @@
 //! speed = 0.4           # m/s: hand speed at full guidance
 //! noise = 0.02          # m/s: standard deviation of the hand's velocity noise
 //! seed = 7              # noise seed (the session seed is mixed in)
+//! model = "second-order" # hand dynamics: "first-order" (default) or "second-order"
+//! lag = 0.08            # s: second order: the hand's velocity follows with this lag
+//! response = "saturating" # "linear" (default) or "saturating" in the felt force
+//! saturation_force = 4.0 # N: where a saturating response bends
+//! intent_profile = "minimum-jerk" # own movements: "constant" speed or bell-shaped
+//! tremor = 0.001        # m: amplitude of a physiological tremor (0: none)
+//! tremor_hz = 10.0      # Hz: its frequency
+//! tracker_noise = 0.0003 # m: white noise of the tracked position (0: none)
 //!
 //! [[intent]]            # "from t = 1.5 s head for border B1-3"
 //! from_time = 1.5
@@ -47,6 +55,59 @@ pub struct OperatorParams {
     pub seed: u64,
     /// Rotation gain: rad/s per N·m of guidance torque.
     pub turn_gain: f64,
+    /// Hand dynamics ([`HandOrder`]).
+    pub model: HandOrder,
+    /// Second order: time constant of the hand's velocity following the command, s.
+    pub lag: f64,
+    /// How the hand's speed grows with the felt force ([`Response`]).
+    pub response: Response,
+    /// Saturating response: the force where the response bends, N.
+    pub saturation_force: f64,
+    /// Speed profile of the hand's own movements ([`IntentProfile`]).
+    pub intent_profile: IntentProfile,
+    /// Amplitude of the hand's tremor (per axis, peak), m; 0 for none.
+    pub tremor: f64,
+    /// Tremor frequency, Hz (each axis within ±0.5 Hz of it).
+    pub tremor_hz: f64,
+    /// Standard deviation of the tracker's white position noise per axis, m; 0 for none.
+    pub tracker_noise: f64,
+}
+
+/// Hand dynamics of the simulated operator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HandOrder {
+    /// The hand's velocity is the command (today's model).
+    #[default]
+    FirstOrder,
+    /// The hand has mass and impedance: its velocity follows the command through a first-order
+    /// lag of time constant `lag` (a second-order system in position).
+    SecondOrder,
+}
+
+/// How the hand's speed answers the felt force's magnitude.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Response {
+    /// Proportional to the force (full speed at the force limit).
+    #[default]
+    Linear,
+    /// `tanh(|f| / saturation_force) / tanh(F / saturation_force)` of full speed: steep for
+    /// small forces, flat near the limit `F`.
+    Saturating,
+}
+
+/// Speed profile of the hand's own movements toward an intent's target.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntentProfile {
+    /// Constant speed `speed` until the target is reached.
+    #[default]
+    Constant,
+    /// Minimum-jerk: a bell-shaped speed `speed · 16 s²(1 − s)²` over the movement's
+    /// duration `T = 1.875 · D / speed` (`D` the distance to the target when it starts, `s`
+    /// the fraction of `T` elapsed); the intent ends at `T`.
+    MinimumJerk,
 }
 
 impl Default for OperatorParams {
@@ -58,6 +119,14 @@ impl Default for OperatorParams {
             noise: 0.01,
             seed: 0,
             turn_gain: 2.0,
+            model: HandOrder::FirstOrder,
+            lag: 0.0,
+            response: Response::Linear,
+            saturation_force: 5.0,
+            intent_profile: IntentProfile::Constant,
+            tremor: 0.0,
+            tremor_hz: 10.0,
+            tracker_noise: 0.0,
         }
     }
 }
@@ -138,6 +207,14 @@ pub mod limits {
     pub const MAX_REACTION_DELAY: f64 = 2.0;
     /// Largest rotation gain, rad/s per N·m.
     pub const MAX_TURN_GAIN: f64 = 100.0;
+    /// Largest second-order lag, s.
+    pub const MAX_LAG: f64 = 2.0;
+    /// Largest saturation force, N.
+    pub const MAX_SATURATION_FORCE: f64 = 1000.0;
+    /// Largest tremor amplitude and tracker noise, m.
+    pub const MAX_TREMOR: f64 = 0.05;
+    /// Tremor frequencies, Hz.
+    pub const TREMOR_HZ: (f64, f64) = (1.0, 30.0);
     /// Latest intent time, s (a day).
     pub const MAX_TIME: f64 = 86_400.0;
     /// Most scripted intents.
@@ -159,7 +236,7 @@ impl OperatorParams {
     fn check(&self) -> Result<(), (&'static str, String)> {
         use limits::*;
         let p = self;
-        let checks: [(&'static str, f64, f64, f64, &str); 5] = [
+        let checks: [(&'static str, f64, f64, f64, &str); 10] = [
             ("compliance", p.compliance, 0.0, 1.0, ""),
             (
                 "reaction_delay",
@@ -177,6 +254,17 @@ impl OperatorParams {
                 MAX_TURN_GAIN,
                 " rad/s per N·m",
             ),
+            ("lag", p.lag, 0.0, MAX_LAG, " s"),
+            (
+                "saturation_force",
+                p.saturation_force,
+                0.01,
+                MAX_SATURATION_FORCE,
+                " N",
+            ),
+            ("tremor", p.tremor, 0.0, MAX_TREMOR, " m"),
+            ("tremor_hz", p.tremor_hz, TREMOR_HZ.0, TREMOR_HZ.1, " Hz"),
+            ("tracker_noise", p.tracker_noise, 0.0, MAX_TREMOR, " m"),
         ];
         for (key, v, lo, hi, unit) in checks {
             in_range(&format!("operator.{key}"), v, lo, hi, unit).map_err(|m| (key, m))?;

@@ -61,6 +61,7 @@ fn params(compliance: f64, delay: f64, speed: f64, noise: f64) -> OperatorParams
         noise,
         seed: 11,
         turn_gain: 2.0,
+        ..OperatorParams::default()
     }
 }
 
