@@ -108,7 +108,7 @@ pub fn generate(n: usize, seed: u64, scenes: &[CorpusScene]) -> Vec<CorpusHand> 
         .map(|id| {
             let kind = HandKind::ALL[id % HandKind::ALL.len()];
             let scene = (id / HandKind::ALL.len()) % scenes.len().max(1);
-            let rate_hz = if (id / (HandKind::ALL.len() * scenes.len().max(1))) % 2 == 0 {
+            let rate_hz = if (id / (HandKind::ALL.len() * scenes.len().max(1))).is_multiple_of(2) {
                 1000.0
             } else {
                 90.0

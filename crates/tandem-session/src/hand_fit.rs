@@ -6,11 +6,12 @@
 //! # Stochastic part
 //! From the position increments `d_i = x_{i+1} − x_i` of every axis:
 //! * **tremor**: a Welch periodogram of `d` (blocks of 2 s, each block's mean removed, so a
-//!   bin is 0.5 Hz wide) over 4–16 Hz; the band is the peak bin ± 1 Hz, the floor the median
-//!   of the other bins. Band power above 3 × the floor is a tremor: frequency the power-weighted
-//!   centroid of the band, amplitude from the power above the floor (a sinusoid of amplitude
-//!   `A` has increments of amplitude `2 A sin(ω dt / 2)`); it is kept from 0.1 mm up. The peak is sought in 6–14 Hz and the floor is the larger of the
-//!   medians below and above the band (a background falling with frequency is no tremor).
+//!   bin is 0.5 Hz wide) over 4–16 Hz; the band is the peak bin (sought in 6–14 Hz) ± 1 Hz,
+//!   the floor the larger of the medians below and above the band (a background falling with
+//!   frequency is no tremor). Band power above 3 × the floor is a tremor: frequency the
+//!   power-weighted centroid of the band, amplitude from the power above the floor (a
+//!   sinusoid of amplitude `A` has increments of amplitude `2 A sin(ω dt / 2)`); it is kept
+//!   from 0.1 mm up.
 //! * **velocity and tracker noise**: from the second differences `e_i = d_i − d_{i−1}` (the
 //!   tremor's share removed), `V = E[e²]` and `C = E[e_i e_{i+1}]`: white velocity noise of
 //!   variance `a = σ_v² dt²` gives `(2a, −a)`, white position noise of variance `b = σ_t²`
