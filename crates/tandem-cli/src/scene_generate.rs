@@ -12,6 +12,12 @@ pub enum KindArg {
     Rooms,
     /// The large variant: a 60 × 40 × 3 m building floor with thousands of wall boxes.
     Floor,
+    /// Rooms as a scan of a used office: open-plan and L-shaped rooms, clutter, enclosures
+    /// (a pierced lid and a slot), ragged walls, bumps, speckle, missing wall pieces.
+    Office,
+    /// The large floor as a cluttered, scanned office.
+    #[value(name = "office_floor")]
+    OfficeFloor,
 }
 
 /// Arguments of `tandem scene generate`.
@@ -40,6 +46,8 @@ pub fn generate_cmd(args: &GenerateArgs) -> Result<String> {
     let kind = match args.kind {
         KindArg::Rooms => GeneratedKind::Rooms,
         KindArg::Floor => GeneratedKind::Floor,
+        KindArg::Office => GeneratedKind::Office,
+        KindArg::OfficeFloor => GeneratedKind::OfficeFloor,
     };
     let g = generate(&GeneratorConfig {
         kind,

@@ -77,7 +77,9 @@ impl EnvironmentModel {
             });
         }
         for p in &mut places {
-            p.cluttered = region_meets_sweep(&p.region, &scene.obstacles);
+            // Declared places start uncluttered; identified ones are when clutter stands in
+            // them. Either is when a moving obstacle sweeps through.
+            p.cluttered |= region_meets_sweep(&p.region, &scene.obstacles);
         }
         let borders = borders_through_free_space(&places, &free_space);
         let graph = TopologicalGraph::build(&places, &borders);
@@ -320,7 +322,18 @@ fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>
         .iter()
         .map(|o| 2.0 * o.shape.bounding_radius())
         .fold(0.0, f64::max);
-    let params = IdentificationParams::from_scene(&scene.identification, free_space, object_size);
+    let min_width = scene
+        .objects
+        .iter()
+        .map(|o| o.shape.local_aabb.extents().min())
+        .fold(f64::INFINITY, f64::min);
+    let min_width = if min_width.is_finite() {
+        min_width
+    } else {
+        0.0
+    };
+    let params =
+        IdentificationParams::from_scene(&scene.identification, free_space, object_size, min_width);
     Ok(identify_places(free_space, &params)
         .into_iter()
         .enumerate()
@@ -334,7 +347,7 @@ fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>
                 if p.room { "room" } else { "passage" }.to_string(),
                 "identified".to_string(),
             ],
-            cluttered: false,
+            cluttered: p.cluttered,
             declared: false,
             clearance: Some(p.clearance),
         })

@@ -76,17 +76,26 @@ pub struct IdentificationParams {
     pub min_extent: f64,
     /// Largest object diameter, metres (for complexity).
     pub object_size: f64,
+    /// Smallest object width, metres: the smallest side of the smallest object's bounds. An
+    /// opening narrower than this joins nothing (no object passes it): it makes no passage.
+    pub min_width: f64,
 }
 
 impl IdentificationParams {
     /// Defaults from the scene's `[identification]` table: margin 4 cells, minimum extent
     /// 3 cells.
-    pub fn from_scene(spec: &IdentificationSpec, fs: &FreeSpace, object_size: f64) -> Self {
+    pub fn from_scene(
+        spec: &IdentificationSpec,
+        fs: &FreeSpace,
+        object_size: f64,
+        min_width: f64,
+    ) -> Self {
         let cell = fs.min_cell_size().max();
         IdentificationParams {
             margin: spec.margin.unwrap_or(4.0 * cell),
             min_extent: spec.min_extent.unwrap_or(3.0 * cell),
             object_size: object_size.max(cell),
+            min_width: min_width.max(0.0),
         }
     }
 }
@@ -102,6 +111,8 @@ pub struct IdentifiedPlace {
     pub room: bool,
     /// The clearance the complexity was judged from, metres.
     pub clearance: f64,
+    /// Clutter (see [`IdentificationParams`] and the module documentation) stands in it.
+    pub cluttered: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -372,27 +383,127 @@ fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(us
     (label, comps)
 }
 
-/// A blocked component is furniture (a table, a cabinet, a machine on the floor) when it
-/// touches none of the workspace's sides nor its top, and stands at most half the
-/// workspace's height: rooms are identified through it (it stays an obstacle for planning).
-fn is_furniture(bb: &GBox, n: &[usize; 3]) -> bool {
-    let inside = (0..2).all(|k| bb.lo[k] > 0 && bb.hi[k] < n[k]);
-    inside && bb.hi[2] < n[2] && 2 * (bb.hi[2] - bb.lo[2]) <= n[2]
+/// The *structure* of the raster: blocked cells that reach a ceiling. Walking down each
+/// column from the workspace's top, a blocked cell is structure while the blocked run it is
+/// in started at the top or at a *plate* (a layer at least half blocked: a slab between
+/// storeys, which is structure itself). Walls and lintels reach the ceiling; cabinets,
+/// shelves, tables, boxes, bumps and specks end under open air, whether or not they touch a
+/// wall, and so does everything standing on a slab.
+fn structure_cells(n: [usize; 3], open: &[bool]) -> Vec<bool> {
+    let layer = n[0] * n[1];
+    let mut structure = vec![false; open.len()];
+    let mut from_ceiling = vec![true; layer];
+    for z in (0..n[2]).rev() {
+        let cells = &open[z * layer..(z + 1) * layer];
+        let plate = 2 * cells.iter().filter(|o| !**o).count() >= layer;
+        for (j, &o) in cells.iter().enumerate() {
+            if o {
+                from_ceiling[j] = false;
+            } else {
+                from_ceiling[j] |= plate;
+                structure[z * layer + j] = from_ceiling[j];
+            }
+        }
+    }
+    structure
 }
 
-/// Step 1: the open raster, with noise and furniture removed.
-fn open_cells(fs: &FreeSpace, min_cells: [usize; 3]) -> Grid {
+/// A blocked component that is not structure is *clutter* (furniture, a machine, scan
+/// noise), seen through by identification (it stays an obstacle for planning, and makes the
+/// place it stands in cluttered), unless it spans the workspace from side to side (a wall
+/// open above) or is an *enclosure*: it closes, above and on all four sides, free space that
+/// holds at least `fit`³ cells (a box, a housing: its inside is a place of its own).
+fn is_clutter(grid: &Grid, label: &[u32], id: u32, bb: &GBox, fit: usize) -> bool {
+    let n = grid.n;
+    let spans = (0..2).any(|k| bb.lo[k] == 0 && bb.hi[k] == n[k]);
+    !spans && enclosed_cells(grid, label, id, bb) < fit.max(2).pow(3)
+}
+
+/// Per component: whether it touches the structure on two opposite sides along x or along y
+/// (the wall under a window, between the wall on its left and on its right, is structure
+/// too; a cabinet against a wall touches it on one side, in a corner on two adjacent ones).
+fn between_structure(grid: &Grid, label: &[u32], structure: &[bool], count: usize) -> Vec<bool> {
+    let mut sides = vec![0u8; count];
+    let n = grid.n;
+    let step = [1, n[0]];
+    for (i, &l) in label.iter().enumerate() {
+        if l == u32::MAX {
+            continue;
+        }
+        let p = grid.coords(i);
+        for k in 0..2 {
+            if p[k] > 0 && structure[i - step[k]] {
+                sides[l as usize] |= 1 << (2 * k);
+            }
+            if p[k] + 1 < n[k] && structure[i + step[k]] {
+                sides[l as usize] |= 2 << (2 * k);
+            }
+        }
+    }
+    sides.iter().map(|&m| m & 3 == 3 || m & 12 == 12).collect()
+}
+
+/// The open cells of `bb` that component `id` closes above and on the four sides (each way
+/// along x and y within the box).
+fn enclosed_cells(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> usize {
+    let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
+    let local = |p: [usize; 3]| (p[2] * e[1] + p[1]) * e[0] + p[0];
+    let at = |p: [usize; 3]| grid.idx([0, 1, 2].map(|k| bb.lo[k] + p[k]));
+    let mut seen = vec![0u8; e[0] * e[1] * e[2]];
+    // Walk every line of the box along `axis` one way; mark the open cells met after a cell
+    // of the component with `bit`.
+    let mut sweep = |axis: usize, down: bool, bit: u8| {
+        let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+        for u in 0..e[a] {
+            for v in 0..e[b] {
+                let mut closed = false;
+                for w in 0..e[axis] {
+                    let t = if down { e[axis] - 1 - w } else { w };
+                    let mut p = [0; 3];
+                    p[axis] = t;
+                    p[a] = u;
+                    p[b] = v;
+                    let i = at(p);
+                    if label[i] == id {
+                        closed = true;
+                    } else if closed && grid.open[i] {
+                        seen[local(p)] |= bit;
+                    }
+                }
+            }
+        }
+    };
+    sweep(2, true, 1);
+    sweep(0, false, 2);
+    sweep(0, true, 4);
+    sweep(1, false, 8);
+    sweep(1, true, 16);
+    seen.iter().filter(|&&m| m == 31).count()
+}
+
+/// Step 1: the open raster, with noise and clutter removed; and the cells of clutter seen
+/// through.
+fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>) {
     let (n, classes) = fs.rasterize();
     let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
     drop(classes);
+    let structure = structure_cells(n, &open);
     let mut probe = Grid::unsummed(n, open);
-    let (label, comps) = components(&probe, |i| !probe.open[i]);
+    let (label, comps) = components(&probe, |i| !probe.open[i] && !structure[i]);
+    let between = between_structure(&probe, &label, &structure, comps.len());
+    drop(structure);
+    let clutter: Vec<bool> = comps
+        .iter()
+        .enumerate()
+        .map(|(id, (count, bb))| {
+            *count < NOISE_CELLS || (!between[id] && is_clutter(&probe, &label, id as u32, bb, fit))
+        })
+        .collect();
+    let mut seen_through = vec![false; probe.len()];
     for (i, o) in probe.open.iter_mut().enumerate() {
-        if !*o {
-            let (count, bb) = comps[label[i] as usize];
-            if count < NOISE_CELLS || is_furniture(&bb, &n) {
-                *o = true;
-            }
+        if !*o && label[i] != u32::MAX && clutter[label[i] as usize] {
+            *o = true;
+            seen_through[i] = true;
         }
     }
     drop(label);
@@ -406,7 +517,7 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3]) -> Grid {
             }
         }
     }
-    Grid::new(n, open)
+    (Grid::new(n, open), seen_through)
 }
 
 /// Rooms accepted so far and the cells they cover.
@@ -669,8 +780,69 @@ fn extend(grid: &Grid, b: GBox, margin: [usize; 3]) -> (GBox, [bool; 3]) {
     (ext, extended)
 }
 
-/// Step 4: passages from the open cells no room covers.
-fn passages(grid: &Grid, rooms: &Rooms, margin: [usize; 3]) -> Vec<(GBox, [bool; 3])> {
+/// Recesses of a ragged wall are no passage: this deep, in cells, at most.
+pub const RECESS_CELLS: usize = 2;
+
+/// Step 4, first: the open cells just outside a room's faces that end against an obstacle
+/// within [`RECESS_CELLS`] (the recesses of a ragged wall, the gaps behind a bump) count as
+/// covered by the room, so that they make no sliver of a passage. A doorway goes through.
+fn mark_recesses(grid: &Grid, rooms: &mut Rooms) {
+    let n = grid.n;
+    let step = [1, n[0], n[0] * n[1]];
+    let boxes = rooms.boxes.clone();
+    let mut walk = Vec::with_capacity(RECESS_CELLS);
+    for b in &boxes {
+        for axis in 0..3 {
+            for upper in [false, true] {
+                let Some(face) = b.layer(axis, upper, &n) else {
+                    continue;
+                };
+                for start in grid.cells(face) {
+                    walk.clear();
+                    let mut at = start;
+                    let mut t = if upper {
+                        face.lo[axis]
+                    } else {
+                        face.hi[axis] - 1
+                    };
+                    let ends = loop {
+                        if !grid.open[at] {
+                            break true;
+                        }
+                        if rooms.covered[at] || walk.len() == RECESS_CELLS {
+                            break false;
+                        }
+                        walk.push(at);
+                        if upper && t + 1 < n[axis] {
+                            t += 1;
+                            at += step[axis];
+                        } else if !upper && t > 0 {
+                            t -= 1;
+                            at -= step[axis];
+                        } else {
+                            break true; // the workspace's side
+                        }
+                    };
+                    if ends {
+                        for &c in &walk {
+                            rooms.covered[c] = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Step 4: passages from the open cells no room covers. A box whose free section across is
+/// narrower than `min_open` cells' worth (see [`IdentificationParams::min_width`]) joins
+/// nothing and is dropped.
+fn passages(
+    grid: &Grid,
+    rooms: &Rooms,
+    margin: [usize; 3],
+    (fits, holds): (&dyn Fn(&GBox) -> bool, &dyn Fn(&GBox) -> bool),
+) -> Vec<(GBox, [bool; 3])> {
     let (label, comps) = components(grid, |i| grid.open[i] && !rooms.covered[i]);
     let mut out = Vec::new();
     for (id, &(count, bb)) in comps.iter().enumerate() {
@@ -678,6 +850,9 @@ fn passages(grid: &Grid, rooms: &Rooms, margin: [usize; 3]) -> Vec<(GBox, [bool;
             continue;
         }
         for b in component_boxes(grid, &label, id as u32, count, bb) {
+            if !fits(&b) {
+                continue;
+            }
             let (e, extended) = extend(grid, b, margin);
             if e.volume() >= MIN_PASSAGE_CELLS {
                 out.push((e, extended));
@@ -686,7 +861,47 @@ fn passages(grid: &Grid, rooms: &Rooms, margin: [usize; 3]) -> Vec<(GBox, [bool;
     }
     out.sort();
     out.dedup();
-    out
+    prune_dead_ends(&rooms.boxes, out, holds)
+}
+
+/// True if two boxes overlap or share a face (of positive area).
+fn meets(a: &GBox, b: &GBox) -> bool {
+    let closed = (0..3).all(|k| a.lo[k] <= b.hi[k] && b.lo[k] <= a.hi[k]);
+    let open = (0..3)
+        .filter(|&k| a.lo[k] < b.hi[k] && b.lo[k] < a.hi[k])
+        .count();
+    closed && open >= 2
+}
+
+/// A passage joins places: one that meets fewer than two others (rooms or passages kept) and
+/// cannot hold the smallest object (`holds` false: a sliver along a ragged wall, a pocket
+/// behind a bump) is dropped, until every such passage joins two. An alcove the object fits
+/// in stays a place of its own.
+fn prune_dead_ends(
+    rooms: &[GBox],
+    mut ps: Vec<(GBox, [bool; 3])>,
+    holds: &dyn Fn(&GBox) -> bool,
+) -> Vec<(GBox, [bool; 3])> {
+    loop {
+        let keep: Vec<bool> = ps
+            .iter()
+            .enumerate()
+            .map(|(i, (b, _))| {
+                let r = rooms.iter().filter(|r| meets(r, b)).count();
+                let p = ps
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, (o, _))| *j != i && meets(o, b))
+                    .count();
+                r + p >= 2 || holds(b)
+            })
+            .collect();
+        if keep.iter().all(|k| *k) {
+            return ps;
+        }
+        let mut k = keep.into_iter();
+        ps.retain(|_| k.next().unwrap_or(true));
+    }
 }
 
 fn complexity_of(clearance: f64, object_size: f64) -> Complexity {
@@ -712,7 +927,8 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
         max: [0, 1, 2].map(|i| root.mins[i] + b.hi[i] as f64 * size[i]),
     };
     let min_cells = [0, 1, 2].map(|i| cells_of(params.min_extent, i));
-    let grid = open_cells(fs, min_cells);
+    let fit = (params.min_width / size.max()).floor() as usize;
+    let (grid, seen_through) = open_cells(fs, min_cells, fit);
     let mut rooms = Rooms {
         boxes: Vec::new(),
         covered: vec![false; grid.len()],
@@ -721,16 +937,27 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     };
     lattice_rooms(&grid, &mut rooms);
     leftover_rooms(&grid, &mut rooms);
+    mark_recesses(&grid, &mut rooms);
     let margin = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
-    let ps = passages(&grid, &rooms, margin);
+    let fits = |b: &GBox| {
+        let mut e = [0, 1, 2].map(|k| (b.hi[k] - b.lo[k]) as f64 * size[k]);
+        e.sort_by(f64::total_cmp);
+        e[1] >= params.min_width - size.max()
+    };
+    let holds = |b: &GBox| {
+        (0..3).all(|k| (b.hi[k] - b.lo[k]) as f64 * size[k] >= params.min_width.max(size[k]))
+    };
+    let ps = passages(&grid, &rooms, margin, (&fits, &holds));
+    let cluttered = |b: &GBox| grid.cells(*b).any(|c| seen_through[c]);
 
     let mut boxes = rooms.boxes;
     boxes.sort();
-    let place = |region: Region, clearance: f64, room: bool| IdentifiedPlace {
+    let place = |region: Region, clearance: f64, room: bool, cluttered: bool| IdentifiedPlace {
         region,
         complexity: complexity_of(clearance, params.object_size),
         room,
         clearance,
+        cluttered,
     };
     let mut out: Vec<IdentifiedPlace> = boxes
         .iter()
@@ -740,6 +967,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
                 r,
                 r.extents().iter().cloned().fold(f64::MAX, f64::min),
                 true,
+                cluttered(b),
             )
         })
         .collect();
@@ -750,7 +978,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
         let clearance = across
             .reduce(f64::min)
             .unwrap_or_else(|| e.iter().cloned().fold(f64::MAX, f64::min));
-        out.push(place(r, clearance, false));
+        out.push(place(r, clearance, false, cluttered(&b)));
     }
     out
 }

@@ -45,6 +45,8 @@ use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
+mod office;
+
 /// Name of the manipulated object of every generated scene.
 pub const OBJECT_NAME: &str = "cube";
 
@@ -79,6 +81,23 @@ pub enum GeneratedKind {
     Rooms,
     /// The large variant: a 60 × 40 × 3 m building floor with thousands of wall boxes.
     Floor,
+    /// `Rooms` as a scan of a used office: open-plan and L-shaped rooms, clutter, enclosures
+    /// with a pierced lid and a slot, ragged walls, bumps, speckle and missing wall pieces.
+    Office,
+    /// `Floor` with the clutter, enclosures and scan noise of `Office`.
+    OfficeFloor,
+}
+
+impl GeneratedKind {
+    /// The kind as written on the command line and in scene names (`office_floor`).
+    pub fn word(self) -> &'static str {
+        match self {
+            GeneratedKind::Rooms => "rooms",
+            GeneratedKind::Floor => "floor",
+            GeneratedKind::Office => "office",
+            GeneratedKind::OfficeFloor => "office_floor",
+        }
+    }
 }
 
 /// What to generate. Everything else comes from the seed.
@@ -131,12 +150,31 @@ impl GeneratorConfig {
         Self::rooms(seed, floors)
     }
 
+    /// Office corpus member `seed`: an `Office` scene with 1 floor (7 seeds in 10) or 2.
+    pub fn office(seed: u64) -> Self {
+        let floors = match seed % 10 {
+            3 | 6 | 8 => 2,
+            _ => 1,
+        };
+        Self {
+            kind: GeneratedKind::Office,
+            seed,
+            floors,
+        }
+    }
+
+    /// The large floor as a cluttered, scanned office (one storey).
+    pub fn office_floor(seed: u64) -> Self {
+        Self {
+            kind: GeneratedKind::OfficeFloor,
+            seed,
+            floors: 1,
+        }
+    }
+
     /// The scene name, e.g. `gen_rooms_s7_f2`.
     pub fn scene_name(&self) -> String {
-        let kind = match self.kind {
-            GeneratedKind::Rooms => "rooms",
-            GeneratedKind::Floor => "floor",
-        };
+        let kind = self.kind.word();
         format!("gen_{kind}_s{}_f{}", self.seed, self.floors.max(1))
     }
 }
@@ -286,20 +324,37 @@ impl GroundTruth {
 pub fn generate(config: &GeneratorConfig) -> GeneratedScene {
     let floors = config.floors.max(1) as usize;
     let mut rng = SeededRng::new(config.seed);
-    let building = match config.kind {
-        GeneratedKind::Rooms => rooms_building(&mut rng, floors),
-        GeneratedKind::Floor => floor_building(&mut rng, floors),
+    let mut building = match config.kind {
+        GeneratedKind::Rooms => rooms_building(&mut rng, floors, false),
+        GeneratedKind::Office => rooms_building(&mut rng, floors, true),
+        GeneratedKind::Floor | GeneratedKind::OfficeFloor => floor_building(&mut rng, floors),
     };
+    let is_office = office::is_office(config.kind);
+    if is_office {
+        for w in building
+            .storeys
+            .iter_mut()
+            .flat_map(|s| s.plan.walls.iter_mut())
+        {
+            w.panel = office::panel_length(&mut rng);
+        }
+    }
     let name = config.scene_name();
     let mut place = Placement::new(&building);
     place.add_moving(&mut rng);
     let object = place.place_object(&mut rng);
     place.object = Some(object);
     place.add_furniture(&mut rng, config.kind, &name);
-    let truth = ground_truth(&building, &object);
+    let enclosures = if is_office {
+        office::add_office(&mut place, &mut rng)
+    } else {
+        Vec::new()
+    };
+    let mut truth = ground_truth(&building, &object);
+    office::add_truth(&mut truth, &building, &enclosures);
     let max_cells = match config.kind {
-        GeneratedKind::Rooms => 256,
-        GeneratedKind::Floor => 1024,
+        GeneratedKind::Rooms | GeneratedKind::Office => 256,
+        GeneratedKind::Floor | GeneratedKind::OfficeFloor => 1024,
     };
     let min_cell = choose_min_cell(&building, &truth, max_cells);
     let toml = write_toml(config, &name, &building, &place, &truth, min_cell);
@@ -711,7 +766,7 @@ fn storey_heights(
 }
 
 /// A `Rooms` building: storeys of grid or split layouts, joined by hatches.
-fn rooms_building(rng: &mut SeededRng, floors: usize) -> Building {
+fn rooms_building(rng: &mut SeededRng, floors: usize, open_plan: bool) -> Building {
     let size2 = [mm(rng.range(4.0, 20.0)), mm(rng.range(4.0, 20.0))];
     let (levels, slabs_t, total) = storey_heights(rng, floors, size2, (2.5, 3.5));
     let grid = Grid {
@@ -722,7 +777,7 @@ fn rooms_building(rng: &mut SeededRng, floors: usize) -> Building {
         .map(|&(z0, height)| Storey {
             z0,
             height,
-            plan: storey_plan(rng, &grid, size2, z0),
+            plan: storey_plan(rng, &grid, size2, z0, open_plan),
         })
         .collect();
     let mut b = Building {
@@ -732,7 +787,7 @@ fn rooms_building(rng: &mut SeededRng, floors: usize) -> Building {
         slabs: Vec::new(),
     };
     join_storeys(rng, &mut b, &slabs_t, &mut |rng, grid, z0| {
-        storey_plan(rng, grid, size2, z0)
+        storey_plan(rng, grid, size2, z0, open_plan)
     });
     b
 }
@@ -819,19 +874,21 @@ fn choose_hatch(
 
 /// A storey plan of a `Rooms` building: a random layout whose rooms all connect; a grid
 /// layout (always connected) after repeated failures.
-fn storey_plan(rng: &mut SeededRng, grid: &Grid, size: [f64; 2], z0: f64) -> Plan {
+/// `open_plan` (the `Office` kinds) merges more neighbouring leaves: L-shaped and open-plan
+/// rooms of up to four leaves.
+fn storey_plan(rng: &mut SeededRng, grid: &Grid, size: [f64; 2], z0: f64, open_plan: bool) -> Plan {
     for _ in 0..16 {
         let (walls, leaves) = if chance(rng, 0.4) {
             grid_layout(rng, grid, size)
         } else {
             split_layout(rng, grid, size)
         };
-        if let Some(plan) = plan_from_leaves(rng, grid, walls, &leaves, z0) {
+        if let Some(plan) = plan_from_leaves(rng, grid, walls, &leaves, z0, open_plan) {
             return plan;
         }
     }
     let (walls, leaves) = grid_layout(rng, grid, size);
-    plan_from_leaves(rng, grid, walls, &leaves, z0).unwrap_or_default()
+    plan_from_leaves(rng, grid, walls, &leaves, z0, open_plan).unwrap_or_default()
 }
 
 /// A grid of 2×2 up to 4×3 cells (4 along the longer side), walls at jittered offsets.
@@ -1006,9 +1063,10 @@ fn plan_from_leaves(
     mut walls: Vec<Wall>,
     leaves: &[Leaf],
     z0: f64,
+    open_plan: bool,
 ) -> Option<Plan> {
     let adj = adjacencies(leaves, &walls);
-    let (room_of, rooms) = merge_leaves(rng, grid, &mut walls, leaves, &adj);
+    let (room_of, rooms) = merge_leaves(rng, grid, &mut walls, leaves, &adj, open_plan);
     let mut plan = Plan {
         rooms,
         walls,
@@ -1059,10 +1117,13 @@ fn merge_leaves(
     walls: &mut [Wall],
     leaves: &[Leaf],
     adj: &[Adjacency],
+    open_plan: bool,
 ) -> (Vec<usize>, Vec<PlanRoom>) {
     let mut sets = Sets::new(leaves.len());
     let mut gaps: Vec<(usize, Rect)> = Vec::new();
-    let wanted = if chance(rng, 0.4) {
+    let wanted = if open_plan {
+        1 + rng.index(3)
+    } else if chance(rng, 0.4) {
         1 + usize::from(chance(rng, 0.3))
     } else {
         0
@@ -1506,6 +1567,12 @@ fn floor_partitions(rng: &mut SeededRng, plan: &mut Plan) {
 enum SolidShape {
     Box,
     Mesh(String),
+    /// A horizontal pierced wall (`size`, `thickness`, the `holes` array's TOML).
+    Pierced {
+        size: [f64; 2],
+        thickness: f64,
+        holes: String,
+    },
 }
 
 /// A back-and-forth motion.
@@ -1822,8 +1889,8 @@ impl<'a> Placement<'a> {
         }
         let rooms = self.all_rooms(true);
         let most = match kind {
-            GeneratedKind::Rooms => 4,
-            GeneratedKind::Floor => 2,
+            GeneratedKind::Rooms | GeneratedKind::Office => 4,
+            GeneratedKind::Floor | GeneratedKind::OfficeFloor => 2,
         };
         for &(f, r) in &rooms {
             for k in 0..rng.index(most) {
@@ -2185,10 +2252,7 @@ fn write_toml(
     truth: &GroundTruth,
     min_cell: f64,
 ) -> String {
-    let kind = match cfg.kind {
-        GeneratedKind::Rooms => "rooms",
-        GeneratedKind::Floor => "floor",
-    };
+    let kind = cfg.kind.word();
     let mut s = format!(
         "# Generated by `tandem scene generate --kind {kind} --seed {} --floors {}` \
          (tandem_model::scene_generator).\n# No [[places]]: place identification must find them; \
@@ -2237,6 +2301,16 @@ fn solid_toml(solid: &Solid) -> String {
             point_text(&solid.half)
         ),
         SolidShape::Mesh(file) => format!("{{ kind = \"mesh\", file = \"{file}\" }}"),
+        SolidShape::Pierced {
+            size,
+            thickness,
+            holes,
+        } => format!(
+            "{{ kind = \"pierced_wall\", size = [{}, {}], thickness = {}, holes = [{holes}] }}",
+            num(size[0]),
+            num(size[1]),
+            num(*thickness)
+        ),
     };
     let pose = if solid.yaw_deg != 0.0 {
         format!(
