@@ -14,10 +14,7 @@ const PLAN_SEEDS: [u64; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9];
 fn generate_to(dir: &Path, cfg: &GeneratorConfig) -> (std::path::PathBuf, std::path::PathBuf) {
     let scene = dir.join(format!("{}.toml", cfg.scene_name()));
     let truth = dir.join(format!("{}.json", cfg.scene_name()));
-    let kind = match cfg.kind {
-        tandem_model::scene_generator::GeneratedKind::Rooms => "rooms",
-        tandem_model::scene_generator::GeneratedKind::Floor => "floor",
-    };
+    let kind = cfg.kind.word();
     let out = tandem()
         .args(["scene", "generate", "--kind", kind])
         .args(["--seed", &cfg.seed.to_string()])

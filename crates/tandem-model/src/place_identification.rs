@@ -17,14 +17,20 @@
 //! # Algorithm
 //! 1. Rasterise the octree onto the grid of minimum cells (per-axis dimensions: a flat floor
 //!    gets near-cubic cells); a cell is *open* unless a fixed obstacle touches it.
-//!    **Noise:** blocked components of fewer than [`NOISE_CELLS`] cells are opened (specks of
-//!    sloppy CAD or scans), and open components whose bounds cannot hold a `min_extent` cube
-//!    are closed (voids inside walls). **Furniture:** a blocked component that touches neither
-//!    the workspace's sides nor its top and stands at most half its height (a table on the
-//!    floor) is opened too, so that a furnished room stays one place; it remains an obstacle
-//!    for planning, which goes round it inside the place (furniture standing on an upper
-//!    storey's slab touches the slab, is part of the structure, and its room is covered by
-//!    several places joined by borders). A 3D prefix sum answers "is this box all open?" in O(1).
+//!    **Structure and clutter** (issue 39). *Structure* is what reaches a ceiling: walking down
+//!    each column from the workspace's top, a blocked cell is structure while its blocked run
+//!    started at the top or at a *plate* (a layer at least half blocked: a slab). Walls and
+//!    lintels are structure; cabinets and shelves against a wall, desks, chairs, boxes, bumps
+//!    on walls and specks of a scan end under open air and are not, whatever they touch. A
+//!    blocked component that is not structure is *clutter*, opened for identification (it
+//!    stays an obstacle for planning, and makes the places it stands in `cluttered`), unless
+//!    it touches the structure on two opposite sides (the wall under a window), spans the
+//!    workspace from side to side (a wall open above), or is an *enclosure*: it closes, above
+//!    and on all four sides, free space holding a cube of the smallest object's width (a box,
+//!    a housing), whose inside is then a room of its own, its holes and slots passages.
+//!    Blocked components of fewer than [`NOISE_CELLS`] cells are opened whatever they are;
+//!    open components whose bounds cannot hold a `min_extent` cube are closed (voids inside
+//!    walls). A 3D prefix sum answers "is this box all open?" in O(1).
 //! 2. **Rooms, from a lattice.** From seed cells on a regular lattice (16 per axis), grow boxes
 //!    of open cells greedily along the axes in each of the six axis orders; each growth gives a
 //!    maximal open box. Boxes whose smallest side is under `min_extent` are dropped, and so
@@ -41,16 +47,28 @@
 //!    finds the rooms the lattice missed (small rooms of a large floor, the second arm of an
 //!    L-shaped room, which *touches* the first) without seeding every cell, and never makes a
 //!    box that runs through a doorway into a room already found.
-//! 4. **Passages.** Open cells covered by no room are grouped into 6-connected components
+//! 4. **Passages.** First, the open cells just outside a room's faces that end against an
+//!    obstacle within [`RECESS_CELLS`] (the recesses of a ragged wall) count as covered by
+//!    the room. Open cells covered by no room are grouped into 6-connected components
 //!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box holds
 //!    no open cell outside the component (a hole, a doorway, a hatch: the box lies inside the
 //!    wall) is one passage, its bounding box. Any other component (free cells around furniture
-//!    joined to a doorway, say) is cut into boxes of its own cells only, largest first. Each
-//!    passage box is extended through each face by up to `margin` while the extension is open,
-//!    which makes it overlap the places it joins.
+//!    joined to a doorway, say) is cut into boxes of its own cells only, largest first. A box
+//!    whose middle side is under the smallest object's width (less a cell) is dropped: no
+//!    object passes it (a slit where a wall piece is missing, a gap at a joint). Each passage
+//!    box is extended through each face by up to `margin` while the extension is open, which
+//!    makes it overlap the places it joins. A passage meeting fewer than two places (a dead
+//!    end) that cannot hold the smallest object is dropped too (a sliver along a wall).
 //! 5. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
 //!    across the directions it was extended in) relative to the largest object's diameter `d`:
 //!    `≥ 3d` low, `≥ 2d` average, `≥ 1.2d` high, otherwise very high.
+//!
+//! **Which criterion decides a border.** Two places get a border when their boxes overlap or
+//! share a face of free space ([`crate::border::compute_borders`]). So what decides whether
+//! two rooms are joined is whether a passage box is made between them, and that is: free
+//! cells, once clutter is seen through (step 1), left by the rooms, through which the
+//! smallest object fits (step 4). A doorway is such a passage; a wall with a gap narrower
+//! than every object, a recess, a cabinet, a speck are not.
 //!
 //! Borders come from [`crate::border::compute_borders`]: boxes that overlap, or that share a
 //! face of free space. Results are sorted (rooms then passages, each by coordinates), so ids

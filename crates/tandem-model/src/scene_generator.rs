@@ -340,7 +340,12 @@ pub fn generate(config: &GeneratorConfig) -> GeneratedScene {
         }
     }
     let name = config.scene_name();
+    let max_cells = match config.kind {
+        GeneratedKind::Rooms | GeneratedKind::Office => 256,
+        GeneratedKind::Floor | GeneratedKind::OfficeFloor => 1024,
+    };
     let mut place = Placement::new(&building);
+    place.max_cells = f64::from(max_cells);
     place.add_moving(&mut rng);
     let object = place.place_object(&mut rng);
     place.object = Some(object);
@@ -352,10 +357,6 @@ pub fn generate(config: &GeneratorConfig) -> GeneratedScene {
     };
     let mut truth = ground_truth(&building, &object);
     office::add_truth(&mut truth, &building, &enclosures);
-    let max_cells = match config.kind {
-        GeneratedKind::Rooms | GeneratedKind::Office => 256,
-        GeneratedKind::Floor | GeneratedKind::OfficeFloor => 1024,
-    };
     let min_cell = choose_min_cell(&building, &truth, max_cells);
     let toml = write_toml(config, &name, &building, &place, &truth, min_cell);
     let mut meshes = place.meshes;
@@ -1633,6 +1634,8 @@ struct Placement<'a> {
     /// Moving obstacle sweeps, by storey.
     sweeps: Vec<(usize, Rect)>,
     object: Option<ObjectPlacement>,
+    /// Most octree cells on the longest side (`choose_min_cell`'s limit).
+    max_cells: f64,
 }
 
 impl<'a> Placement<'a> {
@@ -1646,6 +1649,7 @@ impl<'a> Placement<'a> {
             pieces: Vec::new(),
             sweeps: Vec::new(),
             object: None,
+            max_cells: 256.0,
         };
         for (f, s) in b.storeys.iter().enumerate() {
             p.storey_walls(f, s);

@@ -103,6 +103,7 @@ fn bench(c: &mut Criterion) {
             100.0 * ok as f64 / 2000.0
         );
     }
+    generated_floors();
     for (scene, obj, m) in &models {
         let o = m.object(obj).unwrap();
         let tp = TopologicalPlanner::new(m, SemanticInterpreter::default());
@@ -119,6 +120,52 @@ fn bench(c: &mut Criterion) {
                 sp.plan(black_box(&req), &mut SeededRng::new(seed)).unwrap()
             })
         });
+    }
+}
+
+/// The generated office floors (issue 39): the object's own query on office corpus seeds
+/// 0..10 and the cluttered 60 x 40 m office floor 0, 200 warm plans (one prepared planner, as
+/// the session stack holds it) and 20 cold ones (a new planner each time) per floor.
+fn generated_floors() {
+    use tandem_model::scene_generator::{GeneratorConfig, generate};
+    let mut cfgs: Vec<GeneratorConfig> = (0..10).map(GeneratorConfig::office).collect();
+    cfgs.push(GeneratorConfig::office_floor(0));
+    println!(
+        "{:<26} {:>12} {:>12} {:>12} {:>12} {:>8}",
+        "generated floor", "full p50 µs", "full p99 µs", "cold p50 µs", "cold p99 µs", "succ"
+    );
+    for cfg in cfgs {
+        let g = generate(&cfg);
+        let Ok(m) = EnvironmentModel::build(g.parse().unwrap(), &BuildOptions::default()) else {
+            println!("{:<26} model build failed", g.name);
+            continue;
+        };
+        let o = &m.scene.objects[0];
+        let sp = SemanticPlanner::new(&m, PlannerConfig::default()).unwrap();
+        sp.prepare(o);
+        let req = PlanRequest::new(o);
+        let (mut full, mut cold, mut ok) = (Vec::new(), Vec::new(), 0);
+        for i in 0..200u64 {
+            let t = Instant::now();
+            let plan = sp.plan(black_box(&req), &mut SeededRng::new(i));
+            full.push(t.elapsed().as_secs_f64() * 1e6);
+            ok += usize::from(plan.is_ok_and(|p| p.success));
+        }
+        for i in 0..20u64 {
+            let t = Instant::now();
+            let sp = SemanticPlanner::new(&m, PlannerConfig::default()).unwrap();
+            black_box(sp.plan(black_box(&req), &mut SeededRng::new(i)).ok());
+            cold.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        println!(
+            "{:<26} {:>12.1} {:>12.1} {:>12.1} {:>12.1} {:>7.1}%",
+            g.name,
+            percentile(full.clone(), 0.5),
+            percentile(full, 0.99),
+            percentile(cold.clone(), 0.5),
+            percentile(cold, 0.99),
+            100.0 * ok as f64 / 200.0
+        );
     }
 }
 

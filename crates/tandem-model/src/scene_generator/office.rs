@@ -66,10 +66,10 @@ fn object_side(place: &Placement) -> f64 {
     place.object.map_or(0.2, |o| 2.0 * o.half)
 }
 
-/// An estimate of the octree cell from above: openings of at least 5 of these stay 4 cells
-/// wide whatever `choose_min_cell` picks (it never goes coarser than this on the longest side).
-fn coarse_cell(b: &Building, kind_cells: f64) -> f64 {
-    b.size.iter().copied().fold(0.0, f64::max) / kind_cells
+/// The finest octree cell `choose_min_cell` may pick (`max_cells` on the longest side): an
+/// opening of 4.5 of these can always be made 4 cells wide.
+fn finest_cell(b: &Building, max_cells: f64) -> f64 {
+    b.size.iter().copied().fold(0.0, f64::max) / max_cells
 }
 
 /// `v` moved up by whole millimetres until it is off the grid on `axis`.
@@ -143,13 +143,13 @@ struct EnclosureDims {
 
 fn draw_enclosure(place: &Placement, rng: &mut SeededRng) -> EnclosureDims {
     let d = object_side(place);
-    let c = coarse_cell(place.b, 200.0);
+    let c = finest_cell(place.b, place.max_cells);
     let hole = rng.index(HOLES.len());
     let (_, _, per_side, cos) = HOLES[hole];
-    // The free square of the hole is at least 5 coarse cells and the hole passes the object.
-    let r = mm((per_side * d * 1.15).max(5.0 * c * std::f64::consts::SQRT_2 / cos));
-    let slot_w = mm((1.7 * d).max(5.0 * c));
-    let slot_h = mm((1.4 * d).max(5.0 * c));
+    // The free square of the hole is at least 4.5 finest cells and the hole passes the object.
+    let r = mm((per_side * d * 1.15).max(4.5 * c * std::f64::consts::SQRT_2 / cos));
+    let slot_w = mm((1.7 * d).max(4.5 * c));
+    let slot_h = mm((1.4 * d).max(4.5 * c));
     let sill = mm(rng.range(0.05, 0.2));
     let side = |rng: &mut SeededRng| mm(rng.range(0.9, 1.6).max(2.0 * r + 0.25).max(slot_w + 0.4));
     let inside = [side(rng), side(rng)];
