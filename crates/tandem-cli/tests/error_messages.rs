@@ -147,3 +147,29 @@ fn a_script_naming_an_unknown_border_is_an_error_naming_the_script() {
         "{e}"
     );
 }
+
+#[test]
+fn a_workspace_of_astronomical_size_is_refused_at_its_line() {
+    let d = tmp("errors-huge-workspace");
+    let scene = d.join("huge.toml");
+    std::fs::write(
+        &scene,
+        "name = \"huge\"\n[workspace]\nmin = [-1e308, -1e308, -1e308]\nmax = [1e308, 1e308, 1e308]\n\
+         [[objects]]\nname = \"cube\"\nshape = { kind = \"box\", half_extents = [0.1, 0.1, 0.1] }\n\
+         start = { position = [0.0, 0.0, 0.0] }\ngoal = { position = [1.0, 0.0, 0.0] }\n",
+    )
+    .unwrap();
+    let e = fails(&[
+        "plan".as_ref(),
+        "--scene".as_ref(),
+        scene.as_os_str(),
+        "--object".as_ref(),
+        "cube".as_ref(),
+    ]);
+    assert!(e.contains("huge.toml:2:1"), "{e}");
+    assert!(
+        e.contains("workspace corners must lie within ±1e9 m"),
+        "{e}"
+    );
+    assert!(!e.contains("00000000"), "{e}");
+}

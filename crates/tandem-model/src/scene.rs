@@ -421,6 +421,18 @@ impl Settings {
                 ),
             ));
         }
+        // A workspace of ±1e308 m gives an octree of depth 0 and plans that "succeed" at any
+        // scale: every coordinate is held to the bound of shape lengths and meshes.
+        let limit = crate::shape::MAX_SHAPE_LENGTH;
+        if ws.min.iter().chain(ws.max.iter()).any(|v| v.abs() > limit) {
+            return Err(invalid(
+                workspace_location,
+                format!(
+                    "workspace corners must lie within ±{limit:e} m of the origin, got min {:?} max {:?}",
+                    ws.min, ws.max
+                ),
+            ));
+        }
         let max_extent = ws.extents().iter().cloned().fold(0.0, f64::max);
         let min_cell = match &raw.octree {
             Some(o) => Self::min_cell(o, at, max_extent)?,
