@@ -111,15 +111,18 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
     );
     let bar = crate::progress::Progress::new(selected, "replayed");
     let progress = |done: usize, _total: usize| bar.done(done, String::new);
-    let batch = if a.closed_loop {
-        closed_loop_batch
+    let report = if a.closed_loop {
+        closed_loop_batch(&list, shard, over.as_ref(), a.replays, a.threads, &progress)
     } else {
-        replay_batch
+        replay_batch(&list, shard, over.as_ref(), a.threads, &progress)
     };
-    let report = batch(&list, shard, over.as_ref(), a.threads, &progress);
     bar.finish();
     let csv = batch_csv(&report.rows, a.closed_loop)?;
-    let identical = report.rows.iter().all(|r| r.bit_identical);
+    // The flag: every replay bit-identical or, closed loop, every counterfactual reliable.
+    let identical = report.rows.iter().all(|r| match &r.closed_loop {
+        Some(c) => c.reliable,
+        None => r.bit_identical,
+    });
     if a.closed_loop && a.shard.is_none() {
         let md = counterfactual_markdown(&report.rows);
         if let Some(r) = &a.report {

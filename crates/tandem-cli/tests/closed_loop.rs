@@ -208,7 +208,14 @@ fn closed_loop_batches_by_condition_independent_of_threads_and_shards() {
     assert_eq!(one.replace("one.csv", ""), two.replace("two.csv", ""));
     assert_eq!(csv.lines().count(), 4, "{csv}");
     assert!(
-        csv.lines().nth(1).unwrap().contains("a1.mcap,A,,ok,"),
+        csv.lines().nth(1).unwrap().contains("a1.mcap,A,,ok,true,,"),
+        "the operator's own fit is reliable: {csv}"
+    );
+    assert!(
+        csv.lines()
+            .next()
+            .unwrap()
+            .contains(",time_to_goal_counterfactual_lo_s,"),
         "{csv}"
     );
     let md = std::fs::read_to_string(d.join("one.md")).unwrap();
@@ -225,4 +232,41 @@ fn closed_loop_batches_by_condition_independent_of_threads_and_shards() {
     ok(&merge.arg(d.join("merged.csv")).output().unwrap());
     assert_eq!(std::fs::read_to_string(d.join("merged.csv")).unwrap(), csv);
     assert_eq!(std::fs::read_to_string(d.join("merged.md")).unwrap(), md);
+}
+
+#[test]
+fn a_batch_with_seeded_runs_gives_ranges_and_exit_8_only_when_unreliable() {
+    let d = tmp("closed-loop-batch-seeded");
+    let recs = d.join("recs");
+    std::fs::create_dir_all(&recs).unwrap();
+    sim_run(
+        &recs.join("a1.mcap"),
+        &["--duration", "1.5", "--label", "condition=A"],
+    );
+    let out = tandem()
+        .arg("replay")
+        .arg(&recs)
+        .args([
+            "--closed-loop",
+            "--replays",
+            "2",
+            "--require-reliable",
+            "--report",
+        ])
+        .arg(d.join("s.csv"))
+        .output()
+        .unwrap();
+    let csv = std::fs::read_to_string(d.join("s.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let get = |k: &str| row[header.iter().position(|h| *h == k).unwrap()];
+    assert_eq!(get("seeded_runs"), "3", "{csv}");
+    let lo: f64 = get("path_length_counterfactual_lo_m").parse().unwrap();
+    let hi: f64 = get("path_length_counterfactual_hi_m").parse().unwrap();
+    let main: f64 = get("path_length_counterfactual_m").parse().unwrap();
+    assert!(lo <= main && main <= hi, "{csv}");
+    let md = std::fs::read_to_string(d.join("s.md")).unwrap();
+    assert!(md.contains("Seeded runs (3 per recording"), "{md}");
+    let expected = if get("reliable") == "true" { 0 } else { 8 };
+    assert_eq!(out.status.code(), Some(expected), "{csv}");
 }

@@ -8,7 +8,7 @@
 //! configuration override and the Tandem version. The summary CSV of the rows is
 //! `tandem-report`'s.
 
-use crate::closed_loop::{ClosedLoopOptions, TrialMetrics, closed_loop_file};
+use crate::closed_loop::{ClosedLoopOptions, Intervals, TrialMetrics, closed_loop_file};
 use crate::replay::{ReplayOptions, replay_file};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -264,6 +264,16 @@ pub struct ClosedLoopRow {
     pub parted_at_s: Option<f64>,
     /// The fit's R² of the hand's velocity.
     pub fit_r2: f64,
+    /// The fit reproduces its own recording within the documented thresholds
+    /// ([`crate::closed_loop::fidelity_limits`]); when false the counterfactual is no result.
+    #[serde(default)]
+    pub reliable: bool,
+    /// The thresholds the fit's self-consistency exceeded (empty when reliable).
+    #[serde(default)]
+    pub unreliable_because: Vec<String>,
+    /// The counterfactual's ranges over seeded runs (`None` without `--replays`).
+    #[serde(default)]
+    pub seeded: Option<Intervals>,
 }
 
 /// A shard's report (what `report merge` joins).
@@ -284,6 +294,9 @@ pub struct ShardReport {
     /// `open-loop` (recorded inputs) or `closed-loop` (fitted participants).
     #[serde(default = "open_loop")]
     pub mode: String,
+    /// Seeded runs per recording of a closed-loop batch (`--replays`).
+    #[serde(default)]
+    pub replays: usize,
     /// Rows of this shard, by index.
     pub rows: Vec<SummaryRow>,
 }
@@ -329,18 +342,23 @@ pub fn replay_batch(
 }
 
 /// Closed-loop replays of `shard` of `list` (each recording's fitted participant drives the
-/// stack with the override), on `threads` workers, like [`replay_batch`].
+/// stack with the override, plus `replays` seeded runs each), on `threads` workers, like
+/// [`replay_batch`].
 pub fn closed_loop_batch(
     list: &[PathBuf],
     shard: Shard,
     config_override: Option<&ConfigOverride>,
+    replays: usize,
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> ShardReport {
     let rows = rows_on_threads(&shard.select(list), threads, progress, &|index, path| {
-        closed_loop_row(index, path, config_override)
+        closed_loop_row(index, path, config_override, replays)
     });
-    shard_report(list, shard, config_override, "closed-loop".into(), rows)
+    ShardReport {
+        replays,
+        ..shard_report(list, shard, config_override, "closed-loop".into(), rows)
+    }
 }
 
 fn shard_report(
@@ -358,6 +376,7 @@ fn shard_report(
         config_digest: config_digest(config_override.map(|o| o.text.as_str())),
         shard,
         mode,
+        replays: 0,
         rows,
     }
 }
@@ -411,11 +430,12 @@ fn closed_loop_row(
     index: usize,
     path: &Path,
     config_override: Option<&ConfigOverride>,
+    replays: usize,
 ) -> SummaryRow {
     let opts = ClosedLoopOptions {
         config_override: config_override.cloned(),
         out: None,
-        replays: 0,
+        replays,
     };
     let mut row = error_row(index, path);
     match closed_loop_file(path, &opts) {
@@ -441,6 +461,9 @@ fn closed_loop_row(
                 counterfactual: RowMetrics::from(&r.counterfactual),
                 parted_at_s: r.parting.as_ref().and_then(|p| p.time_s),
                 fit_r2: r.fit.fit.quality.r2_velocity,
+                reliable: r.fidelity.reliable,
+                unreliable_because: r.fidelity.reasons.clone(),
+                seeded: r.intervals.clone(),
             });
         }
     }
@@ -600,6 +623,11 @@ pub fn merge_reports(
                 &r.tandem_version,
             ),
             ("mode", &reference.mode, &r.mode),
+            (
+                "seeded runs (--replays)",
+                &reference.replays.to_string(),
+                &r.replays.to_string(),
+            ),
         ] {
             if a != b {
                 return Err(MergeError::Mismatch {

@@ -82,7 +82,7 @@ pub struct Fidelity {
 }
 
 /// A metric's range over the seeded runs.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Range {
     /// Smallest value.
     pub lo: f64,
@@ -91,7 +91,7 @@ pub struct Range {
 }
 
 /// Counterfactual metrics over K seeded runs (noise seeds and fold parameters).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Intervals {
     /// Runs (the main one included).
     pub runs: usize,
@@ -418,7 +418,7 @@ fn intervals(main: &Run, runs: &[Run]) -> Intervals {
 }
 
 /// Replays the recording at `path` closed loop: its fitted participant drives the current
-/// stack (with the variant configuration), until the goal or twice the recorded duration.
+/// stack (with the variant configuration), until the goal or the [`time_limit`].
 /// The fit's self-consistency is measured on the unchanged stack (the same run when no
 /// variant is given).
 pub fn closed_loop_file(
@@ -448,14 +448,29 @@ pub fn closed_loop_file(
         model: &model,
         info: &info,
         config: &config,
-        max_duration_s: (2.0 * recorded.summary.duration_s).max(10.0),
+        max_duration_s: time_limit(&recorded.summary),
         pstr: &pstr,
     };
-    let run = run_participant(
-        &setup,
-        &script,
-        writer.as_mut().map(|w| w as &mut dyn TickSink),
-    )?;
+    // The fidelity run (on the unchanged stack, when a variant is given) is independent of
+    // the counterfactual: it runs on another thread meanwhile, as do the seeded runs.
+    let unchanged = match opts.config_override {
+        Some(_) => Some(replay_config(&info, None, &pstr)?),
+        None => None,
+    };
+    let (run, own) = std::thread::scope(|s| {
+        let own = unchanged.as_ref().map(|config| {
+            let base = RunSetup { config, ..setup };
+            let script = &script;
+            s.spawn(move || run_participant(&base, script, None))
+        });
+        let run = run_participant(
+            &setup,
+            &script,
+            writer.as_mut().map(|w| w as &mut dyn TickSink),
+        );
+        (run, own.map(join))
+    });
+    let run = run?;
     if let Some(w) = writer {
         let mut end = BTreeMap::new();
         end.insert("ticks".to_string(), run.ticks.to_string());
@@ -463,21 +478,17 @@ pub fn closed_loop_file(
         end.insert("counterfactual_of".to_string(), pstr.clone());
         w.finish(end)?;
     }
-    let fidelity = if opts.config_override.is_some() {
-        let unchanged = replay_config(&info, None, &pstr)?;
-        let base = RunSetup {
-            config: &unchanged,
-            ..setup
-        };
-        let own = run_participant(&base, &script, None)?;
-        self::fidelity(&recorded, &recorded_route, &own)
-    } else {
-        self::fidelity(&recorded, &recorded_route, &run)
+    let fidelity = match own {
+        Some(own) => self::fidelity(&recorded, &recorded_route, &own?),
+        None => self::fidelity(&recorded, &recorded_route, &run),
     };
     let intervals = if opts.replays > 0 {
-        let runs = (1..=opts.replays)
-            .map(|k| run_participant(&setup, &seeded_script(&fit.fit, info.seed, k), None))
-            .collect::<Result<Vec<_>, _>>()?;
+        let seeds: Vec<usize> = (1..=opts.replays).collect();
+        let runs = on_threads(&seeds, &|&k| {
+            run_participant(&setup, &seeded_script(&fit.fit, info.seed, k), None)
+        })
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
         Some(intervals(&run, &runs))
     } else {
         None
@@ -493,6 +504,41 @@ pub fn closed_loop_file(
         ended_by: run.ended_by,
         fidelity,
         intervals,
+    })
+}
+
+/// How long the fitted participant may take: a recorded trial that reached the goal gets
+/// twice its duration (at least 10 s), so a slower counterfactual still finishes; one that
+/// ended without the goal (its duration limit, the participant's give up, an interruption)
+/// gets exactly its duration, so the counterfactual has the time the participant had and
+/// the self-consistency compares like with like.
+pub fn time_limit(recorded: &TrialSummary) -> f64 {
+    if recorded.goal_reached {
+        (2.0 * recorded.duration_s).max(10.0)
+    } else {
+        recorded.duration_s
+    }
+}
+
+/// The result of a scoped thread (its panic, if any, carried on to this thread).
+fn join<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
+    h.join()
+        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+}
+
+/// `f` of every item on up to two threads, in the items' order (each result is computed
+/// alone, so the results do not depend on the threads).
+fn on_threads<I: Sync, T: Send>(items: &[I], f: &(dyn Fn(&I) -> T + Sync)) -> Vec<T> {
+    let workers = std::thread::available_parallelism().map_or(1, usize::from);
+    if workers < 2 || items.len() < 2 {
+        return items.iter().map(f).collect();
+    }
+    let (a, b) = items.split_at(items.len().div_ceil(2));
+    std::thread::scope(|s| {
+        let second = s.spawn(|| b.iter().map(f).collect::<Vec<_>>());
+        let mut out: Vec<T> = a.iter().map(f).collect();
+        out.extend(join(second));
+        out
     })
 }
 

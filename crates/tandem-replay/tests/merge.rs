@@ -47,6 +47,7 @@ fn shard(k: u32, n: u32) -> (String, ShardReport) {
             config_digest: "config-a".into(),
             shard: s,
             mode: "open-loop".into(),
+            replays: 0,
             rows,
         },
     )

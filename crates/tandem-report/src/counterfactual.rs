@@ -13,7 +13,8 @@ use crate::table::{CsvTable, Fixed};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use tandem_replay::batch::{RowMetrics, SummaryRow};
+use tandem_replay::batch::{ClosedLoopRow, RowMetrics, SummaryRow};
+use tandem_replay::closed_loop::{Intervals, Range};
 
 /// One recording's CSV row.
 #[derive(Serialize)]
@@ -22,6 +23,8 @@ struct Row<'a> {
     condition: &'a str,
     participant: &'a str,
     status: &'a str,
+    reliable: Option<bool>,
+    unreliable_because: String,
     fit_r2: Option<Fixed<4>>,
     goal_recorded: Option<bool>,
     goal_counterfactual: Option<bool>,
@@ -38,6 +41,14 @@ struct Row<'a> {
     peak_force_recorded_n: Option<Fixed<4>>,
     peak_force_counterfactual_n: Option<Fixed<4>>,
     parted_at_s: Option<Fixed<4>>,
+    seeded_runs: Option<usize>,
+    seeded_goal_reached: Option<usize>,
+    time_to_goal_counterfactual_lo_s: Option<Fixed<4>>,
+    time_to_goal_counterfactual_hi_s: Option<Fixed<4>>,
+    path_length_counterfactual_lo_m: Option<Fixed<4>>,
+    path_length_counterfactual_hi_m: Option<Fixed<4>>,
+    time_exploring_counterfactual_lo_s: Option<Fixed<4>>,
+    time_exploring_counterfactual_hi_s: Option<Fixed<4>>,
     error: &'a str,
 }
 
@@ -46,11 +57,15 @@ impl<'a> Row<'a> {
         let c = r.closed_loop.as_ref();
         let (rec, cf) = (c.map(|c| &c.recorded), c.map(|c| &c.counterfactual));
         let f = |m: Option<&RowMetrics>, get: fn(&RowMetrics) -> f64| m.map(|m| Fixed(get(m)));
+        let seeded = c.and_then(|c| c.seeded.as_ref());
+        let ttg = seeded.and_then(|i| i.time_to_goal_s);
         Row {
             recording: &r.recording,
             condition: c.map_or("", |c| c.condition.as_str()),
             participant: c.map_or("", |c| c.participant.as_str()),
             status: &r.status,
+            reliable: c.map(|c| c.reliable),
+            unreliable_because: c.map_or(String::new(), |c| c.unreliable_because.join("; ")),
             fit_r2: c.map(|c| Fixed(c.fit_r2)),
             goal_recorded: rec.map(|m| m.goal_reached),
             goal_counterfactual: cf.map(|m| m.goal_reached),
@@ -67,6 +82,14 @@ impl<'a> Row<'a> {
             peak_force_recorded_n: f(rec, |m| m.peak_force_n),
             peak_force_counterfactual_n: f(cf, |m| m.peak_force_n),
             parted_at_s: c.and_then(|c| c.parted_at_s).map(Fixed),
+            seeded_runs: seeded.map(|i| i.runs),
+            seeded_goal_reached: seeded.map(|i| i.goal_reached),
+            time_to_goal_counterfactual_lo_s: ttg.map(|r| Fixed(r.lo)),
+            time_to_goal_counterfactual_hi_s: ttg.map(|r| Fixed(r.hi)),
+            path_length_counterfactual_lo_m: seeded.map(|i| Fixed(i.path_length_m.lo)),
+            path_length_counterfactual_hi_m: seeded.map(|i| Fixed(i.path_length_m.hi)),
+            time_exploring_counterfactual_lo_s: seeded.map(|i| Fixed(i.time_exploring_s.lo)),
+            time_exploring_counterfactual_hi_s: seeded.map(|i| Fixed(i.time_exploring_s.hi)),
             error: &r.error,
         }
     }
@@ -115,7 +138,7 @@ pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
     let mut s = String::from("# Closed-loop counterfactual summary\n\n");
     let _ = writeln!(
         s,
-        "{} recordings replayed closed loop, {failed} could not be (see the CSV's error column). Changes are counterfactual − recorded, mean ± 95 % confidence interval (Student's t).\n",
+        "{} recordings replayed closed loop, {failed} could not be (see the CSV's error column). Changes are counterfactual − recorded, mean ± 95 % confidence interval (Student's t), over the reliable counterfactuals only: one whose fitted participant does not reproduce its own recording (the CSV's `reliable` column, docs/counterfactual.md) is counted but not a result.\n",
         rows.len() - failed
     );
     for (condition, rs) in by_condition {
@@ -124,7 +147,9 @@ pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
         } else {
             condition
         };
-        let cl: Vec<_> = rs.iter().filter_map(|r| r.closed_loop.as_ref()).collect();
+        let all: Vec<_> = rs.iter().filter_map(|r| r.closed_loop.as_ref()).collect();
+        let unreliable = all.iter().filter(|c| !c.reliable).count();
+        let cl: Vec<_> = all.iter().copied().filter(|c| c.reliable).collect();
         let goals = |side: fn(&tandem_replay::batch::ClosedLoopRow) -> bool| {
             cl.iter().filter(|c| side(c)).count()
         };
@@ -135,6 +160,13 @@ pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
             goals(|c| c.recorded.goal_reached),
             goals(|c| c.counterfactual.goal_reached)
         );
+        if unreliable > 0 {
+            let _ = writeln!(
+                s,
+                "**{unreliable} more UNRELIABLE** (the fit does not reproduce its own recording): left out of this table.\n"
+            );
+        }
+        seeded_line(&mut s, &cl);
         let _ = writeln!(
             s,
             "| metric | n | recorded mean | counterfactual mean | change | 95 % CI |\n|---|---|---|---|---|---|"
@@ -170,11 +202,34 @@ pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
     s
 }
 
+/// With seeded runs: the mean width of the counterfactual's range over the recordings.
+fn seeded_line(s: &mut String, cl: &[&ClosedLoopRow]) {
+    let seeded: Vec<&Intervals> = cl.iter().filter_map(|c| c.seeded.as_ref()).collect();
+    let Some(first) = seeded.first() else { return };
+    let width = |get: fn(&Intervals) -> Option<Range>| {
+        let w: Vec<f64> = seeded
+            .iter()
+            .filter_map(|i| get(i))
+            .map(|r| r.hi - r.lo)
+            .collect();
+        Stats::of(&w)
+            .mean
+            .map_or("-".to_string(), |m| format!("{m:.3}"))
+    };
+    let _ = writeln!(
+        s,
+        "Seeded runs ({} per recording, over the fit's noise and fold parameters): the counterfactual's range is on average {} s wide in time to goal, {} m in path length, {} s in time exploring.\n",
+        first.runs,
+        width(|i| i.time_to_goal_s),
+        width(|i| Some(i.path_length_m)),
+        width(|i| Some(i.time_exploring_s)),
+    );
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use tandem_replay::batch::ClosedLoopRow;
 
     fn row(index: usize, condition: &str, ttg: (f64, f64)) -> SummaryRow {
         let m = |t: f64| RowMetrics {
@@ -192,6 +247,7 @@ mod tests {
                 condition: condition.into(),
                 recorded: m(ttg.0),
                 counterfactual: m(ttg.1),
+                reliable: true,
                 ..ClosedLoopRow::default()
             }),
             ..SummaryRow::default()
@@ -221,8 +277,63 @@ mod tests {
         let csv = counterfactual_csv(&rows).unwrap();
         assert_eq!(csv.lines().count(), 5);
         assert!(
-            csv.lines().nth(1).unwrap().starts_with("r0.mcap,a,,ok,"),
+            csv.lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("r0.mcap,a,,ok,true,,"),
             "{csv}"
         );
+    }
+
+    #[test]
+    fn unreliable_counterfactuals_are_counted_but_left_out_of_the_changes() {
+        let mut bad = row(2, "a", (10.0, 30.0));
+        if let Some(c) = bad.closed_loop.as_mut() {
+            c.reliable = false;
+            c.unreliable_because = vec!["time to goal off by 40 %".into()];
+        }
+        let rows = [row(0, "a", (10.0, 9.0)), row(1, "a", (10.0, 8.0)), bad];
+        let md = counterfactual_markdown(&rows);
+        assert!(md.contains("## a: 2 recordings"), "{md}");
+        assert!(md.contains("**1 more UNRELIABLE**"), "{md}");
+        // The mean change is over the two reliable ones: -1.5 s, not +5.67 s.
+        assert!(
+            md.contains("| time to goal | 2 | 10.000 s | 8.500 s | -1.500 s |"),
+            "{md}"
+        );
+        let csv = counterfactual_csv(&rows).unwrap();
+        let line = csv.lines().nth(3).unwrap();
+        assert!(
+            line.starts_with("r2.mcap,a,,ok,false,time to goal off by 40 %,"),
+            "{csv}"
+        );
+    }
+
+    #[test]
+    fn seeded_ranges_reach_the_csv_and_the_summary() {
+        let mut r = row(0, "a", (10.0, 9.0));
+        if let Some(c) = r.closed_loop.as_mut() {
+            c.seeded = Some(Intervals {
+                runs: 4,
+                goal_reached: 3,
+                time_to_goal_s: Some(Range { lo: 8.5, hi: 9.5 }),
+                path_length_m: Range { lo: 17.0, hi: 19.5 },
+                time_exploring_s: Range { lo: 0.0, hi: 0.25 },
+            });
+        }
+        let md = counterfactual_markdown(std::slice::from_ref(&r));
+        assert!(
+            md.contains("Seeded runs (4 per recording")
+                && md.contains("1.000 s wide in time to goal, 2.500 m in path length, 0.250 s"),
+            "{md}"
+        );
+        let csv = counterfactual_csv(&[r]).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let values: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        let get = |k: &str| values[header.iter().position(|h| *h == k).unwrap()];
+        assert_eq!(get("seeded_runs"), "4");
+        assert_eq!(get("seeded_goal_reached"), "3");
+        assert_eq!(get("time_to_goal_counterfactual_lo_s"), "8.5000");
+        assert_eq!(get("path_length_counterfactual_hi_m"), "19.5000");
     }
 }

@@ -47,6 +47,8 @@ pub const FOLDS: usize = 5;
 pub const PARSIMONY: f64 = 0.02;
 /// The predicted velocity noise a smoothing window aims at, m/s.
 pub const TARGET_NOISE: f64 = 0.03;
+/// Most threads the families are scored on.
+pub const WORKERS: usize = 4;
 
 /// The stochastic part of a recording's positions.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -286,16 +288,18 @@ impl Family {
 
     /// The regressor of the family from the felt force divided by the force limit `limit`.
     pub fn transform(&self, g: &[Vector3<f64>], limit: f64, dt: f64) -> Vec<Vector3<f64>> {
-        let sat = |x: Vector3<f64>| match self.saturation_n {
-            None => x,
-            Some(fs) => {
+        // The bend's value at the force limit, computed once (the same value every step).
+        let at_limit = self.saturation_n.map(|fs| libm::tanh(limit / fs));
+        let sat = |x: Vector3<f64>| match (self.saturation_n, at_limit) {
+            (Some(fs), Some(t)) => {
                 let n = x.norm();
                 if n <= 0.0 {
                     return x;
                 }
-                let r = libm::tanh(n * limit / fs) / libm::tanh(limit / fs);
+                let r = libm::tanh(n * limit / fs) / t;
                 x * (r / n)
             }
+            _ => x,
         };
         if self.lag_s <= 0.0 {
             return g.iter().map(|&x| sat(x)).collect();
@@ -341,27 +345,124 @@ pub struct FamilyChoice {
 /// Per-block sufficient statistics (Σ v·g, Σ g·g, Σ v·v) per lag.
 type Stats = Vec<[[f64; 3]; FOLDS]>;
 
-fn block_stats(
-    v: &[Vector3<f64>],
-    g: &[Vector3<f64>],
-    keep: &[bool],
+/// The per-block statistics of every lag: the same sums, in the same order, as a direct loop
+/// over `i` with block `i · FOLDS / n`, but the block boundaries and squared norms are
+/// computed once and the steps are visited in tiles every lag shares (bit for bit the
+/// direct loop's result, several times faster on long recordings).
+fn block_stats(v: &[Vector3<f64>], g: &[Vector3<f64>], pre: &Prepared, lags: &[usize]) -> Stats {
+    let gg: Vec<f64> = g.iter().map(|f| f.norm_squared()).collect();
+    let mut s: Stats = vec![[[0.0; 3]; FOLDS]; lags.len()];
+    for b in 0..FOLDS {
+        let range = pre.bounds[b]..pre.bounds[b + 1];
+        each_step(range, lags, pre.stride, pre.keep, |li, lag, i| {
+            let sb = &mut s[li][b];
+            sb[0] += v[i].dot(&g[i - lag]);
+            sb[1] += gg[i - lag];
+        });
+    }
+    for (sl, vv) in s.iter_mut().zip(&pre.vv) {
+        for (sb, x) in sl.iter_mut().zip(vv) {
+            sb[2] = *x;
+        }
+    }
+    s
+}
+
+/// Calls `f(lag index, lag, i)` for every lag and every step `i` of `range` scored at that
+/// lag (`i = lag + k · stride` and `keep[i]`), in increasing `i` for each lag. The steps are
+/// taken in tiles of [`TILE`] and every lag visits a tile before the next, so the lags share
+/// what the cache holds.
+fn each_step(
+    range: std::ops::Range<usize>,
     lags: &[usize],
     stride: usize,
-) -> Stats {
-    let n = v.len();
-    lags.iter()
-        .map(|&lag| {
-            let mut s = [[0.0; 3]; FOLDS];
-            for i in (lag..n).step_by(stride).filter(|&i| keep[i]) {
-                let b = (i * FOLDS / n).min(FOLDS - 1);
-                let f = g[i - lag];
-                s[b][0] += v[i].dot(&f);
-                s[b][1] += f.norm_squared();
-                s[b][2] += v[i].norm_squared();
+    keep: &[bool],
+    mut f: impl FnMut(usize, usize, usize),
+) {
+    let mut c = range.start;
+    while c < range.end {
+        let end = (c + TILE).min(range.end);
+        for (li, &lag) in lags.iter().enumerate() {
+            let start = c.max(lag);
+            if start >= end {
+                continue;
             }
-            s
-        })
-        .collect()
+            let first = lag + (start - lag).div_ceil(stride) * stride;
+            for i in (first..end).step_by(stride) {
+                if keep[i] {
+                    f(li, lag, i);
+                }
+            }
+        }
+        c = end;
+    }
+}
+
+/// Steps per tile of [`each_step`].
+const TILE: usize = 2048;
+
+/// What every family's scoring shares: the blocks, the steps scored and `Σ v·v` per lag.
+struct Prepared<'a> {
+    keep: &'a [bool],
+    stride: usize,
+    /// Block `b` is the steps `bounds[b]..bounds[b + 1]`.
+    bounds: [usize; FOLDS + 1],
+    /// Per lag and block, `Σ v·v` over the scored steps.
+    vv: Vec<[f64; FOLDS]>,
+}
+
+impl<'a> Prepared<'a> {
+    fn new(v: &[Vector3<f64>], keep: &'a [bool], lags: &[usize], stride: usize) -> Self {
+        let n = v.len();
+        // Step `i` is in block `min(i · FOLDS / n, FOLDS − 1)`: block `b` starts at the
+        // first `i` with `i · FOLDS ≥ b · n`.
+        let mut bounds = [n; FOLDS + 1];
+        for (b, x) in bounds.iter_mut().enumerate().take(FOLDS) {
+            *x = (b * n).div_ceil(FOLDS).min(n);
+        }
+        let v2: Vec<f64> = v.iter().map(|x| x.norm_squared()).collect();
+        let mut vv = vec![[0.0; FOLDS]; lags.len()];
+        for b in 0..FOLDS {
+            each_step(bounds[b]..bounds[b + 1], lags, stride, keep, |li, _, i| {
+                vv[li][b] += v2[i];
+            });
+        }
+        Prepared {
+            keep,
+            stride,
+            bounds,
+            vv,
+        }
+    }
+}
+
+/// A family's score: the family, its held-out `R²` and its folds' (delay, gain).
+type Scored = (Family, f64, Vec<(usize, f64)>);
+
+/// `score` of every family, on up to [`WORKERS`] threads; the result is in the families'
+/// order whatever the threads do, and each score is computed alone, so the choice does not
+/// depend on the thread count.
+fn on_workers(families: Vec<Family>, score: &(dyn Fn(Family) -> Scored + Sync)) -> Vec<Scored> {
+    let workers = std::thread::available_parallelism()
+        .map_or(1, usize::from)
+        .clamp(1, WORKERS);
+    if workers == 1 {
+        return families.into_iter().map(score).collect();
+    }
+    let chunk = families.len().div_ceil(workers).max(1);
+    std::thread::scope(|s| {
+        let handles: Vec<_> = families
+            .chunks(chunk)
+            .map(|part| s.spawn(move || part.iter().map(|&f| score(f)).collect::<Vec<_>>()))
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| match h.join() {
+                Ok(v) => v,
+                Err(panic) => std::panic::resume_unwind(panic),
+            })
+            .collect()
+    })
 }
 
 /// Held-out SSE of the statistics, and per fold the (lag index, gain) trained without it.
@@ -428,16 +529,14 @@ pub fn choose_family(c: &ChoiceInput) -> FamilyChoice {
         .map(|i| (c.v[i] - mean).norm_squared())
         .sum::<f64>()
         .max(1e-300);
-    let mut scored: Vec<(Family, f64, Vec<(usize, f64)>)> = Family::candidates()
-        .into_iter()
-        .map(|fam| {
-            let g = moving_average(&fam.transform(c.g_raw, c.limit, c.dt), c.window);
-            let stats = block_stats(c.v, &g, c.follow, &lags, stride);
-            let (sse, folds) = cross_validate(&stats);
-            let folds = folds.into_iter().map(|(li, k)| (lags[li], k)).collect();
-            (fam, 1.0 - sse / sst, folds)
-        })
-        .collect();
+    let pre = Prepared::new(c.v, c.follow, &lags, stride);
+    let score = |fam: Family| {
+        let g = moving_average(&fam.transform(c.g_raw, c.limit, c.dt), c.window);
+        let (sse, folds) = cross_validate(&block_stats(c.v, &g, &pre, &lags));
+        let folds = folds.into_iter().map(|(li, k)| (lags[li], k)).collect();
+        (fam, 1.0 - sse / sst, folds)
+    };
+    let mut scored = on_workers(Family::candidates(), &score);
     let first = scored[0].1;
     let first_err = 1.0 - first;
     let best_idx = (0..scored.len())
