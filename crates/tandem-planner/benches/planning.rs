@@ -12,8 +12,73 @@ use std::path::PathBuf;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene, SeededRng, SemanticInterpreter};
 use tandem_planner::{
-    PlanRequest, PlannerConfig, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
+    PlanRequest, PlannerConfig, Progress, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
+    Work,
 };
+
+/// The session's default planning work per tick (`tandem_session::config::PLAN_WORK_PER_TICK`;
+/// the session crate is not a dependency of the planner's benches).
+const BUDGET: u64 = 200;
+
+/// Times of the slices of one plan made in slices of `BUDGET` units (each the least of
+/// `REPEAT` identical runs, so that another process's preemption is not counted), and the
+/// plan's total units.
+fn slices(sp: &SemanticPlanner<'_>, req: &PlanRequest<'_>, seed: u64) -> (Vec<f64>, u64) {
+    const REPEAT: usize = 3;
+    let mut best: Vec<f64> = Vec::new();
+    let mut units = 0;
+    for _ in 0..REPEAT {
+        let mut rng = SeededRng::new(seed);
+        let mut job = sp.start(req);
+        let mut k = 0;
+        loop {
+            let mut work = Work::new(BUDGET);
+            let t = Instant::now();
+            let p = job.advance(sp, req.object, &mut work, &mut rng);
+            let us = t.elapsed().as_secs_f64() * 1e6;
+            match best.get_mut(k) {
+                Some(b) => *b = b.min(us),
+                None => best.push(us),
+            }
+            k += 1;
+            if let Progress::Ready(_) = p {
+                break;
+            }
+        }
+        units = job.spent();
+    }
+    (best, units)
+}
+
+/// Per-slice and per-plan figures of many plans: slice times (µs), units and slice counts.
+#[derive(Default)]
+struct Sliced {
+    slice_us: Vec<f64>,
+    units: Vec<f64>,
+    count: Vec<f64>,
+}
+
+impl Sliced {
+    fn add(&mut self, (times, units): (Vec<f64>, u64)) {
+        self.count.push(times.len() as f64);
+        self.slice_us.extend(times);
+        self.units.push(units as f64);
+    }
+
+    fn row(&self) -> String {
+        format!(
+            "{:>9.0} {:>9.0} {:>7.0} {:>9.1} {:>9.1} {:>9.1}",
+            percentile(self.units.clone(), 0.5),
+            percentile(self.units.clone(), 1.0),
+            percentile(self.count.clone(), 1.0),
+            percentile(self.slice_us.clone(), 0.5),
+            percentile(self.slice_us.clone(), 0.99),
+            percentile(self.slice_us.clone(), 1.0),
+        )
+    }
+}
+
+const SLICED_HEADER: &str = "units p50 units max slices slice p50 slice p99 slice max";
 
 /// The model of scene `name`: a paper scene of `experiments/scenes/`, or the four-room office
 /// of the model's tests (no declared places: they are identified).
@@ -103,6 +168,21 @@ fn bench(c: &mut Criterion) {
             100.0 * ok as f64 / 2000.0
         );
     }
+    println!(
+        "\nplans in slices of {BUDGET} work units (what a 1 kHz tick waits for; each slice the least of 3 runs; 200 seeds)"
+    );
+    println!("{:<10} {SLICED_HEADER}", "scene");
+    for (scene, obj, m) in &models {
+        let o = m.object(obj).unwrap();
+        let sp = SemanticPlanner::new(m, PlannerConfig::default()).unwrap();
+        sp.prepare(o);
+        let req = PlanRequest::new(o);
+        let mut sl = Sliced::default();
+        for i in 0..200u64 {
+            sl.add(slices(&sp, &req, i));
+        }
+        println!("{scene:<10} {}", sl.row());
+    }
     generated_floors();
     for (scene, obj, m) in &models {
         let o = m.object(obj).unwrap();
@@ -129,7 +209,8 @@ fn bench(c: &mut Criterion) {
 fn generated_floors() {
     use tandem_model::scene_generator::{GeneratorConfig, generate};
     let mut cfgs: Vec<GeneratorConfig> = (0..10).map(GeneratorConfig::office).collect();
-    cfgs.push(GeneratorConfig::office_floor(0));
+    cfgs.extend((0..3).map(GeneratorConfig::office_floor));
+    let mut sliced_rows = Vec::new();
     println!(
         "{:<26} {:>12} {:>12} {:>12} {:>12} {:>8}",
         "generated floor", "full p50 µs", "full p99 µs", "cold p50 µs", "cold p99 µs", "succ"
@@ -166,7 +247,62 @@ fn generated_floors() {
             percentile(cold, 0.99),
             100.0 * ok as f64 / 200.0
         );
+        let mut own = Sliced::default();
+        for i in 0..50u64 {
+            own.add(slices(&sp, &req, i));
+        }
+        let mut pairs = Sliced::default();
+        let mut rng = SeededRng::new(39);
+        for i in 0..20u64 {
+            if let Some(req) = random_query(&m, o, &mut rng) {
+                pairs.add(slices(&sp, &req, i));
+            }
+        }
+        sliced_rows.push(format!("{:<26} {}", g.name, own.row()));
+        sliced_rows.push(format!("{:<26} {}", "  20 place pairs", pairs.row()));
     }
+    println!(
+        "\ngenerated floors in slices of {BUDGET} work units: the object's query (50 seeds), then 20 \
+         queries between random free points of two random places (re-plans across the floor)"
+    );
+    println!("{:<26} {SLICED_HEADER}", "generated floor");
+    for r in sliced_rows {
+        println!("{r}");
+    }
+}
+
+/// A query between free points of two random places of `m` (identity orientation), if
+/// found in 200 draws each.
+fn random_query<'a>(
+    m: &EnvironmentModel,
+    o: &'a tandem_model::scene::ManipulatedObject,
+    rng: &mut SeededRng,
+) -> Option<PlanRequest<'a>> {
+    use tandem_planner::geometric_planner::CollisionChecker;
+    let cfg = PlannerConfig::default();
+    let checker = CollisionChecker::new(m, &o.shape, 0.0, &cfg.rrt);
+    let free_point = |rng: &mut SeededRng| {
+        let place = &m.places[rng.index(m.places.len())];
+        let r = &place.region;
+        (0..200).find_map(|_| {
+            let p = nalgebra::Vector3::new(
+                rng.range(r.min[0], r.max[0]),
+                rng.range(r.min[1], r.max[1]),
+                rng.range(r.min[2], r.max[2]),
+            );
+            let q = nalgebra::Isometry3::from_parts(p.into(), o.start.rotation);
+            checker.valid(&q).then_some(q)
+        })
+    };
+    let from = free_point(rng)?;
+    let goal = free_point(rng)?;
+    Some(PlanRequest {
+        object: o,
+        from,
+        goal,
+        through: None,
+        time: 0.0,
+    })
 }
 
 criterion_group! {

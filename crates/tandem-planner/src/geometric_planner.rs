@@ -18,6 +18,7 @@
 use crate::config::RrtConfig;
 use crate::nearest_neighbour::NearestIndex;
 use crate::plan::RrtTree;
+use crate::work::Work;
 use nalgebra::{Isometry3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
@@ -32,7 +33,10 @@ use tandem_model::scene::inside_workspace;
 use tandem_model::shape::{ConvexPart, PlacedPart, Shape, axis_aligned};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
+mod search;
 mod sweep;
+
+pub use search::{ConnectSearch, MilestoneSearch, RrtSearch, ShortcutSearch};
 
 /// Collision checking of one object in one model at one session time.
 #[derive(Clone, Copy, Debug)]
@@ -419,41 +423,9 @@ pub fn border_milestone(
     budget: u32,
     rng: &mut SeededRng,
 ) -> BorderMilestone {
-    let centre = Isometry3::from_parts(
-        Translation3::from(Vector3::from(border.center)),
-        orientation,
-    );
-    if checker.valid(&centre) {
-        return BorderMilestone {
-            pose: centre,
-            colliding: false,
-            samples: 0,
-        };
-    }
-    let keep = SampleSpace {
-        region: border.region,
-        orientation: OrientationSampling::Fixed(orientation),
-    };
-    let free = SampleSpace {
-        region: border.region,
-        orientation: OrientationSampling::Uniform,
-    };
-    for i in 0..budget {
-        let space = if i < budget.div_ceil(2) { &keep } else { &free };
-        let q = space.sample(rng);
-        if checker.valid(&q) {
-            return BorderMilestone {
-                pose: q,
-                colliding: false,
-                samples: u64::from(i) + 1,
-            };
-        }
-    }
-    BorderMilestone {
-        pose: centre,
-        colliding: true,
-        samples: u64::from(budget),
-    }
+    let mut search = MilestoneSearch::new(border, orientation, budget);
+    let found = search.run(checker, &mut Work::unbounded(), rng);
+    found.unwrap_or_else(|| unreachable!("an unbounded search ends"))
 }
 
 /// The result of an RRT run.
@@ -552,42 +524,9 @@ pub fn rrt(
     // No direct start–goal shortcut before sampling: like the paper's RRT, the tree grows
     // from the start by random (goal-biased) samples, so random configurations are counted
     // the same way in a cluttered place and in the RRT-only baseline.
-    let w = cfg.rotation_weight;
-    let mut tree = Tree::new(*start, w);
-    let mut samples = 0u64;
-    let mut path = None;
-    while samples < max_samples {
-        samples += 1;
-        let q_rand = if rng.next_f64() < cfg.goal_bias {
-            *goal
-        } else {
-            space.sample(rng)
-        };
-        let near = tree.nearest(&q_rand);
-        let q_near = tree.pose(near);
-        let q_new = steer(&q_near, &q_rand, cfg.step_size, w);
-        if !checker.segment_free(&q_near, &q_new) {
-            continue;
-        }
-        let id = tree.push(q_new, near);
-        if config_distance(&q_new, goal, w) <= cfg.step_size && checker.segment_free(&q_new, goal) {
-            let mut p = tree.path_to_root(id);
-            p.reverse();
-            p.push(*goal);
-            path = Some(p);
-            break;
-        }
-    }
-    let trees = if cfg.keep_trees {
-        vec![tree.display(None)]
-    } else {
-        Vec::new()
-    };
-    RrtOutcome {
-        path,
-        samples,
-        trees,
-    }
+    let mut search = RrtSearch::new(start, goal, cfg, max_samples);
+    search.run(checker, space, cfg, &mut Work::unbounded(), rng);
+    search.into_outcome(cfg)
 }
 
 enum Extend {
@@ -634,73 +573,15 @@ pub fn rrt_connect(
     // growing the trees from random configurations (the connecting tree grows toward the
     // other tree's new vertex, which draws no sample), so random configurations are counted
     // the same way in a cluttered place and in the RRT-only baseline.
-    let w = cfg.rotation_weight;
-    let mut a = Tree::new(*start, w);
-    let mut b = Tree::new(*goal, w);
-    let mut a_is_start = true;
-    let mut samples = 0u64;
-    let mut path = None;
-    while samples < max_samples {
-        samples += 1;
-        let q_rand = space.sample(rng);
-        if let Extend::Advanced(ia) | Extend::Reached(ia) =
-            extend(checker, &mut a, &q_rand, cfg.step_size)
-        {
-            let target = a.pose(ia);
-            loop {
-                match extend(checker, &mut b, &target, cfg.step_size) {
-                    Extend::Advanced(_) => continue,
-                    Extend::Trapped => break,
-                    Extend::Reached(ib) => {
-                        let mut pa = a.path_to_root(ia);
-                        pa.reverse();
-                        let pb = b.path_to_root(ib);
-                        // pb starts with the shared configuration; skip it.
-                        pa.extend(pb.into_iter().skip(1));
-                        if !a_is_start {
-                            pa.reverse();
-                        }
-                        path = Some(pa);
-                        break;
-                    }
-                }
-            }
-            if path.is_some() {
-                break;
-            }
-        }
-        std::mem::swap(&mut a, &mut b);
-        a_is_start = !a_is_start;
-    }
-    let trees = if cfg.keep_trees {
-        let (s, g) = if a_is_start { (&a, &b) } else { (&b, &a) };
-        vec![s.display(None), g.display(None)]
-    } else {
-        Vec::new()
-    };
-    RrtOutcome {
-        path,
-        samples,
-        trees,
-    }
+    let mut search = ConnectSearch::new(start, goal, cfg, max_samples);
+    search.run(checker, space, cfg, &mut Work::unbounded(), rng);
+    search.into_outcome(cfg)
 }
 
 /// Greedy deterministic shortcutting: from each kept waypoint, jump to the farthest later
 /// waypoint reachable by a collision-free local path.
 pub fn shortcut(checker: &CollisionChecker<'_>, path: &[Isometry3<f64>]) -> Vec<Isometry3<f64>> {
-    if path.len() <= 2 {
-        return path.to_vec();
-    }
-    let mut out = vec![path[0]];
-    let mut i = 0;
-    let last = path.len() - 1;
-    while i < last {
-        let mut j = last;
-        while j > i + 1 && !checker.segment_free(&path[i], &path[j]) {
-            j -= 1;
-        }
-        out.push(path[j]);
-        i = j;
-    }
-    out
+    let mut search = ShortcutSearch::new(path.to_vec());
+    let out = search.run(checker, &mut Work::unbounded());
+    out.unwrap_or_else(|| unreachable!("an unbounded shortcut ends"))
 }

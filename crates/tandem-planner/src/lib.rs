@@ -11,6 +11,7 @@
 //!   inside cluttered places (fine planning, §3.2.2);
 //! * [`local_planner`] — the guidance *Torsor* toward the next milestone (1 kHz haptic tick);
 //! * [`process_monitor`] — milestone / border / goal reaching (§3.2.4);
+//! * [`plan_job`] — a plan made in slices of bounded [`work`] (for the 1 kHz tick);
 //! * [`rrt_only`] — the baseline planner of §5 (RRT over the whole workspace);
 //! * [`experiment`] — repeated seeded runs of a case and their results (plain data; the
 //!   tables and charts are `tandem-report`'s).
@@ -31,20 +32,24 @@ pub mod geometric_planner;
 pub mod local_planner;
 pub mod nearest_neighbour;
 pub mod plan;
+pub mod plan_job;
 pub mod process_monitor;
 pub mod rrt_only;
 pub mod semantic_planner;
 pub mod topological_planner;
+pub mod work;
 
 pub use config::{Gains, PlannerConfig, RrtConfig, RrtOnlyOrientation};
 pub use error::PlannerError;
 pub use local_planner::{LocalPlanner, Torsor};
 pub use plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice};
+pub use plan_job::{PlanJob, Progress};
 pub use process_monitor::{MonitorEvent, ProcessMonitor};
 pub use semantic_planner::{FitCache, PlanRequest, SemanticPlanner, Strategy};
 pub use topological_planner::{
     PathCost, TopologicalPath, TopologicalPlanner, TopologicalQuery, TopologicalStep,
 };
+pub use work::Work;
 
 /// Result type of this crate.
 pub type Result<T> = std::result::Result<T, PlannerError>;

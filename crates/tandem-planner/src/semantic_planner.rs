@@ -20,17 +20,15 @@ use crate::Result;
 use crate::config::PlannerConfig;
 use crate::error::PlannerError;
 use crate::fit_adapter;
-use crate::geometric_planner::{
-    CollisionChecker, OrientationSampling, RrtOutcome, SampleSpace, border_milestone, rrt,
-    rrt_connect, shortcut,
-};
-use crate::plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice};
+use crate::plan::{Plan, StrategyChoice};
+use crate::plan_job::{PlanJob, Progress};
 use crate::topological_planner::{TopologicalPlanner, TopologicalQuery};
+use crate::work::Work;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
 use tandem_model::scene::ManipulatedObject;
-use tandem_model::{BorderId, EnvironmentModel, Pose, SeededRng, SemanticInterpreter};
+use tandem_model::{BorderId, EnvironmentModel, SeededRng, SemanticInterpreter};
 
 /// The geometric strategy of a step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -125,14 +123,21 @@ impl<'m> SemanticPlanner<'m> {
         config: PlannerConfig,
         cache: FitCache,
     ) -> Result<Self> {
-        let mut p = Self::new(model, config)?;
-        if cache.crossing.len() == p.crossing_cache.len()
-            && cache.excluded.len() == p.excluded_cache.len()
-        {
-            p.crossing_cache = cache.crossing;
-            p.excluded_cache = cache.excluded;
+        let n_obj = model.scene.objects.len();
+        if cache.crossing.len() != n_obj * model.places.len() || cache.excluded.len() != n_obj {
+            return Self::new(model, config);
         }
-        Ok(p)
+        config.validate()?;
+        Ok(Self {
+            topological: TopologicalPlanner::new(
+                model,
+                SemanticInterpreter::new(config.cost_model.clone()),
+            ),
+            model,
+            config,
+            crossing_cache: cache.crossing,
+            excluded_cache: cache.excluded,
+        })
     }
 
     /// The fit results computed so far, to seed the next planner ([`Self::with_cache`]).
@@ -146,6 +151,11 @@ impl<'m> SemanticPlanner<'m> {
     /// The configuration.
     pub fn config(&self) -> &PlannerConfig {
         &self.config
+    }
+
+    /// The model planned in.
+    pub fn model(&self) -> &'m EnvironmentModel {
+        self.model
     }
 
     /// The topological planner it uses.
@@ -202,7 +212,7 @@ impl<'m> SemanticPlanner<'m> {
     }
 
     /// The way `object` crosses the hole `place` (fit test), cached.
-    fn crossing(
+    pub(crate) fn crossing(
         &self,
         object: &ManipulatedObject,
         place: tandem_model::PlaceId,
@@ -263,176 +273,20 @@ impl<'m> SemanticPlanner<'m> {
         }
     }
 
-    /// Full planning: coarse, then fine.
+    /// Full planning: coarse, then fine, in one go ([`PlanJob`] with an unbounded budget).
     pub fn plan(&self, req: &PlanRequest<'_>, rng: &mut SeededRng) -> Result<Plan> {
-        let topo = self.plan_topological(req)?;
-        let m = self.model;
-        let cfg = &self.config;
-        let checker = CollisionChecker::new(m, &req.object.shape, req.time, &cfg.rrt);
-        let mut current = req.from;
-        let mut steps = Vec::with_capacity(topo.steps.len());
-        let mut milestones = Vec::with_capacity(topo.steps.len() + 4);
-        let mut trees: Vec<RrtTree> = Vec::new();
-        let mut total = 0u64;
-        let mut success = true;
-        // Ways through the shaped holes of the path (fit test), by step.
-        let crossings: Vec<Option<fit_adapter::HoleCrossing>> = topo
-            .steps
-            .iter()
-            .map(|ts| self.crossing(req.object, ts.place))
-            .collect();
-        for (i, ts) in topo.steps.iter().enumerate() {
-            let place = m.place(ts.place);
-            let mut choice = self.choose_strategy(i, place);
-            let mut step_samples = 0u64;
-            let (end, end_colliding) = match ts.border {
-                Some(b) => {
-                    let border = m.border(b);
-                    // Entering or leaving a hole: take the fit test's pose, moved along the
-                    // hole axis into the border, when it is free.
-                    let guided = [crossings.get(i + 1), crossings.get(i)]
-                        .into_iter()
-                        .flatten()
-                        .flatten()
-                        .map(|c| c.at_plane_of(&border.center))
-                        .find(|q| border.region.contains(&pos(q)) && checker.valid(q));
-                    match guided {
-                        Some(q) => (q, false),
-                        None => {
-                            let ms = border_milestone(
-                                &checker,
-                                border,
-                                current.rotation,
-                                cfg.milestone_budget,
-                                rng,
-                            );
-                            step_samples += ms.samples;
-                            (ms.pose, ms.colliding)
-                        }
-                    }
-                }
-                None => (req.goal, !checker.valid(&req.goal)),
-            };
-            let start_free = checker.valid(&current);
-            let mut run_rrt = choice.strategy != Strategy::DirectSegment;
-            let mut path: Option<Vec<Isometry3<f64>>> = None;
-            let mut blocked = false;
-            if !run_rrt {
-                if checker.segment_free(&current, &end) && start_free {
-                    path = Some(vec![current, end]);
-                } else if start_free && !end_colliding {
-                    run_rrt = true;
-                    blocked = true;
-                    choice.strategy = if cfg.rrt.connect {
-                        Strategy::RrtConnect
-                    } else {
-                        Strategy::Rrt
-                    };
-                    choice
-                        .reason
-                        .push_str("; the direct segment is blocked: RRT in the place region");
-                }
+        let mut job = PlanJob::new(req);
+        loop {
+            if let Progress::Ready(plan) =
+                job.advance(self, req.object, &mut Work::unbounded(), rng)
+            {
+                return plan;
             }
-            if run_rrt {
-                if start_free && !end_colliding {
-                    // Cluttered place: orientations between the two ends. Blocked segment:
-                    // also turn about the direction of motion (passages, holes).
-                    let dir = end.translation.vector - current.translation.vector;
-                    let orientation = match nalgebra::Unit::try_new(dir, 1e-9) {
-                        Some(axis) if blocked => OrientationSampling::Spin {
-                            base: current.rotation,
-                            axis,
-                        },
-                        _ => OrientationSampling::Between(current.rotation, end.rotation),
-                    };
-                    let space = SampleSpace {
-                        region: place.region,
-                        orientation,
-                    };
-                    let out: RrtOutcome = match choice.strategy {
-                        Strategy::RrtConnect => rrt_connect(
-                            &checker,
-                            &space,
-                            &current,
-                            &end,
-                            &cfg.rrt,
-                            cfg.rrt.max_samples,
-                            rng,
-                        ),
-                        _ => rrt(
-                            &checker,
-                            &space,
-                            &current,
-                            &end,
-                            &cfg.rrt,
-                            cfg.rrt.max_samples,
-                            rng,
-                        ),
-                    };
-                    step_samples += out.samples;
-                    for mut t in out.trees {
-                        t.step = Some(i);
-                        trees.push(t);
-                    }
-                    path = out.path.map(|p| {
-                        if cfg.rrt.shortcut {
-                            shortcut(&checker, &p)
-                        } else {
-                            p
-                        }
-                    });
-                    if path.is_none() {
-                        choice.reason.push_str(&format!(
-                            "; RRT found no path within {} random configurations",
-                            cfg.rrt.max_samples
-                        ));
-                    }
-                } else {
-                    choice
-                        .reason
-                        .push_str("; an end of the step collides: no geometric search");
-                }
-            }
-            let collision_free = path.is_some();
-            let path = path.unwrap_or_else(|| vec![current, end]);
-            success &= collision_free && !end_colliding;
-            for (k, p) in path.iter().enumerate().skip(1) {
-                let last = k + 1 == path.len();
-                milestones.push(Milestone {
-                    step: i,
-                    kind: match (last, ts.border) {
-                        (false, _) => MilestoneKind::Geometric,
-                        (true, Some(_)) => MilestoneKind::Border,
-                        (true, None) => MilestoneKind::Goal,
-                    },
-                    pose: Pose::from_isometry(p),
-                    border: if last { ts.border } else { None },
-                    colliding: last && end_colliding,
-                });
-            }
-            total += step_samples;
-            steps.push(PlannedStep {
-                index: i,
-                place: ts.place,
-                place_name: place.name.clone(),
-                border: ts.border,
-                border_label: ts.border.map(|b| m.border(b).label.clone()),
-                choice,
-                path: path.iter().map(Pose::from_isometry).collect(),
-                collision_free,
-                random_configurations: step_samples,
-            });
-            current = end;
         }
-        Ok(Plan {
-            object: req.object.name.clone(),
-            at_time: req.time,
-            topological_path: topo,
-            steps,
-            milestones,
-            trees,
-            random_configurations: total,
-            success,
-        })
+    }
+
+    /// A plan for `req` to be made in slices of bounded work ([`PlanJob::advance`]).
+    pub fn start(&self, req: &PlanRequest<'_>) -> PlanJob {
+        PlanJob::new(req)
     }
 }
