@@ -6,6 +6,7 @@ use tandem_control::ControlError;
 use tandem_control::authority_controller::AuthorityConfig;
 use tandem_control::intent_predictor::IntentConfig;
 use tandem_control::trajectory::TrajectoryConfig;
+use tandem_planner::work::MAX_ITEM_UNITS;
 use tandem_planner::{PlannerConfig, PlannerError};
 
 /// Why a session configuration is refused.
@@ -81,6 +82,17 @@ fn check(
     }
 }
 
+/// Default [`SessionConfig::plan_work_per_tick`]: large enough for every plan of the paper
+/// scenes to be made in the tick that asks for it, small enough for the slowest slice on the
+/// benchmarked floors to stay well under a millisecond (figures: `docs/config.md`).
+pub const PLAN_WORK_PER_TICK: u64 = 200;
+
+/// Largest [`SessionConfig::plan_work_per_tick`].
+pub const MAX_PLAN_WORK_PER_TICK: u64 = 1_000_000_000;
+
+// The range written in the error message of `plan_work_per_tick`.
+const _: () = assert!(MAX_ITEM_UNITS == 8 && MAX_PLAN_WORK_PER_TICK == 1_000_000_000);
+
 /// Everything a session stack is configured with. Recorded in `/session/info`; a replay can
 /// override any part of it with a TOML file of the same shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -107,6 +119,11 @@ pub struct SessionConfig {
     pub max_time_jump_s: f64,
     /// Minimum session time between two re-plans, seconds.
     pub replan_cooldown_s: f64,
+    /// Planning work one tick may do, in work units (one unit: one collision query of the
+    /// fine planning; see `tandem_planner::work`). A plan that needs more goes on in the next
+    /// ticks, the guidance following the previous plan meanwhile: a count, not a time, so
+    /// that a replay is the same on any machine.
+    pub plan_work_per_tick: u64,
 }
 
 impl Default for SessionConfig {
@@ -122,6 +139,7 @@ impl Default for SessionConfig {
             leave_replanning: true,
             max_time_jump_s: 0.25,
             replan_cooldown_s: 0.25,
+            plan_work_per_tick: PLAN_WORK_PER_TICK,
         }
     }
 }
@@ -140,6 +158,13 @@ impl SessionConfig {
         check(j.is_finite() && j > 0.0, "max_time_jump_s", "positive", j)?;
         let c = self.replan_cooldown_s;
         check(c.is_finite() && c >= 0.0, "replan_cooldown_s", ">= 0", c)?;
+        let w = self.plan_work_per_tick;
+        check(
+            (MAX_ITEM_UNITS..=MAX_PLAN_WORK_PER_TICK).contains(&w),
+            "plan_work_per_tick",
+            "in [8, 1000000000]",
+            w as f64,
+        )?;
         self.planner.validate().map_err(ConfigError::Planner)?;
         self.authority.validate().map_err(ConfigError::Authority)?;
         self.intent.validate().map_err(ConfigError::Intent)?;

@@ -7,17 +7,34 @@
 //!    strictly increasing and not jumping more than `max_time_jump_s`); a bad input is held:
 //!    the previous outputs are repeated with an `input_rejected` event and a counter;
 //! 2. record it in the *Trajectory* / *Step trajectory*;
-//! 3. plan on the first tick (from the device pose at that time);
+//! 3. **plan**: a plan in progress goes on (see *Bounded planning*), or the first plan is asked
+//!    for on the first tick (from the device pose at that time);
 //! 4. feed the pose to the **process monitor** (milestones, borders, goal; a new step resets
 //!    the intent predictor's candidates to the new place's borders);
 //! 5. **re-plan** when the intent predictor decides the user heads for another border of the
 //!    place (the new topological path goes through that border, from the current
-//!    configuration), or when the user left the planned places;
+//!    configuration), or when the user left the planned places (not while a plan is in
+//!    progress);
 //! 6. compute the guidance **torsor** toward the next milestone (local planner), and the
 //!    **authority** weight α from the user's motion against it; the output is α · torsor.
 //!
-//! Planning allocates (a few hundred microseconds, on plan ticks only); a steady tick does not:
-//! the output buffers are reused.
+//! **Bounded planning.** A tick does at most [`SessionConfig::plan_work_per_tick`] work units
+//! of planning (a unit: one collision query of the fine planning, [`tandem_planner::work`]),
+//! steps 3 and 5 together (only an RRT iteration in a tree of more than 64 · (budget − 2)
+//! configurations, beyond the default caps, runs alone in a tick and overruns it). A plan is a [`PlanJob`]: asked for in step 3 or 5, it runs in that
+//! tick with the units left and, if it is not done, goes on in step 3 of the next ticks,
+//! resumed where it stopped and drawing from the same generator, so the plan is the one made
+//! in one go and only the tick it arrives in depends on the budget (a count, not a clock: a
+//! replay is the same on any machine). Until it is ready the guidance follows the previous
+//! plan — a continuous force, which the authority controller weighs against the user's motion
+//! as usual — or, before the first plan, is zero (free motion); no other re-plan is asked for;
+//! a goal reached meanwhile drops it. The ready plan is taken on in the tick it is done: its
+//! messages and `replan` event carry that tick, the cooldown counts from it, the intent
+//! predictor restarts from the pose of that tick. The default budget makes every plan of the
+//! paper scenes in the tick that asks for it, as before bounding (the goldens are unchanged).
+//!
+//! Planning allocates (on the ticks that work on a plan only); a steady tick does not: the
+//! output buffers are reused.
 
 use crate::config::{ConfigError, SessionConfig};
 use crate::io::*;
@@ -27,7 +44,8 @@ use tandem_control::intent_predictor::{Candidate, IntentDecision, IntentPredicto
 use tandem_control::trajectory::Trajectory;
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, SeededRng};
 use tandem_planner::{
-    FitCache, LocalPlanner, MonitorEvent, Plan, PlanRequest, ProcessMonitor, SemanticPlanner,
+    FitCache, LocalPlanner, MonitorEvent, Plan, PlanJob, PlanRequest, ProcessMonitor, Progress,
+    SemanticPlanner, Work,
 };
 use thiserror::Error;
 
@@ -79,6 +97,13 @@ pub struct SessionCounters {
     pub plan_failures: u64,
     /// Random configurations drawn by all plans.
     pub random_configurations: u64,
+    /// Ticks that worked on a plan (a plan's slices: one for a plan that fits in a tick's
+    /// budget, [`SessionConfig::plan_work_per_tick`]).
+    #[serde(default)]
+    pub plan_slices: u64,
+    /// Work units spent by all plans ([`tandem_planner::work`]).
+    #[serde(default)]
+    pub plan_work: u64,
 }
 
 /// Inputs in a row refused for a time jump, each within the largest allowed step of the one
@@ -113,6 +138,16 @@ pub struct SessionStack {
     moving: Vec<usize>,
     held: TickOutput,
     fit_cache: FitCache,
+    /// The plan in progress, if any (see the module documentation).
+    pending: Option<PendingPlan>,
+    /// Work units the last accepted tick spent on planning.
+    tick_work: u64,
+}
+
+/// A plan asked for and not ready yet: its job and why it was asked for.
+struct PendingPlan {
+    job: PlanJob,
+    reason: PlanReason,
 }
 
 fn iso_pos(iso: &nalgebra::Isometry3<f64>) -> [f64; 3] {
@@ -190,6 +225,8 @@ impl SessionStack {
             moving,
             held,
             fit_cache,
+            pending: None,
+            tick_work: 0,
             config,
         })
     }
@@ -207,6 +244,17 @@ impl SessionStack {
     /// The current plan.
     pub fn plan(&self) -> Option<&Plan> {
         self.plan.as_ref()
+    }
+
+    /// True while a plan asked for is not ready yet (it goes on in the next ticks).
+    pub fn planning(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Work units the last accepted tick spent on planning: at most
+    /// [`SessionConfig::plan_work_per_tick`].
+    pub fn tick_work(&self) -> u64 {
+        self.tick_work
     }
 
     /// Counters so far.
@@ -332,11 +380,16 @@ impl SessionStack {
             });
         }
 
-        if self.plan.is_none()
+        // Planning: the plan in progress goes on, or the first plan starts.
+        let mut work = Work::new(self.config.plan_work_per_tick);
+        if self.pending.is_some() {
+            self.work_on_plan(input.tick, t, &iso, &mut work, out);
+        } else if self.plan.is_none()
             && !self.goal_reached
             && t - self.last_plan_time >= self.config.replan_cooldown_s
         {
-            self.replan(input.tick, t, &iso, None, PlanReason::Initial, out);
+            let initial = PlanReason::Initial;
+            self.replan(input.tick, t, &iso, None, initial, &mut work, out);
         }
 
         // Process monitoring.
@@ -383,11 +436,16 @@ impl SessionStack {
             self.trajectory.begin_step();
             self.reset_intent(t, position);
         }
+        if self.goal_reached {
+            self.pending = None; // no plan is needed any more
+        }
 
-        // Re-planning on intent or on leaving the planned places.
+        // Re-planning on intent or on leaving the planned places (not while a plan is in
+        // progress).
         if !self.goal_reached && self.plan.is_some() {
             let est = self.intent.update(t, position);
-            let cooled = t - self.last_plan_time >= self.config.replan_cooldown_s;
+            let cooled =
+                self.pending.is_none() && t - self.last_plan_time >= self.config.replan_cooldown_s;
             if let IntentDecision::Replan { via, probability } = est.decision
                 && self.config.intent_replanning
                 && cooled
@@ -401,6 +459,7 @@ impl SessionStack {
                         border: via,
                         probability,
                     },
+                    &mut work,
                     out,
                 );
             } else if self.config.leave_replanning
@@ -413,10 +472,12 @@ impl SessionStack {
                     &iso,
                     None,
                     PlanReason::LeftPlannedPlace { place },
+                    &mut work,
                     out,
                 );
             }
         }
+        self.tick_work = work.spent();
 
         // Intent output.
         let est = self.intent.estimate();
@@ -550,6 +611,8 @@ impl SessionStack {
         let _ = self.intent.reset(&self.candidates, planned, t, position);
     }
 
+    /// Asks for a plan from `from` (through `through` first). Its job starts in this tick
+    /// with the work left and, when that is not enough, goes on in the next ticks.
     fn replan(
         &mut self,
         tick: u64,
@@ -557,9 +620,36 @@ impl SessionStack {
         from: &nalgebra::Isometry3<f64>,
         through: Option<BorderId>,
         reason: PlanReason,
+        work: &mut Work,
         out: &mut TickOutput,
     ) {
         self.last_plan_time = t;
+        let object = &self.model.scene.objects[self.object];
+        let req = PlanRequest {
+            object,
+            from: *from,
+            goal: object.goal,
+            through,
+            time: t,
+        };
+        let job = PlanJob::new(&req);
+        self.pending = Some(PendingPlan { job, reason });
+        self.work_on_plan(tick, t, from, work, out);
+    }
+
+    /// Advances the plan in progress by the units left in `work`; takes it on when ready
+    /// (`at` is the device's configuration now).
+    fn work_on_plan(
+        &mut self,
+        tick: u64,
+        t: f64,
+        at: &nalgebra::Isometry3<f64>,
+        work: &mut Work,
+        out: &mut TickOutput,
+    ) {
+        let Some(mut pending) = self.pending.take() else {
+            return;
+        };
         let model = Arc::clone(&self.model);
         let object = &model.scene.objects[self.object];
         // Fit results depend only on the static scene: keep them from one plan to the next.
@@ -572,78 +662,35 @@ impl SessionStack {
                 return;
             }
         };
-        let req = PlanRequest {
-            object,
-            from: *from,
-            goal: object.goal,
-            through,
-            time: t,
-        };
-        let result = planner.plan(&req, &mut self.rng);
+        let before = work.spent();
+        let progress = pending.job.advance(&planner, object, work, &mut self.rng);
         self.fit_cache = planner.into_cache();
-        let plan = match result {
-            Ok(p) => p,
-            Err(e) => {
-                self.plan_failed(tick, t, e.to_string(), out);
-                return;
-            }
-        };
+        self.counters.plan_slices += 1;
+        self.counters.plan_work += work.spent() - before;
+        match progress {
+            Progress::Pending => self.pending = Some(pending),
+            Progress::Ready(Err(e)) => self.plan_failed(tick, t, e.to_string(), out),
+            Progress::Ready(Ok(plan)) => self.take_plan(tick, t, at, plan, pending.reason, out),
+        }
+    }
+
+    /// Makes `plan` the current plan: its messages and event in `out`, a new process
+    /// monitor, the intent predictor reset at `at`.
+    fn take_plan(
+        &mut self,
+        tick: u64,
+        t: f64,
+        at: &nalgebra::Isometry3<f64>,
+        plan: Plan,
+        reason: PlanReason,
+        out: &mut TickOutput,
+    ) {
+        self.last_plan_time = t;
         let index = self.counters.plans as u32;
         self.counters.plans += 1;
         self.counters.random_configurations += plan.random_configurations;
         self.plan_index = index;
-        out.topological_plan = Some(TopologicalPlanMsg {
-            tick,
-            time: t,
-            plan: index,
-            reason: reason.clone(),
-            steps: plan
-                .steps
-                .iter()
-                .map(|s| TopologicalStepMsg {
-                    place: s.place,
-                    place_name: s.place_name.clone(),
-                    border: s.border,
-                    border_label: s.border_label.clone(),
-                    strategy: s.choice.strategy,
-                    reason: s.choice.reason.clone(),
-                })
-                .collect(),
-            cost: plan.topological_path.cost,
-            distance: plan.topological_path.distance,
-        });
-        out.geometric_plan = Some(GeometricPlanMsg {
-            tick,
-            time: t,
-            plan: index,
-            milestones: plan
-                .milestones
-                .iter()
-                .map(|m| MilestoneMsg {
-                    step: m.step as u32,
-                    kind: m.kind,
-                    pose: m.pose.into(),
-                    border: m.border,
-                    colliding: m.colliding,
-                })
-                .collect(),
-            step_paths: plan
-                .steps
-                .iter()
-                .map(|s| s.path.iter().map(|p| PoseMsg::from(*p)).collect())
-                .collect(),
-            trees: plan
-                .trees
-                .iter()
-                .map(|tr| TreeMsg {
-                    step: tr.step.map(|s| s as u32),
-                    vertices: tr.vertices.clone(),
-                    edges: tr.edges.iter().map(|&(a, b)| [a, b]).collect(),
-                })
-                .collect(),
-            random_configurations: plan.random_configurations,
-            success: plan.success,
-        });
+        plan_messages(tick, t, index, &reason, &plan, out);
         out.events.push(EventMsg {
             tick,
             time: t,
@@ -652,10 +699,14 @@ impl SessionStack {
                 plan: index,
             },
         });
-        self.monitor = Some(ProcessMonitor::new(&plan, &model, &self.config.planner));
+        self.monitor = Some(ProcessMonitor::new(
+            &plan,
+            &self.model,
+            &self.config.planner,
+        ));
         self.plan = Some(plan);
         self.trajectory.begin_step();
-        self.reset_intent(t, iso_pos(from));
+        self.reset_intent(t, iso_pos(at));
     }
 
     fn plan_failed(&mut self, tick: u64, t: f64, message: String, out: &mut TickOutput) {
@@ -666,4 +717,67 @@ impl SessionStack {
             event: EventKind::PlanFailed { message },
         });
     }
+}
+
+/// The topological and geometric plan messages of `plan`, the session's plan `index`.
+fn plan_messages(
+    tick: u64,
+    t: f64,
+    index: u32,
+    reason: &PlanReason,
+    plan: &Plan,
+    out: &mut TickOutput,
+) {
+    out.topological_plan = Some(TopologicalPlanMsg {
+        tick,
+        time: t,
+        plan: index,
+        reason: reason.clone(),
+        steps: plan
+            .steps
+            .iter()
+            .map(|s| TopologicalStepMsg {
+                place: s.place,
+                place_name: s.place_name.clone(),
+                border: s.border,
+                border_label: s.border_label.clone(),
+                strategy: s.choice.strategy,
+                reason: s.choice.reason.clone(),
+            })
+            .collect(),
+        cost: plan.topological_path.cost,
+        distance: plan.topological_path.distance,
+    });
+    out.geometric_plan = Some(GeometricPlanMsg {
+        tick,
+        time: t,
+        plan: index,
+        milestones: plan
+            .milestones
+            .iter()
+            .map(|m| MilestoneMsg {
+                step: m.step as u32,
+                kind: m.kind,
+                pose: m.pose.into(),
+                border: m.border,
+                colliding: m.colliding,
+            })
+            .collect(),
+        step_paths: plan
+            .steps
+            .iter()
+            .map(|s| s.path.iter().map(|p| PoseMsg::from(*p)).collect())
+            .collect(),
+        trees: plan
+            .trees
+            .iter()
+            .map(|tr| TreeMsg {
+                step: tr.step.map(|s| s as u32),
+                vertices: tr.vertices.clone(),
+                edges: tr.edges.iter().map(|&(a, b)| [a, b]).collect(),
+            })
+            .collect(),
+        random_configurations: plan.random_configurations,
+        success: plan.success,
+    });
 }

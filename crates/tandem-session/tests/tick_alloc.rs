@@ -1,5 +1,5 @@
 //! ARCHITECTURE.md's invariant "the 1 kHz tick does not allocate once the stack is built; only
-//! a re-plan allocates", enforced: every tick of trials in the paper's scenes is counted by a
+//! a tick that works on a plan allocates", enforced: every tick of trials in the paper's scenes is counted by a
 //! counting global allocator (`allocation-counter`, per thread), and a tick that made no plan
 //! must allocate nothing.
 #![allow(clippy::unwrap_used, missing_docs)]
@@ -35,9 +35,10 @@ fn count(scene: &str, object: &str, sc: &OperatorScript, n: usize) -> (usize, us
     let mut input = op.first_input();
     let (mut steady, mut allocating, mut first) = (0, 0, Vec::new());
     for k in 0..n {
-        let plans = stack.counters().plans;
+        let slices = stack.counters().plan_slices;
         let info = allocation_counter::measure(|| stack.tick(&input, &mut out));
-        let planned = stack.counters().plans != plans || out.topological_plan.is_some();
+        // A tick that worked on a plan (a slice of it, or all of it) may allocate.
+        let planned = stack.counters().plan_slices != slices || out.topological_plan.is_some();
         if !planned {
             steady += 1;
             if info.count_total > 0 {
