@@ -309,5 +309,6 @@ pub fn sweep_volume(shape: &Shape, motion: &Motion) -> Option<Shape> {
         local_aabb: aabb,
         profile: None,
         depth: None,
+        holes: Vec::new(),
     })
 }

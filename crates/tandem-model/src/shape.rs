@@ -227,6 +227,45 @@ pub struct Shape {
     pub profile: Option<Vec<[f64; 2]>>,
     /// Extent along local z for prisms, cylinders and pierced walls.
     pub depth: Option<f64>,
+    /// The holes of a pierced wall, in its local `x, y` (empty for every other kind).
+    pub holes: Vec<ShapeHole>,
+}
+
+/// A hole of a pierced wall as built: its outline and its Table 3 shape tag.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ShapeHole {
+    /// The outline in the wall's local `x, y` (counter-clockwise, convex).
+    pub polygon: Vec<[f64; 2]>,
+    /// The shape tag of the paper's Table 3 its profile gives (`round` for a circle,
+    /// `triangular`, `square`, `pentagonal` for regular polygons of 3, 4, 5 sides, `star`);
+    /// otherwise the hole's name, if it has one.
+    pub tag: Option<String>,
+}
+
+impl ShapeHole {
+    /// True if the local point `(x, y)` is inside the outline (closed).
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let n = self.polygon.len();
+        n >= 3
+            && (0..n).all(|i| {
+                let (a, b) = (self.polygon[i], self.polygon[(i + 1) % n]);
+                (b[0] - a[0]) * (y - a[1]) - (b[1] - a[1]) * (x - a[0]) >= -1e-12
+            })
+    }
+}
+
+/// The Table 3 tag of a hole's profile (see [`ShapeHole::tag`]).
+fn hole_tag(hole: &HoleSpec) -> Option<String> {
+    let p = &hole.profile;
+    let by_form = match (p.circle, p.regular, p.star) {
+        (Some(true), _, _) => Some("round"),
+        (_, Some(3), _) => Some("triangular"),
+        (_, Some(4), _) => Some("square"),
+        (_, Some(5), _) => Some("pentagonal"),
+        (_, _, Some(_)) => Some("star"),
+        _ => None,
+    };
+    by_form.map(str::to_string).or_else(|| hole.name.clone())
 }
 
 /// A triangle-mesh surface with its parry collider.
@@ -562,6 +601,7 @@ struct Geometry {
     surface: Option<SurfaceMesh>,
     profile: Option<Vec<[f64; 2]>>,
     depth: Option<f64>,
+    holes: Vec<ShapeHole>,
 }
 
 impl Geometry {
@@ -591,6 +631,7 @@ impl Geometry {
             local_aabb,
             profile: self.profile,
             depth: self.depth,
+            holes: self.holes,
         })
     }
 }
@@ -629,6 +670,7 @@ fn box_geometry(he: [f64; 3]) -> Result<Geometry, ShapeBuildError> {
             [-he[0], he[1]],
         ]),
         depth: Some(2.0 * he[2]),
+        holes: Vec::new(),
     })
 }
 
@@ -684,6 +726,7 @@ fn cylinder_geometry(radius: f64, half_height: f64) -> Result<Geometry, ShapeBui
         surface: None,
         profile: Some(circle),
         depth: Some(2.0 * hh),
+        holes: Vec::new(),
     })
 }
 
@@ -705,6 +748,7 @@ fn prism_geometry(profile: &ProfileSpec, height: f64) -> Result<Geometry, ShapeB
         surface: None,
         profile: Some(poly),
         depth: Some(h),
+        holes: Vec::new(),
     })
 }
 
@@ -753,6 +797,7 @@ struct WallHole {
     x_min: f64,
     x_max: f64,
     label: String,
+    tag: Option<String>,
 }
 
 /// `pierced_wall`: the wall cut at the middle between neighbouring holes into slabs, each
@@ -787,8 +832,16 @@ fn pierced_wall_geometry(
             Vector3::new(w / 2.0, h / 2.0, t / 2.0),
         ));
     }
+    let holes = hs
+        .into_iter()
+        .map(|h| ShapeHole {
+            polygon: h.poly,
+            tag: h.tag,
+        })
+        .collect();
     Ok(Geometry {
         depth: Some(t),
+        holes,
         ..Geometry::of_parts(parts)
     })
 }
@@ -825,6 +878,7 @@ fn wall_holes(w: f64, h: f64, holes: &[HoleSpec]) -> Result<Vec<WallHole>, Shape
             x_min,
             x_max,
             label,
+            tag: hole_tag(hole),
         });
     }
     hs.sort_by(|a, b| a.x_min.total_cmp(&b.x_min));
