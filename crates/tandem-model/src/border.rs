@@ -37,7 +37,8 @@ impl Border {
     }
 }
 
-/// Computes every border of `places`, in (lower id, higher id) order, so ids are stable:
+/// Computes every border of `places`, in (lower id, higher id) order, so ids are stable
+/// (for a place of several boxes, the largest border of any of its boxes):
 ///
 /// * two places that **overlap** (positive volume) get the overlap as their border;
 /// * two places that **touch**, sharing a face rectangle at least `contact.min_side` wide on
@@ -49,11 +50,7 @@ pub fn compute_borders(places: &[Place], contact: &Contact<'_>) -> Vec<Border> {
     let mut out = Vec::new();
     for (i, a) in places.iter().enumerate() {
         for b in &places[i + 1..] {
-            let region = a
-                .region
-                .intersection(&b.region)
-                .or_else(|| touching_slab(&a.region, &b.region, contact))
-                .filter(|r| (contact.keep)(a, b, r));
+            let region = border_region(a, b, contact);
             if let Some(region) = region {
                 let label = format!(
                     "B{}-{}",
@@ -71,6 +68,50 @@ pub fn compute_borders(places: &[Place], contact: &Contact<'_>) -> Vec<Border> {
         }
     }
     out
+}
+
+/// The border region of two places. For two boxes, their overlap or touching slab. For a
+/// place of several boxes (see [`Place::parts`]), the overlaps with each single box of the
+/// other place are bounded together (they lie in that box, which is free space: a passage
+/// reaching into a room made of several boxes overlaps the room, not one of its boxes); the
+/// largest such region, or touching slab, kept by `contact.keep` is the border (the first
+/// found on ties).
+fn border_region(a: &Place, b: &Place, contact: &Contact<'_>) -> Option<Region> {
+    let mut best: Option<Region> = None;
+    let offer = |best: &mut Option<Region>, r: Option<Region>| {
+        if let Some(r) = r.filter(|r| (contact.keep)(a, b, r))
+            && best.is_none_or(|c| r.volume() > c.volume())
+        {
+            *best = Some(r);
+        }
+    };
+    for (one, many) in [(a, b), (b, a)] {
+        for x in one.boxes() {
+            offer(
+                &mut best,
+                many.boxes()
+                    .iter()
+                    .filter_map(|y| x.intersection(y))
+                    .reduce(|p, q| hull(&p, &q)),
+            );
+        }
+    }
+    if best.is_none() {
+        for x in a.boxes() {
+            for y in b.boxes() {
+                offer(&mut best, touching_slab(x, y, contact));
+            }
+        }
+    }
+    best
+}
+
+/// The bounding box of two regions.
+fn hull(p: &Region, q: &Region) -> Region {
+    Region {
+        min: [0, 1, 2].map(|k| p.min[k].min(q.min[k])),
+        max: [0, 1, 2].map(|k| p.max[k].max(q.max[k])),
+    }
 }
 
 /// How [`compute_borders`] joins places that touch without overlapping.

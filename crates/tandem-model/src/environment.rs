@@ -79,7 +79,10 @@ impl EnvironmentModel {
         for p in &mut places {
             // Declared places start uncluttered; identified ones are when clutter stands in
             // them. Either is when a moving obstacle sweeps through.
-            p.cluttered |= region_meets_sweep(&p.region, &scene.obstacles);
+            p.cluttered |= p
+                .boxes()
+                .iter()
+                .any(|r| region_meets_sweep(r, &scene.obstacles));
         }
         let borders = borders_through_free_space(&places, &free_space);
         let graph = TopologicalGraph::build(&places, &borders);
@@ -140,11 +143,11 @@ impl EnvironmentModel {
         Ok(())
     }
 
-    /// Places whose region contains `p`, sorted by id.
+    /// Places that contain `p` (in one of their boxes), sorted by id.
     pub fn places_containing(&self, p: &[f64; 3]) -> Vec<PlaceId> {
         self.places
             .iter()
-            .filter(|pl| pl.region.contains(p))
+            .filter(|pl| pl.contains(p))
             .map(|pl| pl.id)
             .collect()
     }
@@ -154,7 +157,7 @@ impl EnvironmentModel {
     pub fn place_at(&self, p: &[f64; 3]) -> Option<PlaceId> {
         self.places
             .iter()
-            .filter(|pl| pl.region.contains(p))
+            .filter(|pl| pl.contains(p))
             .min_by_key(|pl| (pl.complexity, pl.id))
             .map(|pl| pl.id)
     }
@@ -295,6 +298,7 @@ fn declared_places(scene: &Scene) -> Vec<Place> {
             id: PlaceId(i as u32),
             name: d.spec.name.clone(),
             region: *d.spec.region.get_ref(),
+            parts: Vec::new(),
             complexity: d.spec.complexity,
             shape: d.spec.shape.clone(),
             tags: d.spec.tags.clone(),
@@ -341,8 +345,11 @@ fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>
             id: PlaceId(i as u32),
             name: format!("A{}", i + 1),
             region: p.region,
+            parts: p.parts,
             complexity: p.complexity,
-            shape: None,
+            shape: (!p.room)
+                .then(|| hole_shape(&scene.obstacles, &p.region))
+                .flatten(),
             tags: vec![
                 if p.room { "room" } else { "passage" }.to_string(),
                 "identified".to_string(),
@@ -352,6 +359,31 @@ fn identified_places(scene: &Scene, free_space: &FreeSpace) -> Result<Vec<Place>
             clearance: Some(p.clearance),
         })
         .collect())
+}
+
+/// The shape tag of the hole an identified passage goes through (the paper's Table 3
+/// semantics): the passage's centre is inside a hole of a fixed pierced wall, in the wall's
+/// plane, and the passage crosses the wall's slab.
+fn hole_shape(obstacles: &[Obstacle], region: &Region) -> Option<String> {
+    let c = nalgebra::Point3::from(region.center());
+    obstacles
+        .iter()
+        .filter(|o| o.motion.is_none() && !o.shape.holes.is_empty())
+        .find_map(|o| {
+            let local = o.pose.inverse_transform_point(&c);
+            let t = o.shape.depth.unwrap_or(0.0);
+            let n = o.pose.rotation * nalgebra::Vector3::z();
+            let e = region.extents();
+            let reach = 0.5 * (e[0] * n.x.abs() + e[1] * n.y.abs() + e[2] * n.z.abs());
+            if local.z.abs() > 0.5 * t + 1e-9 || reach < 0.5 * t - 1e-9 {
+                return None;
+            }
+            o.shape
+                .holes
+                .iter()
+                .find(|h| h.contains(local.x, local.y))
+                .and_then(|h| h.tag.clone())
+        })
 }
 
 /// Borders of places that overlap, or share a face of free space at least two cells wide
@@ -377,7 +409,10 @@ fn borders_through_free_space(places: &[Place], fs: &FreeSpace) -> Vec<Border> {
         places.iter().any(|room| {
             !room.declared
                 && !is_passage(room)
-                && room.region.intersection(r).is_some_and(|i| i == *r)
+                && room
+                    .boxes()
+                    .iter()
+                    .any(|b| b.intersection(r).is_some_and(|i| i == *r))
         })
     };
     let keep = |a: &Place, b: &Place, r: &Region| {

@@ -123,8 +123,14 @@ pub struct Place {
     pub id: PlaceId,
     /// Its name (declared) or a generated one (`A1`, `A2`… for identified places).
     pub name: String,
-    /// The region it covers.
+    /// The region it covers: for a place made of several boxes (see [`Place::parts`]), their
+    /// bounding box.
     pub region: Region,
+    /// The boxes whose union is the place, when it is not one box (an identified L-shaped or
+    /// open-plan room); empty for a place that is its `region`. Borders, containment and the
+    /// places of a point use the parts; `region` bounds them.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<Region>,
     /// Complexity attribute.
     pub complexity: Complexity,
     /// Shape tag (`square`, `triangular`, `round`, `pentagonal`…), if any.
@@ -139,4 +145,25 @@ pub struct Place {
     /// (declared places state their complexity and have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clearance: Option<f64>,
+}
+
+impl Place {
+    /// The boxes whose union is the place: its parts, or its region alone.
+    pub fn boxes(&self) -> &[Region] {
+        if self.parts.is_empty() {
+            std::slice::from_ref(&self.region)
+        } else {
+            &self.parts
+        }
+    }
+
+    /// True if `p` is inside one of the place's boxes (closed boxes).
+    pub fn contains(&self, p: &[f64; 3]) -> bool {
+        self.boxes().iter().any(|b| b.contains(p))
+    }
+
+    /// The place's volume (its boxes are disjoint), cubic metres.
+    pub fn volume(&self) -> f64 {
+        self.boxes().iter().map(Region::volume).sum()
+    }
 }

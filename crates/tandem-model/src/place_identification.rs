@@ -62,21 +62,31 @@
 //! 5. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
 //!    across the directions it was extended in) relative to the largest object's diameter `d`:
 //!    `≥ 3d` low, `≥ 2d` average, `≥ 1.2d` high, otherwise very high.
+//! 6. **One place per room** ([`fragments`]): the boxes of one room (the arms of an L, the
+//!    leaves of an open plan, the space over a low enclosure and the ring around it, the
+//!    pockets beside a cabinet) are grouped into one place, a union of disjoint boxes, when no
+//!    real doorway separates them (a lintel, a sill, a door-width gap, a slab). A group's
+//!    clearance is that of its largest box.
 //!
 //! **Which criterion decides a border.** Two places get a border when their boxes overlap or
 //! share a face of free space ([`crate::border::compute_borders`]). So what decides whether
 //! two rooms are joined is whether a passage box is made between them, and that is: free
 //! cells, once clutter is seen through (step 1), left by the rooms, through which the
 //! smallest object fits (step 4). A doorway is such a passage; a wall with a gap narrower
-//! than every object, a recess, a cabinet, a speck are not.
+//! than every object, a recess, a cabinet, a speck are not. A full-height opening at least
+//! [`fragments::DOOR_ASPECT`] of its height wide is no doorway either: it joins the boxes on
+//! its two sides into one place (step 6).
 //!
 //! Borders come from [`crate::border::compute_borders`]: boxes that overlap, or that share a
 //! face of free space. Results are sorted (rooms then passages, each by coordinates), so ids
 //! are stable.
 
+pub mod fragments;
+
 use crate::free_space::{CellClass, FreeSpace};
 use crate::place::{Complexity, Region};
 use crate::scene::IdentificationSpec;
+use fragments::Fragment;
 
 /// Components with fewer cells than this are ignored.
 pub const MIN_PASSAGE_CELLS: usize = 8;
@@ -121,8 +131,11 @@ impl IdentificationParams {
 /// An identified place (region and complexity; the model adds id, name and clutter).
 #[derive(Clone, Debug, PartialEq)]
 pub struct IdentifiedPlace {
-    /// Region.
+    /// Region: the bounding box of its parts when it has several.
     pub region: Region,
+    /// The disjoint boxes whose union it is, when it is more than one box (an L-shaped or
+    /// open-plan room, a room and its pockets); empty otherwise.
+    pub parts: Vec<Region>,
     /// Complexity from clearance.
     pub complexity: Complexity,
     /// True for a room, false for a passage.
@@ -354,49 +367,94 @@ fn thickest_open_slab(grid: &Grid, b: &GBox, axis: usize, upper: bool, room: usi
 }
 
 /// Labels the 6-connected components of the cells where `member` holds; returns the label of
-/// every cell (`u32::MAX` outside) and each component's cell count and bounds.
+/// every cell (`u32::MAX` outside) and each component's cell count and bounds. Components are
+/// numbered in the order of their first cell. Works on runs of member cells along x, joined
+/// by a union–find with the overlapping runs of the row below in y and in z (time linear in
+/// the cells, but a few operations per run instead of a stack push per cell).
 fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(usize, GBox)>) {
+    let [nx, ny, nz] = grid.n;
+    // Runs as (first cell, end cell), in cell order; `row_start[r]` indexes the first run of
+    // row r = z * ny + y.
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut row_start = Vec::with_capacity(ny * nz + 1);
+    for row in 0..ny * nz {
+        row_start.push(runs.len());
+        let base = row * nx;
+        let mut x = 0;
+        while x < nx {
+            if !member(base + x) {
+                x += 1;
+                continue;
+            }
+            let s = x;
+            while x < nx && member(base + x) {
+                x += 1;
+            }
+            runs.push((base + s, base + x));
+        }
+    }
+    row_start.push(runs.len());
+    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    fn find(parent: &mut [u32], mut i: u32) -> u32 {
+        while parent[i as usize] != i {
+            parent[i as usize] = parent[parent[i as usize] as usize];
+            i = parent[i as usize];
+        }
+        i
+    }
+    let join = |parent: &mut [u32], a: usize, b: usize| {
+        let (x, y) = (find(parent, a as u32), find(parent, b as u32));
+        let (lo, hi) = (x.min(y), x.max(y));
+        parent[hi as usize] = lo;
+    };
+    for row in 0..ny * nz {
+        let (y, z) = (row % ny, row / ny);
+        let below = [(y > 0).then(|| row - 1), (z > 0).then(|| row - ny)];
+        for other in below.into_iter().flatten() {
+            let (mut i, mut j) = (row_start[row], row_start[other]);
+            let shift = (row - other) * nx;
+            while i < row_start[row + 1] && j < row_start[other + 1] {
+                let (a0, a1) = runs[i];
+                let (b0, b1) = (runs[j].0 + shift, runs[j].1 + shift);
+                if a0 < b1 && b0 < a1 {
+                    join(&mut parent, i, j);
+                }
+                if a1 <= b1 {
+                    i += 1;
+                } else {
+                    j += 1;
+                }
+            }
+        }
+    }
     let mut label = vec![u32::MAX; grid.len()];
-    let mut comps = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..grid.len() {
-        if label[start] != u32::MAX || !member(start) {
-            continue;
-        }
-        let id = comps.len() as u32;
-        label[start] = id;
-        stack.push(start);
-        let mut count = 0usize;
-        let mut bb = GBox {
-            lo: [usize::MAX; 3],
-            hi: [0; 3],
-        };
-        while let Some(c) = stack.pop() {
-            count += 1;
-            let p = grid.coords(c);
-            for i in 0..3 {
-                bb.lo[i] = bb.lo[i].min(p[i]);
-                bb.hi[i] = bb.hi[i].max(p[i] + 1);
+    let mut id_of_root = vec![u32::MAX; runs.len()];
+    let mut comps: Vec<(usize, GBox)> = Vec::new();
+    for row in 0..ny * nz {
+        let (y, z) = (row % ny, row / ny);
+        for r in row_start[row]..row_start[row + 1] {
+            let root = find(&mut parent, r as u32) as usize;
+            if id_of_root[root] == u32::MAX {
+                id_of_root[root] = comps.len() as u32;
+                comps.push((
+                    0,
+                    GBox {
+                        lo: [usize::MAX; 3],
+                        hi: [0; 3],
+                    },
+                ));
             }
-            let step = [1, grid.n[0], grid.n[0] * grid.n[1]];
-            for axis in 0..3 {
-                if p[axis] > 0 {
-                    let q = c - step[axis];
-                    if label[q] == u32::MAX && member(q) {
-                        label[q] = id;
-                        stack.push(q);
-                    }
-                }
-                if p[axis] + 1 < grid.n[axis] {
-                    let q = c + step[axis];
-                    if label[q] == u32::MAX && member(q) {
-                        label[q] = id;
-                        stack.push(q);
-                    }
-                }
+            let id = id_of_root[root];
+            let (s, e) = runs[r];
+            label[s..e].fill(id);
+            let (count, bb) = &mut comps[id as usize];
+            *count += e - s;
+            let (x0, x1) = (s - row * nx, e - row * nx);
+            for (k, (lo, hi)) in [(x0, x1), (y, y + 1), (z, z + 1)].into_iter().enumerate() {
+                bb.lo[k] = bb.lo[k].min(lo);
+                bb.hi[k] = bb.hi[k].max(hi);
             }
         }
-        comps.push((count, bb));
     }
     (label, comps)
 }
@@ -967,38 +1025,85 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     };
     let ps = passages(&grid, &rooms, margin, (&fits, &holds));
     let cluttered = |b: &GBox| grid.cells(*b).any(|c| seen_through[c]);
-
-    let mut boxes = rooms.boxes;
-    boxes.sort();
-    let place = |region: Region, clearance: f64, room: bool, cluttered: bool| IdentifiedPlace {
-        region,
-        complexity: complexity_of(clearance, params.object_size),
-        room,
-        clearance,
-        cluttered,
-    };
-    let mut out: Vec<IdentifiedPlace> = boxes
-        .iter()
-        .map(|b| {
-            let r = to_region(b);
-            place(
-                r,
-                r.extents().iter().cloned().fold(f64::MAX, f64::min),
-                true,
-                cluttered(b),
-            )
+    let mut room_boxes = rooms.boxes;
+    room_boxes.sort();
+    let mut frags: Vec<Fragment> = room_boxes
+        .into_iter()
+        .map(|b| Fragment {
+            b,
+            room: true,
+            extended: [false; 3],
+            open: true,
         })
         .collect();
-    for (b, extended) in ps {
-        let r = to_region(&b);
-        let e = r.extents();
-        let across = (0..3).filter(|&i| !extended[i]).map(|i| e[i]);
-        let clearance = across
-            .reduce(f64::min)
-            .unwrap_or_else(|| e.iter().cloned().fold(f64::MAX, f64::min));
-        out.push(place(r, clearance, false, cluttered(&b)));
+    frags.extend(ps.into_iter().map(|(b, extended)| Fragment {
+        b,
+        room: false,
+        extended,
+        open: grid.is_open(&b),
+    }));
+    let plates: Vec<bool> = (0..grid.n[2])
+        .map(|z| {
+            let layer = GBox {
+                lo: [0, 0, z],
+                hi: [grid.n[0], grid.n[1], z + 1],
+            };
+            2 * grid.blocked(&layer) as usize >= layer.volume()
+        })
+        .collect();
+    let groups = fragments::group(&frags, &[size.x, size.y, size.z], &plates);
+    groups
+        .iter()
+        .map(|g| {
+            let clearance = |f: &Fragment| clearance_of(&to_region(&f.b), f.room, &f.extended);
+            // A group's clearance is its largest box's (rooms before passages).
+            let main = g
+                .iter()
+                .map(|&i| &frags[i])
+                .max_by_key(|f| (f.room, f.b.volume()))
+                .unwrap_or(&frags[g[0]]);
+            let mut members: Vec<&Fragment> = g.iter().map(|&i| &frags[i]).collect();
+            members.sort_by_key(|f| (!f.room, std::cmp::Reverse(f.b.volume()), f.b));
+            let boxes: Vec<GBox> = members.iter().map(|f| f.b).collect();
+            let parts = if boxes.len() > 1 {
+                fragments::disjoint(&boxes).iter().map(&to_region).collect()
+            } else {
+                Vec::new()
+            };
+            let c = clearance(main);
+            IdentifiedPlace {
+                region: to_region(&bounds(&boxes)),
+                parts,
+                complexity: complexity_of(c, params.object_size),
+                room: main.room,
+                clearance: c,
+                cluttered: boxes.iter().any(&cluttered),
+            }
+        })
+        .collect()
+}
+
+/// The clearance of one box: a room's smallest side; a passage's smallest side across the
+/// directions it was extended in.
+fn clearance_of(r: &Region, room: bool, extended: &[bool; 3]) -> f64 {
+    let e = r.extents();
+    let smallest = e.iter().cloned().fold(f64::MAX, f64::min);
+    if room {
+        return smallest;
     }
-    out
+    (0..3)
+        .filter(|&i| !extended[i])
+        .map(|i| e[i])
+        .reduce(f64::min)
+        .unwrap_or(smallest)
+}
+
+/// The bounding box of boxes.
+fn bounds(boxes: &[GBox]) -> GBox {
+    GBox {
+        lo: [0, 1, 2].map(|k| boxes.iter().map(|b| b.lo[k]).min().unwrap_or(0)),
+        hi: [0, 1, 2].map(|k| boxes.iter().map(|b| b.hi[k]).max().unwrap_or(0)),
+    }
 }
 
 #[cfg(test)]
@@ -1011,6 +1116,84 @@ mod tests {
             open[(p[2] * n[1] + p[1]) * n[0] + p[0]] = false;
         }
         Grid::new(n, open)
+    }
+
+    /// The cell-by-cell flood fill `components` replaced (kept as the reference).
+    fn components_by_flood_fill(
+        grid: &Grid,
+        member: impl Fn(usize) -> bool,
+    ) -> (Vec<u32>, Vec<(usize, GBox)>) {
+        let mut label = vec![u32::MAX; grid.len()];
+        let mut comps = Vec::new();
+        let mut stack = Vec::new();
+        for start in 0..grid.len() {
+            if label[start] != u32::MAX || !member(start) {
+                continue;
+            }
+            let id = comps.len() as u32;
+            label[start] = id;
+            stack.push(start);
+            let mut count = 0usize;
+            let mut bb = GBox {
+                lo: [usize::MAX; 3],
+                hi: [0; 3],
+            };
+            while let Some(c) = stack.pop() {
+                count += 1;
+                let p = grid.coords(c);
+                for i in 0..3 {
+                    bb.lo[i] = bb.lo[i].min(p[i]);
+                    bb.hi[i] = bb.hi[i].max(p[i] + 1);
+                }
+                let step = [1, grid.n[0], grid.n[0] * grid.n[1]];
+                for axis in 0..3 {
+                    if p[axis] > 0 {
+                        let q = c - step[axis];
+                        if label[q] == u32::MAX && member(q) {
+                            label[q] = id;
+                            stack.push(q);
+                        }
+                    }
+                    if p[axis] + 1 < grid.n[axis] {
+                        let q = c + step[axis];
+                        if label[q] == u32::MAX && member(q) {
+                            label[q] = id;
+                            stack.push(q);
+                        }
+                    }
+                }
+            }
+            comps.push((count, bb));
+        }
+        (label, comps)
+    }
+
+    #[test]
+    fn run_labelling_gives_the_components_of_the_flood_fill() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for round in 0..40 {
+            let n = [
+                1 + (next() % 12) as usize,
+                1 + (next() % 9) as usize,
+                1 + (next() % 7) as usize,
+            ];
+            let percent = 10 + (round % 8) * 10;
+            let open: Vec<bool> = (0..n[0] * n[1] * n[2])
+                .map(|_| next() % 100 >= percent)
+                .collect();
+            let g = Grid::new(n, open);
+            assert_eq!(
+                components(&g, |i| g.open[i]),
+                components_by_flood_fill(&g, |i| g.open[i]),
+                "grid {n:?}, {percent} % blocked"
+            );
+        }
     }
 
     #[test]

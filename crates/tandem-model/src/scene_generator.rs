@@ -272,6 +272,15 @@ impl GroundTruth {
             .sum()
     }
 
+    /// The volume of `place` (all of its boxes) inside room `room`.
+    pub fn place_volume_in_room(&self, room: usize, place: &crate::place::Place) -> f64 {
+        place
+            .boxes()
+            .iter()
+            .map(|b| self.volume_in_room(room, b))
+            .sum()
+    }
+
     /// The pairs of rooms joined by at least one door or hatch, lower index first.
     pub fn door_pairs(&self) -> BTreeSet<(usize, usize)> {
         self.doors.iter().map(|d| d.rooms).collect()

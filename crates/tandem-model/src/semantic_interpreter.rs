@@ -107,6 +107,7 @@ mod tests {
 
     fn place(c: Complexity, shape: Option<&str>) -> Place {
         Place {
+            parts: Vec::new(),
             id: PlaceId(0),
             name: "p".into(),
             region: Region {

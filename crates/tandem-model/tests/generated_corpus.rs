@@ -56,9 +56,9 @@ fn map_places(model: &EnvironmentModel, truth: &GroundTruth) -> Vec<Option<usize
         .places
         .iter()
         .map(|p| {
-            let v = p.region.volume();
+            let v = p.volume();
             (0..truth.rooms.len())
-                .map(|r| (r, truth.volume_in_room(r, &p.region)))
+                .map(|r| (r, truth.place_volume_in_room(r, p)))
                 .filter(|(_, inside)| *inside >= 0.5 * v)
                 .map(|(r, _)| r)
                 .next()
@@ -66,11 +66,11 @@ fn map_places(model: &EnvironmentModel, truth: &GroundTruth) -> Vec<Option<usize
         .collect()
 }
 
-/// The rooms holding at least 5 % of a place, e.g. `R2 55%, R1 41%`.
-fn shares(truth: &GroundTruth, r: &Region) -> String {
-    let v = r.volume();
+/// The rooms holding at least 5 % of a place (all of its boxes), e.g. `R2 55%, R1 41%`.
+fn shares(truth: &GroundTruth, p: &tandem_model::Place) -> String {
+    let v = p.volume();
     let mut s: Vec<(usize, f64)> = (0..truth.rooms.len())
-        .map(|k| (k, truth.volume_in_room(k, r) / v))
+        .map(|k| (k, truth.place_volume_in_room(k, p) / v))
         .filter(|x| x.1 >= 0.05)
         .collect();
     s.sort_by(|a, b| b.1.total_cmp(&a.1));
@@ -174,10 +174,13 @@ fn compare(
             .iter()
             .map(|&p| {
                 let place = &model.places[p];
-                let wall = hits(&model.scene, &shrink(&place.region, 1e-6), true)
+                let wall = place
+                    .boxes()
+                    .iter()
+                    .find_map(|b| hits(&model.scene, &shrink(b, 1e-6), true))
                     .map(|w| format!(", crosses wall {w}"))
                     .unwrap_or_default();
-                format!("{} [{}{wall}]", place.name, shares(truth, &place.region))
+                format!("{} [{}{wall}]", place.name, shares(truth, place))
             })
             .collect();
         let what = match via {
@@ -210,9 +213,9 @@ fn via_rooms(
     let occupied: BTreeSet<usize> = chain
         .iter()
         .flat_map(|&p| {
-            let r = &model.places[p].region;
+            let r = &model.places[p];
             (0..truth.rooms.len())
-                .filter(move |&k| truth.volume_in_room(k, r) >= IN_ROOM * r.volume())
+                .filter(move |&k| truth.place_volume_in_room(k, r) >= IN_ROOM * r.volume())
         })
         .collect();
     let doors = truth.door_pairs();

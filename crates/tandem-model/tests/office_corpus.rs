@@ -4,9 +4,9 @@
 //! 200 floors, with paths between pairs of rooms and times, is
 //! `cargo run --release -p tandem-planner --example corpus_table -- --kind office`.
 //!
-//! The floors held here are the figures of today, not the issue's targets (room places per
-//! truth room <= 1.2, places per room or door <= 1.3): an L-shaped or open-plan room is
-//! covered by several box places, so these stay above the targets (see ARCHITECTURE.md).
+//! Held here are the issue's targets: room places per truth room <= 1.2, places of every
+//! kind per truth room or door <= 1.3, room recall >= 0.95, every door found (an L-shaped or
+//! open-plan room is one place of several boxes: ARCHITECTURE.md, identification).
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use parry3d_f64::bounding_volume::Aabb;
@@ -30,9 +30,9 @@ fn rooms_recalled(m: &EnvironmentModel, t: &GroundTruth) -> usize {
     (0..t.rooms.len())
         .filter(|&r| {
             m.places.iter().any(|p| {
-                t.volume_in_room(r, &p.region) >= 0.5 * vol(r)
+                t.place_volume_in_room(r, p) >= 0.5 * vol(r)
                     && (0..t.rooms.len())
-                        .all(|o| o == r || t.volume_in_room(o, &p.region) < 0.5 * vol(o))
+                        .all(|o| o == r || t.place_volume_in_room(o, p) < 0.5 * vol(o))
             })
         })
         .count()
@@ -45,8 +45,8 @@ fn joined(m: &EnvironmentModel, t: &GroundTruth) -> BTreeSet<(usize, usize)> {
         .places
         .iter()
         .map(|p| {
-            let v = p.region.volume();
-            (0..t.rooms.len()).find(|&r| t.volume_in_room(r, &p.region) >= 0.5 * v)
+            let v = p.volume();
+            (0..t.rooms.len()).find(|&r| t.place_volume_in_room(r, p) >= 0.5 * v)
         })
         .collect();
     let n = m.places.len();
@@ -81,7 +81,7 @@ fn joined(m: &EnvironmentModel, t: &GroundTruth) -> BTreeSet<(usize, usize)> {
 #[test]
 fn office_floors_are_valid_and_identified() {
     let (mut rooms, mut recalled, mut room_places, mut places, mut doors) = (0, 0, 0, 0, 0);
-    let mut enclosures = 0;
+    let (mut enclosures, mut tagged) = (0, 0);
     for seed in 0..SEEDS {
         let cfg = GeneratorConfig::office(seed);
         let g = generate(&cfg);
@@ -109,6 +109,20 @@ fn office_floors_are_valid_and_identified() {
             .count();
         let m = EnvironmentModel::build(scene, &BuildOptions::default())
             .unwrap_or_else(|e| panic!("{}: {e}", g.name));
+        // An enclosure's lid hole is a place with the hole's Table 3 shape tag.
+        for r in g
+            .truth
+            .rooms
+            .iter()
+            .filter(|r| r.name.contains("enclosure"))
+        {
+            let shape = r.name.rsplit('_').next().unwrap();
+            if m.places.iter().any(|p| p.shape.as_deref() == Some(shape)) {
+                tagged += 1;
+            } else {
+                eprintln!("{}: no place tagged {shape} for {}", g.name, r.name);
+            }
+        }
         let want = g.truth.door_pairs();
         let got = joined(&m, &g.truth);
         let missed: Vec<_> = want.difference(&got).collect();
@@ -128,10 +142,17 @@ fn office_floors_are_valid_and_identified() {
     let per_all = places as f64 / (rooms + doors) as f64;
     eprintln!(
         "office corpus, {SEEDS} seeds: room recall {recalled}/{rooms} = {recall:.3}; room places \
-         per truth room {per_room:.3}; places per room or door {per_all:.3}; {enclosures} enclosures"
+         per truth room {per_room:.3}; places per room or door {per_all:.3}; {enclosures} enclosures, \
+         {tagged} holes tagged"
     );
     assert!(enclosures >= SEEDS as usize / 4, "{enclosures} enclosures");
+    // Not yet every one: a hole whose inside is not identified as a room is a pocket of the
+    // room around it (see the issue 39 report).
+    assert!(
+        4 * tagged >= 3 * enclosures,
+        "{tagged} of {enclosures} enclosure holes tagged with their shape"
+    );
     assert!(recall >= 0.95, "room recall {recall:.3}");
-    assert!(per_room <= 2.0, "room places per truth room {per_room:.3}");
-    assert!(per_all <= 1.9, "places per truth room or door {per_all:.3}");
+    assert!(per_room <= 1.2, "room places per truth room {per_room:.3}");
+    assert!(per_all <= 1.3, "places per truth room or door {per_all:.3}");
 }

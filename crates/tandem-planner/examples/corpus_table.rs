@@ -114,9 +114,9 @@ fn rooms_recalled(m: &EnvironmentModel, t: &GroundTruth, problems: &mut Vec<Stri
     let mut n = 0;
     for r in 0..t.rooms.len() {
         let ok = m.places.iter().any(|p| {
-            t.volume_in_room(r, &p.region) >= 0.5 * vols[r]
+            t.place_volume_in_room(r, p) >= 0.5 * vols[r]
                 && (0..t.rooms.len())
-                    .all(|o| o == r || t.volume_in_room(o, &p.region) < 0.5 * vols[o])
+                    .all(|o| o == r || t.place_volume_in_room(o, p) < 0.5 * vols[o])
         });
         if ok {
             n += 1;
@@ -124,7 +124,7 @@ fn rooms_recalled(m: &EnvironmentModel, t: &GroundTruth, problems: &mut Vec<Stri
             let best = m
                 .places
                 .iter()
-                .map(|p| t.volume_in_room(r, &p.region) / vols[r])
+                .map(|p| t.place_volume_in_room(r, p) / vols[r])
                 .fold(0.0, f64::max);
             problems.push(format!(
                 "room R{r} {} not recalled (best place covers {:.0} %)",
@@ -141,8 +141,8 @@ fn room_of(m: &EnvironmentModel, t: &GroundTruth) -> Vec<Option<usize>> {
     m.places
         .iter()
         .map(|p| {
-            let v = p.region.volume();
-            (0..t.rooms.len()).find(|&r| t.volume_in_room(r, &p.region) >= 0.5 * v)
+            let v = p.volume();
+            (0..t.rooms.len()).find(|&r| t.place_volume_in_room(r, p) >= 0.5 * v)
         })
         .collect()
 }
@@ -300,10 +300,19 @@ fn plan_pairs(m: &EnvironmentModel, t: &GroundTruth, want: usize, f: &mut Floor,
             Ok(p) if p.success && !first_collision(m, &p, &object.shape) => f.pairs_ok += 1,
             Ok(p) if p.success => f.problems.push(format!("pair R{a}-R{b}: plan collides")),
             Ok(p) => f.problems.push(format!(
-                "pair R{a}-R{b} ({} - {}): plan unsuccessful, {} steps",
+                "pair R{a}-R{b} ({} - {}): plan unsuccessful, {} steps; failed: {}",
                 t.rooms[a].name,
                 t.rooms[b].name,
-                p.steps.len()
+                p.steps.len(),
+                p.steps
+                    .iter()
+                    .filter(|s| !s.collision_free)
+                    .map(|s| format!(
+                        "step {} in {} to {:?}: {}",
+                        s.index, s.place_name, s.border_label, s.choice.reason
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(" | ")
             )),
             Err(e) => f.problems.push(format!("pair R{a}-R{b}: {e}")),
         }
