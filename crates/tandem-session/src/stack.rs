@@ -576,7 +576,7 @@ impl SessionStack {
         let inside = |k: usize| {
             plan.steps
                 .get(k)
-                .is_some_and(|s| self.model.place(s.place).region.contains(p))
+                .is_some_and(|s| self.model.place(s.place).contains(p))
         };
         if inside(step) || inside(step + 1) {
             return None;
