@@ -77,9 +77,15 @@ pub fn demo(dir: &Path) -> Result<()> {
         replayed.display(),
         md.display()
     );
+    rerun_file(dir, &rec)
+}
+
+/// The demo's third step: the recording converted to a Rerun file.
+#[cfg(feature = "viewer")]
+fn rerun_file(dir: &Path, rec: &Path) -> Result<()> {
     println!("3/3 converting to a Rerun file …");
     let rrd = dir.join("demo.rrd");
-    let stats = tandem_viewer::convert_to_rrd(&rec, &rrd, &tandem_viewer::ViewOptions::default())?;
+    let stats = tandem_viewer::convert_to_rrd(rec, &rrd, &tandem_viewer::ViewOptions::default())?;
     println!(
         "    {} ticks, {} logged at {} Hz -> {} (open it with `rerun {}`; install: pip install rerun-sdk==0.36.3)",
         stats.sessions.iter().map(|s| s.ticks_read).sum::<u64>(),
@@ -88,5 +94,12 @@ pub fn demo(dir: &Path) -> Result<()> {
         rrd.display(),
         rrd.display()
     );
+    Ok(())
+}
+
+/// Without the `viewer` feature the demo stops after the replay, saying why.
+#[cfg(not(feature = "viewer"))]
+fn rerun_file(_: &Path, _: &Path) -> Result<()> {
+    println!("3/3 skipped: this tandem was built without the Rerun viewer (the `viewer` feature)");
     Ok(())
 }

@@ -15,6 +15,7 @@ use tandem_device::{ControlPose, TrialStart};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
+#[cfg(feature = "viewer")]
 use tandem_session::runner::TickSink;
 use tandem_session::{OperatorScript, SessionConfig};
 
@@ -308,6 +309,10 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     let object = spec.object.clone();
     let force_limit = spec.config.planner.force_limit;
     let udp = matches!(spec.device, DeviceSpec::Udp { .. });
+    #[cfg(not(feature = "viewer"))]
+    if view.is_some() {
+        return Err(crate::view_cmd::no_viewer("tandem run --view"));
+    }
     let run = SessionRun::prepare(spec)?;
     if let Some(addr) = run.device_address().filter(|_| udp) {
         eprintln!("listening for device poses on udp://{addr} (protocol: docs/device-protocol.md)");
@@ -315,6 +320,19 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     let Some(v) = view else {
         return Ok(run.run(&mut [], stop)?);
     };
+    live_run(run, v, &model, &object, force_limit, stop)
+}
+
+/// Runs the session streaming to Rerun (`spawn` or a viewer URL).
+#[cfg(feature = "viewer")]
+fn live_run(
+    run: SessionRun,
+    v: &str,
+    model: &EnvironmentModel,
+    object: &str,
+    force_limit: f64,
+    stop: &AtomicBool,
+) -> Result<RunReport> {
     let sink = if v == "spawn" {
         tandem_viewer::Sink::Spawn
     } else {
@@ -322,8 +340,8 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     };
     let mut live = tandem_viewer::LiveView::new(
         &sink,
-        &model,
-        &object,
+        model,
+        object,
         &tandem_viewer::ViewOptions {
             force_limit_n: Some(force_limit),
             ..Default::default()
@@ -332,6 +350,19 @@ pub fn execute(spec: RunSpec, view: Option<&str>, stop: &AtomicBool) -> Result<R
     let report = run.run(&mut [&mut live as &mut dyn TickSink], stop)?;
     live.finish()?;
     Ok(report)
+}
+
+/// Without the `viewer` feature (`execute` refuses `--view` before the session starts).
+#[cfg(not(feature = "viewer"))]
+fn live_run(
+    _: SessionRun,
+    _: &str,
+    _: &EnvironmentModel,
+    _: &str,
+    _: f64,
+    _: &AtomicBool,
+) -> Result<RunReport> {
+    Err(crate::view_cmd::no_viewer("tandem run --view"))
 }
 
 /// Runs `tandem run`.

@@ -1,8 +1,22 @@
 //! `tandem view`: recordings to Rerun (the converter is the `tandem-viewer` crate).
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use std::path::PathBuf;
-use tandem_viewer::{Align, Sink, ViewOptions};
+#[cfg(feature = "viewer")]
+use {
+    anyhow::Context,
+    tandem_viewer::{Align, Sink, ViewOptions},
+};
+
+/// The error of a command that needs Rerun output in a `tandem` built without the `viewer`
+/// feature (`cargo build -p tandem-cli --no-default-features`).
+#[cfg(not(feature = "viewer"))]
+pub fn no_viewer(what: &str) -> anyhow::Error {
+    anyhow::anyhow!(
+        "{what} needs the Rerun viewer, and this tandem was built without it \
+         (the `viewer` feature is off); rebuild with `cargo build -p tandem-cli --features viewer`"
+    )
+}
 
 /// Arguments of `tandem view`.
 #[derive(Clone, Debug, clap::Args)]
@@ -40,6 +54,7 @@ pub enum AlignArg {
     Border,
 }
 
+#[cfg(feature = "viewer")]
 impl From<AlignArg> for Align {
     fn from(a: AlignArg) -> Self {
         match a {
@@ -51,6 +66,7 @@ impl From<AlignArg> for Align {
 }
 
 /// The recordings named: files as given, folders expanded to the `*.mcap` below them (sorted).
+#[cfg(feature = "viewer")]
 fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in inputs {
@@ -69,13 +85,23 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
 }
 
 /// Runs `tandem view`; returns the report to print. Without `--save` or `--connect` a viewer
-/// is spawned.
+/// is spawned. Without the `viewer` feature, an error saying so.
 pub fn view_cmd(a: &ViewArgs) -> Result<String> {
     let chosen =
         usize::from(a.save.is_some()) + usize::from(a.spawn) + usize::from(a.connect.is_some());
     if chosen > 1 {
         bail!("tandem view: give only one of --save, --spawn and --connect");
     }
+    convert(a)
+}
+
+#[cfg(not(feature = "viewer"))]
+fn convert(_: &ViewArgs) -> Result<String> {
+    Err(no_viewer("tandem view"))
+}
+
+#[cfg(feature = "viewer")]
+fn convert(a: &ViewArgs) -> Result<String> {
     let sink = match (&a.save, &a.connect) {
         (Some(p), _) => Sink::Save(p.clone()),
         (None, Some(url)) => Sink::Connect(url.clone()),

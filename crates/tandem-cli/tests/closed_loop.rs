@@ -113,15 +113,18 @@ fn closed_loop_reproduces_helps_and_hurts_as_it_should() {
         .arg("--require-identical")
         .output();
     ok(&replay.unwrap());
-    let rrd = d.join("same.rrd");
-    ok(&tandem()
-        .arg("view")
-        .arg(&cf)
-        .arg("--save")
-        .arg(&rrd)
-        .output()
-        .unwrap());
-    assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
+    #[cfg(feature = "viewer")]
+    {
+        let rrd = d.join("same.rrd");
+        ok(&tandem()
+            .arg("view")
+            .arg(&cf)
+            .arg("--save")
+            .arg(&rrd)
+            .output()
+            .unwrap());
+        assert!(std::fs::metadata(&rrd).unwrap().len() > 0);
+    }
 }
 
 #[test]

@@ -79,6 +79,7 @@ fn run_config_errors_point_at_the_value() {
     assert!(e.contains("v.toml:3:1: unknown field `foo`"), "{e}");
 }
 
+#[cfg(feature = "viewer")]
 #[test]
 fn view_writes_each_cause_once() {
     let d = tmp("errors-view");
@@ -93,6 +94,34 @@ fn view_writes_each_cause_once() {
     ]);
     assert_eq!(e.matches("not an MCAP file").count(), 1, "{e}");
     assert_eq!(e.matches("bad.mcap").count(), 1, "{e}");
+}
+
+/// Built without Rerun, the commands that need it say so (an error, not a panic).
+#[cfg(not(feature = "viewer"))]
+#[test]
+fn without_the_viewer_feature_view_and_run_view_say_so() {
+    let d = tmp("errors-no-viewer");
+    let out = d.join("x.rrd");
+    let e = fails(&[
+        "view".as_ref(),
+        "recordings/golden/env1-fig11a.mcap".as_ref(),
+        "--save".as_ref(),
+        out.as_os_str(),
+    ]);
+    assert!(e.contains("tandem view needs the Rerun viewer"), "{e}");
+    assert!(e.contains("`viewer` feature"), "{e}");
+    let rec = d.join("r.mcap");
+    let e = fails(&[
+        "run".as_ref(),
+        "--view".as_ref(),
+        "--record".as_ref(),
+        rec.as_os_str(),
+    ]);
+    assert!(
+        e.contains("tandem run --view needs the Rerun viewer"),
+        "{e}"
+    );
+    assert!(!rec.exists());
 }
 
 #[test]
