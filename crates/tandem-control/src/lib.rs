@@ -3,12 +3,12 @@
 //! The control-sharing classes of Cailhol et al. (IJIDeM 2015, §2.2, §3.3, §4.3.2,
 //! Table 2), for the geometric and topological layers:
 //!
-//! * [`trajectory`] — *Trajectory* and *Step trajectory*: the recorded motion, its running
+//! * [`Trajectory`], [`StepTrajectory`] — *Trajectory* and *Step trajectory*: the recorded motion, its running
 //!   totals, the step's start *S* and path cost *C(ξ_S→Q)*, the instantaneous velocity;
-//! * [`authority_controller`] — *Authority controller*: an H-mode (the paper's [13]) that
+//! * [`AuthorityController`] — *Authority controller*: an H-mode (the paper's [13]) that
 //!   turns the user's disagreement with the guidance into the weight α ∈ [α_min, 1] scaling
 //!   the guidance torsor (geometric-layer authority sharing);
-//! * [`intent_predictor`] — *Intent predictor*: a probability over the current place's
+//! * [`IntentPredictor`] — *Intent predictor*: a probability over the current place's
 //!   borders after Dragan & Srinivasa (the paper's [9]), and the decision to re-plan the
 //!   topological path through another border (topological-layer authority sharing).
 //!
@@ -17,11 +17,11 @@
 //! ([`Trajectory::push`], [`AuthorityController::update`], [`IntentPredictor::update`]) do
 //! not allocate — they run inside the 1 kHz haptic tick. Units are SI (m, s, N).
 
-pub mod authority_controller;
-pub mod error;
-pub mod inline_vec;
-pub mod intent_predictor;
-pub mod trajectory;
+mod authority_controller;
+mod error;
+mod inline_vec;
+mod intent_predictor;
+mod trajectory;
 
 pub use authority_controller::{
     AuthorityConfig, AuthorityController, AuthorityMode, AuthorityState,
@@ -33,5 +33,6 @@ pub use intent_predictor::{
     MAX_CANDIDATES,
 };
 pub use trajectory::{
-    Ring, Sample, StepTrajectory, Trajectory, TrajectoryConfig, TrajectorySummary,
+    MAX_RING_CAPACITY, MIN_DT, Ring, Sample, StepTrajectory, Trajectory, TrajectoryConfig,
+    TrajectorySummary,
 };

@@ -159,7 +159,7 @@ fn invalid_config_is_rejected_with_a_clear_message() {
 
 #[test]
 fn ring_capacities_are_bounded_before_anything_is_allocated() {
-    use tandem_control::trajectory::MAX_RING_CAPACITY;
+    use tandem_control::MAX_RING_CAPACITY;
     let huge = 1usize << 62;
     for set in [
         |c: &mut TrajectoryConfig, v| c.session_capacity = v,
@@ -190,7 +190,7 @@ fn velocity_by_walking(tr: &Trajectory) -> [f64; 3] {
         }
     }
     let dt = n.t - o.t;
-    if dt <= tandem_control::trajectory::MIN_DT {
+    if dt <= tandem_control::MIN_DT {
         return [0.0; 3];
     }
     [0, 1, 2].map(|i| (n.pose.position[i] - o.pose.position[i]) / dt)

@@ -5,7 +5,7 @@
 //! told apart from the trial that counts) and its device, pose, velocity, the guidance sent,
 //! α and disagreement, the intent probability of every
 //! border of the scene, place and step, the tick's events, rejected inputs marked, and the
-//! recording's study labels ([`table`] lists the columns).
+//! recording's study labels ([`Layout`] and [`Column`] list the columns).
 //!
 //! - [`export_file`]: one recording → `<stem>.csv` / `<stem>.parquet`;
 //! - [`export_dir`]: a folder → the same layout of files, all with the same columns, which
@@ -17,13 +17,17 @@
 //! in Arrow record batches of [`BATCH_ROWS`] rows, one row group each. A damaged recording
 //! is exported up to the damage and then reported ([`ExportError::Damaged`]).
 
-pub mod export;
+mod export;
 mod sink;
-pub mod table;
+mod table;
 
 pub use export::{DirExport, Exported, Format, export_dir, export_file, study_status};
+pub use table::{
+    BorderKey, Cell, Column, ColumnType, FIXED, INTENT_PREFIX, Layout, RECORDING_COLUMNS,
+    RecordingInfo, RowWriter, TYPED_LABELS, TableSink, event_name, label_column, label_type,
+};
+
 pub use sink::BATCH_ROWS;
-pub use table::{Column, ColumnType, Layout};
 
 use std::path::PathBuf;
 

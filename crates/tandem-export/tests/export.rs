@@ -182,7 +182,7 @@ fn a_trial_exports_one_row_per_tick_with_every_column() {
         "participant",
         "trial",
     ];
-    want.extend(tandem_export::table::FIXED.iter().map(|(n, _)| *n));
+    want.extend(tandem_export::FIXED.iter().map(|(n, _)| *n));
     let want: Vec<String> = want
         .into_iter()
         .map(String::from)

@@ -11,9 +11,9 @@
 //! - [`sig`], [`sig_fixed`], [`Sig`]: numbers with a fixed count of significant digits;
 //! - [`BarChart`]: grouped bar charts with ±sd whiskers, dots, units and a legend, as SVG
 //!   (plotters' SVG backend, no fonts);
-//! - [`experiment`]: the tables and the figure of planning experiments (paper Fig. 10 / 14)
-//!   from the planner's results; [`batch`]: the batch replay summary;
-//! - [`ompl_log`]: an experiment's runs as OMPL benchmark logs (for `ompl_benchmark_statistics`
+//! - [`experiment_csv`], [`experiment_markdown`], [`experiment_svg`]: the tables and the figure of planning experiments (paper Fig. 10 / 14)
+//!   from the planner's results; [`summary_csv`]: the batch replay summary;
+//! - [`ompl_logs`]: an experiment's runs as OMPL benchmark logs (for `ompl_benchmark_statistics`
 //!   and Planner Arena).
 //!
 //! Renderings are returned as strings (or a [`ReportError`]); callers write the files.
@@ -22,20 +22,30 @@
     reason = "report-only statistics and chart layout: nothing here reaches a tick, a plan or a digest (issue 37)"
 )]
 
-pub mod batch;
-pub mod chart;
-pub mod counterfactual;
+mod batch;
+mod chart;
+mod counterfactual;
 mod error;
-pub mod experiment;
-pub mod ompl_log;
-pub mod stats;
-pub mod table;
+mod experiment;
+mod ompl_log;
+mod stats;
+mod table;
 
-pub use batch::summary_csv;
+pub use batch::{CSV_HEADER as SUMMARY_CSV_HEADER, summary_csv};
 pub use chart::{Bar, BarChart, GroupMean, PairedChart, Subject, YAxis, YScale};
 pub use counterfactual::{counterfactual_csv, counterfactual_markdown};
-pub use error::ReportError;
-pub use experiment::{CaseStats, experiment_csv, experiment_markdown, experiment_svg};
-pub use ompl_log::{OmplExperiment, OmplLog, ompl_logs};
-pub use stats::{Interval, MeanCi, Paired, Stats, Wilcoxon};
+pub use experiment::{
+    CSV_HEADER as EXPERIMENT_CSV_HEADER, CaseStats, experiment_csv, experiment_markdown,
+    experiment_svg,
+};
+pub use ompl_log::{
+    DATE as OMPL_LOG_DATE, HOST as OMPL_LOG_HOST, OmplExperiment, OmplLog,
+    RUN_PROPERTIES as OMPL_RUN_PROPERTIES, ompl_logs, slug as ompl_slug,
+};
+pub use stats::{
+    Interval, MeanCi, Paired, SD_NOISE, Stats, WILCOXON_EXACT_MAX, Wilcoxon, median, t_quantile,
+    t_two_sided_p, t975,
+};
 pub use table::{CsvTable, Fixed, Num, Sig, header_of, p_value, sig, sig_fixed};
+
+pub use error::ReportError;

@@ -2,10 +2,10 @@
 //! with its unit, range and default: `docs/config.md`.
 
 use serde::{Deserialize, Serialize};
+use tandem_control::AuthorityConfig;
 use tandem_control::ControlError;
-use tandem_control::authority_controller::AuthorityConfig;
-use tandem_control::intent_predictor::IntentConfig;
-use tandem_control::trajectory::TrajectoryConfig;
+use tandem_control::IntentConfig;
+use tandem_control::TrajectoryConfig;
 use tandem_planner::work::MAX_ITEM_UNITS;
 use tandem_planner::{PlannerConfig, PlannerError};
 

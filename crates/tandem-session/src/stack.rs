@@ -39,9 +39,9 @@
 use crate::config::{ConfigError, SessionConfig};
 use crate::io::*;
 use std::sync::Arc;
-use tandem_control::authority_controller::{AuthorityController, AuthorityMode};
-use tandem_control::intent_predictor::{Candidate, IntentDecision, IntentPredictor};
-use tandem_control::trajectory::Trajectory;
+use tandem_control::Trajectory;
+use tandem_control::{AuthorityController, AuthorityMode};
+use tandem_control::{Candidate, IntentDecision, IntentPredictor};
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, SeededRng};
 use tandem_planner::{
     FitCache, LocalPlanner, MonitorEvent, Plan, PlanJob, PlanRequest, ProcessMonitor, Progress,
@@ -221,7 +221,7 @@ impl SessionStack {
             last_plan_time: f64::NEG_INFINITY,
             counters: SessionCounters::default(),
             goal_reached: false,
-            candidates: Vec::with_capacity(tandem_control::intent_predictor::MAX_CANDIDATES),
+            candidates: Vec::with_capacity(tandem_control::MAX_CANDIDATES),
             moving,
             held,
             fit_cache,
@@ -597,9 +597,7 @@ impl SessionStack {
         // (the user heading elsewhere is caught by the left-the-planned-places rule).
         if let (Some(place), Some(_)) = (place, planned) {
             for b in &self.model.borders {
-                if b.touches(place)
-                    && self.candidates.len() < tandem_control::intent_predictor::MAX_CANDIDATES
-                {
+                if b.touches(place) && self.candidates.len() < tandem_control::MAX_CANDIDATES {
                     self.candidates.push(Candidate {
                         border: b.id,
                         centre: b.center,
