@@ -6,7 +6,8 @@
 //! How a value is located: shape errors (unknown key, wrong type, an array of tables
 //! `[[planner]]` where a table `[planner]` is meant) come with the span of the parser; a
 //! value the shape accepts but the validation refuses (a negative gain) is found by
-//! applying each overridden value alone: the one that alone brings the same refusal is the
+//! applying each overridden value alone: the one that alone brings the same refusal (the same
+//! error for the same key and value, compared as errors, not as text) is the
 //! culprit. A refusal that needs several values together names the file only.
 
 use crate::config::{ConfigError, SessionConfig, merge};
@@ -150,7 +151,6 @@ fn culprit(
     leaves: &[Leaf<'_>],
     error: &ConfigError,
 ) -> Option<Range<usize>> {
-    let wanted = error.to_string();
     leaves.iter().find_map(|leaf| {
         let value = leaf.path.iter().try_fold(over, |v, k| v.get(*k))?.clone();
         let single = leaf.path.iter().rev().fold(value, |inner, key| {
@@ -158,10 +158,31 @@ fn culprit(
         });
         let cfg: SessionConfig = merge(base.clone(), single).try_into().ok()?;
         match cfg.validate() {
-            Err(e) if e.to_string() == wanted => Some(leaf.span.clone()),
+            Err(e) if same_refusal(&e, error) => Some(leaf.span.clone()),
             _ => None,
         }
     })
+}
+
+/// True if `a` and `b` refuse the same value of the same key for the same reason (a NaN
+/// value is the same as itself).
+fn same_refusal(a: &ConfigError, b: &ConfigError) -> bool {
+    use ConfigError as E;
+    match (a.unlocated(), b.unlocated()) {
+        (
+            E::Value {
+                field: f, value: x, ..
+            },
+            E::Value {
+                field: g, value: y, ..
+            },
+        ) => f == g && x.to_bits() == y.to_bits(),
+        (E::Planner(a), E::Planner(b)) => a == b,
+        (E::Authority(a), E::Authority(b))
+        | (E::Intent(a), E::Intent(b))
+        | (E::Trajectory(a), E::Trajectory(b)) => a == b,
+        _ => false,
+    }
 }
 
 #[cfg(test)]
@@ -220,5 +241,41 @@ mod tests {
         );
         let e = refused("[trajectory]\nsession_capacity = 4611686018427387904\n");
         assert!(e.starts_with("v.toml:2:"), "{e}");
+    }
+
+    #[test]
+    fn a_nan_refused_by_validation_is_located_too() {
+        let e = ConfigOverride::new("v.toml", "max_time_jump_s = 0.5\nrate_hz = nan\n")
+            .apply(&SessionConfig::default())
+            .unwrap_err();
+        let ConfigError::At { location, error } = &e else {
+            panic!("not located: {e:?}");
+        };
+        assert_eq!(location, "v.toml:2:11");
+        assert!(matches!(
+            **error,
+            ConfigError::Value {
+                field: "rate_hz",
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn refusals_are_compared_by_key_and_value() {
+        let v = |field, value| ConfigError::Value {
+            field,
+            expected: "positive",
+            value,
+        };
+        assert!(same_refusal(
+            &v("rate_hz", f64::NAN),
+            &v("rate_hz", f64::NAN)
+        ));
+        assert!(!same_refusal(&v("rate_hz", 0.0), &v("rate_hz", -1.0)));
+        assert!(!same_refusal(
+            &v("rate_hz", 0.0),
+            &v("max_time_jump_s", 0.0)
+        ));
     }
 }
