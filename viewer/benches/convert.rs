@@ -14,7 +14,6 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use std::collections::BTreeMap;
 use std::ops::ControlFlow;
 use std::time::Instant;
 use tandem_recording::RecorderOptions;
@@ -160,7 +159,7 @@ fn main() {
         }];
         rec.record_tick(&input, &out).unwrap();
     }
-    rec.finish(BTreeMap::new()).unwrap();
+    rec.finish(&Default::default()).unwrap();
     let size = std::fs::metadata(&mcap).unwrap().len();
     println!(
         "synthesized {TICKS} ticks (10 min at 1 kHz) in {:.2} s: {} ({:.1} MB)",

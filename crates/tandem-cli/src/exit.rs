@@ -3,6 +3,8 @@
 //! A script driving Tandem (a study pipeline, a Slurm job) must tell "worked" from "ran but
 //! the result is not what was asked for" without parsing the output.
 
+use tandem_recording::EndReason;
+
 /// The command did what was asked.
 pub const OK: u8 = 0;
 /// An error stopped the command (bad input, IO, an unreadable recording); the message on
@@ -30,12 +32,18 @@ pub const UNRELIABLE: u8 = 8;
 /// `run`, `study run`: interrupted (Ctrl-C); what was recorded is kept and closed.
 pub const INTERRUPTED: u8 = 130;
 
-/// The exit code of a session that ended for `ended_by` (`EndReason::as_str`).
-pub fn for_session_end(ended_by: &str) -> u8 {
+/// The exit code of a session that ended for `ended_by`.
+pub fn for_session_end(ended_by: &EndReason) -> u8 {
     match ended_by {
-        "interrupted" => INTERRUPTED,
-        e if e.starts_with("device-") => DEVICE_FAILED,
-        _ => OK,
+        EndReason::Interrupted => INTERRUPTED,
+        EndReason::DeviceSilent | EndReason::DeviceInvalid => DEVICE_FAILED,
+        EndReason::Goal
+        | EndReason::Duration
+        | EndReason::Sink
+        | EndReason::InputsExhausted
+        | EndReason::ParticipantDone
+        | EndReason::ParticipantGaveUp
+        | EndReason::Other(_) => OK,
     }
 }
 
@@ -93,11 +101,23 @@ mod tests {
 
     #[test]
     fn session_ends_map_to_codes() {
-        assert_eq!(for_session_end("goal"), OK);
-        assert_eq!(for_session_end("duration"), OK);
-        assert_eq!(for_session_end("interrupted"), INTERRUPTED);
-        assert_eq!(for_session_end("device-silent"), DEVICE_FAILED);
-        assert_eq!(for_session_end("device-invalid"), DEVICE_FAILED);
+        let code = |r: EndReason| for_session_end(&r);
+        assert_eq!(code(EndReason::Goal), OK);
+        assert_eq!(code(EndReason::Duration), OK);
+        assert_eq!(code(EndReason::ParticipantDone), OK);
+        assert_eq!(code(EndReason::ParticipantGaveUp), OK);
+        assert_eq!(code(EndReason::Interrupted), INTERRUPTED);
+        assert_eq!(code(EndReason::DeviceSilent), DEVICE_FAILED);
+        assert_eq!(code(EndReason::DeviceInvalid), DEVICE_FAILED);
+        assert_eq!(code(EndReason::Other("later".into())), OK);
+    }
+
+    #[test]
+    fn a_device_failure_fails_the_command() {
+        for r in EndReason::KNOWN {
+            let failed = for_session_end(&r) == DEVICE_FAILED;
+            assert_eq!(failed, r.is_device_failure(), "{r}");
+        }
     }
 
     #[test]

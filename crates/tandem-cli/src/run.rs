@@ -13,6 +13,7 @@ use tandem_device::web::{
 };
 use tandem_device::{ControlPose, TrialStart};
 use tandem_model::{EnvironmentModel, Scene};
+use tandem_recording::EndReason;
 use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
 use tandem_session::runner::TickSink;
@@ -276,7 +277,7 @@ pub fn trial_info(d: &DeviceArgs, t: &TrialContext<'_>) -> Result<TrialInfo> {
 /// Tells the operator page how the trial of `rep` ended; `more`: another trial follows.
 pub fn tell_ended(station: &WebStation, rep: &RunReport, more: bool) {
     station.trial_ended(&ServerMsg::Ended {
-        reason: &rep.ended_by,
+        reason: rep.ended_by.as_str(),
         goal_reached: rep.goal_reached,
         ticks: rep.ticks,
         duration_s: rep.duration_s,
@@ -293,10 +294,10 @@ pub fn tell_done(station: &WebStation, message: &str) {
 
 /// What the page says at the end of `tandem run`.
 fn done_message(rep: &RunReport) -> String {
-    match rep.ended_by.as_str() {
-        "goal" => "Goal reached. The trial is over: thank you!".to_string(),
-        "duration" => "Time is up. The trial is over: thank you!".to_string(),
-        "interrupted" => "The experimenter stopped the trial.".to_string(),
+    match &rep.ended_by {
+        EndReason::Goal => "Goal reached. The trial is over: thank you!".to_string(),
+        EndReason::Duration => "Time is up. The trial is over: thank you!".to_string(),
+        EndReason::Interrupted => "The experimenter stopped the trial.".to_string(),
         e => format!("The trial ended ({e}). Please tell the experimenter."),
     }
 }

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
 use tandem_session::io::PoseMsg;
-use tandem_session::runner::{BoxError, Device, DeviceInput, EndReason, ParticipantEnd};
+use tandem_session::runner::{BoxError, Device, DeviceEnd, DeviceInput, EndReason, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// How long a receive waits before the loop looks at its interrupt flag again.
@@ -194,7 +194,7 @@ impl Device for UdpDevice {
         }
         Ok(match self.bridge.recv(POLL)? {
             Received::Timeout if self.tick > 0 && self.last_rx.elapsed() > SILENCE => {
-                DeviceInput::Ended("device-silent".to_string())
+                DeviceInput::Ended(DeviceEnd::Silent)
             }
             Received::Timeout | Received::Dropped(_) => DeviceInput::Idle,
             Received::Hello { from, .. } => {
@@ -235,7 +235,7 @@ impl Device for UdpDevice {
         let end = TrialEnd {
             protocol: trial_control::CONTROL_VERSION,
             trial,
-            reason: ended_by.as_str().to_string(),
+            reason: tandem_recording::EndReason::from(*ended_by).to_string(),
             goal_reached: last.goal_reached,
             ticks,
             duration_s: last.time,

@@ -287,7 +287,7 @@ fn with_rejected(src: &Path, dst: &Path, bad: &[u64]) {
     };
     let sinks: &mut [&mut dyn TickSink] = &mut [&mut rec];
     run_session(&mut stack, &mut device, sinks, &end).unwrap();
-    rec.finish(BTreeMap::new()).unwrap();
+    rec.finish(&Default::default()).unwrap();
 }
 
 #[test]

@@ -15,6 +15,10 @@
 //! [`read_ahead::ReadAhead`] reads a session's ticks on a thread of its own, for the callers
 //! that stream a whole recording (replay, conversion).
 //!
+//! [`SessionEnd`] is the `session_end` record (how the session ended, [`EndReason`], the
+//! stack's and the bridge's counters), written and read in one place, tolerant of the keys
+//! of other versions.
+//!
 //! [`scene_file`] reads a scene and its meshes from disk (with the limits on mesh paths and
 //! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
 
@@ -22,6 +26,9 @@ pub mod loop_timing;
 pub mod read_ahead;
 pub mod scene_file;
 pub mod session;
+mod session_end;
 pub mod ticks;
+
+pub use session_end::{BridgeCounters, EndReason, SESSION_END, SessionEnd, SessionEndError};
 
 pub use tandem_mcap::*;

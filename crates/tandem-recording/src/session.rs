@@ -393,9 +393,9 @@ impl<W: Write + Seek + Send + 'static> SessionRecorder<W> {
     }
 
     /// Writes the closing counters as the `session_end` metadata record and closes the file.
-    pub fn finish(mut self, end: BTreeMap<String, String>) -> Result<W, RecordingError> {
+    pub fn finish(mut self, end: &crate::SessionEnd) -> Result<W, RecordingError> {
         self.write_block()?;
-        self.rec.metadata("session_end", end)?;
+        self.rec.metadata(crate::SESSION_END, end.to_metadata())?;
         self.rec.finish()
     }
 }

@@ -118,7 +118,7 @@ fn record_ticks(path: &Path, options: RecorderOptions, ticks: u64) {
         let (i, o) = tick(t);
         rec.record_tick(&i, &o).unwrap();
     }
-    rec.finish(Default::default()).unwrap();
+    rec.finish(&Default::default()).unwrap();
 }
 
 /// The wire messages of a tick as JSON, for a bit-exact comparison.

@@ -134,7 +134,7 @@ fn record_with(path: &Path, ticks: u64, paced: bool, mode: Mode) -> (Vec<f64>, u
         input = op.next_input(&out);
     }
     if let Some(rec) = rec {
-        rec.finish(Default::default()).unwrap();
+        rec.finish(&Default::default()).unwrap();
     }
     (times, messages)
 }

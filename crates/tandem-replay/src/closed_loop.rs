@@ -30,8 +30,8 @@ use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use tandem_recording::RecorderOptions;
 use tandem_recording::session::{SessionInfo, SessionReader, SessionRecorder};
+use tandem_recording::{EndReason, RecorderOptions, SessionEnd};
 use tandem_session::io::EventKind;
 use tandem_session::participant::{FitSample, ParticipantFit, route};
 use tandem_session::runner::{EndConditions, FnSink, TickSink, run_session};
@@ -143,8 +143,8 @@ pub struct CounterfactualReport {
     pub recorded: TrialMetrics,
     /// The counterfactual trial.
     pub counterfactual: TrialMetrics,
-    /// Why the counterfactual ended (`goal`, `duration`, …).
-    pub ended_by: String,
+    /// Why the counterfactual ended (serialized as its text: `goal`, `duration`, …).
+    pub ended_by: EndReason,
     /// Where the two part (`None`: they made the same plans).
     pub parting: Option<Parting>,
     /// The fit's self-consistency (the fitted participant on the unchanged stack).
@@ -240,7 +240,7 @@ struct Run {
     metrics: TrialMetrics,
     plans: Plans,
     route: Vec<String>,
-    ended_by: String,
+    ended_by: EndReason,
     ticks: u64,
 }
 
@@ -312,7 +312,7 @@ fn run_participant(
         metrics,
         plans,
         route: route(model, &samples),
-        ended_by: outcome.ended_by.as_str().to_string(),
+        ended_by: EndReason::from(outcome.ended_by),
         ticks: outcome.ticks,
     })
 }
@@ -457,11 +457,12 @@ pub fn closed_loop_file(
         writer.as_mut().map(|w| w as &mut dyn TickSink),
     )?;
     if let Some(w) = writer {
-        let mut end = BTreeMap::new();
-        end.insert("ticks".to_string(), run.ticks.to_string());
-        end.insert("ended_by".to_string(), run.ended_by.clone());
-        end.insert("counterfactual_of".to_string(), pstr.clone());
-        w.finish(end)?;
+        w.finish(&SessionEnd {
+            ticks: Some(run.ticks),
+            ended_by: Some(run.ended_by.clone()),
+            counterfactual_of: Some(pstr.clone()),
+            ..SessionEnd::default()
+        })?;
     }
     let fidelity = if opts.config_override.is_some() {
         let unchanged = replay_config(&info, None, &pstr)?;

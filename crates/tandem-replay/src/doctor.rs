@@ -28,9 +28,9 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
-use tandem_recording::RecordingError;
 use tandem_recording::loop_timing::{HIST_BINS, IntervalHistogram, LoopTiming};
 use tandem_recording::session::{RecordedTick, SessionReader, topics};
+use tandem_recording::{BridgeCounters, EndReason, RecordingError, SessionEnd};
 
 /// The default minimum rate, as a fraction of the recording's nominal rate.
 pub const DEFAULT_MIN_RATE_FRACTION: f64 = 0.95;
@@ -302,8 +302,8 @@ pub struct DoctorReport {
     pub ticks: u64,
     /// Session time from the first tick to the last, s.
     pub duration_s: f64,
-    /// How the session ended (`session_end`), if it was closed.
-    pub ended_by: Option<String>,
+    /// How the session ended (`session_end`), if it was closed (serialized as its text).
+    pub ended_by: Option<EndReason>,
     /// Where the recording is damaged (what came before was diagnosed).
     pub damage: Option<String>,
     /// The loop timing; `None`: no loop timing recorded.
@@ -379,13 +379,7 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
             }
         }
     }
-    let end = reader
-        .raw()
-        .metadata()
-        .iter()
-        .rev()
-        .find(|m| m.name == "session_end")
-        .map(|m| m.metadata.clone());
+    let end = closing_record(&reader, &mut g.damage);
     g.rejected.pct = pct(g.rejected.total, g.ticks);
     let first_time = g.first_time.unwrap_or(0.0);
     let accepted = g.ticks - g.rejected.total;
@@ -393,14 +387,17 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
     g.clock.rate_hz = (accepted >= 2 && span > 0.0).then(|| (accepted - 1) as f64 / span);
     let limits = &limits.for_rate(g.clock.rate_hz.unwrap_or(info.rate_hz));
     let loop_timing = loop_report(&g.windows, limits.gap_ms(), first_time);
-    let bridge = end.as_ref().and_then(bridge_report);
+    let bridge = end
+        .as_ref()
+        .and_then(|e| e.bridge.as_ref())
+        .and_then(bridge_report);
     let mut report = DoctorReport {
         recording: pstr,
         device: info.device.clone(),
         rate_hz: info.rate_hz,
         ticks: g.ticks,
         duration_s: g.first_time.map_or(0.0, |t| g.last_time - t),
-        ended_by: end.as_ref().and_then(|e| e.get("ended_by").cloned()),
+        ended_by: end.and_then(|e| e.ended_by),
         damage: g.damage,
         loop_timing,
         device_clock: g.clock,
@@ -413,6 +410,18 @@ pub fn diagnose(path: &Path, limits: &Thresholds) -> Result<DoctorReport, Doctor
     report.checks = checks(&report, limits);
     report.healthy = report.checks.iter().all(|c| c.status != CheckStatus::Fail);
     Ok(report)
+}
+
+/// The recording's `session_end`; a damaged one is the recording's damage (unless it has
+/// some already) and counts as not closed.
+fn closing_record(reader: &SessionReader, damage: &mut Option<String>) -> Option<SessionEnd> {
+    match SessionEnd::find(reader.raw().metadata())? {
+        Ok(end) => Some(end),
+        Err(e) => {
+            damage.get_or_insert(e.to_string());
+            None
+        }
+    }
 }
 
 /// Adds one tick: its input's clock step or refusal, its loop timing.
@@ -565,32 +574,18 @@ fn loop_report(windows: &[LoopTiming], gap_ms: f64, first_time: f64) -> Option<L
     })
 }
 
-/// The bridge's counters from `session_end` (`bridge.*`), if the device had a bridge.
-fn bridge_report(end: &BTreeMap<String, String>) -> Option<BridgeReport> {
-    let get = |k: &str| {
-        end.get(&format!("bridge.{k}"))
-            .and_then(|v| v.parse::<u64>().ok())
-    };
-    let accepted = get("accepted")?;
-    let dropped_by_cause: BTreeMap<String, u64> = [
-        "malformed",
-        "oversized",
-        "out_of_order",
-        "duplicate",
-        "stale_time",
-        "foreign_peer",
-    ]
-    .iter()
-    .map(|k| (k.to_string(), get(k).unwrap_or(0)))
-    .collect();
+/// The bridge's report from its `session_end` counters, if it counted accepted packets.
+fn bridge_report(b: &BridgeCounters) -> Option<BridgeReport> {
+    let accepted = b.accepted?;
+    let dropped_by_cause = b.dropped_by_cause();
     let dropped: u64 = dropped_by_cause.values().sum();
     Some(BridgeReport {
         received: accepted + dropped,
         dropped,
         dropped_pct: pct(dropped, accepted + dropped),
         dropped_by_cause,
-        lost: get("lost"),
-        resynced: get("resynced").unwrap_or(0),
+        lost: b.lost,
+        resynced: b.resynced.unwrap_or(0),
     })
 }
 
@@ -735,7 +730,10 @@ impl DoctorReport {
     /// The report as text, one fact per line, the verdict last.
     pub fn to_text(&self) -> String {
         let mut s = String::new();
-        let ended = self.ended_by.as_deref().unwrap_or("(not closed)");
+        let ended = self
+            .ended_by
+            .as_ref()
+            .map_or("(not closed)", EndReason::as_str);
         let _ = writeln!(
             s,
             "recording  {} ({}, {} Hz nominal, {} ticks over {:.3} s, ended by {ended})",

@@ -1,14 +1,13 @@
 //! Replaying one recording.
 
 use crate::report::{ChannelDiff, ReplayReport};
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_recording::RecorderOptions;
 use tandem_recording::RecordingError;
 use tandem_recording::read_ahead::ReadAhead;
 use tandem_recording::session::{RecordedTick, SessionInfo, SessionReader, SessionRecorder};
+use tandem_recording::{RecorderOptions, SessionEnd};
 use tandem_session::channel::{OutputChannel, OutputMessage, TickDecoder};
 use tandem_session::digest::{OutputDigest, push_frame};
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
@@ -611,10 +610,11 @@ pub fn replay_file(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, Re
         });
     }
     if let Some(w) = s.writer {
-        let mut end = BTreeMap::new();
-        end.insert("ticks".to_string(), ticks.to_string());
-        end.insert("replay_of".to_string(), pstr.clone());
-        w.finish(end)?;
+        w.finish(&SessionEnd {
+            ticks: Some(ticks),
+            replay_of: Some(pstr.clone()),
+            ..SessionEnd::default()
+        })?;
     }
     let channels = cmp.finish();
     let (rec_digest, rep_digest) = digests.hex();

@@ -60,7 +60,7 @@ fn a_live_trials_digest_is_its_recordings_and_its_replays() {
         ControlFlow::Continue(())
     })
     .unwrap();
-    rec.finish(Default::default()).unwrap();
+    rec.finish(&Default::default()).unwrap();
     assert!(live.ticks > 1000, "{} ticks", live.ticks);
     assert!(
         !live.topological_paths.is_empty(),

@@ -52,7 +52,7 @@ fn record(path: &Path, rate_hz: f64, config: serde_json::Value) {
         std::ops::ControlFlow::Continue(())
     })
     .unwrap();
-    rec.finish(Default::default()).unwrap();
+    rec.finish(&Default::default()).unwrap();
 }
 
 #[test]

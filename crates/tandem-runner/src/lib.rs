@@ -30,7 +30,7 @@ use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
 use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
-use tandem_recording::{RecorderOptions, RecordingError};
+use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, RecordingError, SessionEnd};
 use tandem_session::operator::OperatorError;
 use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
 use tandem_session::{
@@ -116,8 +116,8 @@ pub struct RunReport {
     pub plans: u64,
     /// Inputs rejected by the stack.
     pub rejected: u64,
-    /// How it ended: `goal`, `duration`, `interrupted`, `device-silent`.
-    pub ended_by: String,
+    /// How it ended (serialized as its text: `goal`, `duration`, `device-silent`, …).
+    pub ended_by: EndReason,
     /// Bridge counters (UDP only).
     pub bridge: Option<BTreeMap<String, u64>>,
     /// The address the device was served on (UDP, operator station).
@@ -228,11 +228,11 @@ impl SessionRun {
             s.finish(&outcome.last, outcome.counters.plans);
         }
         let bridge = self.device.counters();
-        let ended_by = outcome.ended_by.as_str().to_string();
+        let ended_by = EndReason::from(outcome.ended_by);
         let ticks = recorder.ticks();
         let c = outcome.counters;
         let goal = self.stack.goal_reached();
-        recorder.finish(session_end(&ended_by, ticks, &c, goal, bridge.as_ref()))?;
+        recorder.finish(&session_end(&ended_by, ticks, &c, goal, bridge.as_ref()))?;
         Ok(RunReport {
             recording: self.spec.record,
             ticks,
@@ -247,25 +247,24 @@ impl SessionRun {
     }
 }
 
-/// The `session_end` counters of a run.
+/// The `session_end` record of a run.
 fn session_end(
-    ended_by: &str,
+    ended_by: &EndReason,
     ticks: u64,
     c: &tandem_session::SessionCounters,
     goal_reached: bool,
     bridge: Option<&BTreeMap<String, u64>>,
-) -> BTreeMap<String, String> {
-    let mut end = BTreeMap::new();
-    end.insert("ended_by".into(), ended_by.to_string());
-    end.insert("ticks".into(), ticks.to_string());
-    end.insert("accepted".into(), c.accepted.to_string());
-    end.insert("rejected".into(), c.rejected.to_string());
-    end.insert("plans".into(), c.plans.to_string());
-    end.insert("goal_reached".into(), goal_reached.to_string());
-    for (k, v) in bridge.into_iter().flatten() {
-        end.insert(format!("bridge.{k}"), v.to_string());
+) -> SessionEnd {
+    SessionEnd {
+        ended_by: Some(ended_by.clone()),
+        ticks: Some(ticks),
+        accepted: Some(c.accepted),
+        rejected: Some(c.rejected),
+        plans: Some(c.plans),
+        goal_reached: Some(goal_reached),
+        bridge: bridge.map(BridgeCounters::from_device),
+        ..SessionEnd::default()
     }
-    end
 }
 
 /// Prepares and runs a session (no extra sinks).

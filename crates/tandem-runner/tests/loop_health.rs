@@ -94,7 +94,7 @@ fn run(name: &str, realtime: bool, starve: Option<Starve>) -> DoctorReport {
         None => run.run(&mut [], &AtomicBool::new(false)),
     }
     .unwrap();
-    assert_eq!(report.ended_by, "duration");
+    assert_eq!(report.ended_by, tandem_recording::EndReason::Duration);
     let d = diagnose(&rec, &generous()).unwrap();
     println!("{name}:\n{}", d.to_text());
     d
@@ -211,7 +211,7 @@ fn a_loop_timing_message_with_the_wrong_bins_is_an_error_naming_file_and_tick() 
         round_trip_ms: Vec::new(),
     })
     .unwrap();
-    rec.finish(BTreeMap::new()).unwrap();
+    rec.finish(&Default::default()).unwrap();
     let e = diagnose(&s.record, &Thresholds::default())
         .unwrap_err()
         .to_string();

@@ -48,7 +48,7 @@ fn tmp(name: &str) -> PathBuf {
 fn a_simulated_session_is_recorded_and_replays_bit_identical() {
     let rec = tmp("sim").join("nested/sim.mcap");
     let rep = run(spec(rec.clone(), 1.0), &AtomicBool::new(false)).unwrap();
-    assert_eq!(rep.ended_by, "duration");
+    assert_eq!(rep.ended_by, tandem_recording::EndReason::Duration);
     assert_eq!(rep.ticks, 1001);
     assert!(rep.bridge.is_none());
     let r = SessionReader::open(&rec).unwrap();
@@ -65,7 +65,10 @@ fn a_simulated_session_is_recorded_and_replays_bit_identical() {
 fn an_interrupt_ends_the_session_with_a_closed_recording() {
     let rec = tmp("stop").join("stop.mcap");
     let rep = run(spec(rec.clone(), 100.0), &AtomicBool::new(true)).unwrap();
-    assert_eq!((rep.ended_by.as_str(), rep.ticks), ("interrupted", 0));
+    assert_eq!(
+        (&rep.ended_by, rep.ticks),
+        (&tandem_recording::EndReason::Interrupted, 0)
+    );
     let mut r = SessionReader::open(&rec).unwrap();
     assert!(r.next_tick().unwrap().is_none());
     let end = r

@@ -40,11 +40,21 @@ pub enum DeviceInput {
     Pose(TickInput),
     /// Nothing yet (a poll timed out, a packet was dropped): the loop asks again.
     Idle,
-    /// The device ended the session, saying why (e.g. `device-silent`).
-    Ended(String),
+    /// The device ended the session, saying why.
+    Ended(DeviceEnd),
     /// The participant ended the trial with the device's buttons (after the pose that
     /// carried the press, which is recorded).
     Participant(ParticipantEnd),
+}
+
+/// Why a device ended a session (its text, `device-silent` or `inputs-exhausted`, is
+/// `tandem_recording::EndReason`'s).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceEnd {
+    /// A live device sent nothing for too long.
+    Silent,
+    /// Recorded inputs ran out ([`RecordedInputs`]).
+    InputsExhausted,
 }
 
 /// How a participant ends a trial from the device (`docs/device-protocol.md`, buttons).
@@ -131,8 +141,9 @@ pub struct EndConditions<'a> {
     pub interrupt: Option<&'a AtomicBool>,
 }
 
-/// Why a session ended.
-#[derive(Clone, Debug, PartialEq, Eq)]
+/// Why a session ended. Its recorded text (`goal`, `device-silent`, …) is that of
+/// `tandem_recording::EndReason`, which converts from it variant by variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EndReason {
     /// The goal was reached (and the linger time passed).
     Goal,
@@ -143,29 +154,11 @@ pub enum EndReason {
     /// A sink stopped the session.
     Sink,
     /// The device ended it, saying why.
-    Device(String),
+    Device(DeviceEnd),
     /// The participant ended it with the device's buttons.
     Participant(ParticipantEnd),
     /// The stack refused [`MAX_REJECTED_IN_A_ROW`] inputs in a row.
     DeviceInvalid,
-}
-
-impl EndReason {
-    /// The name recorded in `session_end` and study manifests: `goal`, `duration`,
-    /// `interrupted`, `sink`, `device-invalid`, `participant-done`, `participant-gave-up`, or
-    /// the device's reason (e.g. `device-silent`).
-    pub fn as_str(&self) -> &str {
-        match self {
-            EndReason::Goal => "goal",
-            EndReason::Duration => "duration",
-            EndReason::Interrupted => "interrupted",
-            EndReason::Sink => "sink",
-            EndReason::Device(why) => why,
-            EndReason::Participant(ParticipantEnd::Done) => "participant-done",
-            EndReason::Participant(ParticipantEnd::GaveUp) => "participant-gave-up",
-            EndReason::DeviceInvalid => "device-invalid",
-        }
-    }
 }
 
 /// How a session went.
@@ -300,7 +293,7 @@ impl<I: Iterator<Item = TickInput>> Device for RecordedInputs<I> {
     fn next(&mut self, _: Option<&TickOutput>) -> Result<DeviceInput, BoxError> {
         Ok(match self.inputs.next() {
             Some(input) => DeviceInput::Pose(input),
-            None => DeviceInput::Ended("inputs-exhausted".to_string()),
+            None => DeviceInput::Ended(DeviceEnd::InputsExhausted),
         })
     }
 }

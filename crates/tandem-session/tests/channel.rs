@@ -204,7 +204,10 @@ fn the_loop_ends_on_interrupt_and_when_recorded_inputs_run_out() {
         ControlFlow::Continue(())
     });
     let outcome = run_session(&mut stack, &mut device, &mut [&mut keep], &end).unwrap();
-    assert_eq!(outcome.ended_by.as_str(), "inputs-exhausted");
+    assert_eq!(
+        outcome.ended_by,
+        EndReason::Device(tandem_session::runner::DeviceEnd::InputsExhausted)
+    );
     assert_eq!(outcome.ticks as usize, t.inputs.len());
     assert_eq!(outs, t.outputs);
     // A raised interrupt stops before the first tick.
@@ -244,7 +247,6 @@ fn a_device_that_sends_only_bad_poses_ends_the_session_as_invalid() {
     };
     let outcome = run_session(&mut stack, &mut device, &mut [], &end).unwrap();
     assert_eq!(outcome.ended_by, EndReason::DeviceInvalid);
-    assert_eq!(outcome.ended_by.as_str(), "device-invalid");
     assert_eq!(
         outcome.ticks,
         1 + tandem_session::runner::MAX_REJECTED_IN_A_ROW

@@ -21,6 +21,7 @@ use crate::manifest::{self, Discarded, Manifest, ManifestError, TrialRecord, Tri
 use crate::{Condition, PlannedTrial, Study, StudyError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use tandem_recording::EndReason;
 
 /// The error a trial runner reports (it lives in another crate).
 pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -40,7 +41,7 @@ pub enum Answer {
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrialOutcome {
     /// `goal`, `duration`, `interrupted`, `participant-done`, `device-silent`, …
-    pub ended_by: String,
+    pub ended_by: EndReason,
     /// Ticks recorded.
     pub ticks: u64,
     /// Session time at the end, s.
@@ -54,12 +55,12 @@ pub struct TrialOutcome {
 impl TrialOutcome {
     /// Ctrl-C ended it.
     pub fn interrupted(&self) -> bool {
-        self.ended_by == "interrupted"
+        self.ended_by == EndReason::Interrupted
     }
 
     /// The device failed (`device-silent`, `device-invalid`).
     pub fn device_failed(&self) -> bool {
-        self.ended_by.starts_with("device-")
+        self.ended_by.is_device_failure()
     }
 }
 
@@ -503,7 +504,7 @@ impl<'s> StudyRunner<'s> {
         rec.ticks = outcome.ticks;
         rec.duration_s = outcome.duration_s;
         rec.goal_reached = outcome.goal_reached;
-        rec.ended_by = Some(outcome.ended_by.clone());
+        rec.ended_by = Some(outcome.ended_by.to_string());
         rec.sha256 = Some(manifest::sha256_hex(&bytes));
         rec.status = if outcome.interrupted() {
             TrialStatus::Interrupted
@@ -528,7 +529,7 @@ impl<'s> StudyRunner<'s> {
         self.manifest.discarded.push(Discarded {
             index: next.index,
             file: file.clone(),
-            reason: outcome.ended_by.clone(),
+            reason: outcome.ended_by.to_string(),
             record: Some(rec),
         });
         Ok(Some(file))

@@ -91,7 +91,7 @@ fn finished(p: &PlannedTrial, file: &Path, rep: &tandem_runner::RunReport) -> Tr
         condition: p.condition.clone(),
         practice: p.practice,
         status: TrialStatus::Finished,
-        ended_by: Some(rep.ended_by.clone()),
+        ended_by: Some(rep.ended_by.to_string()),
         goal_reached: rep.goal_reached,
         ticks: rep.ticks,
         duration_s: rep.duration_s,

@@ -6,6 +6,7 @@
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
+use tandem_recording::EndReason;
 use tandem_study::study_runner::BoxError;
 use tandem_study::{
     Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunError,
@@ -76,7 +77,7 @@ impl TrialRunner for Fake {
         }
         std::fs::write(t.record, format!("recording of trial {}", t.trial.index)).unwrap();
         Ok(TrialOutcome {
-            ended_by: end.to_string(),
+            ended_by: EndReason::parse(end),
             ticks: 100 + u64::from(t.trial.index),
             duration_s: 0.5,
             goal_reached: end == "goal",

@@ -96,6 +96,6 @@ pub fn record_labelled(path: &Path, max_s: f64, seed: u64, labels: &[(&str, &str
     .unwrap();
     assert!(err.is_none(), "{err:?}");
     let ticks = rec.ticks();
-    rec.finish(BTreeMap::new()).unwrap();
+    rec.finish(&Default::default()).unwrap();
     ticks
 }

@@ -19,7 +19,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use tandem_model::EnvironmentModel;
 use tandem_session::io::Mode;
-use tandem_session::runner::{BoxError, Device, DeviceInput, ParticipantEnd};
+use tandem_session::runner::{BoxError, Device, DeviceEnd, DeviceInput, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// State messages per second of session time.
@@ -120,7 +120,7 @@ impl WebDevice {
         };
         let gone = self.station.operator().is_none_or(|(c, _)| c != conn);
         if gone || self.last_rx.elapsed() > crate::device::SILENCE {
-            DeviceInput::Ended("device-silent".to_string())
+            DeviceInput::Ended(DeviceEnd::Silent)
         } else {
             DeviceInput::Idle
         }
@@ -130,7 +130,7 @@ impl WebDevice {
         match e {
             Event::Page { conn, msg } => self.on_page(conn, msg),
             Event::Closed { conn } if self.driver.is_some_and(|(c, _)| c == conn) => {
-                DeviceInput::Ended("device-silent".to_string())
+                DeviceInput::Ended(DeviceEnd::Silent)
             }
             Event::Closed { .. } => DeviceInput::Idle,
             Event::Frame { conn, bytes } => match self.driver {

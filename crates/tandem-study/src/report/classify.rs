@@ -4,6 +4,7 @@
 
 use crate::manifest::{Manifest, TrialRecord, TrialStatus};
 use serde::Serialize;
+use tandem_recording::EndReason;
 
 /// The fate of one recording of a study.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
@@ -43,9 +44,10 @@ impl RecordingStatus {
     }
 }
 
-/// `ended_by` (or a discard reason) says the device failed.
+/// `ended_by` (or a discard reason), as a manifest holds it, says the device failed
+/// ([`EndReason::is_device_failure`]; a text that is no end reason, such as `redo`, does not).
 pub fn is_device_failure(ended_by: &str) -> bool {
-    ended_by.starts_with("device-")
+    EndReason::parse(ended_by).is_device_failure()
 }
 
 /// One recording of a participant's folder, classified.
