@@ -11,6 +11,7 @@ use crate::blueprint::SceneView;
 use crate::logger::{Paths, sanitize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use tandem_recording::TrialLabels;
 use tandem_recording::session::SessionReader;
 use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
@@ -46,18 +47,26 @@ fn stem(p: &Path, i: usize) -> String {
         .unwrap_or_else(|| format!("trial{}", i + 1))
 }
 
+/// The study labels of each trial; damaged ones (a `trial` that is not a number) read as
+/// none, so that the trial is named by its file.
+fn study_labels(readers: &[SessionReader]) -> Vec<TrialLabels> {
+    let of = |r: &SessionReader| TrialLabels::from_labels(&r.info().labels).unwrap_or_default();
+    readers.iter().map(of).collect()
+}
+
 /// A trial's label: its study labels that exist, joined, or its file name; unique.
-fn labels(inputs: &[PathBuf], readers: &[SessionReader]) -> Vec<String> {
+fn labels(inputs: &[PathBuf], study: &[TrialLabels]) -> Vec<String> {
     let mut seen = BTreeSet::new();
     inputs
         .iter()
-        .zip(readers)
+        .zip(study)
         .enumerate()
-        .map(|(i, (p, r))| {
-            let l = &r.info().labels;
-            let parts: Vec<&str> = ["participant", "condition", "trial"]
-                .iter()
-                .filter_map(|k| l.get(*k).map(String::as_str))
+        .map(|(i, (p, l))| {
+            let trial = l.trial.map(|n| n.to_string());
+            let parts: Vec<&str> = [l.participant.as_deref(), l.condition.as_deref()]
+                .into_iter()
+                .chain([trial.as_deref()])
+                .flatten()
                 .collect();
             let base = if parts.is_empty() {
                 stem(p, i)
@@ -75,21 +84,25 @@ fn labels(inputs: &[PathBuf], readers: &[SessionReader]) -> Vec<String> {
         .collect()
 }
 
+/// A study label the trials may be coloured by.
+type ColorBy = (&'static str, fn(&TrialLabels) -> Option<String>);
+
 /// The colour of each trial and what it stands for.
-fn colors(labels: &[String], readers: &[SessionReader]) -> (Vec<rerun::Color>, String) {
-    let has = |k: &str| readers.iter().any(|r| r.info().labels.contains_key(k));
-    let key = ["condition", "participant"]
+fn colors(labels: &[String], study: &[TrialLabels]) -> (Vec<rerun::Color>, String) {
+    let by: [ColorBy; 2] = [
+        ("condition", |l| l.condition.clone()),
+        ("participant", |l| l.participant.clone()),
+    ];
+    let found = by
         .into_iter()
-        .find(|k| has(k))
-        .unwrap_or("trial");
-    let keys: Vec<String> = readers
-        .iter()
-        .zip(labels)
-        .map(|(r, l)| match key {
-            "trial" => l.clone(),
-            k => r.info().labels.get(k).cloned().unwrap_or_default(),
-        })
-        .collect();
+        .find(|(_, get)| study.iter().any(|l| get(l).is_some()));
+    let (key, keys): (&str, Vec<String>) = match found {
+        Some((key, get)) => (
+            key,
+            study.iter().map(|l| get(l).unwrap_or_default()).collect(),
+        ),
+        None => ("trial", labels.to_vec()),
+    };
     let rank: BTreeMap<&String, usize> = keys
         .iter()
         .collect::<BTreeSet<_>>()
@@ -130,8 +143,9 @@ pub(crate) fn plan(inputs: &[PathBuf], readers: &[SessionReader]) -> Plan {
             color_key: None,
         };
     }
-    let labels = labels(inputs, readers);
-    let (colors, key) = colors(&labels, readers);
+    let study = study_labels(readers);
+    let labels = labels(inputs, &study);
+    let (colors, key) = colors(&labels, &study);
     let digests: Vec<&str> = readers
         .iter()
         .map(|r| r.info().scene_digest.as_str())

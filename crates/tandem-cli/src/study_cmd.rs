@@ -367,7 +367,7 @@ fn trial_spec(
         device,
         duration_s: cond.duration_s,
         record: t.record.to_path_buf(),
-        labels: t.labels.clone(),
+        labels: t.labels.to_labels(),
         build: run::build_stamp(),
         status,
     })

@@ -16,8 +16,8 @@
 //! that stream a whole recording (replay, conversion).
 //!
 //! [`SessionEnd`] is the `session_end` record (how the session ended, [`EndReason`], the
-//! stack's and the bridge's counters), written and read in one place, tolerant of the keys
-//! of other versions.
+//! stack's and the bridge's counters) and [`TrialLabels`] the labels a study puts on a trial:
+//! each written and read in one place, tolerant of the keys of other versions.
 //!
 //! [`scene_file`] reads a scene and its meshes from disk (with the limits on mesh paths and
 //! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
@@ -28,7 +28,9 @@ pub mod scene_file;
 pub mod session;
 mod session_end;
 pub mod ticks;
+mod trial_labels;
 
 pub use session_end::{BridgeCounters, EndReason, SESSION_END, SessionEnd, SessionEndError};
+pub use trial_labels::{LabelError, TrialLabels};
 
 pub use tandem_mcap::*;

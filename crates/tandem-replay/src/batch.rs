@@ -15,6 +15,7 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
+use tandem_recording::TrialLabels;
 use tandem_session::ConfigOverride;
 
 /// Every `*.mcap` file below `roots` (files given directly are kept), sorted, deduplicated.
@@ -407,6 +408,21 @@ fn rows_on_threads(
         .collect()
 }
 
+/// The study labels of a recording; damaged ones leave the label columns empty and are
+/// added to `error`.
+fn study_labels(
+    labels: &std::collections::BTreeMap<String, String>,
+    error: &mut String,
+) -> TrialLabels {
+    TrialLabels::from_labels(labels).unwrap_or_else(|e| {
+        if !error.is_empty() {
+            error.push_str("; ");
+        }
+        error.push_str(&e.to_string());
+        TrialLabels::default()
+    })
+}
+
 fn closed_loop_row(
     index: usize,
     path: &Path,
@@ -434,9 +450,10 @@ fn closed_loop_row(
             row.random_configurations_replayed = cf.random_configurations;
             row.digest = cf.digest.clone();
             row.error = r.fit.damage.clone().unwrap_or_default();
+            let labels = study_labels(&r.labels, &mut row.error);
             row.closed_loop = Some(ClosedLoopRow {
-                condition: r.labels.get("condition").cloned().unwrap_or_default(),
-                participant: r.labels.get("participant").cloned().unwrap_or_default(),
+                condition: labels.condition.unwrap_or_default(),
+                participant: labels.participant.unwrap_or_default(),
                 recorded: RowMetrics::from(&r.recorded),
                 counterfactual: RowMetrics::from(&r.counterfactual),
                 parted_at_s: r.parting.as_ref().and_then(|p| p.time_s),

@@ -19,9 +19,8 @@
 
 use crate::manifest::{self, Discarded, Manifest, ManifestError, TrialRecord, TrialStatus};
 use crate::{Condition, PlannedTrial, Study, StudyError};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use tandem_recording::EndReason;
+use tandem_recording::{EndReason, TrialLabels};
 
 /// The error a trial runner reports (it lives in another crate).
 pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -74,7 +73,7 @@ pub struct TrialRun<'a> {
     /// The recording to write.
     pub record: &'a Path,
     /// Labels for the recording (study, digest, participant, condition, trial, …).
-    pub labels: BTreeMap<String, String>,
+    pub labels: TrialLabels,
     /// Trials in the sequence.
     pub total: usize,
 }
@@ -431,16 +430,17 @@ impl<'s> StudyRunner<'s> {
         Ok(rec)
     }
 
-    fn labels(&self, next: &PlannedTrial) -> BTreeMap<String, String> {
-        BTreeMap::from([
-            ("study".to_string(), self.study.id.clone()),
-            ("study_digest".to_string(), self.study.digest.clone()),
-            ("participant".to_string(), self.participant.clone()),
-            ("condition".to_string(), next.condition.clone()),
-            ("trial".to_string(), next.index.to_string()),
-            ("repetition".to_string(), next.repetition.to_string()),
-            ("practice".to_string(), next.practice.to_string()),
-        ])
+    /// The study labels of `next`'s recording.
+    fn labels(&self, next: &PlannedTrial) -> TrialLabels {
+        TrialLabels {
+            study: Some(self.study.id.clone()),
+            study_digest: Some(self.study.digest.clone()),
+            participant: Some(self.participant.clone()),
+            condition: Some(next.condition.clone()),
+            trial: Some(next.index),
+            repetition: Some(next.repetition),
+            practice: Some(next.practice),
+        }
     }
 
     /// Runs `next` and records how it went; with the new name of its recording when the

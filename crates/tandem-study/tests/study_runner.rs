@@ -69,8 +69,8 @@ struct Fake {
 impl TrialRunner for Fake {
     fn run(&mut self, t: &TrialRun<'_>) -> Result<TrialOutcome, BoxError> {
         self.ran.push(t.trial.index);
-        assert_eq!(t.labels["participant"], "P01");
-        assert_eq!(t.labels["trial"], t.trial.index.to_string());
+        assert_eq!(t.labels.participant.as_deref(), Some("P01"));
+        assert_eq!(t.labels.trial, Some(t.trial.index));
         let end = self.ends.pop_front().unwrap_or("goal");
         if end == "error" {
             return Err("the scene cannot be loaded".into());
