@@ -19,8 +19,8 @@
 
 use crate::manifest::{self, Discarded, Manifest, ManifestError, TrialRecord, TrialStatus};
 use crate::{Condition, PlannedTrial, Study, StudyError};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use tandem_recording::{EndReason, TrialLabels};
 
 /// The error a trial runner reports (it lives in another crate).
 pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
@@ -40,7 +40,7 @@ pub enum Answer {
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrialOutcome {
     /// `goal`, `duration`, `interrupted`, `participant-done`, `device-silent`, …
-    pub ended_by: String,
+    pub ended_by: EndReason,
     /// Ticks recorded.
     pub ticks: u64,
     /// Session time at the end, s.
@@ -54,12 +54,12 @@ pub struct TrialOutcome {
 impl TrialOutcome {
     /// Ctrl-C ended it.
     pub fn interrupted(&self) -> bool {
-        self.ended_by == "interrupted"
+        self.ended_by == EndReason::Interrupted
     }
 
     /// The device failed (`device-silent`, `device-invalid`).
     pub fn device_failed(&self) -> bool {
-        self.ended_by.starts_with("device-")
+        self.ended_by.is_device_failure()
     }
 }
 
@@ -73,7 +73,7 @@ pub struct TrialRun<'a> {
     /// The recording to write.
     pub record: &'a Path,
     /// Labels for the recording (study, digest, participant, condition, trial, …).
-    pub labels: BTreeMap<String, String>,
+    pub labels: TrialLabels,
     /// Trials in the sequence.
     pub total: usize,
 }
@@ -430,16 +430,17 @@ impl<'s> StudyRunner<'s> {
         Ok(rec)
     }
 
-    fn labels(&self, next: &PlannedTrial) -> BTreeMap<String, String> {
-        BTreeMap::from([
-            ("study".to_string(), self.study.id.clone()),
-            ("study_digest".to_string(), self.study.digest.clone()),
-            ("participant".to_string(), self.participant.clone()),
-            ("condition".to_string(), next.condition.clone()),
-            ("trial".to_string(), next.index.to_string()),
-            ("repetition".to_string(), next.repetition.to_string()),
-            ("practice".to_string(), next.practice.to_string()),
-        ])
+    /// The study labels of `next`'s recording.
+    fn labels(&self, next: &PlannedTrial) -> TrialLabels {
+        TrialLabels {
+            study: Some(self.study.id.clone()),
+            study_digest: Some(self.study.digest.clone()),
+            participant: Some(self.participant.clone()),
+            condition: Some(next.condition.clone()),
+            trial: Some(next.index),
+            repetition: Some(next.repetition),
+            practice: Some(next.practice),
+        }
     }
 
     /// Runs `next` and records how it went; with the new name of its recording when the
@@ -503,7 +504,7 @@ impl<'s> StudyRunner<'s> {
         rec.ticks = outcome.ticks;
         rec.duration_s = outcome.duration_s;
         rec.goal_reached = outcome.goal_reached;
-        rec.ended_by = Some(outcome.ended_by.clone());
+        rec.ended_by = Some(outcome.ended_by.to_string());
         rec.sha256 = Some(manifest::sha256_hex(&bytes));
         rec.status = if outcome.interrupted() {
             TrialStatus::Interrupted
@@ -528,7 +529,7 @@ impl<'s> StudyRunner<'s> {
         self.manifest.discarded.push(Discarded {
             index: next.index,
             file: file.clone(),
-            reason: outcome.ended_by.clone(),
+            reason: outcome.ended_by.to_string(),
             record: Some(rec),
         });
         Ok(Some(file))

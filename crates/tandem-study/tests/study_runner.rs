@@ -6,6 +6,7 @@
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
+use tandem_recording::EndReason;
 use tandem_study::study_runner::BoxError;
 use tandem_study::{
     Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunError,
@@ -68,15 +69,15 @@ struct Fake {
 impl TrialRunner for Fake {
     fn run(&mut self, t: &TrialRun<'_>) -> Result<TrialOutcome, BoxError> {
         self.ran.push(t.trial.index);
-        assert_eq!(t.labels["participant"], "P01");
-        assert_eq!(t.labels["trial"], t.trial.index.to_string());
+        assert_eq!(t.labels.participant.as_deref(), Some("P01"));
+        assert_eq!(t.labels.trial, Some(t.trial.index));
         let end = self.ends.pop_front().unwrap_or("goal");
         if end == "error" {
             return Err("the scene cannot be loaded".into());
         }
         std::fs::write(t.record, format!("recording of trial {}", t.trial.index)).unwrap();
         Ok(TrialOutcome {
-            ended_by: end.to_string(),
+            ended_by: EndReason::parse(end),
             ticks: 100 + u64::from(t.trial.index),
             duration_s: 0.5,
             goal_reached: end == "goal",
