@@ -67,7 +67,7 @@ fn record(path: &Path, minutes: f64) -> u64 {
         ControlFlow::Continue(())
     })
     .unwrap();
-    rec.finish(Default::default()).unwrap();
+    rec.finish(&Default::default()).unwrap();
     summary.ticks
 }
 
