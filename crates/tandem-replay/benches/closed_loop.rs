@@ -11,13 +11,15 @@
 //! `/usr/bin/time -v target/release/tandem replay --closed-loop <the printed recording>`.
 #![allow(clippy::unwrap_used, missing_docs, clippy::print_stdout)]
 
+mod common;
+
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
+use tandem_recording::session::SessionRecorder;
 use tandem_replay::closed_loop::{ClosedLoopOptions, closed_loop_file};
 use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
@@ -36,21 +38,7 @@ fn record(path: &Path, minutes: f64) -> u64 {
     let model = Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap());
     let config = SessionConfig::default();
     let script = OperatorScript::parse("bench-hand", HAND).unwrap();
-    let info = SessionInfo {
-        schema_version: SCHEMA_VERSION,
-        tandem_version: env!("CARGO_PKG_VERSION").into(),
-        git_revision: "bench".into(),
-        scene_name: scene.name.clone(),
-        scene_attachment: "scene/env1.toml".into(),
-        scene_digest: scene.digest.clone(),
-        object: "cube".into(),
-        seed: 1,
-        rate_hz: config.rate_hz,
-        device: "sim".into(),
-        config: serde_json::to_value(&config).unwrap(),
-        script: Some(serde_json::to_value(&script).unwrap()),
-        labels: Default::default(),
-    };
+    let info = common::bench_info(&scene, &config, &script);
     let attachment = ("scene/env1.toml".to_string(), text.into_bytes());
     let mut rec =
         SessionRecorder::create(path, RecorderOptions::new(), &info, &[attachment]).unwrap();

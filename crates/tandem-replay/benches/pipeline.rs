@@ -10,12 +10,14 @@
 //!   replaying a short recording and one 10× longer.
 #![allow(clippy::unwrap_used, missing_docs, clippy::print_stdout)]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
+use tandem_recording::session::SessionRecorder;
 use tandem_session::tick_block;
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 
@@ -64,21 +66,7 @@ fn record_with(path: &Path, ticks: u64, paced: bool, mode: Mode) -> (Vec<f64>, u
         "[operator]\ncompliance = 0.3\nnoise = 0.05\nspeed = 0.4\n",
     )
     .unwrap();
-    let info = SessionInfo {
-        schema_version: SCHEMA_VERSION,
-        tandem_version: env!("CARGO_PKG_VERSION").into(),
-        git_revision: "bench".into(),
-        scene_name: scene.name.clone(),
-        scene_attachment: "scene/env1.toml".into(),
-        scene_digest: scene.digest.clone(),
-        object: "cube".into(),
-        seed: 1,
-        rate_hz: cfg.rate_hz,
-        device: "sim".into(),
-        config: serde_json::to_value(&cfg).unwrap(),
-        script: Some(serde_json::to_value(&script).unwrap()),
-        labels: Default::default(),
-    };
+    let info = common::bench_info(&scene, &cfg, &script);
     let mut json = Vec::with_capacity(64 * 1024);
     let options = match &mode {
         Mode::Recorder(o) => Some(o.clone()),

@@ -34,7 +34,8 @@
 //! ticks are cut into [`FOLDS`] contiguous blocks of time; for each candidate the delay and
 //! gain are fitted on all blocks but one and scored on the one left out. The choice is the
 //! least held-out error, unless first order does within [`PARSIMONY`] of it (then first
-//! order, the simplest). Each fold's delay and gain are kept: the spread over folds is the
+//! order, the simplest). Steps are scored at about 100 Hz and on at most [`MAX_SCORED`] of
+//! them. Each fold's delay and gain are kept: the spread over folds is the
 //! parameter uncertainty a counterfactual's intervals sample (a jackknife).
 
 use nalgebra::Vector3;
@@ -47,6 +48,10 @@ pub const FOLDS: usize = 5;
 pub const PARSIMONY: f64 = 0.02;
 /// The predicted velocity noise a smoothing window aims at, m/s.
 pub const TARGET_NOISE: f64 = 0.03;
+/// Most steps a family is scored on: about 100 s at 1 kHz (a recording up to that long is
+/// scored on every step its smoothing allows; a longer one on every k-th, which keeps the fit
+/// of a 10-minute recording within its time budget: `benches/closed_loop.rs`).
+pub const MAX_SCORED: usize = 100_000;
 /// Most threads the families are scored on.
 pub const WORKERS: usize = 4;
 
@@ -512,8 +517,11 @@ pub struct ChoiceInput<'a> {
 pub fn choose_family(c: &ChoiceInput) -> FamilyChoice {
     let coarse = (c.max_lag / 40).max(1);
     let lags: Vec<usize> = (0..=c.max_lag).step_by(coarse).collect();
-    // Scored at about 100 Hz: the smoothed velocities vary little faster.
-    let stride = ((0.01 / c.dt).round() as usize).clamp(1, c.window.max(1));
+    // Scored at about 100 Hz (the smoothed velocities vary little faster), and on at most
+    // about MAX_SCORED steps: a long recording is scored on every k-th step.
+    let stride = ((0.01 / c.dt).round() as usize)
+        .clamp(1, c.window.max(1))
+        .max(c.v.len().div_ceil(MAX_SCORED));
     let mean = {
         let (mut s, mut k) = (Vector3::zeros(), 0usize);
         for (i, v) in c.v.iter().enumerate() {
