@@ -35,6 +35,12 @@ use nalgebra::Isometry3;
 /// paper scene hold a few dozen configurations: a scan is cheaper than a tree's search).
 pub const BUFFER: usize = 128;
 
+/// Points of the largest tree built: a carry reaching it becomes a tree of its own that is
+/// never merged again, so no insertion rebuilds more than this many points (a rebuild of a
+/// 4096-point tree took over a millisecond, longer than a whole planning slice). The
+/// answer does not depend on the forest's shape.
+pub const MAX_TREE: usize = 8 * BUFFER;
+
 /// Relative slack on the lower bound, far larger than the rounding of either side.
 const MARGIN: f64 = 1e-9;
 /// Absolute slack on the lower bound, metres (the rounding of a relative rotation's angle is
@@ -60,6 +66,8 @@ pub struct NearestIndex {
     keys: Vec<Key>,
     buffer: Vec<u32>,
     trees: Vec<KdTree>,
+    /// Trees of [`MAX_TREE`] points, never merged.
+    full: Vec<KdTree>,
 }
 
 fn key(pose: &Isometry3<f64>, w: f64) -> Key {
@@ -98,6 +106,7 @@ impl NearestIndex {
             keys: Vec::new(),
             buffer: Vec::with_capacity(BUFFER),
             trees: Vec::new(),
+            full: Vec::new(),
         }
     }
 
@@ -120,15 +129,23 @@ impl NearestIndex {
         if self.buffer.len() == BUFFER {
             let mut carry = std::mem::take(&mut self.buffer);
             let mut level = 0;
-            while level < self.trees.len() && !self.trees[level].items.is_empty() {
+            while level < self.trees.len()
+                && !self.trees[level].items.is_empty()
+                && carry.len() < MAX_TREE
+            {
                 carry.append(&mut self.trees[level].items);
                 self.trees[level].split.clear();
                 level += 1;
             }
-            if level == self.trees.len() {
-                self.trees.push(KdTree::default());
+            if carry.len() >= MAX_TREE {
+                let t = self.build(carry);
+                self.full.push(t);
+            } else {
+                if level == self.trees.len() {
+                    self.trees.push(KdTree::default());
+                }
+                self.trees[level] = self.build(carry);
             }
-            self.trees[level] = self.build(carry);
             self.buffer = Vec::with_capacity(BUFFER);
         }
         id
@@ -229,6 +246,21 @@ impl NearestIndex {
         }
     }
 
+    /// Points the next [`Self::push`] rebuilds into a tree (0 when it only fills the buffer).
+    pub fn rebuilt_by_next_push(&self) -> usize {
+        if self.buffer.len() + 1 < BUFFER {
+            return 0;
+        }
+        let mut carry = BUFFER;
+        for t in &self.trees {
+            if t.items.is_empty() || carry >= MAX_TREE {
+                break;
+            }
+            carry += t.items.len();
+        }
+        carry
+    }
+
     /// Index of the configuration nearest `q` (smallest index among equally near ones), or
     /// `None` when empty.
     pub fn nearest(&self, q: &Isometry3<f64>) -> Option<u32> {
@@ -244,7 +276,7 @@ impl NearestIndex {
         for v in &mut qn[3..] {
             *v = -*v;
         }
-        for tree in &self.trees {
+        for tree in self.trees.iter().chain(&self.full) {
             let mut lo = [f64::NEG_INFINITY; 7];
             let mut hi = [f64::INFINITY; 7];
             self.search(
@@ -286,15 +318,19 @@ mod tests {
 
     /// The index returns the brute-force answer after every insertion, for random 6-DoF
     /// configurations, clustered ones (many equal orientations, many equal positions,
-    /// exact duplicates: ties go to the smallest index) and a zero rotation weight.
+    /// exact duplicates: ties go to the smallest index) and a zero rotation weight; with
+    /// more than two trees of [`MAX_TREE`] points for one weight.
     #[test]
     fn matches_brute_force_with_ties() {
-        for w in [0.0, 0.3, 2.0] {
+        for (w, count) in [(0.0, 700), (0.3, 2 * MAX_TREE + 300), (2.0, 700)] {
             let mut rng = SeededRng::new(11);
             let mut idx = NearestIndex::new(w);
             let mut poses = Vec::new();
             let fixed_rot = uniform_rotation(&mut rng);
-            for n in 0..700 {
+            for n in 0..count {
+                let rebuilt = idx.rebuilt_by_next_push();
+                assert!(rebuilt <= MAX_TREE);
+                assert_eq!(rebuilt > 0, (n + 1) % BUFFER == 0, "n {n}");
                 let t = Translation3::new(
                     rng.range(0.0, 4.0),
                     rng.range(0.0, 1.0),
@@ -331,7 +367,8 @@ mod tests {
                     assert_eq!(idx.nearest(&q), Some(brute(&poses, &q, w)), "w {w}, n {n}");
                 }
             }
-            assert_eq!(idx.len(), 700);
+            assert_eq!(idx.len(), count);
+            assert_eq!(idx.full.len(), count / MAX_TREE);
         }
         assert_eq!(NearestIndex::new(1.0).nearest(&Isometry3::identity()), None);
     }
