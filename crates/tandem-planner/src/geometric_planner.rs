@@ -296,6 +296,23 @@ impl<'a> CollisionChecker<'a> {
     /// the path (`b` included) is free. Otherwise `b` is tested, and a path that this first
     /// step cannot certify advances pair by pair (see [`sweep`]).
     pub fn segment_free(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> bool {
+        self.segment_cost(a, b).0
+    }
+
+    /// [`Self::segment_free`], and the work units its advancement costs beyond its first
+    /// ([`crate::work::SWEEP_QUERIES_PER_UNIT`] distance queries a unit).
+    pub fn segment_cost(&self, a: &Isometry3<f64>, b: &Isometry3<f64>) -> (bool, u64) {
+        let queries = std::cell::Cell::new(0);
+        let free = self.segment_free_counted(a, b, &queries);
+        (free, queries.get() / crate::work::SWEEP_QUERIES_PER_UNIT)
+    }
+
+    fn segment_free_counted(
+        &self,
+        a: &Isometry3<f64>,
+        b: &Isometry3<f64>,
+        queries: &std::cell::Cell<u64>,
+    ) -> bool {
         let sweep = Sweep::new(a, b, self.radius);
         let c = self.clearance(a, sweep.len + 2.0 * self.epsilon);
         if c <= self.epsilon {
@@ -304,7 +321,7 @@ impl<'a> CollisionChecker<'a> {
         if c > sweep.len + self.epsilon {
             return true;
         }
-        self.valid(b) && (c > sweep.len || self.pairs_free(&sweep))
+        self.valid(b) && (c > sweep.len || self.pairs_free(&sweep, queries))
     }
 }
 
@@ -463,6 +480,11 @@ impl Tree {
         self.index.push(pose)
     }
 
+    /// Units of the index rebuild the next [`Self::push`] triggers.
+    fn push_units(&self) -> u64 {
+        crate::work::rebuild_units(self.index.rebuilt_by_next_push())
+    }
+
     fn pose(&self, i: u32) -> Isometry3<f64> {
         *self.index.pose(i)
     }
@@ -535,16 +557,21 @@ enum Extend {
     Reached(u32),
 }
 
+/// One step of `tree` toward `q`: its nearest-neighbour query and its insertion were charged
+/// by the caller; its local-path test's advancement is charged here, after it.
 fn extend(
     checker: &CollisionChecker<'_>,
     tree: &mut Tree,
     q: &Isometry3<f64>,
     step: f64,
+    work: &mut Work,
 ) -> Extend {
     let near = tree.nearest(q);
     let q_near = tree.pose(near);
     let q_new = steer(&q_near, q, step, tree.w);
-    if !checker.segment_free(&q_near, &q_new) {
+    let (free, after) = checker.segment_cost(&q_near, &q_new);
+    work.charge_after(after);
+    if !free {
         return Extend::Trapped;
     }
     let id = tree.push(q_new, near);

@@ -22,7 +22,7 @@ use crate::geometric_planner::{
 use crate::plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice};
 use crate::semantic_planner::{PlanRequest, SemanticPlanner, Strategy};
 use crate::topological_planner::TopologicalPath;
-use crate::work::{COARSE_UNITS, Work};
+use crate::work::{COARSE_UNITS, Work, coarse_units};
 use nalgebra::Isometry3;
 use tandem_model::scene::ManipulatedObject;
 use tandem_model::{BorderId, Pose, SeededRng};
@@ -179,10 +179,12 @@ impl PlanJob {
         rng: &mut SeededRng,
     ) -> Progress {
         if let Stage::Coarse = self.stage {
-            if !work.has(COARSE_UNITS) {
+            let model = planner.model();
+            let units = coarse_units(model.places.len(), model.borders.len());
+            if !work.has(COARSE_UNITS) || !work.affords(units) {
                 return Progress::Pending;
             }
-            work.charge(COARSE_UNITS);
+            work.charge(units);
             match self.coarse(planner, object) {
                 Ok(fine) => self.stage = Stage::Fine(Box::new(fine)),
                 Err(e) => {
@@ -406,7 +408,9 @@ impl Fine {
         let mut blocked = false;
         if choice.strategy == Strategy::DirectSegment {
             work.charge(1);
-            if ctx.checker.segment_free(&current, &end.pose) && start_free {
+            let (free, after) = ctx.checker.segment_cost(&current, &end.pose);
+            work.charge_after(after);
+            if free && start_free {
                 return Some(Phase::Done(Some(vec![current, end.pose]), end));
             }
             if !ends_free {

@@ -9,20 +9,29 @@ use common::{CORRIDORS, HOLES, build, paper_scene};
 use tandem_model::EnvironmentModel;
 use tandem_model::SeededRng;
 use tandem_planner::geometric_planner::RrtSearch;
-use tandem_planner::work::{MAX_ITEM_UNITS, nearest_units};
+use tandem_planner::nearest_neighbour::MAX_TREE;
+use tandem_planner::work::{MAX_ITEM_UNITS, nearest_units, rebuild_units};
 use tandem_planner::{Plan, PlanRequest, PlannerConfig, Progress, SemanticPlanner, Work};
 
 /// The plan of `object` made in slices of `budget` units; the number of slices.
 fn sliced(sp: &SemanticPlanner<'_>, req: &PlanRequest<'_>, seed: u64, budget: u64) -> (Plan, u32) {
     let mut rng = SeededRng::new(seed);
     let mut job = sp.start(req);
-    // An RRT iteration in a tree too large for the budget runs alone in its slice.
+    // An RRT iteration in a tree too large for the budget runs alone in its slice; the
+    // advancement of a local-path test is charged after it (at most two in an iteration).
     let largest_tree = sp.config().rrt.max_samples as usize + 1;
-    let bound = budget.max(RrtSearch::ITERATION_UNITS + nearest_units(largest_tree));
+    let iteration =
+        RrtSearch::ITERATION_UNITS + nearest_units(largest_tree) + rebuild_units(MAX_TREE);
+    let bound = budget.max(iteration);
     loop {
         let mut work = Work::new(budget);
         let progress = job.advance(sp, req.object, &mut work, &mut rng);
-        assert!(work.spent() <= bound, "a slice spent {}", work.spent());
+        let over = 2 * work.largest_after();
+        assert!(
+            work.spent() <= bound + over,
+            "a slice spent {}",
+            work.spent()
+        );
         if let Progress::Ready(plan) = progress {
             return (plan.unwrap(), job.slices());
         }

@@ -142,6 +142,8 @@ pub struct SessionStack {
     pending: Option<PendingPlan>,
     /// Work units the last accepted tick spent on planning.
     tick_work: u64,
+    /// The largest charge of the last accepted tick made after its work.
+    tick_work_after: u64,
 }
 
 /// A plan asked for and not ready yet: its job and why it was asked for.
@@ -227,6 +229,7 @@ impl SessionStack {
             fit_cache,
             pending: None,
             tick_work: 0,
+            tick_work_after: 0,
             config,
         })
     }
@@ -252,9 +255,17 @@ impl SessionStack {
     }
 
     /// Work units the last accepted tick spent on planning: at most
-    /// [`SessionConfig::plan_work_per_tick`].
+    /// [`SessionConfig::plan_work_per_tick`], but for an item larger than the whole budget
+    /// (it runs alone in its tick) and the advancement of a local-path test, charged after it
+    /// ([`Self::tick_work_after`]; see [`tandem_planner::work`]).
     pub fn tick_work(&self) -> u64 {
         self.tick_work
+    }
+
+    /// The largest charge of the last accepted tick made after its work
+    /// ([`Work::largest_after`]).
+    pub fn tick_work_after(&self) -> u64 {
+        self.tick_work_after
     }
 
     /// Counters so far.
@@ -478,6 +489,7 @@ impl SessionStack {
             }
         }
         self.tick_work = work.spent();
+        self.tick_work_after = work.largest_after();
 
         // Intent output.
         let est = self.intent.estimate();

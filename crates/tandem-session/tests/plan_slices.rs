@@ -1,5 +1,6 @@
 //! Plans bounded by a work budget per tick (issue 39): a plan that needs more than one tick's
-//! `plan_work_per_tick` is made over several ticks, no tick spends more than the budget, the
+//! `plan_work_per_tick` is made over several ticks, no tick spends more than the budget (but
+//! for a lone item larger than it and local-path advancement charged after it), the
 //! session still reaches the goal, and the same trial gives the same output stream bit for
 //! bit. With the default budget every plan of the paper scenes is made in the tick that asks
 //! for it (so the pinned digests and golden recordings stay).
@@ -9,6 +10,9 @@ mod common;
 use common::*;
 use std::sync::Arc;
 use tandem_model::EnvironmentModel;
+use tandem_planner::geometric_planner::RrtSearch;
+use tandem_planner::nearest_neighbour::MAX_TREE;
+use tandem_planner::work::{nearest_units, rebuild_units};
 use tandem_session::digest::OutputDigest;
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionStack, SimulatedOperator, TickOutput,
@@ -34,10 +38,19 @@ fn run_budget(m: &Arc<EnvironmentModel>, object: &str, sc: &OperatorScript, budg
     let mut input = op.first_input();
     let mut digest = OutputDigest::new();
     let mut waited = 0;
+    // An item larger than the budget runs alone in its tick (an RRT iteration in a tree of
+    // `n` configurations, with an index rebuild); a local-path test's advancement is charged
+    // after it (at most two in an item).
+    let rrt = &cfg.planner.rrt;
+    let item = RrtSearch::ITERATION_UNITS
+        + nearest_units(rrt.max_samples as usize + 1)
+        + rebuild_units(MAX_TREE);
+    let bound = budget.max(item);
     for _ in 0..40_000 {
         stack.tick(&input, &mut out);
         digest.add_tick(&out);
-        assert!(stack.tick_work() <= budget, "tick {}", out.tick);
+        let over = 2 * stack.tick_work_after();
+        assert!(stack.tick_work() <= bound + over, "tick {}", out.tick);
         if stack.plan().is_none() {
             waited += 1;
             assert_eq!(

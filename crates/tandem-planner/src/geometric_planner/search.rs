@@ -4,7 +4,8 @@
 //! draws from the random generator are those of the one-go functions
 //! ([`super::border_milestone`], [`super::rrt`], [`super::rrt_connect`], [`super::shortcut`],
 //! which are these searches run with an unbounded budget), so a search cut into slices
-//! computes bit for bit what it computes in one go. Each collision query is one unit.
+//! computes bit for bit what it computes in one go. Each collision query is one unit (a
+//! local-path test's advancement charged after it, see [`crate::work`]).
 
 use super::{
     BorderMilestone, CollisionChecker, Extend, OrientationSampling, RrtOutcome, SampleSpace, Tree,
@@ -117,7 +118,9 @@ pub struct RrtSearch {
 
 impl RrtSearch {
     /// Units one iteration may need besides its nearest-neighbour query
-    /// ([`crate::work::nearest_units`]): the extension and the test of the path to the goal.
+    /// ([`crate::work::nearest_units`]) and its insertion's index rebuild
+    /// ([`crate::work::rebuild_units`]): the extension and the test of the path to the goal
+    /// (their advancement is charged after them).
     pub const ITERATION_UNITS: u64 = 2;
 
     /// A tree rooted at `start`, toward `goal`, at most `max_samples` random configurations.
@@ -148,7 +151,8 @@ impl RrtSearch {
         let w = cfg.rotation_weight;
         loop {
             let nearest = nearest_units(self.tree.parents.len());
-            if self.finished() || !work.affords(Self::ITERATION_UNITS + nearest) {
+            let push = self.tree.push_units();
+            if self.finished() || !work.affords(Self::ITERATION_UNITS + nearest + push) {
                 break;
             }
             work.charge(nearest);
@@ -162,13 +166,18 @@ impl RrtSearch {
             let q_near = self.tree.pose(near);
             let q_new = steer(&q_near, &q_rand, cfg.step_size, w);
             work.charge(1);
-            if !checker.segment_free(&q_near, &q_new) {
+            let (free, after) = checker.segment_cost(&q_near, &q_new);
+            work.charge_after(after);
+            if !free {
                 continue;
             }
+            work.charge(push);
             let id = self.tree.push(q_new, near);
             if config_distance(&q_new, &self.goal, w) <= cfg.step_size {
                 work.charge(1);
-                if checker.segment_free(&q_new, &self.goal) {
+                let (free, after) = checker.segment_cost(&q_new, &self.goal);
+                work.charge_after(after);
+                if free {
                     let mut p = self.tree.path_to_root(id);
                     p.reverse();
                     p.push(self.goal);
@@ -226,7 +235,8 @@ impl ConnectSearch {
         self.path.is_some() || (self.connecting.is_none() && self.samples >= self.max_samples)
     }
 
-    /// Extends one tree by one step (one unit and its nearest-neighbour query) at a time
+    /// Extends one tree by one step (one unit, its nearest-neighbour query and its insertion's
+    /// index rebuild; the advancement of its local-path test after it) at a time
     /// while `work` affords it; true once finished.
     pub fn run(
         &mut self,
@@ -242,27 +252,29 @@ impl ConnectSearch {
             } else {
                 &self.a
             };
-            let units = 1 + nearest_units(tree.parents.len());
+            let units = 1 + nearest_units(tree.parents.len()) + tree.push_units();
             if self.finished() || !work.affords(units) {
                 break;
             }
             work.charge(units);
             match self.connecting {
-                Some((ia, target)) => match extend(checker, &mut self.b, &target, cfg.step_size) {
-                    Extend::Advanced(_) => {}
-                    Extend::Trapped => {
-                        self.connecting = None;
-                        self.swap();
+                Some((ia, target)) => {
+                    match extend(checker, &mut self.b, &target, cfg.step_size, work) {
+                        Extend::Advanced(_) => {}
+                        Extend::Trapped => {
+                            self.connecting = None;
+                            self.swap();
+                        }
+                        Extend::Reached(ib) => {
+                            self.connecting = None;
+                            self.join(ia, ib);
+                        }
                     }
-                    Extend::Reached(ib) => {
-                        self.connecting = None;
-                        self.join(ia, ib);
-                    }
-                },
+                }
                 None => {
                     self.samples += 1;
                     let q_rand = space.sample(rng);
-                    match extend(checker, &mut self.a, &q_rand, cfg.step_size) {
+                    match extend(checker, &mut self.a, &q_rand, cfg.step_size, work) {
                         Extend::Advanced(ia) | Extend::Reached(ia) => {
                             self.connecting = Some((ia, self.a.pose(ia)));
                         }
@@ -352,7 +364,9 @@ impl ShortcutSearch {
                     return None;
                 }
                 work.charge(1);
-                checker.segment_free(&self.path[i], &self.path[j])
+                let (free, after) = checker.segment_cost(&self.path[i], &self.path[j]);
+                work.charge_after(after);
+                free
             } else {
                 true
             };

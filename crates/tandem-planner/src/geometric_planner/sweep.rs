@@ -23,6 +23,7 @@ use super::{CollisionChecker, convex_distance_below, gjk_start};
 use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult};
+use std::cell::Cell;
 use tandem_model::obstacle::Obstacle;
 use tandem_model::part_tree::aabb_gap;
 use tandem_model::pose::interpolate;
@@ -181,7 +182,8 @@ fn box_separation(a: &Aabb, b: &Aabb, reach: f64) -> Separation {
 
 impl CollisionChecker<'_> {
     /// True when every pair, and the workspace bounds, certify the whole path on their own.
-    pub(super) fn pairs_free(&self, sweep: &Sweep) -> bool {
+    /// `queries` counts the distance queries of the pairs' advancement.
+    pub(super) fn pairs_free(&self, sweep: &Sweep, queries: &Cell<u64>) -> bool {
         if !self.workspace_free(sweep) {
             return false;
         }
@@ -192,7 +194,7 @@ impl CollisionChecker<'_> {
                 .model
                 .obstacle_index
                 .nearest_first(&reach, self.epsilon, |i, eps| {
-                    if self.part_clear_of(sweep, pa, &reach, &obstacles[i]) {
+                    if self.part_clear_of(sweep, pa, &reach, &obstacles[i], queries) {
                         eps
                     } else {
                         0.0
@@ -204,7 +206,14 @@ impl CollisionChecker<'_> {
 
     /// True when the object's part `pa`, which stays inside `reach` along the path, keeps
     /// clear of obstacle `o`.
-    fn part_clear_of(&self, sweep: &Sweep, pa: &ConvexPart, reach: &Aabb, o: &Obstacle) -> bool {
+    fn part_clear_of(
+        &self,
+        sweep: &Sweep,
+        pa: &ConvexPart,
+        reach: &Aabb,
+        o: &Obstacle,
+        queries: &Cell<u64>,
+    ) -> bool {
         let eps = self.epsilon;
         let op = o.pose_at(self.time);
         if aabb_gap(reach, &o.aabb_at_pose(&op)) >= eps {
@@ -215,17 +224,17 @@ impl CollisionChecker<'_> {
                 let clear = tree.nearest_first(reach, eps, |i, best| {
                     let pb = &o.shape.parts[i];
                     let ok = aabb_gap(reach, &parts[i].aabb) >= eps
-                        || self.pair_free(sweep, pa, pb, &parts[i]);
+                        || self.pair_free(sweep, pa, pb, &parts[i], queries);
                     if ok { best } else { 0.0 }
                 });
                 clear > 0.0
             }
             None => o.parts_at_pose(op).all(|(pb, b)| {
-                aabb_gap(reach, &b.aabb) >= eps || self.pair_free(sweep, pa, pb, &b)
+                aabb_gap(reach, &b.aabb) >= eps || self.pair_free(sweep, pa, pb, &b, queries)
             }),
         };
         free && o.shape.surface.as_ref().is_none_or(|s| {
-            self.advance(sweep, |q, _| {
+            self.advance(sweep, queries, |q, _| {
                 let ia = q * pa.offset;
                 let distance =
                     parry3d_f64::query::distance(&ia, &*pa.shape, &op, &*s.shape).unwrap_or(0.0);
@@ -238,8 +247,15 @@ impl CollisionChecker<'_> {
     }
 
     /// True when the object's part `pa` keeps clear of the obstacle part `pb` placed at `b`.
-    fn pair_free(&self, sweep: &Sweep, pa: &ConvexPart, pb: &ConvexPart, b: &PlacedPart) -> bool {
-        self.advance(sweep, |q, reach| {
+    fn pair_free(
+        &self,
+        sweep: &Sweep,
+        pa: &ConvexPart,
+        pb: &ConvexPart,
+        b: &PlacedPart,
+        queries: &Cell<u64>,
+    ) -> bool {
+        self.advance(sweep, queries, |q, reach| {
             let ia = q * pa.offset;
             if b.fills_aabb && pa.box_like && axis_aligned(&ia.rotation) {
                 box_separation(&pa.shape.compute_aabb(&ia), &b.aabb, reach)
@@ -254,12 +270,14 @@ impl CollisionChecker<'_> {
     fn advance(
         &self,
         sweep: &Sweep,
+        queries: &Cell<u64>,
         mut measure: impl FnMut(&Isometry3<f64>, f64) -> Separation,
     ) -> bool {
         let eps = self.epsilon;
         let mut s = 0.0_f64;
         loop {
             let reach = sweep.len * (1.0 - s) + eps;
+            queries.set(queries.get() + 1);
             let Separation::Near { distance, slab } = measure(&sweep.at(s), reach) else {
                 return true;
             };
