@@ -150,6 +150,39 @@ fn pinned_counterfactual_of_the_golden_recording() {
 }
 
 #[test]
+fn seeded_runs_sample_the_bootstrap_and_the_report_shows_its_intervals() {
+    let d = tmp("closed-loop-seeded-single");
+    let golden = repo().join("recordings/golden/env1-fig11a.mcap");
+    let o = tandem()
+        .arg("replay")
+        .arg(&golden)
+        .arg("--closed-loop")
+        .arg("--replays")
+        .arg("3")
+        .arg("--report")
+        .arg(d.join("r.json"))
+        .output()
+        .unwrap();
+    let md = ok(&o);
+    assert!(
+        md.contains("95 % bootstrap intervals (200 draws over"),
+        "{md}"
+    );
+    assert!(
+        md.contains("Over 4 seeded runs (noise seeds and the fit's bootstrap draws"),
+        "{md}"
+    );
+    let v: Value = serde_json::from_slice(&std::fs::read(d.join("r.json")).unwrap()).unwrap();
+    let b = &v["fit"]["fit"]["quality"]["bootstrap"];
+    assert_eq!(b["draws"], 200, "{b}");
+    let iv = &v["intervals"];
+    assert_eq!(iv["runs"], 4, "{iv}");
+    let lo = iv["path_length_m"]["lo"].as_f64().unwrap();
+    let hi = iv["path_length_m"]["hi"].as_f64().unwrap();
+    assert!(lo <= hi && lo > 0.0, "{iv}");
+}
+
+#[test]
 fn closed_loop_of_what_cannot_be_fitted_is_an_error() {
     let d = tmp("closed-loop-bad");
     let rec = d.join("short.mcap");

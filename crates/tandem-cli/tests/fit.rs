@@ -1,5 +1,6 @@
 //! `tandem fit` from the real binary (issue 16): the golden recording's scripted operator is
-//! read back (its intent toward B1-6 from 0.3 s, its speed and delay), as text and JSON; a
+//! read back (its intent toward B1-6 from 0.3 s, its speed and delay, the delay's bootstrap
+//! interval), as text and JSON; a
 //! recording too short to fit exits 1 saying so.
 #![allow(clippy::unwrap_used, missing_docs)]
 
@@ -43,6 +44,19 @@ fn fit_reads_back_the_golden_operator() {
         "{intent}"
     );
     assert!(v["fit"]["quality"]["r2_velocity"].as_f64().unwrap() > 0.9);
+    // The bootstrap's 95 % intervals hold the script's delay and the fitted estimate.
+    let b = &v["fit"]["quality"]["bootstrap"];
+    assert_eq!(b["draws"], 200, "{b}");
+    let (lo, hi) = (
+        b["delay_s"]["lo"].as_f64().unwrap(),
+        b["delay_s"]["hi"].as_f64().unwrap(),
+    );
+    let d = p["reaction_delay"].as_f64().unwrap();
+    assert!(lo <= d && d <= hi && hi - lo < 0.02, "{b}");
+    assert!(
+        text.contains("95 % bootstrap intervals (200 draws"),
+        "{text}"
+    );
 }
 
 #[test]

@@ -18,9 +18,10 @@
 //! so above its table and `reliable` is false in its JSON (`docs/counterfactual.md`).
 //!
 //! **Uncertainty**: with [`ClosedLoopOptions::replays`] = K > 0, K more counterfactual runs
-//! each draw another noise seed and take the delay and gain of one cross-validation fold of
-//! the fit (a jackknife over time blocks, cycling); the report gives each metric's range
-//! over the K + 1 runs.
+//! each draw another noise seed and take the delay and gain of one draw of the fit's block
+//! bootstrap ([`tandem_session::hand_fit::bootstrap()`], in draw order); the report gives
+//! each metric's range over the K + 1 runs, and the fit's 95 % bootstrap intervals of the
+//! delay and gain.
 
 use crate::fit::{FitReport, fit_samples, open, read_ticks};
 use crate::replay::{ReplayError, attachments, replay_config};
@@ -90,7 +91,7 @@ pub struct Range {
     pub hi: f64,
 }
 
-/// Counterfactual metrics over K seeded runs (noise seeds and fold parameters).
+/// Counterfactual metrics over K seeded runs (noise seeds and bootstrap draws of the fit).
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Intervals {
     /// Runs (the main one included).
@@ -375,15 +376,17 @@ fn fidelity(recorded: &TrialMetrics, recorded_route: &[String], run: &Run) -> Fi
     }
 }
 
-/// The script of seeded run `k` (1-based): noise seed `seed + k`, the delay and gain of fold
-/// `k − 1` (cycling) of the fit's cross-validation.
+/// The script of seeded run `k` (1-based): noise seed `seed + k`, the delay and gain of
+/// bootstrap draw `k − 1` (cycling) of the fit (its cross-validation folds if it has none).
 fn seeded_script(fit: &ParticipantFit, seed: u64, k: usize) -> tandem_session::OperatorScript {
     let mut script = fit.to_script(seed.wrapping_add(k as u64));
-    if let Some(&(delay, gain)) = fit
-        .quality
-        .folds
-        .get((k - 1) % fit.quality.folds.len().max(1))
-    {
+    let q = &fit.quality;
+    let draws = if q.bootstrap.samples.is_empty() {
+        &q.folds
+    } else {
+        &q.bootstrap.samples
+    };
+    if let Some(&(delay, gain)) = draws.get((k - 1) % draws.len().max(1)) {
         let p = &mut script.operator;
         p.reaction_delay = delay.clamp(0.0, tandem_session::script::limits::MAX_REACTION_DELAY);
         if fit.quality.speed_identified && p.speed > 0.0 {
@@ -661,7 +664,7 @@ impl CounterfactualReport {
                 .map_or("-".to_string(), |r| format!("{:.3}–{:.3} s", r.lo, r.hi));
             let _ = writeln!(
                 s,
-                "\nOver {} seeded runs (noise seeds and the fit's fold parameters): goal reached in {}, time to goal {tg}, path length {:.3}–{:.3} m, time exploring {:.3}–{:.3} s.",
+                "\nOver {} seeded runs (noise seeds and the fit's bootstrap draws of delay and gain): goal reached in {}, time to goal {tg}, path length {:.3}–{:.3} m, time exploring {:.3}–{:.3} s.",
                 iv.runs,
                 iv.goal_reached,
                 iv.path_length_m.lo,
@@ -691,6 +694,9 @@ impl CounterfactualReport {
             "Hand model: {} (held-out R² {:.3}; first order {:.3}), velocities over {:.3} s.\n",
             q.family.name, q.family.held_out_r2, q.family.first_order_r2, q.smoothing_s
         );
+        if let Some(line) = crate::fit::bootstrap_line(&q.bootstrap) {
+            let _ = writeln!(s, "{line}\n");
+        }
         let tg = f
             .time_to_goal_error
             .map_or("-".to_string(), |e| format!("{:+.1} %", 100.0 * e));

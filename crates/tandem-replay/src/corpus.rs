@@ -15,6 +15,7 @@ use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::{EnvironmentModel, SeededRng};
+use tandem_session::hand_fit::ParamInterval;
 use tandem_session::participant::{FitOptions, FitSample, ParticipantFit, fit_participant, route};
 use tandem_session::script::{HandOrder, IntentProfile, IntentSpec, OperatorParams, Response};
 use tandem_session::trial::{TrialSpec, TrialSummary, run_trial};
@@ -231,34 +232,77 @@ impl HandResult {
         self.replayed.is_some() && self.recorded_route == self.replayed_route
     }
 
-    /// Parameter recovery: (name, recovered within 10 %) for the identifiable ones.
-    pub fn recovery(&self) -> Vec<(&'static str, bool)> {
+    /// Parameter recovery, every parameter the fit estimates (see [`Recovery`]).
+    pub fn recovery(&self) -> Vec<Recovery> {
         let Some(f) = &self.fit else {
             return Vec::new();
         };
         let p = &self.hand.script.operator;
         let q = &f.params;
+        let b = &f.quality.bootstrap;
         let tick = 1.0 / self.hand.rate_hz;
         let within = |a: f64, b: f64, floor: f64| (a - b).abs() <= (0.1 * b.abs()).max(floor);
+        // Identifiable to 10 %: the bootstrap's 95 % interval is no wider than that.
+        let tight = |iv: &ParamInterval, est: f64, floor: f64| {
+            b.draws > 0 && (0.5 * (iv.hi - iv.lo) <= (0.1 * est.abs()).max(floor))
+        };
         let mut out = Vec::new();
         // The gain (compliance · speed) moves the hand in every family; in a saturating one
         // it is the gain at the force limit.
-        out.push(("gain", within(f.gain, p.compliance * p.speed, 0.0)));
-        if p.model == HandOrder::SecondOrder {
-            // Delay and lag trade off; their sum (the response's mean delay) is identifiable.
-            let fitted = q.reaction_delay + q.lag;
-            out.push(("delay+lag", within(fitted, p.reaction_delay + p.lag, tick)));
-        } else {
-            out.push(("delay", within(q.reaction_delay, p.reaction_delay, tick)));
-        }
-        if f.quality.speed_identified && !self.hand.script.intent.is_empty() {
-            out.push(("speed", within(q.speed, p.speed, 0.0)));
+        let true_gain = p.compliance * p.speed;
+        out.push(Recovery {
+            name: "gain",
+            identifiable: tight(&b.gain, f.gain, 0.0),
+            ok: within(f.gain, true_gain, 0.0),
+            covered: (b.draws > 0).then(|| b.gain.contains(true_gain)),
+        });
+        // A pure delay and a short lag trade off (either family may be chosen for either
+        // hand); their sum, the response's mean delay, is what the data tell.
+        let (fitted, truth) = (q.reaction_delay + q.lag, p.reaction_delay + p.lag);
+        let shifted = ParamInterval {
+            lo: b.delay_s.lo + q.lag,
+            hi: b.delay_s.hi + q.lag,
+        };
+        out.push(Recovery {
+            name: "response delay",
+            identifiable: tight(&shifted, fitted, tick) && b.at_edge == 0,
+            ok: within(fitted, truth, tick),
+            covered: (b.draws > 0)
+                .then(|| (shifted.lo - tick..=shifted.hi + tick).contains(&truth)),
+        });
+        if !self.hand.script.intent.is_empty() {
+            out.push(Recovery {
+                name: "speed",
+                identifiable: f.quality.speed_identified,
+                ok: within(q.speed, p.speed, 0.0),
+                covered: None,
+            });
         }
         if p.tremor >= 0.0005 {
-            out.push(("tremor", within(q.tremor, p.tremor, 0.0)));
+            out.push(Recovery {
+                name: "tremor",
+                identifiable: true,
+                ok: within(q.tremor, p.tremor, 0.0),
+                covered: None,
+            });
         }
         out
     }
+}
+
+/// One parameter's recovery.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Recovery {
+    /// The parameter.
+    pub name: &'static str,
+    /// The data tell it to within 10 %: the fit's bootstrap 95 % interval is at most ±10 %
+    /// of the estimate (a delay: or one tick) for the delay and gain; an own intent gave the
+    /// speed; a tremor of at least 0.5 mm.
+    pub identifiable: bool,
+    /// The estimate is within 10 % of the truth (a delay: or one tick).
+    pub ok: bool,
+    /// The truth lies in the bootstrap's 95 % interval (`None`: no interval).
+    pub covered: Option<bool>,
 }
 
 /// Runs a trial of `script`; returns its summary and fit samples.
@@ -348,9 +392,13 @@ fn row(name: &str, rows: &[&HandResult]) -> String {
     let time = rows.iter().filter(|r| r.time_ok()).count();
     let route = rows.iter().filter(|r| r.route_ok()).count();
     let (mut rec_ok, mut rec_n) = (0, 0);
-    for (_, ok) in rows.iter().flat_map(|r| r.recovery()) {
+    for r in rows
+        .iter()
+        .flat_map(|r| r.recovery())
+        .filter(|r| r.identifiable)
+    {
         rec_n += 1;
-        rec_ok += usize::from(ok);
+        rec_ok += usize::from(r.ok);
     }
     let mut errs: Vec<f64> = rows.iter().filter_map(|r| r.time_error()).collect();
     errs.sort_by(f64::total_cmp);
@@ -390,24 +438,37 @@ pub fn table(results: &[HandResult]) -> String {
         let rows: Vec<&HandResult> = results.iter().filter(|r| r.scene == scene).collect();
         let _ = writeln!(s, "{}", row(scene, &rows));
     }
-    let mut params: Vec<&'static str> = results
-        .iter()
-        .flat_map(|r| r.recovery().into_iter().map(|(n, _)| n))
-        .collect();
-    params.sort_unstable();
-    params.dedup();
-    let _ = writeln!(s, "\n| parameter | recovered within 10 % |\n|---|---|");
-    for p in params {
-        let v: Vec<bool> = results
-            .iter()
-            .flat_map(|r| r.recovery())
-            .filter(|(n, _)| *n == p)
-            .map(|(_, ok)| ok)
-            .collect();
+    let _ = writeln!(s, "\n{}", recovery_table(results));
+    s
+}
+
+/// Per parameter: how often it is identifiable, recovered where it is and everywhere, and
+/// how often the bootstrap interval holds the truth.
+fn recovery_table(results: &[HandResult]) -> String {
+    let all: Vec<Recovery> = results.iter().flat_map(|r| r.recovery()).collect();
+    let mut names: Vec<&'static str> = all.iter().map(|r| r.name).collect();
+    names.sort_unstable();
+    names.dedup();
+    let mut s = String::from(
+        "| parameter | identifiable | recovered within 10 % where identifiable | recovered within 10 %, all | truth in the 95 % bootstrap interval |\n|---|---|---|---|---|\n",
+    );
+    for name in names {
+        let v: Vec<&Recovery> = all.iter().filter(|r| r.name == name).collect();
+        let count = |f: &dyn Fn(&&Recovery) -> bool| v.iter().filter(|r| f(r)).count();
+        let ident = count(&|r| r.identifiable);
+        let ok_ident = count(&|r| r.identifiable && r.ok);
+        let covered_n = count(&|r| r.covered.is_some());
+        let covered = if covered_n == 0 {
+            "-".to_string()
+        } else {
+            pct(count(&|r| r.covered == Some(true)), covered_n)
+        };
         let _ = writeln!(
             s,
-            "| {p} | {} |",
-            pct(v.iter().filter(|&&o| o).count(), v.len())
+            "| {name} | {} | {} | {} | {covered} |",
+            pct(ident, v.len()),
+            pct(ok_ident, ident),
+            pct(count(&|r| r.ok), v.len())
         );
     }
     s
@@ -420,10 +481,14 @@ pub fn details(results: &[HandResult]) -> String {
         let p = &r.hand.script.operator;
         let fit = match (&r.fit, &r.fit_error) {
             (Some(f), _) => format!(
-                "{} d {:.3} g {:.3} R² {:.3} tremor {:.2} mm win {:.3} s",
+                "{} d {:.3} [{:.3}, {:.3}] g {:.3} speed {:.3}{} R² {:.3} tremor {:.2} mm win {:.3} s",
                 f.quality.family.name,
                 f.params.reaction_delay,
+                f.quality.bootstrap.delay_s.lo,
+                f.quality.bootstrap.delay_s.hi,
                 f.gain,
+                f.params.speed,
+                if f.params.minimum_jerk { " mj" } else { "" },
                 f.quality.r2_velocity,
                 1000.0 * f.params.tremor,
                 f.quality.smoothing_s
@@ -434,7 +499,7 @@ pub fn details(results: &[HandResult]) -> String {
         let t = |s: Option<f64>| s.map_or("-".to_string(), |t| format!("{t:.2}"));
         let _ = writeln!(
             s,
-            "{:>3} {:<14} {:<16} {:>4} Hz d {:.3} lag {:.3} g {:.3} tremor {:.2} mm tracker {:.2} mm intents {} | ttg {} -> {} {} route {} | {}",
+            "{:>3} {:<14} {:<16} {:>4} Hz d {:.3} lag {:.3} g {:.3} speed {:.3} tremor {:.2} mm tracker {:.2} mm intents {} | ttg {} -> {} {} route {} | {}",
             r.hand.id,
             r.hand.kind.name(),
             r.scene,
@@ -442,6 +507,7 @@ pub fn details(results: &[HandResult]) -> String {
             p.reaction_delay,
             p.lag,
             p.compliance * p.speed,
+            p.speed,
             1000.0 * p.tremor,
             1000.0 * p.tracker_noise,
             r.hand.script.intent.len(),

@@ -176,6 +176,9 @@ impl FitReport {
             "  fit quality: R² of velocity {:.3}, residual RMS {:.4} m/s per axis, {} samples",
             q.r2_velocity, q.residual_rms, q.samples
         );
+        if let Some(line) = bootstrap_line(&q.bootstrap) {
+            let _ = writeln!(s, "  {line}");
+        }
         let _ = writeln!(s, "  route: {}", f.route.join(" -> "));
         for i in &f.intents {
             let target = match &i.target {
@@ -206,4 +209,23 @@ impl FitReport {
         }
         s
     }
+}
+
+/// The fit's bootstrap intervals as one sentence (`None` without draws).
+pub(crate) fn bootstrap_line(b: &tandem_session::hand_fit::Bootstrap) -> Option<String> {
+    if b.draws == 0 {
+        return None;
+    }
+    let edge = if b.at_edge > 0 {
+        format!(
+            " ({} draws at the edge of the delays searched: the delay interval is at least this wide)",
+            b.at_edge
+        )
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "95 % bootstrap intervals ({} draws over {} blocks of time): reaction delay {:.3}–{:.3} s, gain {:.3}–{:.3} m/s{edge}.",
+        b.draws, b.blocks, b.delay_s.lo, b.delay_s.hi, b.gain.lo, b.gain.hi
+    ))
 }

@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 use tandem_replay::corpus::{CorpusOptions, corpus_scenes, details, evaluate, generate, table};
+use tandem_session::hand_fit::DRAWS;
 
 #[test]
 fn a_subset_of_the_corpus_meets_the_targets() {
@@ -31,4 +32,20 @@ fn a_subset_of_the_corpus_meets_the_targets() {
     let route_ok = results.iter().filter(|r| r.route_ok()).count();
     let n = results.len();
     assert!(time_ok + 1 >= n && route_ok + 1 >= n, "{report}");
+    // Parameters the bootstrap says the data tell to 10 % are recovered to 10 %.
+    let rec: Vec<_> = results
+        .iter()
+        .flat_map(|r| r.recovery())
+        .filter(|r| r.identifiable)
+        .collect();
+    let ok = rec.iter().filter(|r| r.ok).count();
+    assert!(rec.len() >= 2 * n && ok * 10 >= rec.len() * 9, "{report}");
+    // Every fit has its bootstrap, and its estimate lies within its own intervals.
+    for r in &results {
+        let f = r.fit.as_ref().unwrap();
+        let b = &f.quality.bootstrap;
+        assert_eq!((b.draws, b.samples.len()), (DRAWS, DRAWS), "{report}");
+        assert!(b.delay_s.contains(f.params.reaction_delay), "{report}");
+        assert!(b.gain.lo <= f.gain && f.gain <= b.gain.hi, "{report}");
+    }
 }

@@ -35,8 +35,15 @@
 //! gain are fitted on all blocks but one and scored on the one left out. The choice is the
 //! least held-out error, unless first order does within [`PARSIMONY`] of it (then first
 //! order, the simplest). Steps are scored at about 100 Hz and on at most [`MAX_SCORED`] of
-//! them. Each fold's delay and gain are kept: the spread over folds is the
-//! parameter uncertainty a counterfactual's intervals sample (a jackknife).
+//! them. Each fold's delay and gain are kept (a jackknife).
+//!
+//! # Parameter uncertainty
+//! A block bootstrap of the chosen family's delay and gain ([`bootstrap()`]): their 95 %
+//! intervals, and the draws a counterfactual's seeded runs sample.
+
+mod bootstrap;
+
+pub use bootstrap::{Bootstrap, BootstrapInput, DRAWS, ParamInterval, bootstrap};
 
 use nalgebra::Vector3;
 use serde::Serialize;

@@ -48,7 +48,7 @@
 //!
 //! Everything is a deterministic function of the samples (no RNG, no clock).
 
-use crate::hand_fit::{self, ChoiceInput, Family, FamilyChoice, Stochastic};
+use crate::hand_fit::{self, BootstrapInput, ChoiceInput, Family, FamilyChoice, Stochastic};
 use crate::io::PoseMsg;
 use crate::operator::profile_at;
 use crate::script::{
@@ -203,6 +203,8 @@ pub struct FitQuality {
     pub family: FamilyChoice,
     /// Per cross-validation fold: (reaction delay s, gain m/s) fitted without that block.
     pub folds: Vec<(f64, f64)>,
+    /// The block bootstrap of the reaction delay and gain: their 95 % intervals.
+    pub bootstrap: hand_fit::Bootstrap,
 }
 
 /// A participant model fitted from a recording.
@@ -781,6 +783,15 @@ pub fn fit_participant(
         k.g = hand_fit::moving_average(&family.chosen.transform(&k.g_raw, limit, k.dt), m);
         (lag, gain, own) = follow_rounds(&k, max_lag, noise, follow);
     }
+    let follow: Vec<bool> = own.iter().map(|o| !o).collect();
+    let bootstrap = hand_fit::bootstrap(&BootstrapInput {
+        v: &k.v,
+        g: &k.g,
+        follow: &follow,
+        lag,
+        max_lag,
+        dt: k.dt,
+    });
     let candidates = targets(model);
     let fitted: Vec<(Range<usize>, FittedIntent, f64)> = runs(&own)
         .into_iter()
@@ -815,6 +826,7 @@ pub fn fit_participant(
             intents,
             family,
             stochastic,
+            bootstrap,
         },
     )
 }
@@ -897,6 +909,7 @@ struct Parts {
     intents: Vec<(Range<usize>, FittedIntent)>,
     family: FamilyChoice,
     stochastic: Stochastic,
+    bootstrap: hand_fit::Bootstrap,
 }
 
 fn finish(
@@ -972,6 +985,7 @@ fn finish(
             smoothing_s: k.window as f64 * k.dt,
             family: p.family,
             folds,
+            bootstrap: p.bootstrap,
         },
     })
 }
