@@ -488,7 +488,7 @@ pub fn closed_loop_file(
     };
     let intervals = if opts.replays > 0 {
         let seeds: Vec<usize> = (1..=opts.replays).collect();
-        let runs = on_threads(&seeds, &|&k| {
+        let runs = tandem_session::ordered_map(&seeds, 2, &|&k| {
             run_participant(&setup, &seeded_script(&fit.fit, info.seed, k), None)
         })
         .into_iter()
@@ -528,22 +528,6 @@ pub fn time_limit(recorded: &TrialSummary) -> f64 {
 fn join<T>(h: std::thread::ScopedJoinHandle<'_, T>) -> T {
     h.join()
         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
-}
-
-/// `f` of every item on up to two threads, in the items' order (each result is computed
-/// alone, so the results do not depend on the threads).
-fn on_threads<I: Sync, T: Send>(items: &[I], f: &(dyn Fn(&I) -> T + Sync)) -> Vec<T> {
-    let workers = std::thread::available_parallelism().map_or(1, usize::from);
-    if workers < 2 || items.len() < 2 {
-        return items.iter().map(f).collect();
-    }
-    let (a, b) = items.split_at(items.len().div_ceil(2));
-    std::thread::scope(|s| {
-        let second = s.spawn(|| b.iter().map(f).collect::<Vec<_>>());
-        let mut out: Vec<T> = a.iter().map(f).collect();
-        out.extend(join(second));
-        out
-    })
 }
 
 /// The recorder of the counterfactual: the recording's header, marked as a counterfactual

@@ -448,35 +448,6 @@ impl<'a> Prepared<'a> {
     }
 }
 
-/// A family's score: the family, its held-out `R²` and its folds' (delay, gain).
-type Scored = (Family, f64, Vec<(usize, f64)>);
-
-/// `score` of every family, on up to [`WORKERS`] threads; the result is in the families'
-/// order whatever the threads do, and each score is computed alone, so the choice does not
-/// depend on the thread count.
-fn on_workers(families: Vec<Family>, score: &(dyn Fn(Family) -> Scored + Sync)) -> Vec<Scored> {
-    let workers = std::thread::available_parallelism()
-        .map_or(1, usize::from)
-        .clamp(1, WORKERS);
-    if workers == 1 {
-        return families.into_iter().map(score).collect();
-    }
-    let chunk = families.len().div_ceil(workers).max(1);
-    std::thread::scope(|s| {
-        let handles: Vec<_> = families
-            .chunks(chunk)
-            .map(|part| s.spawn(move || part.iter().map(|&f| score(f)).collect::<Vec<_>>()))
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| match h.join() {
-                Ok(v) => v,
-                Err(panic) => std::panic::resume_unwind(panic),
-            })
-            .collect()
-    })
-}
-
 /// Held-out SSE of the statistics, and per fold the (lag index, gain) trained without it.
 fn cross_validate(stats: &Stats) -> (f64, Vec<(usize, f64)>) {
     let mut total = 0.0;
@@ -551,7 +522,7 @@ pub fn choose_family(c: &ChoiceInput) -> FamilyChoice {
         let folds = folds.into_iter().map(|(li, k)| (lags[li], k)).collect();
         (fam, 1.0 - sse / sst, folds)
     };
-    let mut scored = on_workers(Family::candidates(), &score);
+    let mut scored = crate::ordered_map(&Family::candidates(), WORKERS, &|f: &Family| score(*f));
     let first = scored[0].1;
     let first_err = 1.0 - first;
     let best_idx = (0..scored.len())

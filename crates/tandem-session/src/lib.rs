@@ -10,7 +10,9 @@
 //! caller shares (device → stack → sinks, until an end condition).
 //!
 //! **Determinism.** Same scene, config, seed and inputs → bit-identical outputs: no clock, no
-//! IO, no hash-map iteration, no threads, one seeded generator.
+//! IO, no hash-map iteration, no threads in the stack, one seeded generator. (The offline
+//! participant fit spreads independent computations over threads with [`ordered_map`],
+//! whose results do not depend on them.)
 
 pub mod channel;
 pub mod config;
@@ -33,3 +35,6 @@ pub use io::{TickInput, TickOutput};
 pub use operator::SimulatedOperator;
 pub use script::OperatorScript;
 pub use stack::{SessionCounters, SessionError, SessionStack};
+
+mod ordered;
+pub use ordered::ordered_map;
