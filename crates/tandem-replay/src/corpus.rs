@@ -271,10 +271,12 @@ impl HandResult {
                 .then(|| (shifted.lo - tick..=shifted.hi + tick).contains(&truth)),
         });
         if !self.hand.script.intent.is_empty() {
+            let agree = b.speed.is_some_and(|iv| tight(&iv, q.speed, 0.0));
             out.push(Recovery {
                 name: "speed",
-                identifiable: f.quality.speed_identified,
+                identifiable: f.quality.speed_identified && agree,
                 ok: within(q.speed, p.speed, 0.0),
+                // The intents' disagreement, not a sampling interval (zero-wide for one intent).
                 covered: None,
             });
         }
@@ -296,8 +298,9 @@ pub struct Recovery {
     /// The parameter.
     pub name: &'static str,
     /// The data tell it to within 10 %: the fit's bootstrap 95 % interval is at most ±10 %
-    /// of the estimate (a delay: or one tick) for the delay and gain; an own intent gave the
-    /// speed; a tremor of at least 0.5 mm.
+    /// of the estimate (a delay: or one tick) for the delay and gain; for the speed, an own
+    /// intent gave it and the intents resampled agree on it to ±10 %; a tremor of at least
+    /// 0.5 mm.
     pub identifiable: bool,
     /// The estimate is within 10 % of the truth (a delay: or one tick).
     pub ok: bool,

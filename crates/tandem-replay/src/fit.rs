@@ -224,8 +224,11 @@ pub(crate) fn bootstrap_line(b: &tandem_session::hand_fit::Bootstrap) -> Option<
     } else {
         String::new()
     };
+    let speed = b.speed.map_or(String::new(), |s| {
+        format!(", speed {:.3}–{:.3} m/s over the own intents", s.lo, s.hi)
+    });
     Some(format!(
-        "95 % bootstrap intervals ({} draws over {} blocks of time): reaction delay {:.3}–{:.3} s, gain {:.3}–{:.3} m/s{edge}.",
+        "95 % bootstrap intervals ({} draws over {} blocks of time): reaction delay {:.3}–{:.3} s, gain {:.3}–{:.3} m/s{speed}{edge}.",
         b.draws, b.blocks, b.delay_s.lo, b.delay_s.hi, b.gain.lo, b.gain.hi
     ))
 }

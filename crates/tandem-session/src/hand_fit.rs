@@ -43,7 +43,7 @@
 
 mod bootstrap;
 
-pub use bootstrap::{Bootstrap, BootstrapInput, DRAWS, ParamInterval, bootstrap};
+pub use bootstrap::{Bootstrap, BootstrapInput, DRAWS, ParamInterval, bootstrap, speed_interval};
 
 use nalgebra::Vector3;
 use serde::Serialize;

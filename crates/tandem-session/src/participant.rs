@@ -940,6 +940,12 @@ fn finish(
     } else {
         0.0
     };
+    let mut bootstrap = p.bootstrap.clone();
+    if speed_identified {
+        let intents: Vec<(usize, f64)> =
+            p.intents.iter().map(|(r, i)| (r.len(), i.speed)).collect();
+        bootstrap.speed = Some(hand_fit::speed_interval(&intents));
+    }
     let predicted = predict(k, &p, model);
     let (r2, rms) = r2_and_rms(&k.v, &predicted);
     if r2.is_nan() || r2 < opts.min_r2 {
@@ -985,7 +991,7 @@ fn finish(
             smoothing_s: k.window as f64 * k.dt,
             family: p.family,
             folds,
-            bootstrap: p.bootstrap,
+            bootstrap,
         },
     })
 }

@@ -69,6 +69,9 @@ pub struct Bootstrap {
     pub gain: ParamInterval,
     /// Draws whose delay lay at the edge of the searched range.
     pub at_edge: usize,
+    /// The hand's speed over its own intents resampled with replacement (`None`: no intent):
+    /// wide when the intents disagree on the speed ([`speed_interval`]).
+    pub speed: Option<ParamInterval>,
     /// Every draw's (delay s, gain), in draw order: what seeded counterfactual runs sample.
     #[serde(skip)]
     pub samples: Vec<(f64, f64)>,
@@ -124,8 +127,30 @@ pub fn bootstrap(c: &BootstrapInput) -> Bootstrap {
         delay_s: percentiles(samples.iter().map(|s| s.0)),
         gain: percentiles(samples.iter().map(|s| s.1)),
         at_edge,
+        speed: None,
         samples,
     }
+}
+
+/// The 95 % interval of the hand's speed (the intents' speeds weighted by their lengths, as
+/// the fit's estimate) when its intents, given as (steps, speed), are resampled with
+/// replacement, [`DRAWS`] times from a fixed seed. One intent gives a zero-width interval: it
+/// cannot show a disagreement.
+pub fn speed_interval(intents: &[(usize, f64)]) -> ParamInterval {
+    if intents.is_empty() {
+        return ParamInterval::default();
+    }
+    let mut rng = SeededRng::new(SEED ^ 0x5EED ^ intents.len() as u64);
+    let draws = (0..DRAWS).map(|_| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for _ in 0..intents.len() {
+            let (len, speed) = intents[rng.index(intents.len())];
+            num += speed * len as f64;
+            den += len as f64;
+        }
+        if den > 0.0 { num / den } else { 0.0 }
+    });
+    percentiles(draws)
 }
 
 /// The sufficient statistics of every lag in every block (a long recording on every k-th
@@ -262,6 +287,18 @@ mod tests {
         let b = run(3, 0, 0.0);
         assert_eq!(b.draws, 0);
         assert!(b.samples.is_empty());
+    }
+
+    #[test]
+    fn intents_that_disagree_widen_the_speed_interval() {
+        let one = speed_interval(&[(500, 0.4)]);
+        assert_eq!((one.lo, one.hi), (0.4, 0.4));
+        let agree = speed_interval(&[(500, 0.40), (300, 0.41), (200, 0.39)]);
+        let disagree = speed_interval(&[(500, 0.40), (300, 0.10), (200, 0.25)]);
+        assert!(agree.relative_half_width(0.4) < 0.05, "{agree:?}");
+        assert!(disagree.relative_half_width(0.3) > 0.2, "{disagree:?}");
+        assert!(disagree.contains(0.3), "{disagree:?}");
+        assert_eq!(speed_interval(&[]), ParamInterval::default());
     }
 
     #[test]
