@@ -484,8 +484,10 @@ pub fn details(results: &[HandResult]) -> String {
         let p = &r.hand.script.operator;
         let fit = match (&r.fit, &r.fit_error) {
             (Some(f), _) => format!(
-                "{} d {:.3} [{:.3}, {:.3}] g {:.3} speed {:.3}{} R² {:.3} tremor {:.2} mm win {:.3} s",
+                "{} (held-out R² {:.4}, first order {:.4}) d {:.3} [{:.3}, {:.3}] g {:.3} speed {:.3}{} R² {:.3} tremor {:.2} mm win {:.3} s",
                 f.quality.family.name,
+                f.quality.family.held_out_r2,
+                f.quality.family.first_order_r2,
                 f.params.reaction_delay,
                 f.quality.bootstrap.delay_s.lo,
                 f.quality.bootstrap.delay_s.hi,

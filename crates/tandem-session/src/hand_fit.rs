@@ -30,11 +30,14 @@
 //! # Families and cross-validation
 //! A family is a transform of the felt force the hand's velocity is regressed on: first
 //! order and linear (Tandem's operator), second order (the force through a first-order lag
-//! τ), saturating (`tanh(|f| / f_s) / tanh(F / f_s)`), and both. The recording's following
-//! ticks are cut into [`FOLDS`] contiguous blocks of time; for each candidate the delay and
-//! gain are fitted on all blocks but one and scored on the one left out. The choice is the
-//! least held-out error, unless first order does within [`PARSIMONY`] of it (then first
-//! order, the simplest). Steps are scored at about 100 Hz and on at most [`MAX_SCORED`] of
+//! τ), saturating (`tanh(|f| / f_s) / tanh(F / f_s)`), and both. The ticks scored are those
+//! where the hand is still or moves along the felt force (a test of direction that favours no
+//! family: the steps a first-order fit calls own motion include those where a saturating
+//! hand outruns a linear one), less its own movements of at least 0.5 s. They are cut into
+//! [`FOLDS`] contiguous blocks of time; for each candidate the delay and gain are fitted on
+//! all blocks but one and scored on the one left out. The choice is the least held-out error,
+//! unless first order does within [`FAMILY_PARSIMONY`] of it (then first order, the
+//! simplest). Steps are scored at about 100 Hz and on at most [`MAX_SCORED`] of
 //! them. Each fold's delay and gain are kept (a jackknife).
 //!
 //! # Parameter uncertainty
@@ -50,9 +53,12 @@ use serde::Serialize;
 
 /// Blocks of time of the cross-validation.
 pub const FOLDS: usize = 5;
-/// A richer family is chosen only if its held-out error is this much (relative) below first
-/// order's.
+/// A minimum-jerk speed profile is chosen only if its squared error is this much (relative)
+/// below constant speed's.
 pub const PARSIMONY: f64 = 0.02;
+/// A richer hand-model family is chosen only if its held-out error is this much (relative)
+/// below first order's.
+pub const FAMILY_PARSIMONY: f64 = 0.15;
 /// The predicted velocity noise a smoothing window aims at, m/s.
 pub const TARGET_NOISE: f64 = 0.03;
 /// Most steps a family is scored on: about 100 s at 1 kHz (a recording up to that long is
@@ -528,7 +534,7 @@ pub fn choose_family(c: &ChoiceInput) -> FamilyChoice {
     let best_idx = (0..scored.len())
         .max_by(|&a, &b| scored[a].1.total_cmp(&scored[b].1).then(b.cmp(&a)))
         .unwrap_or(0);
-    let chosen_idx = if 1.0 - scored[best_idx].1 < first_err * (1.0 - PARSIMONY) {
+    let chosen_idx = if 1.0 - scored[best_idx].1 < first_err * (1.0 - FAMILY_PARSIMONY) {
         best_idx
     } else {
         0

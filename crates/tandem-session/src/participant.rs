@@ -767,13 +767,19 @@ pub fn fit_participant(
     smooth(&mut k, m);
     let noise = hand_fit::window_noise(&stochastic, sigma, k.dt, m);
     let max_lag = ((opts.max_delay_s / k.dt).round() as usize).min(k.v.len() / 2);
-    let (mut lag, mut gain, mut own) = follow_rounds(&k, max_lag, noise, initial_follow(&k, noise));
+    let along = initial_follow(&k, noise);
+    let (mut lag, mut gain, mut own) = follow_rounds(&k, max_lag, noise, along.clone());
     let limit = opts.force_limit.max(1e-9);
     let follow: Vec<bool> = own.iter().map(|o| !o).collect();
+    // The family is chosen on the still or along-the-force ticks, less long own movements
+    // (`hand_fit` module documentation).
+    let mut long_own = own.clone();
+    drop_short_runs(&mut long_own, window_ticks(k.dt, 0.5));
+    let choice_mask: Vec<bool> = along.iter().zip(&long_own).map(|(a, o)| *a && !o).collect();
     let family = hand_fit::choose_family(&ChoiceInput {
         v: &k.v,
         g_raw: &k.g_raw,
-        follow: &follow,
+        follow: &choice_mask,
         window: m,
         dt: k.dt,
         limit,
