@@ -8,7 +8,7 @@ fuzz_target!(|data: &[u8]| {
     if std::fs::write(&path, data).is_err() {
         return;
     }
-    if let Ok(mut r) = tandem_recording::session::SessionReader::open(&path) {
+    if let Ok(mut r) = tandem_recording::SessionReader::open(&path) {
         for _ in 0..100_000 {
             match r.next_tick() {
                 Ok(Some(_)) => {}

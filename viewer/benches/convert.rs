@@ -17,7 +17,7 @@ mod common;
 use std::ops::ControlFlow;
 use std::time::Instant;
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::SessionRecorder;
+use tandem_recording::SessionRecorder;
 use tandem_session::io::{
     BorderId, EventKind, EventMsg, IntentCandidate, ObstacleId, ObstaclePose, PlanReason, PoseMsg,
 };

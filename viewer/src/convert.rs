@@ -8,8 +8,8 @@ use rerun::RecordingStream;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::read_ahead::ReadAhead;
-use tandem_recording::session::{RecordedTick, SessionReader};
+use tandem_recording::ReadAhead;
+use tandem_recording::{RecordedTick, SessionReader};
 use tandem_session::TickOutput;
 use tandem_session::channel::{OutputChannel, TickDecoder};
 

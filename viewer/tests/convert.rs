@@ -222,7 +222,7 @@ fn trials_are_labelled_by_study_labels_and_aligned_on_an_event() {
 fn first_border_time(p: &std::path::Path) -> Option<f64> {
     use tandem_session::channel::OutputChannel;
     use tandem_session::io::{EventKind, EventMsg};
-    let mut r = tandem_recording::session::SessionReader::open(p).unwrap();
+    let mut r = tandem_recording::SessionReader::open(p).unwrap();
     while let Some(t) = r.next_tick().unwrap() {
         for m in t.topic(OutputChannel::Events.topic()) {
             let e: EventMsg = serde_json::from_slice(m).unwrap();
@@ -301,7 +301,7 @@ fn live_view_logs_the_same_layers() {
 /// and every plan and event of the recording is logged.
 #[test]
 fn decimation_logs_exactly_the_due_ticks_and_every_plan_and_event() {
-    use tandem_recording::session::SessionReader;
+    use tandem_recording::SessionReader;
     use tandem_session::TickOutput;
     use tandem_session::channel::TickDecoder;
     // Its own recording: the other tests re-record `golden.mcap` while they run.

@@ -49,7 +49,8 @@ pub fn for_session_end(ended_by: &EndReason) -> u8 {
 
 /// An error and its causes as one line, `outer: cause: root`, each cause written once:
 /// a cause whose text its parent already shows (errors that print their source *and* return
-/// it from `source()`) is not repeated.
+/// it from `source()`) is not repeated. An error about a damaged recording ends with the
+/// `tandem recover` command that salvages it.
 pub fn message(e: &anyhow::Error) -> String {
     let mut line = String::new();
     for cause in e.chain() {
@@ -61,6 +62,10 @@ pub fn message(e: &anyhow::Error) -> String {
             line.push_str(": ");
         }
         line.push_str(&text);
+    }
+    if let Some(path) = crate::record_tools::damaged_file(e) {
+        line.push_str("; ");
+        line.push_str(&crate::record_tools::recover_hint(path));
     }
     line
 }
@@ -97,6 +102,28 @@ mod tests {
         );
         let plain = anyhow::anyhow!("root").context("middle").context("top");
         assert_eq!(message(&plain), "top: middle: root");
+    }
+
+    #[test]
+    fn a_damaged_recording_ends_with_the_recover_command() {
+        let damaged = tandem_mcap::RecordingError::Damaged {
+            path: "cut.mcap".into(),
+            offset: 100,
+            what: tandem_mcap::Damage::NoFooter { file_len: 100 },
+            messages_before: 3,
+            last_log_time_ns: None,
+        };
+        // The MCAP layer names no command; the CLI adds it, through the replay's error too.
+        assert!(!damaged.to_string().contains("tandem"), "{damaged}");
+        let e = anyhow::Error::new(tandem_replay::ReplayError::Recording(damaged))
+            .context("replaying cut.mcap");
+        let m = message(&e);
+        assert!(m.starts_with("replaying cut.mcap: cut.mcap: damaged at byte offset 100"));
+        assert!(
+            m.ends_with("; rebuild a valid file with: tandem recover cut.mcap FIXED.mcap"),
+            "{m}"
+        );
+        assert!(!message(&anyhow::anyhow!("root")).contains("recover"));
     }
 
     #[test]

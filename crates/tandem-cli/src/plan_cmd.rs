@@ -312,7 +312,7 @@ fn planner_settings(cfg: &PlannerConfig) -> Result<Vec<(String, String)>> {
 
 /// The experiment file and its planner configuration, checked.
 fn read_experiment(file: &Path) -> Result<(ExperimentFile, PlannerConfig)> {
-    let text = tandem_recording::scene_file::read_text(file)
+    let text = tandem_recording::read_text(file)
         .with_context(|| format!("cannot read {}", file.display()))?;
     let spec: ExperimentFile = toml::from_str(&text).map_err(|e| {
         let off = e.span().map(|s| s.start).unwrap_or(0);

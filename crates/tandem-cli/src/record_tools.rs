@@ -2,14 +2,17 @@
 
 use anyhow::{Context, Result};
 use std::path::Path;
-use tandem_recording::session::{SessionInfo, SessionReader};
-use tandem_recording::{RecordingError, info, recover};
+use tandem_mcap::{RecordingError, info, recover};
+use tandem_recording::{SessionInfo, SessionReader};
+use tandem_replay::ReplayError;
+use tandem_replay::doctor::DoctorError;
+use tandem_runner::RunError;
 
 /// What `tandem info --json` prints.
 #[derive(serde::Serialize)]
 pub struct InfoOut {
     /// Generic MCAP facts.
-    pub file: tandem_recording::RecordingInfo,
+    pub file: tandem_mcap::RecordingInfo,
     /// The session header, when the file is a Tandem session recording.
     pub session: Option<SessionInfo>,
 }
@@ -20,8 +23,8 @@ pub fn info_cmd(path: &Path, json: bool) -> Result<String> {
         Ok(i) => i,
         Err(e @ RecordingError::Damaged { .. }) => {
             return Err(anyhow::anyhow!(
-                "{e}\nthe file is damaged (was the recorder killed?); rebuild a valid file with: tandem recover {} FIXED.mcap",
-                path.display()
+                "{e}\nthe file is damaged (was the recorder killed?); {}",
+                recover_hint(path)
             ));
         }
         Err(e) => return Err(e.into()),
@@ -51,6 +54,38 @@ pub fn info_cmd(path: &Path, json: bool) -> Result<String> {
         s.push_str("session:     (not a Tandem session recording: no /session/info)\n");
     }
     Ok(s)
+}
+
+/// What a message about the damaged recording `path` ends with: the command that salvages
+/// what is readable (the MCAP layer's message says only that it can be salvaged).
+pub fn recover_hint(path: &Path) -> String {
+    format!(
+        "rebuild a valid file with: tandem recover {} FIXED.mcap",
+        path.display()
+    )
+}
+
+/// The damaged recording an error is about: a [`RecordingError::Damaged`] among its causes,
+/// or inside the replay, doctor and run errors that show it as their own.
+pub fn damaged_file(e: &anyhow::Error) -> Option<&Path> {
+    e.chain().find_map(|cause| {
+        let recording = cause.downcast_ref::<RecordingError>().or_else(|| {
+            match (
+                cause.downcast_ref::<ReplayError>(),
+                cause.downcast_ref::<DoctorError>(),
+                cause.downcast_ref::<RunError>(),
+            ) {
+                (Some(ReplayError::Recording(r)), _, _)
+                | (_, Some(DoctorError::Recording(r)), _)
+                | (_, _, Some(RunError::Recording(r))) => Some(r),
+                _ => None,
+            }
+        });
+        match recording {
+            Some(RecordingError::Damaged { path, .. }) => Some(path.as_path()),
+            _ => None,
+        }
+    })
 }
 
 /// `tandem recover IN OUT`: the summary, and how many messages were kept.

@@ -53,7 +53,7 @@ pub struct ReplayArgs {
 fn read_override(p: &Option<PathBuf>) -> Result<Option<ConfigOverride>> {
     p.as_ref()
         .map(|p| {
-            tandem_recording::scene_file::read_text(p)
+            tandem_recording::read_text(p)
                 .map(|text| ConfigOverride::new(p.display().to_string(), text))
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
@@ -77,6 +77,10 @@ pub fn replay_cmd(a: &ReplayArgs) -> Result<(String, bool)> {
         )?;
         let mut text = rep.to_markdown();
         write_report(a.report.as_deref(), &text, &rep)?;
+        if rep.damage.is_some() {
+            let hint = crate::record_tools::recover_hint(&a.inputs[0]);
+            text.push_str(&format!("The recording is damaged; {hint}.\n"));
+        }
         if let Some(o) = &a.out {
             text.push_str(&format!("\nreplayed session written to {}\n", o.display()));
         }

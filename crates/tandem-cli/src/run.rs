@@ -13,8 +13,8 @@ use tandem_device::web::{
 };
 use tandem_device::{ControlPose, TrialStart};
 use tandem_model::{EnvironmentModel, Scene};
+use tandem_recording::BuildStamp;
 use tandem_recording::EndReason;
-use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
 #[cfg(feature = "viewer")]
 use tandem_session::runner::TickSink;
@@ -86,7 +86,7 @@ pub fn config_with(over: Option<(&str, &str)>, rate: Option<f64>) -> Result<Sess
 pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConfig> {
     let text = path
         .map(|p| {
-            tandem_recording::scene_file::read_text(p)
+            tandem_recording::read_text(p)
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()?;
@@ -98,7 +98,7 @@ pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConf
 pub fn load_script(path: Option<&Path>) -> Result<OperatorScript> {
     Ok(match path {
         Some(p) => {
-            let text = tandem_recording::scene_file::read_text(p)
+            let text = tandem_recording::read_text(p)
                 .with_context(|| format!("cannot read script {}", p.display()))?;
             OperatorScript::parse(&p.display().to_string(), &text)?
         }

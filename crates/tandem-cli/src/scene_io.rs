@@ -9,9 +9,9 @@ pub const DEFAULT_SCENE_NAME: &str = "env1.toml";
 /// Its text.
 pub const DEFAULT_SCENE: &str = include_str!("../../../experiments/scenes/env1.toml");
 
-/// Parses a scene file from disk (see [`tandem_recording::scene_file::load_scene`]).
+/// Parses a scene file from disk (see [`tandem_recording::load_scene`]).
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    Ok(tandem_recording::scene_file::load_scene(path)?)
+    Ok(tandem_recording::load_scene(path)?)
 }
 
 /// Parses the built-in default scene.

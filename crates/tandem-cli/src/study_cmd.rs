@@ -378,7 +378,7 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
     let study = Study::load(&a.study)?;
     let variant = match &a.replay_config {
         Some(p) => {
-            let text = tandem_recording::scene_file::read_text(p)
+            let text = tandem_recording::read_text(p)
                 .with_context(|| format!("cannot read {}", p.display()))?;
             let over = tandem_session::ConfigOverride::new(p.display().to_string(), text);
             tandem_session::SessionConfig::default().with_override(&over)?;

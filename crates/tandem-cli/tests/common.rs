@@ -85,7 +85,7 @@ pub fn spawn_listening(cmd: &mut Command, scheme: &str) -> (std::process::Child,
 
 /// The `session_end` metadata of a recording (read to its end).
 pub fn session_end(rec: &Path) -> std::collections::BTreeMap<String, String> {
-    let mut r = tandem_recording::session::SessionReader::open(rec).unwrap();
+    let mut r = tandem_recording::SessionReader::open(rec).unwrap();
     while r.next_tick().unwrap().is_some() {}
     r.raw()
         .metadata()

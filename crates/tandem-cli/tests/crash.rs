@@ -6,9 +6,9 @@ use common::*;
 use std::io::Read;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
-use tandem_recording::session::SessionReader;
-use tandem_recording::ticks::BLOCK_SPAN_NS;
-use tandem_recording::{DEFAULT_CHUNK_INTERVAL_NS, info};
+use tandem_mcap::{DEFAULT_CHUNK_INTERVAL_NS, info};
+use tandem_recording::BLOCK_SPAN_NS;
+use tandem_recording::SessionReader;
 
 /// Starts a real-time recording, reads its status line until session time `until` (s).
 fn start(rec: &std::path::Path, until: f64) -> (std::process::Child, f64) {

@@ -8,7 +8,7 @@ use common::*;
 use std::net::UdpSocket;
 use std::time::Duration;
 use tandem_device::PosePacket;
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 
 #[test]
 fn a_device_clock_in_unix_nanoseconds_gives_a_trial_of_the_full_duration() {

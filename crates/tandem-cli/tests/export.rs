@@ -8,7 +8,7 @@ use common::*;
 
 /// The ticks of a recording, read back by the session reader.
 fn ticks(rec: &std::path::Path) -> u64 {
-    let mut r = tandem_recording::session::SessionReader::open(rec).unwrap();
+    let mut r = tandem_recording::SessionReader::open(rec).unwrap();
     let mut n = 0;
     while r.next_tick().unwrap().is_some() {
         n += 1;

@@ -5,8 +5,8 @@
 mod common;
 use common::*;
 use std::process::Command;
-use tandem_recording::RecordingReader;
-use tandem_recording::session::{SessionReader, topics};
+use tandem_mcap::RecordingReader;
+use tandem_recording::{SessionReader, topics};
 use tandem_session::SessionConfig;
 
 #[test]

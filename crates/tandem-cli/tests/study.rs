@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
 use tandem_session::trial::{SummaryBuilder, TrialSummary};
@@ -71,11 +71,11 @@ fn study_run(study: &Path, rec: &Path, participant: &str, extra: &[&str]) -> std
 /// wall-clock loop timing (`/session/loop`, which differs from run to run): what a re-run of
 /// a simulated trial must reproduce byte for byte.
 fn deterministic_part(path: &Path) -> (Vec<(String, u64, Vec<u8>)>, Vec<String>) {
-    let mut r = tandem_recording::RecordingReader::open(path).unwrap();
+    let mut r = tandem_mcap::RecordingReader::open(path).unwrap();
     let messages = r
         .by_ref()
         .map(|m| m.unwrap())
-        .filter(|m| &*m.topic != tandem_recording::session::topics::SESSION_LOOP)
+        .filter(|m| &*m.topic != tandem_recording::topics::SESSION_LOOP)
         .map(|m| (m.topic.to_string(), m.log_time_ns, m.data))
         .collect();
     let mut rest: Vec<String> = r
@@ -267,7 +267,7 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
             assert_eq!(l["practice"], (i == 0).to_string());
             assert_eq!(info.rate_hz, 100.0);
             assert_eq!(info.config["guidance"], conds[i] == "guided");
-            let meta = tandem_recording::info(&file).unwrap();
+            let meta = tandem_mcap::info(&file).unwrap();
             let session = meta.metadata.iter().find(|m| m.name == "session").unwrap();
             assert_eq!(session.metadata["label.study"], "guide2");
             assert_eq!(session.metadata["label.participant"], *p);

@@ -107,7 +107,7 @@ rate_hz = 100.0
     let first = std::fs::read(pdir.join("01-fast.mcap")).unwrap();
     let second = std::fs::read(pdir.join("02-fast.mcap")).unwrap();
     let partial = std::fs::read(pdir.join("03-slow.mcap")).unwrap();
-    assert!(!tandem_recording::info(pdir.join("03-slow.mcap")).is_ok_and(|i| i.closed_cleanly));
+    assert!(!tandem_mcap::info(pdir.join("03-slow.mcap")).is_ok_and(|i| i.closed_cleanly));
 
     // Re-run: resumes at trial 3, from scratch.
     let out = ok(&tandem()
@@ -141,7 +141,7 @@ rate_hz = 100.0
         partial
     );
     for f in ["03-slow.mcap", "04-slow.mcap"] {
-        let i = tandem_recording::info(pdir.join(f)).unwrap();
+        let i = tandem_mcap::info(pdir.join(f)).unwrap();
         assert!(i.closed_cleanly, "{f}");
     }
     let m = manifest(&mpath);

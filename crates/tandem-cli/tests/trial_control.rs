@@ -108,7 +108,7 @@ fn a_version_1_device_s_buttons_are_only_recorded() {
     let e = session_end(&rec);
     assert_eq!(e["ended_by"], "duration");
     assert_eq!(e["bridge.end_sent"], "0");
-    let mut r = tandem_recording::session::SessionReader::open(&rec).unwrap();
+    let mut r = tandem_recording::SessionReader::open(&rec).unwrap();
     let mut pressed = 0;
     while let Some(t) = r.next_tick().unwrap() {
         pressed += u32::from(t.input.is_some_and(|i| i.buttons == buttons::DONE));

@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use std::process::{Command, Stdio};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 
 #[test]
 fn a_session_over_udp_with_the_example_client_reaches_the_goal_and_drops_bad_packets() {

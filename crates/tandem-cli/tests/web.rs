@@ -11,7 +11,7 @@ use std::net::TcpStream;
 use std::process::Child;
 use std::time::Duration;
 use tandem_device::{GuidancePacket, PosePacket};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
 

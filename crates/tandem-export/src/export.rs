@@ -8,7 +8,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tandem_session::TickOutput;
 use tandem_session::channel::TickDecoder;
 

@@ -11,7 +11,7 @@
 //! - [`export_dir`]: a folder → the same layout of files, all with the same columns, which
 //!   pandas, polars and pyarrow read as one dataset (`pandas.read_parquet(DIR)`).
 //!
-//! Recordings are read through [`tandem_recording::session::SessionReader`] and decoded with
+//! Recordings are read through [`tandem_recording::SessionReader`] and decoded with
 //! [`tandem_session::channel::TickDecoder`] (the scene model rebuilt from the recording's
 //! attachments gives the place). Nothing is held per row: CSV is written row by row, Parquet
 //! in Arrow record batches of [`BATCH_ROWS`] rows, one row group each. A damaged recording

@@ -16,7 +16,7 @@ use std::sync::atomic::AtomicBool;
 use tandem_export::{ExportError, Format, export_dir, export_file};
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{BuildStamp, SessionReader, SessionRecorder};
+use tandem_recording::{BuildStamp, SessionReader, SessionRecorder};
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::channel::TickDecoder;
 use tandem_session::runner::{EndConditions, RecordedInputs, TickSink, run_session};

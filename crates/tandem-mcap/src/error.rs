@@ -115,11 +115,12 @@ pub enum RecordingError {
     },
 
     /// The file is an MCAP file but is damaged (truncated, corrupted, or never closed).
+    /// [`crate::recover`] salvages what can be read; the message says so without naming a
+    /// command, which is the caller's to add.
     #[error(
         "{path}: damaged at byte offset {offset}: {what} ({messages_before} messages read before the damage, last log time {last}); \
-         to salvage everything readable run `tandem recover {in_path} OUT.mcap`",
-        last = fmt_time(*.last_log_time_ns),
-        in_path = .path.display()
+         everything readable can be salvaged into a valid file",
+        last = fmt_time(*.last_log_time_ns)
     )]
     Damaged {
         /// The file.

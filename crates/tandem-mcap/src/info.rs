@@ -93,7 +93,8 @@ struct Acc {
 /// summarizes it.
 ///
 /// A damaged or not cleanly closed file is an error ([`crate::RecordingError::Damaged`]) that
-/// says what is damaged, where, and suggests `tandem recover IN OUT`.
+/// says what is damaged and where, and that the readable part can be salvaged
+/// ([`crate::recover`]).
 pub fn info(path: impl AsRef<Path>) -> Result<RecordingInfo> {
     let path = path.as_ref();
     let mut reader = RecordingReader::open_with(

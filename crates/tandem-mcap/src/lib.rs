@@ -2,8 +2,8 @@
 //!
 //! Writer, streaming reader, recovery and info for MCAP files of JSON messages with JSON
 //! Schemas. Nothing here knows what a session is: the session recording contract (topics,
-//! `/session/info`, attachments, reading back tick by tick) is `tandem-recording`, which
-//! re-exports this crate.
+//! `/session/info`, attachments, reading back tick by tick) is `tandem-recording`, built on
+//! this crate.
 //!
 //! # File layout
 //!
@@ -41,7 +41,7 @@
 //!
 //! The interval is checked by the part of the recorder that owns the file. By default that part
 //! runs on a writer thread ([`RecorderOptions::writer_thread`]): the recording thread serialises
-//! each message into a pooled buffer and enqueues it, or writes a [`stream`] record into the
+//! each message into a pooled buffer and enqueues it, or writes a [`Stream`] record into the
 //! record ring, and message assembly, chunk compression and file writes happen on the
 //! writer thread, which handles the queue in order and decides chunk boundaries on
 //! log times alone, so the file's bytes are those of the inline mode. What a SIGKILL can lose
@@ -67,7 +67,7 @@ mod file_writer;
 mod info;
 mod reader;
 mod recover;
-pub mod stream;
+mod stream;
 mod summary;
 mod writer;
 mod writer_thread;

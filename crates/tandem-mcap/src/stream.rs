@@ -1,16 +1,5 @@
-//! Streams: records that the recording thread hands over as they are, and that an
-//! [`Assembler`] turns into messages where the file is written (on the writer thread when
-//! there is one).
-//!
-//! With a writer thread, a record is written into a ring of [`RING_BYTES`] (a wait-free
-//! single-producer ring, `rtrb`), allocated and written over when the recorder starts; each
-//! command of the writer thread's queue says how much of the ring came before it, so records
-//! keep their place among the recorder's other writes. Handing a record over is writing it
-//! and one atomic store (with [`crate::Recorder::record_with`] the record is made in the ring
-//! itself): no allocation, no lock, no queue command, no page fault. A record
-//! longer than the ring travels in a command, in a `Vec`. The assembler
-//! keeps whatever state its messages need (an open block of ticks, say) and decides when to
-//! write them.
+//! Streams: records handed over raw and assembled into messages where the file is written
+//! ([`Stream`]).
 
 use crate::Result;
 
@@ -39,6 +28,20 @@ pub trait Assembler: Send {
 }
 
 /// A stream of one [`crate::Recorder`] ([`crate::Recorder::add_stream`]).
+///
+/// Streams: records that the recording thread hands over as they are, and that an
+/// [`Assembler`] turns into messages where the file is written (on the writer thread when
+/// there is one).
+///
+/// With a writer thread, a record is written into a ring of [`RING_BYTES`] (a wait-free
+/// single-producer ring, `rtrb`), allocated and written over when the recorder starts; each
+/// command of the writer thread's queue says how much of the ring came before it, so records
+/// keep their place among the recorder's other writes. Handing a record over is writing it
+/// and one atomic store (with [`crate::Recorder::record_with`] the record is made in the ring
+/// itself): no allocation, no lock, no queue command, no page fault. A record
+/// longer than the ring travels in a command, in a `Vec`. The assembler
+/// keeps whatever state its messages need (an open block of ticks, say) and decides when to
+/// write them.
 #[derive(Debug)]
 pub struct Stream {
     pub(crate) recorder_id: u64,

@@ -252,7 +252,7 @@ enum Backend<W: Write + Seek> {
 /// still writes what its streams hold open, the summary and footer (best effort, errors
 /// ignored). By default chunk compression and file writes run on a writer thread
 /// ([`RecorderOptions::writer_thread`]): a write serialises the message into a pooled buffer
-/// and enqueues it, a stream record is written into the record ring ([`crate::stream`]); an
+/// and enqueues it, a stream record is written into the record ring ([`Stream`]); an
 /// error the writer thread meets is returned by a later call.
 pub struct Recorder<W: Write + Seek> {
     id: u64,
@@ -490,7 +490,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     }
 
     /// Adds a stream whose records `assembler` turns into messages, where the file is
-    /// written ([`crate::stream`]). The assembler sees the records in the order of this
+    /// written ([`Stream`]). The assembler sees the records in the order of this
     /// recorder's calls, interleaved with its other writes as they were made.
     pub fn add_stream(&mut self, assembler: Box<dyn Assembler>) -> Result<Stream> {
         match &mut self.backend {

@@ -14,7 +14,7 @@ use std::{hint::black_box, io::Cursor};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use schemars::JsonSchema;
 use serde::Serialize;
-use tandem_recording::{Compression, Recorder, RecorderOptions};
+use tandem_mcap::{Compression, Recorder, RecorderOptions};
 
 #[derive(Serialize, JsonSchema)]
 struct DevicePose {

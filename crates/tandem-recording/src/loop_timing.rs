@@ -9,7 +9,7 @@
 //!
 //! These messages are wall-clock measurements: they differ from run to run and a replay does
 //! not produce them. They are therefore no part of the outputs: the reader keeps them apart
-//! ([`crate::session::RecordedTick::loop_timing`]), the digest and the
+//! ([`crate::RecordedTick::loop_timing`]), the digest and the
 //! replayer's comparison never see them.
 
 use schemars::JsonSchema;

@@ -5,19 +5,19 @@
 //!
 //! The ticks come out exactly as [`SessionReader::next_tick`] gives them, in order, the
 //! error of a damaged tail after every tick before it; only the timing of the reading
-//! changes. Memory is bounded: at most [`BATCHES`] batches of [`BATCH_TICKS`] ticks wait to
+//! changes. Memory is bounded: at most [`READ_AHEAD_BATCHES`] batches of [`READ_AHEAD_BATCH_TICKS`] ticks wait to
 //! be used, as many handed back wait to be refilled, and the reader keeps at most
-//! [`crate::session::REUSED_TICKS`] more for its next blocks.
+//! [`crate::REUSED_TICKS`] more for its next blocks.
 
 use crate::session::{RecordedTick, SessionReader};
 use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use tandem_mcap::RecordingError;
 
 /// Ticks sent to the caller at once.
-pub const BATCH_TICKS: usize = 256;
+pub const READ_AHEAD_BATCH_TICKS: usize = 256;
 
 /// Batches read ahead at most.
-pub const BATCHES: usize = 4;
+pub const READ_AHEAD_BATCHES: usize = 4;
 
 type Batch<T> = Result<Vec<T>, RecordingError>;
 
@@ -56,8 +56,8 @@ impl<T: Send + Default + 'static> ReadAhead<T> {
         reader: SessionReader,
         prepare: impl FnMut(RecordedTick, &mut T) -> RecordedTick + Send + 'static,
     ) -> Self {
-        let (tx, rx) = sync_channel(BATCHES);
-        let (spent_tx, spent_rx) = sync_channel(BATCHES);
+        let (tx, rx) = sync_channel(READ_AHEAD_BATCHES);
+        let (spent_tx, spent_rx) = sync_channel(READ_AHEAD_BATCHES);
         let path = reader.path().to_path_buf();
         let thread = std::thread::Builder::new()
             .name("tandem-read-ahead".into())
@@ -113,10 +113,10 @@ impl<T: Send + Default + 'static> ReadAhead<T> {
     /// thread. Optional: a tick simply dropped is freed on the caller's thread.
     pub fn give_back(&mut self, t: T) {
         if self.spent.capacity() == 0 {
-            self.spent.reserve_exact(BATCH_TICKS);
+            self.spent.reserve_exact(READ_AHEAD_BATCH_TICKS);
         }
         self.spent.push(t);
-        if self.spent.len() < BATCH_TICKS {
+        if self.spent.len() < READ_AHEAD_BATCH_TICKS {
             return;
         }
         let full = std::mem::take(&mut self.spent);
@@ -166,7 +166,7 @@ impl<T: Default> Pool<T> {
     fn batch(&mut self) -> Vec<T> {
         self.batches
             .pop()
-            .unwrap_or_else(|| Vec::with_capacity(BATCH_TICKS))
+            .unwrap_or_else(|| Vec::with_capacity(READ_AHEAD_BATCH_TICKS))
     }
 }
 
@@ -189,7 +189,7 @@ fn read<T: Default>(
                 let used = prepare(t, &mut value);
                 reader.recycle(used);
                 batch.push(value);
-                if batch.len() == BATCH_TICKS {
+                if batch.len() == READ_AHEAD_BATCH_TICKS {
                     let full = std::mem::replace(&mut batch, pool.batch());
                     if tx.send(Ok(full)).is_err() {
                         return;

@@ -1,47 +1,17 @@
-//! The session recording contract: which topics a Tandem session writes, with which schemas,
-//! what its header holds, and how a recording is read back tick by tick.
-//!
-//! | topic | schema | content |
-//! |---|---|---|
-//! | `/session/info` | `tandem.SessionInfo.v1` | once, at time 0: config, seed, scene digest, object, versions |
-//! | `/session/ticks` | `tandem.TickBlock.v2` | every input and output, a block of up to 50 ticks per message ([`crate::ticks`]): what Tandem reads |
-//! | `/device/pose` | `tandem.DevicePose.v1` | mirror: the input of one tick per 100 ms |
-//! | `/plan/topological` | `tandem.TopologicalPlan.v1` | mirror: each new plan: steps, strategies, cost |
-//! | `/plan/geometric` | `tandem.GeometricPlan.v1` | mirror: each new plan: milestones, step paths, trees, random configurations |
-//! | `/guidance/torsor` | `tandem.Guidance.v1` | mirror: one tick per 100 ms |
-//! | `/authority/weight` | `tandem.Authority.v1` | mirror: one tick per 100 ms |
-//! | `/intent/estimate` | `tandem.Intent.v1` | mirror: one tick per 100 ms |
-//! | `/scene/obstacles` | `tandem.Obstacles.v1` | mirror: moving obstacle poses, one tick per 100 ms |
-//! | `/monitor/events` | `tandem.Event.v1` | mirror: each event |
-//! | `/session/loop` | `tandem.LoopTiming.v1` | live runs, once per second of session time: wall-clock tick intervals ([`crate::loop_timing`]) |
-//!
-//! This is schema version 2 ([`SCHEMA_VERSION`]). Version 1 recordings (the goldens) have no
-//! `/session/ticks`: every tick's input and outputs are JSON messages on the channels above,
-//! and [`SessionReader`] reads them as before. The *mirror* channels of version 2 hold the same
-//! JSON at a lower rate, for people and tools; Tandem reads the blocks only.
-//!
-//! The input and output channels, their schemas and their encoding are defined once, in
-//! [`tandem_session::channel`] (the block layout in [`tandem_session::tick_block`]); this
-//! module adds `/session/info` and `/session/loop`. The loop timing is
-//! wall-clock data, outside the output contract: [`SessionReader`] keeps it apart from the
-//! outputs ([`RecordedTick::loop_timing`]), so digests and replays never see it, and
-//! recordings without it (replays, older recordings) read the same.
-//! The scene file (`scene/<name>`) and its meshes (`scene/<mesh path>`) are attachments
-//! ([`SessionHeader`]); the metadata record `session` repeats the key facts, and `session_end`
-//! holds the closing counters. A recording alone is enough to rebuild and replay its session;
-//! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
+//! The session recording contract (the topics, the header, reading back tick by tick): the
+//! crate documentation describes it.
 
 use crate::loop_timing::{LOOP_TIMING_SCHEMA, LOOP_TIMING_TOPIC, LoopTiming};
 use crate::ticks::{TICKS_SCHEMA, TICKS_TOPIC, TickAssembler, TickBlockMsg, TickChannels};
-use crate::{
-    RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Stream, Topic, Untyped,
-};
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::path::Path;
+use tandem_mcap::{
+    RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Stream, Topic, Untyped,
+};
 use tandem_model::Scene;
 use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
 use tandem_session::runner::{BoxError, TickSink};
@@ -51,7 +21,7 @@ use tandem_session::{
 };
 
 /// Version of the session recording layout (bumped with any schema change). Version 2 holds
-/// the ticks in `/session/ticks` blocks ([`crate::ticks`]); version 1 had one JSON message per
+/// the ticks in `/session/ticks` blocks ([`crate::TickBlockMsg`]); version 1 had one JSON message per
 /// channel and tick, and is still read.
 pub const SCHEMA_VERSION: u32 = 2;
 

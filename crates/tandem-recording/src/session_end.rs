@@ -364,7 +364,9 @@ impl SessionEnd {
 
     /// The last `session_end` record among a recording's metadata, read (`None`: the
     /// recording was not closed).
-    pub fn find(metadata: &[crate::MetadataRecord]) -> Option<Result<SessionEnd, SessionEndError>> {
+    pub fn find(
+        metadata: &[tandem_mcap::MetadataRecord],
+    ) -> Option<Result<SessionEnd, SessionEndError>> {
         let m = metadata.iter().rev().find(|m| m.name == SESSION_END)?;
         Some(SessionEnd::from_metadata(&m.metadata))
     }

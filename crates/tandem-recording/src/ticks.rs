@@ -16,7 +16,7 @@
 //!
 //! The recording thread does one thing per tick: it appends the tick's raw record
 //! ([`tandem_session::tick_block::push_raw`]) to a reused buffer and hands a copy to the
-//! recorder's `/session/ticks` stream ([`tandem_mcap::stream`]). Everything else, the mirror
+//! recorder's `/session/ticks` stream ([`tandem_mcap::Stream`]). Everything else, the mirror
 //! messages, the plans and events (their JSON is the record's blobs) and the blocks, is made
 //! by the stream's `TickAssembler` on the writer thread, in the order the ticks came.
 

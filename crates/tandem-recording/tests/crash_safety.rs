@@ -6,7 +6,7 @@
 mod common;
 
 use common::*;
-use tandem_recording::{Recorder, RecorderOptions, RecordingError, RecordingReader, info, recover};
+use tandem_mcap::{Recorder, RecorderOptions, RecordingError, RecordingReader, info, recover};
 
 /// The inline mode: the file is up to date when each call returns, so a copy taken between
 /// calls is what a SIGKILL at that point leaves. The writer thread writes the same bytes

@@ -7,9 +7,7 @@ mod common;
 use std::path::Path;
 
 use common::*;
-use tandem_recording::{
-    Compression, RecorderOptions, RecordingError, RecordingReader, info, recover,
-};
+use tandem_mcap::{Compression, RecorderOptions, RecordingError, RecordingReader, info, recover};
 
 type Msg = (u64, String, Vec<u8>);
 
@@ -93,10 +91,13 @@ fn truncation(compression: Option<Compression>, name: &str) {
                 assert!(err.is_damage(), "cut at {cut}: {msg}");
                 assert!(msg.contains("byte offset"), "{msg}");
             }
-            // info refuses and points at recover.
-            let ie = info(&cut_path).unwrap_err().to_string();
+            // info refuses: the file is damaged (the CLI adds the `tandem recover` command).
+            let ie = info(&cut_path).unwrap_err();
             if cut > 0 {
-                assert!(ie.contains("tandem recover"), "cut at {cut}: {ie}");
+                assert!(
+                    matches!(ie, RecordingError::Damaged { .. }),
+                    "cut at {cut}: {ie}"
+                );
             }
         }
 
@@ -316,7 +317,7 @@ fn inputs_the_fuzzers_crashed_on_are_errors_not_panics() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         n += 1;
-        if let Ok(mut r) = tandem_recording::session::SessionReader::open(&path) {
+        if let Ok(mut r) = tandem_recording::SessionReader::open(&path) {
             let mut ticks = 0;
             while let Ok(Some(_)) = r.next_tick() {
                 ticks += 1;

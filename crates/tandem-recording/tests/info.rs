@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use tandem_recording::{RecorderOptions, info};
+use tandem_mcap::{RecorderOptions, RecordingError, info};
 
 #[test]
 fn info_reports_everything() {
@@ -59,17 +59,19 @@ fn info_reports_everything() {
 }
 
 #[test]
-fn info_on_damaged_file_says_what_and_suggests_recover() {
+fn info_on_damaged_file_says_what_and_that_it_can_be_salvaged() {
     let dir = tmp_dir("info_damaged");
     let path = dir.join("session.mcap");
     write_session(&path, 500, RecorderOptions::new());
     let bytes = std::fs::read(&path).unwrap();
     let cut = dir.join("cut.mcap");
     std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
-    let e = info(&cut).unwrap_err().to_string();
+    let err = info(&cut).unwrap_err();
+    assert!(matches!(err, RecordingError::Damaged { .. }), "{err}");
+    let e = err.to_string();
     println!("{e}");
     assert!(
-        e.contains("cut.mcap") && e.contains("byte offset") && e.contains("tandem recover"),
+        e.contains("cut.mcap") && e.contains("byte offset") && e.contains("can be salvaged"),
         "{e}"
     );
 }
@@ -99,14 +101,14 @@ fn a_session_info_without_or_with_another_schema_version_says_which() {
     let dir = tmp_dir("info-schema");
     let path = dir.join("r.mcap");
     write_info_only(&path, r#"{"tandem_version": "0.1.0"}"#);
-    let e = tandem_recording::session::SessionReader::open(&path)
+    let e = tandem_recording::SessionReader::open(&path)
         .err()
         .unwrap()
         .to_string();
     assert!(e.contains("no schema_version"), "{e}");
     assert!(!e.contains('?'), "{e}");
     write_info_only(&path, r#"{"schema_version": 99}"#);
-    let e = tandem_recording::session::SessionReader::open(&path)
+    let e = tandem_recording::SessionReader::open(&path)
         .err()
         .unwrap()
         .to_string();

@@ -7,7 +7,7 @@ mod common;
 use std::process::Command;
 
 use common::*;
-use tandem_recording::{Compression, RecorderOptions};
+use tandem_mcap::{Compression, RecorderOptions};
 
 #[test]
 fn sample_file_passes_python_reader() {

@@ -6,9 +6,7 @@ mod common;
 use std::collections::BTreeMap;
 
 use common::*;
-use tandem_recording::{
-    Compression, Recorder, RecorderOptions, RecordingError, RecordingReader, info,
-};
+use tandem_mcap::{Compression, Recorder, RecorderOptions, RecordingError, RecordingReader, info};
 
 fn roundtrip_with(compression: Option<Compression>, name: &str) {
     let dir = tmp_dir(name);
@@ -229,7 +227,7 @@ fn empty_recording_is_valid() {
 
 #[test]
 fn attachments_and_metadata_by_summary_index() {
-    use tandem_recording::read_attachments_and_metadata;
+    use tandem_mcap::read_attachments_and_metadata;
     let dir = tmp_dir("by_index");
     let path = dir.join("s.mcap");
     let mut rec = Recorder::create(&path, RecorderOptions::new()).unwrap();

@@ -1,4 +1,4 @@
-//! Streams (`tandem_mcap::stream`): records reach their assembler whole and in the order of
+//! Streams (`tandem_mcap::Stream`): records reach their assembler whole and in the order of
 //! the recorder's calls, interleaved with its other writes, whether they wrap around the
 //! writer thread's ring or are longer than it; the writer thread writes the bytes the inline
 //! mode writes; what an assembler holds back is written at the end, even when the recorder is
@@ -9,7 +9,7 @@ mod common;
 
 use common::*;
 use std::io::Cursor;
-use tandem_recording::{
+use tandem_mcap::{
     Assembler, MessageSink, RING_BYTES, Recorder, RecorderOptions, RecordingError, RecordingReader,
     Stream,
 };

@@ -12,11 +12,11 @@
 mod common;
 
 use std::path::Path;
-use tandem_recording::read_ahead::{self, ReadAhead};
-use tandem_recording::session::{
+use tandem_recording::BLOCK_TICKS;
+use tandem_recording::ReadAhead;
+use tandem_recording::{
     RecordedTick, SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
 };
-use tandem_recording::ticks::BLOCK_TICKS;
 use tandem_recording::{RecorderOptions, RecordingError};
 use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::io::*;
@@ -177,7 +177,7 @@ fn recorded_ticks_read_back_bit_for_bit_from_the_blocks() {
 
     // The mirror: one pose per 100 ms; every event and plan; blocks of at most 50 ticks.
     // Each mirror message is the JSON of its channel's message at its tick.
-    let mut r = tandem_recording::RecordingReader::open(&path).unwrap();
+    let mut r = tandem_mcap::RecordingReader::open(&path).unwrap();
     let mut counts = std::collections::BTreeMap::<String, u64>::new();
     for m in r.by_ref() {
         let m = m.unwrap();
@@ -221,7 +221,7 @@ fn blocks_made_on_the_writer_thread_give_the_inline_bytes() {
 #[test]
 fn a_session_that_wraps_the_record_ring_gives_the_inline_bytes() {
     let one = tandem_session::tick_block::raw_len_without_blobs(&tick(1).1).unwrap();
-    let ticks = (tandem_recording::RING_BYTES / one * 3 / 2) as u64;
+    let ticks = (tandem_mcap::RING_BYTES / one * 3 / 2) as u64;
     let d = common::tmp_dir("ticks-wrap");
     let (a, b) = (d.join("thread.mcap"), d.join("inline.mcap"));
     record_ticks(&a, RecorderOptions::new().writer_thread(true), ticks);
@@ -317,7 +317,7 @@ fn reading_ahead_gives_the_readers_ticks_and_errors() {
 /// a reader gives them (as text: the recorded NaN inputs are not equal to themselves).
 fn long_recording(name: &str) -> (std::path::PathBuf, Vec<String>) {
     let path = common::tmp_dir(name).join("s.mcap");
-    let n = 20 * read_ahead::BATCH_TICKS as u64 + 7;
+    let n = 20 * tandem_recording::READ_AHEAD_BATCH_TICKS as u64 + 7;
     record_ticks(&path, RecorderOptions::new(), n);
     let mut r = SessionReader::open(&path).unwrap();
     let direct: Vec<String> = sequence(|| r.next_tick())

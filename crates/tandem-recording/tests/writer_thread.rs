@@ -6,7 +6,7 @@ mod common;
 
 use common::*;
 use std::io::{Cursor, Seek, SeekFrom, Write};
-use tandem_recording::{Recorder, RecorderOptions, RecordingError, RecordingReader, info};
+use tandem_mcap::{Recorder, RecorderOptions, RecordingError, RecordingReader, info};
 
 /// Records the same calls as `write_session` into memory, in the given mode.
 fn session_bytes(options: RecorderOptions, ticks: u64) -> Vec<u8> {
@@ -36,8 +36,8 @@ fn session_bytes(options: RecorderOptions, ticks: u64) -> Vec<u8> {
 #[test]
 fn threaded_and_inline_recorders_write_the_same_bytes() {
     for (interval, compression) in [
-        (250_000_000, Some(tandem_recording::Compression::Zstd)),
-        (20_000_000, Some(tandem_recording::Compression::Lz4)),
+        (250_000_000, Some(tandem_mcap::Compression::Zstd)),
+        (20_000_000, Some(tandem_mcap::Compression::Lz4)),
         (1_000_000, None),
     ] {
         let opts = RecorderOptions::new()

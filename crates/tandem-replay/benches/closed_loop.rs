@@ -19,7 +19,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::SessionRecorder;
+use tandem_recording::SessionRecorder;
 use tandem_replay::closed_loop::{ClosedLoopOptions, closed_loop_file};
 use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};

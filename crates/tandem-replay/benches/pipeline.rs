@@ -17,7 +17,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::SessionRecorder;
+use tandem_recording::SessionRecorder;
 use tandem_session::tick_block;
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 

@@ -541,7 +541,7 @@ fn replay_row(index: usize, path: &Path, config_override: Option<&ConfigOverride
             row.max_force_difference_n = r
                 .channels
                 .iter()
-                .find(|c| c.topic == tandem_recording::session::topics::GUIDANCE)
+                .find(|c| c.topic == tandem_recording::topics::GUIDANCE)
                 .and_then(|c| c.max_difference)
                 .unwrap_or(0.0);
             row.digest = r.replayed_digest;

@@ -28,9 +28,9 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
-use tandem_recording::loop_timing::{HIST_BINS, IntervalHistogram, LoopTiming};
-use tandem_recording::session::{RecordedTick, SessionReader, topics};
 use tandem_recording::{BridgeCounters, EndReason, RecordingError, SessionEnd};
+use tandem_recording::{HIST_BINS, IntervalHistogram, LoopTiming};
+use tandem_recording::{RecordedTick, SessionReader, topics};
 
 /// The default minimum rate, as a fraction of the recording's nominal rate.
 pub const DEFAULT_MIN_RATE_FRACTION: f64 = 0.95;

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tandem_session::TickOutput;
 use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::{ConfigOverride, SessionConfig, TickInput};
@@ -44,7 +44,7 @@ pub struct FitReport {
 /// A recording opened for a fit: its reader, info, model and recorded configuration.
 pub(crate) struct Opened {
     pub reader: SessionReader,
-    pub info: tandem_recording::session::SessionInfo,
+    pub info: tandem_recording::SessionInfo,
     pub model: Arc<EnvironmentModel>,
     pub config: SessionConfig,
 }

@@ -4,8 +4,8 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, SessionEnd};
+use tandem_recording::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
 use tandem_replay::doctor::{CheckStatus, Thresholds, diagnose};
 
 /// A recording without ticks closed with `end`.

@@ -3,7 +3,7 @@
 //! [`SessionRun`] is what `tandem run`, `tandem study run` and the demo share: from a
 //! [`RunSpec`] (scene and model, object, seed, configuration, device, end conditions, labels)
 //! it builds the stack and the device, opens the recording with its header
-//! ([`tandem_recording::session::SessionHeader`]), runs the session loop of
+//! ([`tandem_recording::SessionHeader`]), runs the session loop of
 //! [`tandem_session::runner`] with the recorder, the caller's extra sinks (e.g. a live viewer)
 //! and the [`StatusLine`], and closes the recording with the `session_end` counters. The
 //! recorder times the loop on the wall clock ([`LoopTimer`], [`TimedRecorder`]) and records
@@ -29,8 +29,8 @@ use std::sync::atomic::AtomicBool;
 use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
 use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
-use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, RecordingError, SessionEnd};
+use tandem_recording::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
 use tandem_session::operator::OperatorError;
 use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
 use tandem_session::{

@@ -11,8 +11,8 @@ use std::ops::ControlFlow;
 use std::time::Instant;
 use tandem_device::web::RoundTrips;
 use tandem_recording::RecordingError;
-use tandem_recording::loop_timing::{HIST_BINS, IntervalHistogram, LoopTiming};
-use tandem_recording::session::SessionRecorder;
+use tandem_recording::SessionRecorder;
+use tandem_recording::{HIST_BINS, IntervalHistogram, LoopTiming};
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 
@@ -259,7 +259,7 @@ mod tests {
         assert!((w[1].lag_s - 0.029).abs() < 1e-9, "the lag stays");
         assert!(
             !w.iter()
-                .any(|m| m.intervals.len() != tandem_recording::loop_timing::HIST_BINS)
+                .any(|m| m.intervals.len() != tandem_recording::HIST_BINS)
         );
     }
 

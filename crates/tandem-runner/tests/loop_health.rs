@@ -11,7 +11,7 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_recording::session::{BuildStamp, SessionReader};
+use tandem_recording::{BuildStamp, SessionReader};
 use tandem_replay::doctor::{DoctorReport, Thresholds, diagnose};
 use tandem_runner::{DeviceSpec, RunSpec, SessionRun};
 use tandem_session::runner::{BoxError, TickSink};
@@ -173,9 +173,9 @@ fn an_unpaced_run_is_timed_but_not_judged_on_its_rate() {
 
 #[test]
 fn a_loop_timing_message_with_the_wrong_bins_is_an_error_naming_file_and_tick() {
+    use tandem_recording::LoopTiming;
     use tandem_recording::RecorderOptions;
-    use tandem_recording::loop_timing::LoopTiming;
-    use tandem_recording::session::{SessionHeader, SessionRecorder, SessionSetup};
+    use tandem_recording::{SessionHeader, SessionRecorder, SessionSetup};
     let s = spec(tmp("bad-bins.mcap"), true);
     let header = SessionHeader::new(&SessionSetup {
         scene: &s.scene,

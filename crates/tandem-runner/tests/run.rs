@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_recording::session::{BuildStamp, SessionReader};
+use tandem_recording::{BuildStamp, SessionReader};
 use tandem_runner::{DeviceSpec, RunSpec, run};
 use tandem_session::{OperatorScript, SessionConfig};
 

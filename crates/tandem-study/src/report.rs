@@ -19,7 +19,7 @@ use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::PoisonError;
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tandem_replay::ReplayOptions;
 use tandem_report::{MeanCi, Paired};
 use tandem_session::channel::TickDecoder;

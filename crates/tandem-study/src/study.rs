@@ -8,7 +8,7 @@ use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use tandem_device::web::Coupling;
 use tandem_model::Location;
-use tandem_recording::scene_file;
+use tandem_recording::{SceneFileError, load_scene, read_text};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
 use thiserror::Error;
 use toml::Spanned;
@@ -26,7 +26,7 @@ pub enum StudyError {
     },
     /// The study file could not be read (missing, not a regular file, too large, not UTF-8).
     #[error(transparent)]
-    File(#[from] scene_file::SceneFileError),
+    File(#[from] SceneFileError),
     /// A participant id is not accepted by the study.
     #[error("{0}")]
     Participant(String),
@@ -174,7 +174,7 @@ pub fn is_safe_name(s: &str) -> bool {
 impl Study {
     /// Reads and validates a study file (scenes, objects and scripts included).
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let text = scene_file::read_text(path)?;
+        let text = read_text(path)?;
         let base = path.parent().unwrap_or(Path::new("."));
         Study::parse(&path.display().to_string(), &text, base, path)
     }
@@ -264,7 +264,7 @@ impl Study {
                 ));
             }
             let scene_path = base.join(c.scene.get_ref());
-            let scene = scene_file::load_scene(&scene_path).map_err(|e| {
+            let scene = load_scene(&scene_path).map_err(|e| {
                 invalid(
                     c.scene.span(),
                     format!("condition '{cname}': scene '{}': {e}", c.scene.get_ref()),
@@ -289,7 +289,7 @@ impl Study {
             let script = match &c.script {
                 Some(s) => {
                     let p = base.join(s.get_ref());
-                    let t = scene_file::read_text(&p).map_err(|e| {
+                    let t = read_text(&p).map_err(|e| {
                         invalid(s.span(), format!("condition '{cname}': script: {e}"))
                     })?;
                     OperatorScript::parse(&p.display().to_string(), &t).map_err(|e| {

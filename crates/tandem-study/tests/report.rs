@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::BuildStamp;
+use tandem_recording::BuildStamp;
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
 use tandem_session::trial::TrialSummary;
@@ -50,7 +50,7 @@ fn write_study(dir: &Path) -> PathBuf {
 /// Records trial `p` of the study to `file` with the simulated operator.
 fn record(study: &Study, p: &PlannedTrial, file: &Path) -> tandem_runner::RunReport {
     let cond = study.condition(&p.condition).unwrap();
-    let scene = tandem_recording::scene_file::load_scene(&cond.scene).unwrap();
+    let scene = tandem_recording::load_scene(&cond.scene).unwrap();
     let model = Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap());
     let script_path = cond.script.as_ref().unwrap();
     let script = OperatorScript::parse(

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::BuildStamp;
+use tandem_recording::BuildStamp;
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
 use tandem_study::manifest::{self, Manifest, TrialRecord, TrialStatus};
@@ -70,7 +70,7 @@ fn run_participant(study: &Study, root: &Path) {
             .iter()
             .find(|c| c.name == p.condition)
             .unwrap();
-        let scene = tandem_recording::scene_file::load_scene(&cond.scene).unwrap();
+        let scene = tandem_recording::load_scene(&cond.scene).unwrap();
         let model =
             Arc::new(EnvironmentModel::build(scene.clone(), &BuildOptions::default()).unwrap());
         let script_path = cond.script.as_ref().unwrap();

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
+use tandem_recording::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
 use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{OperatorScript, SessionConfig};
 

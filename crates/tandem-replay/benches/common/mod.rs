@@ -1,7 +1,7 @@
 //! What the replay benches share.
 
 use tandem_model::Scene;
-use tandem_recording::session::{SCHEMA_VERSION, SessionInfo};
+use tandem_recording::{SCHEMA_VERSION, SessionInfo};
 use tandem_session::{OperatorScript, SessionConfig};
 
 /// The session header of a bench trial of the simulated operator with `script`, in `scene`
