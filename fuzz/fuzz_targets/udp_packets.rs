@@ -5,7 +5,7 @@
 use libfuzzer_sys::fuzz_target;
 use std::net::SocketAddr;
 use tandem_device::PosePacket;
-use tandem_device::udp::{PacketFilter, RESYNC_AFTER, Received};
+use tandem_device::{PacketFilter, RESYNC_AFTER, Received};
 
 fuzz_target!(|data: &[u8]| {
     let peers: [SocketAddr; 2] = [

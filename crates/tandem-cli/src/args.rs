@@ -57,10 +57,10 @@ pub struct DeviceArgs {
     #[arg(long, value_enum, default_value = "pseudo-haptic")]
     pub coupling: CouplingArg,
     /// Pseudo-haptic gain, (m/s)/N (device web).
-    #[arg(long, default_value_t = tandem_device::web::DEFAULT_COUPLING_GAIN)]
+    #[arg(long, default_value_t = tandem_device::DEFAULT_COUPLING_GAIN)]
     pub coupling_gain: f64,
     /// Rotational pseudo-haptic gain, (rad/s)/(N·m) (device web).
-    #[arg(long, default_value_t = tandem_device::web::DEFAULT_COUPLING_GAIN_ROT)]
+    #[arg(long, default_value_t = tandem_device::DEFAULT_COUPLING_GAIN_ROT)]
     pub coupling_gain_rot: f64,
     /// Hide the places and the planned path on the page by default (device web; the
     /// experimenter can still switch them on there).
@@ -77,11 +77,11 @@ pub enum CouplingArg {
     None,
 }
 
-impl From<CouplingArg> for tandem_device::web::Coupling {
+impl From<CouplingArg> for tandem_device::Coupling {
     fn from(c: CouplingArg) -> Self {
         match c {
-            CouplingArg::PseudoHaptic => tandem_device::web::Coupling::PseudoHaptic,
-            CouplingArg::None => tandem_device::web::Coupling::None,
+            CouplingArg::PseudoHaptic => tandem_device::Coupling::PseudoHaptic,
+            CouplingArg::None => tandem_device::Coupling::None,
         }
     }
 }

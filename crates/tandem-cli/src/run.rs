@@ -8,10 +8,8 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tandem_device::web::{
-    Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation,
-};
 use tandem_device::{ControlPose, TrialStart};
+use tandem_device::{Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::BuildStamp;
 use tandem_recording::EndReason;
@@ -222,7 +220,7 @@ pub fn udp_trial(t: &TrialContext<'_>) -> Result<TrialStart> {
     })?;
     let at = &t.at;
     Ok(TrialStart {
-        protocol: tandem_device::trial_control::CONTROL_VERSION,
+        protocol: tandem_device::CONTROL_VERSION,
         study: at.study.clone(),
         participant: at.participant.clone(),
         trial: at.index,

@@ -13,7 +13,7 @@ use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use tandem_device::web::{DEFAULT_INPUT_RATE_HZ, WebStation};
+use tandem_device::{DEFAULT_INPUT_RATE_HZ, WebStation};
 use tandem_runner::{RunReport, RunSpec};
 use tandem_study::study_runner::BoxError;
 use tandem_study::{

@@ -126,7 +126,7 @@ impl Dev {
     /// would while the experimenter prepares the trial); anything else that arrives (the
     /// repeats of the trial before's end message) is skipped.
     pub fn hello(&self) -> tandem_device::TrialStart {
-        use tandem_device::trial_control::{TRIAL_MAGIC, decode_control, encode_hello};
+        use tandem_device::{TRIAL_MAGIC, decode_control, encode_hello};
         let wait = std::time::Duration::from_millis(50);
         self.sock.set_read_timeout(Some(wait)).unwrap();
         let deadline = std::time::Instant::now() + std::time::Duration::from_secs(20);
@@ -172,7 +172,7 @@ impl Dev {
     pub fn answer(&self) -> Result<tandem_device::GuidancePacket, tandem_device::TrialEnd> {
         loop {
             let msg = self.recv();
-            if msg.starts_with(&tandem_device::trial_control::TRIAL_MAGIC) {
+            if msg.starts_with(&tandem_device::TRIAL_MAGIC) {
                 continue;
             }
             return match tandem_device::GuidancePacket::decode(&msg) {
@@ -183,11 +183,7 @@ impl Dev {
     }
 
     pub fn end_of(&self, msg: &[u8]) -> tandem_device::TrialEnd {
-        let body = tandem_device::trial_control::decode_control(
-            msg,
-            tandem_device::trial_control::END_MAGIC,
-        )
-        .unwrap();
+        let body = tandem_device::decode_control(msg, tandem_device::END_MAGIC).unwrap();
         serde_json::from_slice(body).unwrap()
     }
 }

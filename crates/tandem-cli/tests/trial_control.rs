@@ -7,7 +7,7 @@
 mod common;
 use common::*;
 use std::process::Child;
-use tandem_device::trial_control::buttons;
+use tandem_device::buttons;
 
 fn start_run(rec: &std::path::Path, extra: &[&str]) -> (Child, String) {
     let mut cmd = tandem();

@@ -10,7 +10,7 @@ mod common;
 use common::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use tandem_device::trial_control::buttons;
+use tandem_device::buttons;
 
 fn write_study(dir: &Path) -> PathBuf {
     let scene = repo().join("experiments/scenes/env1.toml");

@@ -14,7 +14,7 @@ use tandem_session::runner::{BoxError, Device, DeviceEnd, DeviceInput, EndReason
 use tandem_session::{TickInput, TickOutput};
 
 /// How long a receive waits before the loop looks at its interrupt flag again.
-pub const POLL: Duration = Duration::from_millis(50);
+pub const RECEIVE_POLL: Duration = Duration::from_millis(50);
 
 /// After the first pose, the session ends (`device-silent`) when nothing arrives this long.
 pub const SILENCE: Duration = Duration::from_secs(10);
@@ -192,7 +192,7 @@ impl Device for UdpDevice {
         if let Some(end) = self.control.pending.take() {
             return Ok(DeviceInput::Participant(end));
         }
-        Ok(match self.bridge.recv(POLL)? {
+        Ok(match self.bridge.recv(RECEIVE_POLL)? {
             Received::Timeout if self.tick > 0 && self.last_rx.elapsed() > SILENCE => {
                 DeviceInput::Ended(DeviceEnd::Silent)
             }

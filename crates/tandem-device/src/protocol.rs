@@ -37,7 +37,7 @@ pub const POSE_MAGIC: [u8; 4] = *b"TDMP";
 /// Magic of a guidance packet.
 pub const GUIDANCE_MAGIC: [u8; 4] = *b"TDMG";
 /// Protocol version.
-pub const VERSION: u8 = 1;
+pub const PROTOCOL_VERSION: u8 = 1;
 /// Size of a pose packet.
 pub const POSE_PACKET_LEN: usize = 84;
 /// Size of a guidance packet.
@@ -58,7 +58,7 @@ pub enum ProtocolError {
     #[error("bad magic {0:02x?}")]
     Magic([u8; 4]),
     /// Unsupported version.
-    #[error("unsupported protocol version {0} (this Tandem speaks {VERSION})")]
+    #[error("unsupported protocol version {0} (this Tandem speaks {PROTOCOL_VERSION})")]
     Version(u8),
     /// Checksum mismatch.
     #[error("CRC mismatch: packet says {stated:08x}, contents give {computed:08x}")]
@@ -143,7 +143,7 @@ fn check_frame(buf: &[u8], len: usize, magic: [u8; 4]) -> Result<(), ProtocolErr
     if m != magic {
         return Err(ProtocolError::Magic(m));
     }
-    if buf[4] != VERSION {
+    if buf[4] != PROTOCOL_VERSION {
         return Err(ProtocolError::Version(buf[4]));
     }
     let stated = get_u32(buf, len - 4);
@@ -159,7 +159,7 @@ impl PosePacket {
     pub fn encode(&self) -> [u8; POSE_PACKET_LEN] {
         let mut b = [0u8; POSE_PACKET_LEN];
         b[0..4].copy_from_slice(&POSE_MAGIC);
-        b[4] = VERSION;
+        b[4] = PROTOCOL_VERSION;
         b[8..12].copy_from_slice(&self.seq.to_le_bytes());
         b[12..20].copy_from_slice(&self.timestamp_ns.to_le_bytes());
         put_f64s(&mut b, 20, &self.position);
@@ -203,7 +203,7 @@ impl GuidancePacket {
     pub fn encode(&self) -> [u8; GUIDANCE_PACKET_LEN] {
         let mut b = [0u8; GUIDANCE_PACKET_LEN];
         b[0..4].copy_from_slice(&GUIDANCE_MAGIC);
-        b[4] = VERSION;
+        b[4] = PROTOCOL_VERSION;
         b[5] = u8::from(self.goal_reached) | (u8::from(self.input_rejected) << 1);
         b[8..12].copy_from_slice(&self.seq.to_le_bytes());
         b[12..20].copy_from_slice(&self.timestamp_ns.to_le_bytes());

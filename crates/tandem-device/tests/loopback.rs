@@ -3,7 +3,7 @@
 
 use std::net::UdpSocket;
 use std::time::Duration;
-use tandem_device::udp::{DropReason, Received};
+use tandem_device::{DropReason, Received};
 use tandem_device::{GuidancePacket, PosePacket, UdpBridge};
 
 fn pose(seq: u32, t: u64) -> PosePacket {
@@ -147,7 +147,7 @@ fn a_poisoned_sequence_number_does_not_lock_the_device_out() {
     assert!(matches!(r[0], Received::Pose(_)));
     let r = feed(&mut bridge, &dev, &stream(15, 1_007_000_000, 20));
     let k = first_pose(&r).expect("the sane stream is taken back");
-    assert_eq!(k + 1, tandem_device::udp::RESYNC_AFTER as usize);
+    assert_eq!(k + 1, tandem_device::RESYNC_AFTER as usize);
     assert!(r[k..].iter().all(|x| matches!(x, Received::Pose(_))));
     assert_eq!(bridge.stats().resynced, 1);
 }
@@ -171,13 +171,13 @@ fn a_poisoned_or_jumping_timestamp_does_not_lock_the_device_out() {
     let r = feed(&mut bridge, &dev, &stream(5, 1_004_000_000, 12));
     assert_eq!(
         first_pose(&r),
-        Some(tandem_device::udp::RESYNC_AFTER as usize - 1)
+        Some(tandem_device::RESYNC_AFTER as usize - 1)
     );
     // A clock that jumps back 0.3 s and goes on from there is taken too.
     let r = feed(&mut bridge, &dev, &stream(17, 716_000_000, 12));
     assert_eq!(
         first_pose(&r),
-        Some(tandem_device::udp::RESYNC_AFTER as usize - 1)
+        Some(tandem_device::RESYNC_AFTER as usize - 1)
     );
     assert_eq!(bridge.stats().resynced, 2);
     // Stray out-of-order packets alone never take over.

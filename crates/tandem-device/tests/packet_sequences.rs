@@ -9,7 +9,7 @@
 
 use std::net::SocketAddr;
 use tandem_device::PosePacket;
-use tandem_device::udp::{PacketFilter, RESYNC_AFTER, Received};
+use tandem_device::{PacketFilter, RESYNC_AFTER, Received};
 
 /// splitmix64: a small seeded generator (the test needs no crate for it).
 struct Rng(u64);

@@ -4,7 +4,7 @@
 
 use std::net::SocketAddr;
 use tandem_device::PosePacket;
-use tandem_device::udp::{PacketFilter, RESYNC_AFTER, Received};
+use tandem_device::{PacketFilter, RESYNC_AFTER, Received};
 
 fn packet(seq: u32, t_ms: u64) -> Vec<u8> {
     PosePacket {

@@ -7,7 +7,7 @@ use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use tandem_device::web::{
+use tandem_device::{
     Coupling, EVENT_QUEUE, MAX_MESSAGE, SceneView, TrialInfo, WebDevice, WebStation,
 };
 use tandem_device::{GuidancePacket, PosePacket};

@@ -26,7 +26,7 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
+use tandem_device::{RoundTrips, TrialInfo, WebDevice, WebStation};
 use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, RecordingError, SessionEnd};
@@ -147,7 +147,7 @@ pub enum RunError {
     },
     /// The trial message for the device cannot be made.
     #[error(transparent)]
-    Trial(#[from] tandem_device::trial_control::ControlError),
+    Trial(#[from] tandem_device::ControlError),
     /// The UDP address could not be bound.
     #[error("cannot bind UDP {addr}: {source}")]
     Bind {

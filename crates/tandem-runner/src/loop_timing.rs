@@ -9,7 +9,7 @@
 use std::io::{Seek, Write};
 use std::ops::ControlFlow;
 use std::time::Instant;
-use tandem_device::web::RoundTrips;
+use tandem_device::RoundTrips;
 use tandem_recording::RecordingError;
 use tandem_recording::SessionRecorder;
 use tandem_recording::{HIST_BINS, IntervalHistogram, LoopTiming};

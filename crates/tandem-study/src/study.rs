@@ -6,7 +6,7 @@
 use crate::pattern::Pattern;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
-use tandem_device::web::Coupling;
+use tandem_device::Coupling;
 use tandem_model::Location;
 use tandem_recording::{SceneFileError, load_scene, read_text};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};

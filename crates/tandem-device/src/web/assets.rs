@@ -3,7 +3,7 @@
 include!(concat!(env!("OUT_DIR"), "/web_assets.rs"));
 
 /// The embedded file at URL path `path` (`/` is `index.html`) and its content type.
-pub fn asset(path: &str) -> Option<(&'static [u8], &'static str)> {
+pub fn page_asset(path: &str) -> Option<(&'static [u8], &'static str)> {
     let rel = path.trim_start_matches('/');
     let rel = if rel.is_empty() { "index.html" } else { rel };
     let i = ASSETS.binary_search_by(|(p, _)| (*p).cmp(rel)).ok()?;

@@ -8,7 +8,7 @@
 //! `device-silent`; before Ready the trial waits for a page to connect again.
 
 use super::messages::{PageMsg, ServerMsg, StateMsg, TrialInfo};
-use super::station::{Event, Outgoing, WebStation};
+use super::station::{Outgoing, StationEvent, WebStation};
 use crate::device::{DeviceClock, guidance_packet, tick_input};
 use crate::protocol::PosePacket;
 use crate::trial_control::ButtonWatch;
@@ -126,14 +126,14 @@ impl WebDevice {
         }
     }
 
-    fn on_event(&mut self, e: Event) -> DeviceInput {
+    fn on_event(&mut self, e: StationEvent) -> DeviceInput {
         match e {
-            Event::Page { conn, msg } => self.on_page(conn, msg),
-            Event::Closed { conn } if self.driver.is_some_and(|(c, _)| c == conn) => {
+            StationEvent::Page { conn, msg } => self.on_page(conn, msg),
+            StationEvent::Closed { conn } if self.driver.is_some_and(|(c, _)| c == conn) => {
                 DeviceInput::Ended(DeviceEnd::Silent)
             }
-            Event::Closed { .. } => DeviceInput::Idle,
-            Event::Frame { conn, bytes } => match self.driver {
+            StationEvent::Closed { .. } => DeviceInput::Idle,
+            StationEvent::Frame { conn, bytes } => match self.driver {
                 Some((c, peer)) if c == conn => self.on_frame(&bytes, peer),
                 _ => {
                     self.before_ready += 1;
@@ -223,7 +223,7 @@ impl Device for WebDevice {
         if let Some(end) = self.pending.take() {
             return Ok(DeviceInput::Participant(end));
         }
-        Ok(match self.station.next_event(crate::device::POLL) {
+        Ok(match self.station.next_event(crate::device::RECEIVE_POLL) {
             None => self.on_timeout(),
             Some(e) => self.on_event(e),
         })

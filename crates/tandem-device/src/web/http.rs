@@ -84,7 +84,7 @@ pub fn answer(mut stream: TcpStream, req: &Request) -> io::Result<()> {
     let _ = stream.set_read_timeout(Some(Duration::from_millis(1)));
     let _ = stream.read(&mut sink);
     let (status, ctype, body): (&str, &str, &[u8]) = match req {
-        Request::Get(path) => match assets::asset(path) {
+        Request::Get(path) => match assets::page_asset(path) {
             Some((bytes, ctype)) => ("200 OK", ctype, bytes),
             None => ("404 Not Found", "text/plain; charset=utf-8", b"not found"),
         },

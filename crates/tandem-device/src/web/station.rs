@@ -6,7 +6,7 @@
 //! - a connection reads one request head ([`super::http`]): a file of the page is answered and
 //!   closed; `GET /ws` becomes the **operator** if no page drives the station yet, else it is
 //!   told `refused` and closed;
-//! - the operator's **reader** thread turns its frames into [`Event`]s on a bounded channel
+//! - the operator's **reader** thread turns its frames into [`StationEvent`]s on a bounded channel
 //!   (full: the frame is dropped and counted, so a flooding page can neither grow memory nor
 //!   hold up the session), and its **writer** thread sends what the session hands it
 //!   ([`Outgoing`], also a bounded channel that the session never waits on).
@@ -35,7 +35,7 @@ pub const OUT_QUEUE: usize = 256;
 
 /// What the operator page did, for the session.
 #[derive(Debug)]
-pub enum Event {
+pub enum StationEvent {
     /// A binary frame (a pose packet, or not) from connection `conn`.
     Frame {
         /// Connection.
@@ -117,7 +117,7 @@ struct Published {
 
 struct Shared {
     published: Mutex<Published>,
-    events: SyncSender<Event>,
+    events: SyncSender<StationEvent>,
     next_conn: AtomicU64,
     handling: AtomicUsize,
     counters: Counters,
@@ -128,7 +128,7 @@ struct Shared {
 pub struct WebStation {
     addr: SocketAddr,
     shared: Arc<Shared>,
-    events: Mutex<Receiver<Event>>,
+    events: Mutex<Receiver<StationEvent>>,
 }
 
 impl std::fmt::Debug for WebStation {
@@ -246,7 +246,7 @@ impl WebStation {
     }
 
     /// Waits up to `timeout` for the next event. `None` on time-out.
-    pub fn next_event(&self, timeout: Duration) -> Option<Event> {
+    pub fn next_event(&self, timeout: Duration) -> Option<StationEvent> {
         let rx = self.events.lock().unwrap_or_else(|e| e.into_inner());
         // Disconnected cannot happen (the station holds a sender): like a time-out.
         rx.recv_timeout(timeout).ok()
@@ -270,7 +270,7 @@ impl Shared {
         }
     }
 
-    fn event(&self, e: Event) {
+    fn event(&self, e: StationEvent) {
         if let Err(TrySendError::Full(_)) = self.events.try_send(e) {
             self.counters.flood_dropped.fetch_add(1, Ordering::Relaxed);
         }
@@ -357,7 +357,7 @@ fn handle(mut stream: TcpStream, shared: &Arc<Shared>) -> io::Result<()> {
         }
     }
     let _ = ws.get_ref().shutdown(std::net::Shutdown::Both);
-    shared.event(Event::Closed { conn });
+    shared.event(StationEvent::Closed { conn });
     Ok(())
 }
 
@@ -365,13 +365,13 @@ fn handle(mut stream: TcpStream, shared: &Arc<Shared>) -> io::Result<()> {
 fn read_loop(ws: &mut WebSocket<TcpStream>, conn: u64, shared: &Shared) {
     loop {
         match ws.read() {
-            Ok(Message::Binary(bytes)) => shared.event(Event::Frame { conn, bytes }),
+            Ok(Message::Binary(bytes)) => shared.event(StationEvent::Frame { conn, bytes }),
             Ok(Message::Text(text)) => match serde_json::from_str::<PageMsg>(&text) {
                 Ok(mut msg) => {
                     if let PageMsg::Rtt { samples_ms } = &mut msg {
                         samples_ms.truncate(MAX_RTT_SAMPLES);
                     }
-                    shared.event(Event::Page { conn, msg });
+                    shared.event(StationEvent::Page { conn, msg });
                 }
                 Err(_) => {
                     shared.counters.bad_control.fetch_add(1, Ordering::Relaxed);
