@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use tandem_device::{DEFAULT_INPUT_RATE_HZ, WebStation};
 use tandem_runner::{RunReport, RunSpec};
-use tandem_study::study_runner::BoxError;
+use tandem_study::BoxError;
 use tandem_study::{
     Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunner,
     StudyStop, TrialOutcome, TrialRun, TrialRunner,
@@ -399,16 +399,11 @@ pub fn study_report(a: &StudyReportArgs) -> Result<String> {
         a.recordings.join(&study.id).join(name)
     });
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let options = tandem_study::report::ReportOptions {
+    let options = tandem_study::ReportOptions {
         include_device_failures: a.include_device_failures,
     };
-    let report = tandem_study::report::build_with(
-        &study,
-        &a.recordings,
-        variant.as_ref(),
-        threads,
-        options,
-    )?;
+    let report =
+        tandem_study::build_report_with(&study, &a.recordings, variant.as_ref(), threads, options)?;
     let files = report.write(&out)?;
     let by_condition = report.terminal_summary();
     let mut text = format!(

@@ -249,7 +249,7 @@ fn a_simulated_study_runs_end_to_end_and_its_report_matches_the_recordings() {
             );
             assert_eq!(
                 t["sha256"].as_str().unwrap(),
-                tandem_study::manifest::sha256_hex(&std::fs::read(&file).unwrap())
+                tandem_study::sha256_hex(&std::fs::read(&file).unwrap())
             );
             // Labels in /session/info and in the MCAP `session` metadata.
             let r = SessionReader::open(&file).unwrap();

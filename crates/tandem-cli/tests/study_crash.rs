@@ -149,7 +149,7 @@ rate_hz = 100.0
     let t = m["trials"].as_array().unwrap();
     assert_eq!(t.len(), 4);
     assert!(t.iter().all(|t| t["status"] == "finished"));
-    assert_eq!(t[0]["sha256"], tandem_study::manifest::sha256_hex(&first));
+    assert_eq!(t[0]["sha256"], tandem_study::sha256_hex(&first));
     let disc = m["discarded"].as_array().unwrap();
     assert_eq!(disc.len(), 1);
     assert_eq!(disc[0]["index"], 3);

@@ -274,12 +274,12 @@ pub fn study_status(path: &Path) -> String {
     let (Some(dir), Some(file)) = (path.parent(), path.file_name()) else {
         return String::new();
     };
-    let mpath = dir.join(tandem_study::manifest::FILE_NAME);
+    let mpath = dir.join(tandem_study::MANIFEST_FILE_NAME);
     let Ok(m) = tandem_study::Manifest::load(&mpath) else {
         return String::new();
     };
     let file = file.to_string_lossy();
-    tandem_study::report::recordings(&m)
+    tandem_study::study_recordings(&m)
         .iter()
         .find(|r| r.file == file)
         .map_or("unlisted".to_string(), |r| r.status.as_str().to_string())

@@ -4,7 +4,7 @@
 //! | columns | type | content |
 //! |---|---|---|
 //! | `recording` | text | the recording's path (relative to the exported folder) |
-//! | `status` | text | from the study manifest (`study.json`) beside the recording: `finished`, `redo`, `partial`, `device-failure` (`tandem_study::report::RecordingStatus`); `unlisted` for a recording the manifest does not know, "" outside a study folder |
+//! | `status` | text | from the study manifest (`study.json`) beside the recording: `finished`, `redo`, `partial`, `device-failure` (`tandem_study::RecordingStatus`); `unlisted` for a recording the manifest does not know, "" outside a study folder |
 //! | `device` | text | the recording's device (`/session/info`: `sim`, `udp`, `web`) |
 //! | one per label (`participant`, `condition`…) | text | `/session/info` labels, "" when a recording has none |
 //! | labels `practice`; `trial`, `repetition` | bool; int | typed: null when a recording lacks the label or its value does not parse |

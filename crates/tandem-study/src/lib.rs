@@ -7,28 +7,38 @@
 //!
 //! - [`Study::load`] parses and validates it, with `file:line:column` errors;
 //! - [`Study::sequence`] gives a participant's deterministic trial sequence with seeds;
-//! - [`manifest::Manifest`] is the participant's `study.json`, written atomically;
-//! - [`report::build`] gathers the recordings' metrics (or replays them with a variant) into
-//!   tables and plots; [`trial_results`] adds UXF's one-row-per-trial `trial_results.csv`.
+//! - [`Manifest`] is the participant's `study.json`, written atomically;
+//! - [`build_report`] gathers the recordings' metrics (or replays them with a variant) into
+//!   tables and plots, with UXF's one-row-per-trial `trial_results.csv` beside them
+//!   ([`TRIAL_RESULTS_COLUMNS`], [`block_positions`]).
 //!
 //! - [`StudyRunner`] runs a participant's sequence: resume, crashed and interrupted trials,
 //!   device failures, redos, the manifest's transitions and fsync order; one trial is run by
 //!   a [`TrialRunner`] (`tandem study run` records a session with `tandem run`'s machinery)
 //!   and the experimenter is asked through an [`Operator`].
 
-pub mod manifest;
-pub mod pattern;
-pub mod report;
-pub mod sequence;
-pub mod study;
-pub mod study_runner;
-pub mod trial_results;
+mod manifest;
+mod pattern;
+mod report;
+mod sequence;
+mod study;
+mod study_runner;
+mod trial_results;
 
-pub use manifest::{Manifest, TrialRecord, TrialStatus};
-pub use pattern::{Pattern, PatternError};
-pub use sequence::{PlannedTrial, trial_seed};
-pub use study::{Condition, Grouping, Order, Study, StudyError};
-pub use study_runner::{
-    Answer, Operator, StudyEvent, StudyRunConfig, StudyRunError, StudyRunOutcome, StudyRunner,
-    StudyStop, TrialOutcome, TrialRun, TrialRunner,
+pub use manifest::{
+    Discarded, MANIFEST_FILE_NAME, MANIFEST_FORMAT, Manifest, ManifestError, TrialRecord,
+    TrialStatus, aside_name, is_plain_file_name, sha256_hex, sync_dir, write_atomic,
 };
+pub use pattern::{MAX_COMPILED_BYTES, Pattern, PatternError};
+pub use report::{
+    Cell, Comparison, ConditionSummary, Excluded, METRICS, Metric, ParticipantRow, RecordingStatus,
+    Report, ReportError, ReportOptions, StudyRecording, TrialRow, build_report, build_report_with,
+    is_device_failure, manifests, recorded_metrics, study_recordings,
+};
+pub use sequence::{PlannedTrial, fnv1a64, participant_number, trial_seed};
+pub use study::{Condition, DEFAULT_DURATION_S, Grouping, Order, Study, StudyError, is_safe_name};
+pub use study_runner::{
+    Answer, BoxError, Operator, StudyEvent, StudyRunConfig, StudyRunError, StudyRunOutcome,
+    StudyRunner, StudyStop, TrialOutcome, TrialRun, TrialRunner,
+};
+pub use trial_results::{BlockPosition, TRIAL_RESULTS_COLUMNS, block_positions};

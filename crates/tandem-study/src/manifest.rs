@@ -11,9 +11,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The manifest format tag.
-pub const FORMAT: &str = "tandem-study-manifest/1";
+pub const MANIFEST_FORMAT: &str = "tandem-study-manifest/1";
 /// The manifest's file name in the participant folder.
-pub const FILE_NAME: &str = "study.json";
+pub const MANIFEST_FILE_NAME: &str = "study.json";
 
 /// State of a trial.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -81,7 +81,7 @@ pub struct Discarded {
 /// A participant's `study.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
-    /// [`FORMAT`].
+    /// [`MANIFEST_FORMAT`].
     pub format: String,
     /// Study id.
     pub study: String,
@@ -140,7 +140,7 @@ impl Manifest {
         now: u64,
     ) -> Self {
         Manifest {
-            format: FORMAT.to_string(),
+            format: MANIFEST_FORMAT.to_string(),
             study: study.id.clone(),
             study_file: study.file.display().to_string(),
             study_digest: study.digest.clone(),
@@ -169,9 +169,9 @@ impl Manifest {
             path: path.display().to_string(),
             detail,
         };
-        if m.format != FORMAT {
+        if m.format != MANIFEST_FORMAT {
             return Err(invalid(format!(
-                "format '{}', expected '{FORMAT}'",
+                "format '{}', expected '{MANIFEST_FORMAT}'",
                 m.format
             )));
         }

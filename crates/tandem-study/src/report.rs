@@ -10,11 +10,11 @@
 mod classify;
 mod render;
 
-pub use classify::{RecordingStatus, StudyRecording, is_device_failure, recordings};
+pub use classify::{RecordingStatus, StudyRecording, is_device_failure, study_recordings};
 
 use crate::manifest::{self, Manifest};
 use crate::study::Study;
-use crate::trial_results::{BlockPosition, blocks};
+use crate::trial_results::{BlockPosition, block_positions};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -348,7 +348,7 @@ pub fn manifests(study: &Study, root: &Path) -> Result<Vec<(PathBuf, Manifest)>,
         .collect();
     dirs.sort();
     for d in dirs {
-        let mpath = d.join(manifest::FILE_NAME);
+        let mpath = d.join(manifest::MANIFEST_FILE_NAME);
         if !mpath.is_file() {
             continue;
         }
@@ -387,14 +387,14 @@ struct Measured {
     device: String,
 }
 
-/// [`build_with`] with the default options (device failures excluded).
-pub fn build(
+/// [`build_report_with`] with the default options (device failures excluded).
+pub fn build_report(
     study: &Study,
     root: &Path,
     variant: Option<&ConfigOverride>,
     threads: usize,
 ) -> Result<Report, ReportError> {
-    build_with(study, root, variant, threads, ReportOptions::default())
+    build_report_with(study, root, variant, threads, ReportOptions::default())
 }
 
 /// Builds the report: every finished, non-practice trial of every participant under
@@ -402,7 +402,7 @@ pub fn build(
 /// device failure); every other recording the manifests know of is listed as excluded. With
 /// `variant` (a configuration override) every recording is replayed with it on `threads`
 /// workers and the replayed metrics are used.
-pub fn build_with(
+pub fn build_report_with(
     study: &Study,
     root: &Path,
     variant: Option<&ConfigOverride>,
@@ -421,8 +421,8 @@ pub fn build_with(
     let (mut jobs, mut excluded) = (Vec::new(), Vec::new());
     for (dir, m) in &found {
         manifest_notes(study, m, &mut notes);
-        let positions = blocks(&m.sequence, study.grouping);
-        for r in recordings(m) {
+        let positions = block_positions(&m.sequence, study.grouping);
+        for r in study_recordings(m) {
             let path = dir.join(&r.file);
             if let Some(reason) = exclusion(&r, options) {
                 excluded.push(Excluded {
@@ -501,7 +501,7 @@ fn manifest_notes(study: &Study, m: &Manifest, notes: &mut Vec<String>) {
     }
     if !m.complete {
         let main = m.sequence.iter().filter(|p| !p.practice).count();
-        let done = recordings(m)
+        let done = study_recordings(m)
             .iter()
             .filter(|r| r.status == RecordingStatus::Finished && !r.practice)
             .count();

@@ -292,7 +292,7 @@ impl<'s> StudyRunner<'s> {
     }
 
     fn save(&mut self) -> Result<(), StudyRunError> {
-        let path = self.dir.join(manifest::FILE_NAME);
+        let path = self.dir.join(manifest::MANIFEST_FILE_NAME);
         Ok(self.manifest.save(&path, (self.now)())?)
     }
 
@@ -544,7 +544,7 @@ fn open_manifest(
     dir: &Path,
     op: &mut dyn Operator,
 ) -> Result<Manifest, StudyRunError> {
-    let mpath = dir.join(manifest::FILE_NAME);
+    let mpath = dir.join(manifest::MANIFEST_FILE_NAME);
     let fresh = || {
         Manifest::new(
             study,

@@ -29,7 +29,7 @@ use serde::Serialize;
 use tandem_report::CsvTable;
 
 /// The fixed columns of `trial_results.csv`, before the metrics.
-pub const FIXED_COLUMNS: [&str; 13] = [
+pub const TRIAL_RESULTS_COLUMNS: [&str; 13] = [
     "experiment",
     "ppid",
     "session_num",
@@ -55,7 +55,7 @@ pub struct BlockPosition {
 }
 
 /// The block of every trial of a sequence, in sequence order (see the module documentation).
-pub fn blocks(sequence: &[PlannedTrial], grouping: Grouping) -> Vec<BlockPosition> {
+pub fn block_positions(sequence: &[PlannedTrial], grouping: Grouping) -> Vec<BlockPosition> {
     let key = |p: &PlannedTrial| -> (bool, String) {
         match (p.practice, grouping) {
             (true, _) => (true, String::new()),
@@ -100,7 +100,7 @@ struct Row<'a> {
 impl Report {
     /// `trial_results.csv` (see the module documentation).
     pub fn trial_results_csv(&self) -> Result<String, ReportError> {
-        let header = FIXED_COLUMNS
+        let header = TRIAL_RESULTS_COLUMNS
             .into_iter()
             .chain(METRICS.iter().map(|m| m.key))
             .chain(["recording"]);
@@ -143,7 +143,7 @@ mod tests {
     }
 
     fn positions(seq: &[PlannedTrial], g: Grouping) -> Vec<(u32, u32)> {
-        blocks(seq, g)
+        block_positions(seq, g)
             .iter()
             .map(|b| (b.block, b.in_block))
             .collect()
@@ -173,6 +173,6 @@ mod tests {
             positions(&interleaved, Grouping::Interleaved),
             [(1, 1), (2, 1), (2, 2), (3, 1), (3, 2)]
         );
-        assert!(blocks(&[], Grouping::Blocked).is_empty());
+        assert!(block_positions(&[], Grouping::Blocked).is_empty());
     }
 }

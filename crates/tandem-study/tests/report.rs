@@ -16,8 +16,11 @@ use tandem_recording::BuildStamp;
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
 use tandem_session::trial::TrialSummary;
-use tandem_study::manifest::{self, Discarded, Manifest, TrialRecord, TrialStatus};
-use tandem_study::report::{self, METRICS, ReportOptions};
+use tandem_study::{Discarded, Manifest, TrialRecord, TrialStatus};
+use tandem_study::{
+    MANIFEST_FILE_NAME, METRICS, ReportOptions, build_report, build_report_with, recorded_metrics,
+    sha256_hex,
+};
 use tandem_study::{PlannedTrial, Study};
 
 fn repo() -> PathBuf {
@@ -95,7 +98,7 @@ fn finished(p: &PlannedTrial, file: &Path, rep: &tandem_runner::RunReport) -> Tr
         goal_reached: rep.goal_reached,
         ticks: rep.ticks,
         duration_s: rep.duration_s,
-        sha256: Some(manifest::sha256_hex(&std::fs::read(file).unwrap())),
+        sha256: Some(sha256_hex(&std::fs::read(file).unwrap())),
         started_unix_s: 1000,
         ended_unix_s: Some(1004),
     }
@@ -150,7 +153,7 @@ fn run_participant(
         let rep = record(study, p, &file);
         m.set_record(finished(p, &file, &rep));
     }
-    m.save(&dir.join(manifest::FILE_NAME), 1100).unwrap();
+    m.save(&dir.join(MANIFEST_FILE_NAME), 1100).unwrap();
 }
 
 fn read_csv(text: &str) -> Vec<BTreeMap<String, String>> {
@@ -202,7 +205,7 @@ fn the_report_counts_participants_compares_pairs_and_lists_exclusions() {
     run_participant(&study, &root, "P03", 5, Some((4, Aside::Crashed)));
     run_participant(&study, &root, "P04", 1, None);
 
-    let rep = report::build(&study, &root, None, 2).unwrap();
+    let rep = build_report(&study, &root, None, 2).unwrap();
     assert_eq!(rep.trials.len(), 12, "4 trials of 3 participants");
     assert_eq!(rep.participants_with_trials(), 3);
     assert!(
@@ -268,7 +271,7 @@ fn the_report_counts_participants_compares_pairs_and_lists_exclusions() {
     for who in ["P01", "P02", "P03"] {
         for p in study.sequence(who).unwrap().iter().filter(|p| !p.practice) {
             let file = root.join("paired").join(who).join(&p.file);
-            let s = report::recorded_metrics(&file).unwrap();
+            let s = recorded_metrics(&file).unwrap();
             cell.entry((who.into(), p.condition.clone()))
                 .or_default()
                 .push(s);
@@ -395,7 +398,7 @@ fn the_report_counts_participants_compares_pairs_and_lists_exclusions() {
     let opts = ReportOptions {
         include_device_failures: true,
     };
-    let with = report::build_with(&study, &root, None, 1, opts).unwrap();
+    let with = build_report_with(&study, &root, None, 1, opts).unwrap();
     assert_eq!(with.trials.len(), 13);
     assert_eq!(with.excluded.len(), 6);
     let failed = study.sequence("P02").unwrap()[2].condition.clone();

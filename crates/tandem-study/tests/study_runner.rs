@@ -7,7 +7,7 @@
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use tandem_recording::EndReason;
-use tandem_study::study_runner::BoxError;
+use tandem_study::BoxError;
 use tandem_study::{
     Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunError,
     StudyRunner, StudyStop, TrialOutcome, TrialRun, TrialRunner, TrialStatus,
@@ -142,7 +142,7 @@ fn a_sequence_runs_to_the_end_with_synced_recordings_and_their_digests() {
         let bytes = std::fs::read(root.join("s/P01").join(&t.file)).unwrap();
         assert_eq!(
             t.sha256.as_deref(),
-            Some(tandem_study::manifest::sha256_hex(&bytes).as_str())
+            Some(tandem_study::sha256_hex(&bytes).as_str())
         );
     }
     // A finished participant is not run again.

@@ -12,8 +12,8 @@ use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::BuildStamp;
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
-use tandem_study::manifest::{self, Manifest, TrialRecord, TrialStatus};
-use tandem_study::{Study, report};
+use tandem_study::{MANIFEST_FILE_NAME, METRICS, Study, build_report, sha256_hex};
+use tandem_study::{Manifest, TrialRecord, TrialStatus};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -115,12 +115,12 @@ fn run_participant(study: &Study, root: &Path) {
             goal_reached: rep.goal_reached,
             ticks: rep.ticks,
             duration_s: rep.duration_s,
-            sha256: Some(manifest::sha256_hex(&std::fs::read(&file).unwrap())),
+            sha256: Some(sha256_hex(&std::fs::read(&file).unwrap())),
             started_unix_s: start,
             ended_unix_s: Some(start + 4),
         });
     }
-    m.save(&dir.join(manifest::FILE_NAME), 1100).unwrap();
+    m.save(&dir.join(MANIFEST_FILE_NAME), 1100).unwrap();
 }
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<BTreeMap<String, String>>) {
@@ -148,7 +148,7 @@ fn trial_results_follow_uxf_and_agree_with_the_report() {
     let study = Study::load(&write_study(&d)).unwrap();
     let root = d.join("recordings");
     run_participant(&study, &root);
-    let rep = report::build(&study, &root, None, 1).unwrap();
+    let rep = build_report(&study, &root, None, 1).unwrap();
     let out = d.join("report");
     let files = rep.write(&out).unwrap();
     assert!(files.contains(&out.join("trial_results.csv")));
@@ -169,7 +169,7 @@ fn trial_results_follow_uxf_and_agree_with_the_report() {
         "ended_by",
         "goal_reached",
     ];
-    want.extend(report::METRICS.iter().map(|m| m.key));
+    want.extend(METRICS.iter().map(|m| m.key));
     want.push("recording");
     assert_eq!(header, want);
     assert_eq!(rows.len(), 4, "one row per trial, practice excluded");
@@ -216,7 +216,7 @@ fn trial_results_follow_uxf_and_agree_with_the_report() {
         ] {
             assert_eq!(r[k], t[k], "{k}");
         }
-        for m in &report::METRICS {
+        for m in &METRICS {
             assert_eq!(r[m.key], t[m.key], "{}", m.key);
             // Invariant-locale numbers: digits, one '.', an optional '-'; no ',' or exponent.
             assert!(

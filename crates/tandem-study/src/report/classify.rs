@@ -73,7 +73,7 @@ pub struct StudyRecording {
 
 /// Every recording a manifest knows of: its trial records (finished or not), then its
 /// discarded recordings, in that order.
-pub fn recordings(m: &Manifest) -> Vec<StudyRecording> {
+pub fn study_recordings(m: &Manifest) -> Vec<StudyRecording> {
     let planned = |index: u32| m.sequence.iter().find(|p| p.index == index);
     let mut out: Vec<StudyRecording> = m
         .trials

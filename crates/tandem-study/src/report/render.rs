@@ -703,7 +703,7 @@ impl Report {
         Ok(self.chart(k).to_svg()?)
     }
 
-    /// Writes `trials.csv`, `trial_results.csv` (UXF's convention, [`crate::trial_results`]),
+    /// Writes `trials.csv`, `trial_results.csv` (UXF's convention, [`crate::TRIAL_RESULTS_COLUMNS`]),
     /// `summary.csv`, `conditions.csv`, `comparisons.csv`, `excluded.csv`, `report.md`,
     /// `report.json` and one `<metric>.svg` per metric into `out`; returns the files
     /// written. Nothing is written when any of them fails to render.
