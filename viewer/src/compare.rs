@@ -123,7 +123,7 @@ fn colors(labels: &[String], study: &[TrialLabels]) -> (Vec<rerun::Color>, Strin
 /// Lays out `readers` (opened from `inputs`): a lone session as before, several as trials.
 pub(crate) fn plan(inputs: &[PathBuf], readers: &[SessionReader]) -> Plan {
     let workspace = |r: &SessionReader| {
-        let ws = tandem_replay::replay::rebuild_scene(r, "").ok()?.workspace;
+        let ws = tandem_replay::rebuild_scene(r, "").ok()?.workspace;
         Some((
             [ws.mins.x, ws.mins.y, ws.mins.z],
             [ws.maxs.x, ws.maxs.y, ws.maxs.z],

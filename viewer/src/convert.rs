@@ -133,7 +133,7 @@ pub(crate) fn force_limit(reader: &SessionReader) -> f64 {
 
 /// The scene model of a recording, or why there is none (only the recorded data is shown).
 fn session_model(reader: &SessionReader, p: &str) -> Result<Arc<EnvironmentModel>, String> {
-    let scene = tandem_replay::replay::rebuild_scene(reader, p).map_err(|e| {
+    let scene = tandem_replay::rebuild_scene(reader, p).map_err(|e| {
         format!("{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown")
     })?;
     EnvironmentModel::build(scene, &BuildOptions::default())

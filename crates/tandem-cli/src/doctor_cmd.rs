@@ -3,7 +3,7 @@
 
 use anyhow::{Context, Result};
 use std::path::PathBuf;
-use tandem_replay::doctor::{
+use tandem_replay::{
     DEFAULT_MAX_DROPPED_PCT, DEFAULT_MAX_REJECTED_PCT, DEFAULT_MAX_ROUND_TRIP_P99_MS, Thresholds,
     diagnose,
 };

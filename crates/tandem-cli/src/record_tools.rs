@@ -4,8 +4,8 @@ use anyhow::{Context, Result};
 use std::path::Path;
 use tandem_mcap::{RecordingError, info, recover};
 use tandem_recording::{SessionInfo, SessionReader};
+use tandem_replay::DoctorError;
 use tandem_replay::ReplayError;
-use tandem_replay::doctor::DoctorError;
 use tandem_runner::RunError;
 
 /// What `tandem info --json` prints.

@@ -71,7 +71,7 @@ fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for p in inputs {
         if p.is_dir() {
-            let found = tandem_replay::batch::list_recordings(std::slice::from_ref(p))
+            let found = tandem_replay::list_recordings(std::slice::from_ref(p))
                 .with_context(|| format!("tandem view: cannot list {}", p.display()))?;
             if found.is_empty() {
                 bail!("tandem view: no .mcap recording below {}", p.display());

@@ -97,7 +97,7 @@ fn a_recorded_simulated_trial_holds_every_topic_every_tick_in_blocks_and_its_sce
     );
     let cfg: SessionConfig = serde_json::from_value(info.config.clone()).unwrap();
     assert_eq!(cfg, SessionConfig::default());
-    let scene = tandem_replay::replay::rebuild_scene(&sr, "trial").unwrap();
+    let scene = tandem_replay::rebuild_scene(&sr, "trial").unwrap();
     assert_eq!(scene.digest, info.scene_digest);
     let on_disk = std::fs::read_to_string(repo().join("experiments/scenes/env1.toml")).unwrap();
     assert_eq!(scene.source, on_disk);

@@ -76,11 +76,10 @@ fn open(
         return Ok(Opened { reader, model });
     }
     let p = path.display().to_string();
-    let scene =
-        tandem_replay::replay::rebuild_scene(&reader, &p).map_err(|source| ExportError::Scene {
-            path: path.to_path_buf(),
-            source: Box::new(source),
-        })?;
+    let scene = tandem_replay::rebuild_scene(&reader, &p).map_err(|source| ExportError::Scene {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    })?;
     let model = EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
         ExportError::Scene {
             path: path.to_path_buf(),
@@ -109,12 +108,11 @@ pub fn export_file(path: &Path, out_dir: &Path, format: Format) -> Result<Export
 /// file has the same columns (the union of the recordings' labels and scene borders), so a
 /// reader takes the folder as one dataset (`pandas.read_parquet(out_dir)`).
 pub fn export_dir(dir: &Path, out_dir: &Path, format: Format) -> Result<DirExport, ExportError> {
-    let list = tandem_replay::batch::list_recordings(&[dir.to_path_buf()]).map_err(|source| {
-        ExportError::Io {
+    let list =
+        tandem_replay::list_recordings(&[dir.to_path_buf()]).map_err(|source| ExportError::Io {
             path: dir.to_path_buf(),
             source,
-        }
-    })?;
+        })?;
     if list.is_empty() {
         return Err(ExportError::NoRecordings {
             dir: dir.to_path_buf(),

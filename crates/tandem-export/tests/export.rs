@@ -267,7 +267,7 @@ fn with_rejected(src: &Path, dst: &Path, bad: &[u64]) {
     let (_, model) = env1();
     let reader = SessionReader::open(src).unwrap();
     let info = reader.info().clone();
-    let atts = tandem_replay::replay::attachments(&reader);
+    let atts = tandem_replay::attachments(&reader);
     let inputs: Vec<TickInput> = decoded(src)
         .into_iter()
         .map(|(mut i, _)| {

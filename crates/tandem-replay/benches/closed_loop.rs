@@ -20,7 +20,7 @@ use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::SessionRecorder;
-use tandem_replay::closed_loop::{ClosedLoopOptions, closed_loop_file};
+use tandem_replay::{ClosedLoopOptions, closed_loop_file};
 use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
 

@@ -305,7 +305,7 @@ fn fit_and_closed_loop(long: &Path, ticks: u64) {
         p.compliance, p.speed, p.noise, fit.fit.quality.r2_velocity
     );
     let t = Instant::now();
-    let cf = tandem_replay::closed_loop::closed_loop_file(long, &Default::default()).unwrap();
+    let cf = tandem_replay::closed_loop_file(long, &Default::default()).unwrap();
     let secs = t.elapsed().as_secs_f64();
     let s = &cf.counterfactual.summary;
     println!(

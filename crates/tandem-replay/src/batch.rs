@@ -266,7 +266,7 @@ pub struct ClosedLoopRow {
     /// The fit's R² of the hand's velocity.
     pub fit_r2: f64,
     /// The fit reproduces its own recording within the documented thresholds
-    /// ([`crate::closed_loop::fidelity_limits`]); when false the counterfactual is no result.
+    /// ([`crate::fidelity_limits`]); when false the counterfactual is no result.
     #[serde(default)]
     pub reliable: bool,
     /// The thresholds the fit's self-consistency exceeded (empty when reliable).

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, SessionEnd};
 use tandem_recording::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
-use tandem_replay::doctor::{CheckStatus, Thresholds, diagnose};
+use tandem_replay::{CheckStatus, Thresholds, diagnose};
 
 /// A recording without ticks closed with `end`.
 fn closed_with(name: &str, end: &SessionEnd) -> PathBuf {
@@ -34,7 +34,7 @@ fn closed_with(name: &str, end: &SessionEnd) -> PathBuf {
 }
 
 /// The `complete` check of a report.
-fn complete(r: &tandem_replay::doctor::DoctorReport) -> CheckStatus {
+fn complete(r: &tandem_replay::DoctorReport) -> CheckStatus {
     r.checks
         .iter()
         .find(|c| c.name == "complete")

@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use std::path::PathBuf;
-use tandem_replay::batch::list_recordings;
+use tandem_replay::list_recordings;
 use tandem_replay::{ReplayOptions, replay_file};
 
 #[test]

@@ -2,7 +2,7 @@
 //! Slurm job array task takes.
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use tandem_replay::batch::{MergeError, Shard, ShardReport, SummaryRow, merge_reports};
+use tandem_replay::{MergeError, Shard, ShardReport, SummaryRow, merge_reports};
 
 fn row(index: usize) -> SummaryRow {
     SummaryRow {

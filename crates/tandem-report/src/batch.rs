@@ -3,7 +3,7 @@
 use crate::ReportError;
 use crate::table::{CsvTable, Fixed};
 use serde::Serialize;
-use tandem_replay::batch::SummaryRow;
+use tandem_replay::SummaryRow;
 
 /// The CSV columns, in order.
 pub const CSV_HEADER: [&str; 16] = [

@@ -13,8 +13,8 @@ use crate::table::{CsvTable, Fixed};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use tandem_replay::batch::{ClosedLoopRow, RowMetrics, SummaryRow};
-use tandem_replay::closed_loop::{Intervals, Range};
+use tandem_replay::{ClosedLoopRow, RowMetrics, SummaryRow};
+use tandem_replay::{Intervals, Range};
 
 /// One recording's CSV row.
 #[derive(Serialize)]
@@ -150,9 +150,8 @@ pub fn counterfactual_markdown(rows: &[SummaryRow]) -> String {
         let all: Vec<_> = rs.iter().filter_map(|r| r.closed_loop.as_ref()).collect();
         let unreliable = all.iter().filter(|c| !c.reliable).count();
         let cl: Vec<_> = all.iter().copied().filter(|c| c.reliable).collect();
-        let goals = |side: fn(&tandem_replay::batch::ClosedLoopRow) -> bool| {
-            cl.iter().filter(|c| side(c)).count()
-        };
+        let goals =
+            |side: fn(&tandem_replay::ClosedLoopRow) -> bool| cl.iter().filter(|c| side(c)).count();
         let _ = writeln!(
             s,
             "## {name}: {} recordings, goal reached {} recorded / {} counterfactual\n",

@@ -12,7 +12,7 @@ use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::{BuildStamp, SessionReader};
-use tandem_replay::doctor::{DoctorReport, Thresholds, diagnose};
+use tandem_replay::{DoctorReport, Thresholds, diagnose};
 use tandem_runner::{DeviceSpec, RunSpec, SessionRun};
 use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::{OperatorScript, SessionConfig, SessionCounters, TickInput, TickOutput};
