@@ -16,9 +16,9 @@ fn model() -> Arc<EnvironmentModel> {
 
 fuzz_target!(|data: &[u8]| {
     let over = tandem_session::ConfigOverride::new("fuzz.toml", String::from_utf8_lossy(data));
-    let base = tandem_session::config::SessionConfig::default();
+    let base = tandem_session::SessionConfig::default();
     // Refused with a location (never a panic, whatever the text), or a buildable stack.
     if let Ok(cfg) = base.with_override(&over) {
-        let _ = tandem_session::stack::SessionStack::new(model(), "cube", cfg, 1);
+        let _ = tandem_session::SessionStack::new(model(), "cube", cfg, 1);
     }
 });

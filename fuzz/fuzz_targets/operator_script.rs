@@ -5,5 +5,5 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
-    let _ = tandem_session::script::OperatorScript::parse("fuzz.toml", &text);
+    let _ = tandem_session::OperatorScript::parse("fuzz.toml", &text);
 });

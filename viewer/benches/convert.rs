@@ -16,13 +16,12 @@ mod common;
 
 use std::ops::ControlFlow;
 use std::time::Instant;
+use tandem_model::{BorderId, ObstacleId};
 use tandem_recording::RecorderOptions;
 use tandem_recording::SessionRecorder;
-use tandem_session::io::{
-    BorderId, EventKind, EventMsg, IntentCandidate, ObstacleId, ObstaclePose, PlanReason, PoseMsg,
-};
-use tandem_session::trial::{TrialSpec, run_trial};
+use tandem_session::{EventKind, EventMsg, IntentCandidate, ObstaclePose, PlanReason, PoseMsg};
 use tandem_session::{OperatorScript, SessionConfig, TickInput, TickOutput};
+use tandem_session::{TrialSpec, run_trial};
 use tandem_viewer::{ViewOptions, convert_to_rrd};
 
 const TICKS: u64 = 600_000;

@@ -13,9 +13,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use tandem_recording::SessionReader;
 use tandem_recording::TrialLabels;
+use tandem_session::TickDecoder;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
-use tandem_session::io::{EventKind, PlanReason};
+use tandem_session::{EventKind, PlanReason};
 
 /// Trial colours (Tableau 10), in the order of the sorted colour keys.
 const PALETTE: [(u8, u8, u8); 10] = [

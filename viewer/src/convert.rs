@@ -11,7 +11,7 @@ use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::ReadAhead;
 use tandem_recording::{RecordedTick, SessionReader};
 use tandem_session::TickOutput;
-use tandem_session::channel::{OutputChannel, TickDecoder};
+use tandem_session::{OutputChannel, TickDecoder};
 
 /// Most undecodable messages reported one by one per session.
 const MAX_DAMAGE_LINES: usize = 8;

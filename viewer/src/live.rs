@@ -6,7 +6,7 @@ use crate::{ConversionStats, Sink, ViewOptions, ViewerError, open_stream};
 use rerun::RecordingStream;
 use std::ops::ControlFlow;
 use tandem_model::EnvironmentModel;
-use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 
 /// Streams a running session to Rerun: the scene model once, then every tick through

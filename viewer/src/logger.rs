@@ -4,7 +4,7 @@ use crate::{SessionStats, TIMELINE_TICK, TIMELINE_TIME, ViewOptions};
 use rerun::{AsComponents, RecordingStream};
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use tandem_model::{BorderId, EnvironmentModel, ObstacleId, PlaceId, Pose};
-use tandem_session::io::{
+use tandem_session::{
     AuthorityMsg, EventKind, EventMsg, GeometricPlanMsg, GuidanceMsg, IntentMsg, MilestoneKind,
     ObstaclesMsg, PlanReason, PoseMsg, RejectReason, TopologicalPlanMsg,
 };

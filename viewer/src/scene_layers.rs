@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use tandem_model::free_space::CellClass;
 use tandem_model::mesh::TriangleMesh;
 use tandem_model::{Complexity, EnvironmentModel, ObstacleId, Pose};
-use tandem_session::io::PoseMsg;
+use tandem_session::PoseMsg;
 
 /// Class ids of the annotation context (`world`): place complexity and octree cell class.
 const CLASS_FREE: u16 = 11;

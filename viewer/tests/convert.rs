@@ -220,8 +220,8 @@ fn trials_are_labelled_by_study_labels_and_aligned_on_an_event() {
 
 /// The session time of the first `BorderEntered` event of a recording.
 fn first_border_time(p: &std::path::Path) -> Option<f64> {
-    use tandem_session::channel::OutputChannel;
-    use tandem_session::io::{EventKind, EventMsg};
+    use tandem_session::OutputChannel;
+    use tandem_session::{EventKind, EventMsg};
     let mut r = tandem_recording::SessionReader::open(p).unwrap();
     while let Some(t) = r.next_tick().unwrap() {
         for m in t.topic(OutputChannel::Events.topic()) {
@@ -274,7 +274,7 @@ fn live_view_logs_the_same_layers() {
     )
     .unwrap();
     let script = tandem_session::OperatorScript::parse("fig11a.toml", common::FIG11A).unwrap();
-    let spec = tandem_session::trial::TrialSpec {
+    let spec = tandem_session::TrialSpec {
         object: "cube".into(),
         config: tandem_session::SessionConfig::default(),
         seed: 1,
@@ -282,7 +282,7 @@ fn live_view_logs_the_same_layers() {
         max_duration_s: 0.5,
         linger_s: 0.0,
     };
-    tandem_session::trial::run_trial(model.clone(), &spec, &mut |i, o| {
+    tandem_session::run_trial(model.clone(), &spec, &mut |i, o| {
         live.on_tick(i, o);
         std::ops::ControlFlow::Continue(())
     })
@@ -302,8 +302,8 @@ fn live_view_logs_the_same_layers() {
 #[test]
 fn decimation_logs_exactly_the_due_ticks_and_every_plan_and_event() {
     use tandem_recording::SessionReader;
+    use tandem_session::TickDecoder;
     use tandem_session::TickOutput;
-    use tandem_session::channel::TickDecoder;
     // Its own recording: the other tests re-record `golden.mcap` while they run.
     let rec = common::tmp_dir("decimation").join("trial.mcap");
     assert!(common::record_trial(&rec, 2.0, 1) >= 1000);

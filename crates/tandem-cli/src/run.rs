@@ -15,7 +15,7 @@ use tandem_recording::BuildStamp;
 use tandem_recording::EndReason;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
 #[cfg(feature = "viewer")]
-use tandem_session::runner::TickSink;
+use tandem_session::TickSink;
 use tandem_session::{OperatorScript, SessionConfig};
 
 /// Arguments of `tandem run`.
@@ -123,9 +123,7 @@ pub fn load_script_for(
         config.planner.force_limit,
     );
     match (checked, path) {
-        (Err(tandem_session::operator::OperatorError::UnknownObject(_)), _) | (Ok(_), _) => {
-            Ok(script)
-        }
+        (Err(tandem_session::OperatorError::UnknownObject(_)), _) | (Ok(_), _) => Ok(script),
         (Err(e), Some(p)) => Err(anyhow::Error::new(e).context(p.display().to_string())),
         (Err(e), None) => Err(e.into()),
     }

@@ -10,9 +10,9 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use tandem_recording::SessionReader;
+use tandem_session::TickDecoder;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
-use tandem_session::trial::{SummaryBuilder, TrialSummary};
+use tandem_session::{SummaryBuilder, TrialSummary};
 
 /// A small study: 100 Hz trials in environment 1 (the guided one reaches the goal in about
 /// 7.4 s of session time, ~750 ticks; the unguided one stops after 4 s).

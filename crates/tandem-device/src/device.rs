@@ -9,8 +9,8 @@ use crate::udp::{BridgeStats, Received, UdpBridge};
 use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::time::{Duration, Instant};
-use tandem_session::io::PoseMsg;
-use tandem_session::runner::{BoxError, Device, DeviceEnd, DeviceInput, EndReason, ParticipantEnd};
+use tandem_session::PoseMsg;
+use tandem_session::{BoxError, Device, DeviceEnd, DeviceInput, EndReason, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// How long a receive waits before the loop looks at its interrupt flag again.

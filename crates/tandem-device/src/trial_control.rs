@@ -14,7 +14,7 @@
 
 use crate::protocol::ProtocolError;
 use serde::{Deserialize, Serialize};
-use tandem_session::runner::ParticipantEnd;
+use tandem_session::ParticipantEnd;
 
 /// Magic of a hello.
 pub const HELLO_MAGIC: [u8; 4] = *b"TDMH";

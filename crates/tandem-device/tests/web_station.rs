@@ -12,7 +12,7 @@ use tandem_device::{
 };
 use tandem_device::{GuidancePacket, PosePacket};
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_session::runner::{Device, DeviceInput};
+use tandem_session::{Device, DeviceInput};
 use tandem_session::{SessionConfig, SessionStack, TickOutput};
 use tungstenite::stream::MaybeTlsStream;
 use tungstenite::{Message, WebSocket};
@@ -251,7 +251,7 @@ fn poses_count_after_ready_and_each_is_answered_with_guidance() {
     let _ = ws.flush();
     assert_eq!(
         next_input(&mut dev, Duration::from_secs(5)),
-        DeviceInput::Ended(tandem_session::runner::DeviceEnd::Silent)
+        DeviceInput::Ended(tandem_session::DeviceEnd::Silent)
     );
 }
 
@@ -317,7 +317,7 @@ fn a_flood_is_dropped_at_a_bounded_queue_and_an_oversized_frame_closes_the_page(
     let _ = ws.send(Message::binary(vec![0u8; MAX_MESSAGE + 1]));
     assert_eq!(
         next_input(&mut dev, Duration::from_secs(5)),
-        DeviceInput::Ended(tandem_session::runner::DeviceEnd::Silent)
+        DeviceInput::Ended(tandem_session::DeviceEnd::Silent)
     );
     assert_eq!(st.stats().protocol_closed, 1);
 }

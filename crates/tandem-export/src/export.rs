@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::SessionReader;
+use tandem_session::TickDecoder;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
 
 /// The file format of an export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

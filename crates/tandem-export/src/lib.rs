@@ -12,7 +12,7 @@
 //!   pandas, polars and pyarrow read as one dataset (`pandas.read_parquet(DIR)`).
 //!
 //! Recordings are read through [`tandem_recording::SessionReader`] and decoded with
-//! [`tandem_session::channel::TickDecoder`] (the scene model rebuilt from the recording's
+//! [`tandem_session::TickDecoder`] (the scene model rebuilt from the recording's
 //! attachments gives the place). Nothing is held per row: CSV is written row by row, Parquet
 //! in Arrow record batches of [`BATCH_ROWS`] rows, one row group each. A damaged recording
 //! is exported up to the damage and then reported ([`ExportError::Damaged`]).

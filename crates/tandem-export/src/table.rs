@@ -24,7 +24,7 @@
 
 use std::collections::BTreeMap;
 use tandem_model::EnvironmentModel;
-use tandem_session::io::{EventKind, Mode, PlanReason, RejectReason};
+use tandem_session::{EventKind, Mode, PlanReason, RejectReason};
 use tandem_session::{TickInput, TickOutput};
 
 /// The type of a column (and of its cells).

@@ -18,8 +18,8 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::{BuildStamp, SessionReader, SessionRecorder};
 use tandem_runner::{DeviceSpec, RunSpec};
-use tandem_session::channel::TickDecoder;
-use tandem_session::runner::{EndConditions, RecordedInputs, TickSink, run_session};
+use tandem_session::TickDecoder;
+use tandem_session::{EndConditions, RecordedInputs, TickSink, run_session};
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, TickInput, TickOutput};
 
 fn repo() -> PathBuf {

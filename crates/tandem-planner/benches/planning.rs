@@ -16,7 +16,7 @@ use tandem_planner::{
     Work,
 };
 
-/// The session's default planning work per tick (`tandem_session::config::PLAN_WORK_PER_TICK`;
+/// The session's default planning work per tick (`tandem_session::PLAN_WORK_PER_TICK`;
 /// the session crate is not a dependency of the planner's benches).
 const BUDGET: u64 = 200;
 

@@ -45,7 +45,7 @@
 //! JSON at a lower rate, for people and tools; Tandem reads the blocks only.
 //!
 //! The input and output channels, their schemas and their encoding are defined once, in
-//! [`tandem_session::channel`] (the block layout in [`tandem_session::tick_block`]); this
+//! [`tandem_session::OutputChannel`] (the block layout in [`tandem_session::tick_block`]); this
 //! crate adds `/session/info` and `/session/loop`. The loop timing is
 //! wall-clock data, outside the output contract: [`SessionReader`] keeps it apart from the
 //! outputs ([`RecordedTick::loop_timing`]), so digests and replays never see it, and

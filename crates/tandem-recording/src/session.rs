@@ -13,9 +13,9 @@ use tandem_mcap::{
     RawMessage, Recorder, RecorderOptions, RecordingError, RecordingReader, Stream, Topic, Untyped,
 };
 use tandem_model::Scene;
-use tandem_session::channel::{INPUT, OutputChannel, TickDecoder};
-use tandem_session::runner::{BoxError, TickSink};
 use tandem_session::tick_block::{self, BlockTick};
+use tandem_session::{BoxError, TickSink};
+use tandem_session::{INPUT, OutputChannel, TickDecoder};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionError, TickInput, TickOutput,
 };
@@ -31,9 +31,9 @@ pub const OLDEST_SCHEMA_VERSION: u32 = 1;
 /// Schema of `/session/info`.
 pub const SESSION_INFO_SCHEMA: &str = "tandem.SessionInfo.v1";
 
-/// Topic names (those of the input and output channels come from [`tandem_session::channel`]).
+/// Topic names (those of the input and output channels come from [`tandem_session::OutputChannel`]).
 pub mod topics {
-    use tandem_session::channel::{INPUT, OutputChannel};
+    use tandem_session::{INPUT, OutputChannel};
 
     /// Session description, once.
     pub const SESSION_INFO: &str = "/session/info";

@@ -25,7 +25,7 @@
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use std::collections::BTreeMap;
 use std::fmt;
-use tandem_session::runner::{self, DeviceEnd, ParticipantEnd};
+use tandem_session::{DeviceEnd, ParticipantEnd};
 
 /// The name of the metadata record.
 pub const SESSION_END: &str = "session_end";
@@ -101,9 +101,9 @@ impl EndReason {
     }
 }
 
-impl From<runner::EndReason> for EndReason {
-    fn from(r: runner::EndReason) -> EndReason {
-        use runner::EndReason as S;
+impl From<tandem_session::EndReason> for EndReason {
+    fn from(r: tandem_session::EndReason) -> EndReason {
+        use tandem_session::EndReason as S;
         match r {
             S::Goal => EndReason::Goal,
             S::Duration => EndReason::Duration,

@@ -26,7 +26,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use tandem_mcap::{Assembler, MessageSink, RecordingError};
-use tandem_session::channel::OutputChannel;
+use tandem_session::OutputChannel;
 use tandem_session::tick_block::{self, BlockTick, RawTick};
 
 /// The base64 engine of the blocks: standard alphabet, padded; SIMD where the CPU has it
@@ -144,7 +144,7 @@ impl TickAssembler {
         sink: &mut dyn MessageSink,
     ) -> Result<(), RecordingError> {
         let (channel, topic) = match m {
-            Mirror::Input => (self.channels.input, tandem_session::channel::INPUT.topic),
+            Mirror::Input => (self.channels.input, tandem_session::INPUT.topic),
             Mirror::Output(ch) => (self.channels.outputs[ch.index()], ch.topic()),
         };
         self.payload.clear();

@@ -12,15 +12,18 @@
 mod common;
 
 use std::path::Path;
+use tandem_model::BorderId;
 use tandem_recording::BLOCK_TICKS;
 use tandem_recording::ReadAhead;
 use tandem_recording::{
     RecordedTick, SCHEMA_VERSION, SessionInfo, SessionReader, SessionRecorder, topics,
 };
 use tandem_recording::{RecorderOptions, RecordingError};
-use tandem_session::channel::{OutputChannel, TickDecoder};
-use tandem_session::io::*;
-use tandem_session::{TickInput, TickOutput};
+use tandem_session::{
+    EventKind, EventMsg, IntentCandidate, PlanReason, PoseMsg, TickInput, TickOutput,
+    TopologicalPlanMsg,
+};
+use tandem_session::{OutputChannel, TickDecoder};
 
 const TICKS: u64 = 777;
 

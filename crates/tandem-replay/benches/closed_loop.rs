@@ -21,8 +21,8 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::SessionRecorder;
 use tandem_replay::{ClosedLoopOptions, closed_loop_file};
-use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{ConfigOverride, OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, run_trial};
 
 const HAND: &str = "[operator]\ncompliance = 1.0\nreaction_delay = 0.08\nspeed = 0.009\n\
 noise = 0.01\nmodel = \"second-order\"\nlag = 0.1\n";

@@ -1,7 +1,7 @@
 //! Closed-loop counterfactual replay: what would this participant have done with the changed
 //! planner?
 //!
-//! The recording's participant is fitted ([`tandem_session::participant`]); the fitted
+//! The recording's participant is fitted ([`tandem_session::fit_participant`]); the fitted
 //! participant (a [`SimulatedOperator`] running the fitted script: its hand parameters and its
 //! own intents, at the times it had them) then drives a new session on the current stack with
 //! the variant configuration, through the same session loop as live trials
@@ -32,11 +32,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_recording::{EndReason, RecorderOptions, SessionEnd};
 use tandem_recording::{SessionInfo, SessionReader, SessionRecorder};
-use tandem_session::io::EventKind;
-use tandem_session::participant::{FitSample, ParticipantFit, route};
-use tandem_session::runner::{EndConditions, FnSink, TickSink, run_session};
-use tandem_session::trial::{SummaryBuilder, TrialSummary};
+use tandem_session::EventKind;
 use tandem_session::{ConfigOverride, SessionStack, SimulatedOperator, TickOutput};
+use tandem_session::{EndConditions, FnSink, TickSink, run_session};
+use tandem_session::{FitSample, ParticipantFit, route};
+use tandem_session::{SummaryBuilder, TrialSummary};
 
 /// Options of a closed-loop replay.
 #[derive(Clone, Debug, Default)]
@@ -385,11 +385,11 @@ fn seeded_script(fit: &ParticipantFit, seed: u64, k: usize) -> tandem_session::O
         .get((k - 1) % fit.quality.folds.len().max(1))
     {
         let p = &mut script.operator;
-        p.reaction_delay = delay.clamp(0.0, tandem_session::script::limits::MAX_REACTION_DELAY);
+        p.reaction_delay = delay.clamp(0.0, tandem_session::script_limits::MAX_REACTION_DELAY);
         if fit.quality.speed_identified && p.speed > 0.0 {
             p.compliance = (gain / p.speed).clamp(0.0, 1.0);
         } else if gain > 0.0 {
-            p.speed = gain.min(tandem_session::script::limits::MAX_SPEED);
+            p.speed = gain.min(tandem_session::script_limits::MAX_SPEED);
         }
     }
     script

@@ -15,10 +15,10 @@ use std::fmt::Write as _;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::{EnvironmentModel, SeededRng};
-use tandem_session::participant::{FitOptions, FitSample, ParticipantFit, fit_participant, route};
-use tandem_session::script::{HandOrder, IntentProfile, IntentSpec, OperatorParams, Response};
-use tandem_session::trial::{TrialSpec, TrialSummary, run_trial};
+use tandem_session::{FitOptions, FitSample, ParticipantFit, fit_participant, route};
+use tandem_session::{HandOrder, IntentProfile, IntentSpec, OperatorParams, Response};
 use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, TrialSummary, run_trial};
 
 /// The hand-model families of the corpus.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize)]

@@ -1,4 +1,4 @@
-//! `tandem fit`: the participant model of a recording ([`tandem_session::participant`]),
+//! `tandem fit`: the participant model of a recording ([`tandem_session::fit_participant`]),
 //! read from the recorded poses and guidance in the recording's own scene.
 
 use crate::replay::{ReplayError, rebuild_scene, replay_config};
@@ -9,8 +9,8 @@ use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::SessionReader;
 use tandem_session::TickOutput;
-use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::{ConfigOverride, SessionConfig, TickInput};
+use tandem_session::{OutputChannel, TickDecoder};
 
 /// The channels a fit decodes.
 const FIT_CHANNELS: [OutputChannel; 3] = [
@@ -18,7 +18,7 @@ const FIT_CHANNELS: [OutputChannel; 3] = [
     OutputChannel::Events,
     OutputChannel::TopologicalPlan,
 ];
-use tandem_session::participant::{
+use tandem_session::{
     FitOptions, FitSample, FittedTarget, IntentEnd, ParticipantFit, fit_participant,
 };
 

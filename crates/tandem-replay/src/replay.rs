@@ -8,10 +8,10 @@ use tandem_recording::ReadAhead;
 use tandem_recording::RecordingError;
 use tandem_recording::{RecordedTick, SessionInfo, SessionReader, SessionRecorder};
 use tandem_recording::{RecorderOptions, SessionEnd};
-use tandem_session::channel::{OutputChannel, OutputMessage, TickDecoder};
-use tandem_session::digest::{OutputDigest, push_frame};
-use tandem_session::trial::{SummaryBuilder, TrialSummary};
 use tandem_session::{ConfigOverride, SessionConfig, SessionError, SessionStack, TickOutput};
+use tandem_session::{OutputChannel, OutputMessage, TickDecoder};
+use tandem_session::{OutputDigest, push_frame};
+use tandem_session::{SummaryBuilder, TrialSummary};
 use thiserror::Error;
 
 /// Why a replay could not run.
@@ -72,7 +72,7 @@ pub enum ReplayError {
         /// File.
         path: String,
         /// Why.
-        source: tandem_session::participant::FitError,
+        source: tandem_session::FitError,
     },
     /// A replayed message does not serialise (never one of Tandem's own types).
     #[error("{path}: tick {tick}: a replayed message does not serialise: {source}")]

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use tandem_session::trial::TrialSummary;
+use tandem_session::TrialSummary;
 
 /// Comparison of one output channel.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]

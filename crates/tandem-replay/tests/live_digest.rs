@@ -11,8 +11,8 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
 use tandem_replay::{ReplayOptions, replay_file};
-use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, run_trial};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -4,7 +4,7 @@
 //! [`RunSpec`] (scene and model, object, seed, configuration, device, end conditions, labels)
 //! it builds the stack and the device, opens the recording with its header
 //! ([`tandem_recording::SessionHeader`]), runs the session loop of
-//! [`tandem_session::runner`] with the recorder, the caller's extra sinks (e.g. a live viewer)
+//! [`tandem_session::run_session`] with the recorder, the caller's extra sinks (e.g. a live viewer)
 //! and the [`StatusLine`], and closes the recording with the `session_end` counters. The
 //! recorder times the loop on the wall clock ([`LoopTimer`], [`TimedRecorder`]) and records
 //! it to `/session/loop` once per second of session time, for `tandem doctor`.
@@ -31,8 +31,8 @@ use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, RecordingError, SessionEnd};
 use tandem_recording::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
-use tandem_session::operator::OperatorError;
-use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
+use tandem_session::OperatorError;
+use tandem_session::{Device, EndConditions, TickSink, run_session};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionError, SessionStack, SimulatedOperator,
 };

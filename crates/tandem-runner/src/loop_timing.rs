@@ -13,7 +13,7 @@ use tandem_device::RoundTrips;
 use tandem_recording::RecordingError;
 use tandem_recording::SessionRecorder;
 use tandem_recording::{HIST_BINS, IntervalHistogram, LoopTiming};
-use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 
 /// Session time covered by one `/session/loop` message, s.

@@ -2,7 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
-use tandem_session::runner::{BoxError, Device, DeviceInput};
+use tandem_session::{BoxError, Device, DeviceInput};
 use tandem_session::{TickInput, TickOutput};
 
 /// Holds each input of `D` until the wall clock, started at the first input, reaches its

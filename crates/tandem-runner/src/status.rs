@@ -7,7 +7,7 @@ use std::io::{IsTerminal as _, Write as _};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::EnvironmentModel;
-use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{BoxError, TickSink};
 use tandem_session::{SessionCounters, TickInput, TickOutput};
 
 /// How often the line is refreshed on a terminal, session seconds.

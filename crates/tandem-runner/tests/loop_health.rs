@@ -14,7 +14,7 @@ use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::{BuildStamp, SessionReader};
 use tandem_replay::{DoctorReport, Thresholds, diagnose};
 use tandem_runner::{DeviceSpec, RunSpec, SessionRun};
-use tandem_session::runner::{BoxError, TickSink};
+use tandem_session::{BoxError, TickSink};
 use tandem_session::{OperatorScript, SessionConfig, SessionCounters, TickInput, TickOutput};
 
 fn spec(record: PathBuf, realtime: bool) -> RunSpec {

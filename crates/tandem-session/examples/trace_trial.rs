@@ -5,8 +5,8 @@
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, run_trial};
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();

@@ -10,8 +10,8 @@
 
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
-pub use tandem_model::{BorderId, ObstacleId, PlaceId};
-pub use tandem_planner::{MilestoneKind, Strategy};
+pub(crate) use tandem_model::{BorderId, ObstacleId, PlaceId};
+use tandem_planner::{MilestoneKind, Strategy};
 
 /// A device pose as plain data: position (m) and quaternion `[x, y, z, w]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]

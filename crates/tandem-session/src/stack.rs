@@ -65,13 +65,13 @@ pub enum SessionError {
     /// A configuration value is wrong.
     #[error("invalid session configuration: {0}")]
     Config(#[from] crate::config::ConfigError),
-    /// The device of a running session failed ([`crate::runner`]).
+    /// The device of a running session failed ([`crate::run_session`]).
     #[error("device: {0}")]
     Device(#[source] crate::runner::BoxError),
     /// A sink of a running session failed (the recorder, the live viewer…).
     #[error("{0}")]
     Sink(#[source] crate::runner::BoxError),
-    /// A recorded output message does not decode ([`crate::channel::TickDecoder`]).
+    /// A recorded output message does not decode ([`crate::TickDecoder`]).
     #[error("tick {tick}: {topic}: {source}")]
     Decode {
         /// Its topic.

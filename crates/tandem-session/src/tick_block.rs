@@ -95,7 +95,7 @@ pub enum BlockError {
 }
 
 /// One decoded tick: its log time, its input and its output (the wire fields; the derived
-/// ones are [`crate::channel::TickDecoder`]'s).
+/// ones are [`crate::TickDecoder`]'s).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct BlockTick {
     /// MCAP log time the recorder gave the tick, ns.

@@ -4,7 +4,7 @@
 mod common;
 use common::*;
 use std::sync::Arc;
-use tandem_session::io::{EventKind, PoseMsg, RejectReason};
+use tandem_session::{EventKind, PoseMsg, RejectReason};
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 
 #[test]

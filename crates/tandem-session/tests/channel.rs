@@ -9,11 +9,11 @@ use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::EnvironmentModel;
-use tandem_session::channel::{INPUT, Multiplicity, OutputChannel, TickDecoder};
-use tandem_session::digest::{OUTPUT_TOPICS, OutputDigest};
-use tandem_session::runner::{
+use tandem_session::{
     BoxError, Device, DeviceInput, EndConditions, EndReason, FnSink, RecordedInputs, run_session,
 };
+use tandem_session::{INPUT, Multiplicity, OutputChannel, TickDecoder};
+use tandem_session::{OUTPUT_TOPICS, OutputDigest};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickInput, TickOutput,
 };
@@ -206,7 +206,7 @@ fn the_loop_ends_on_interrupt_and_when_recorded_inputs_run_out() {
     let outcome = run_session(&mut stack, &mut device, &mut [&mut keep], &end).unwrap();
     assert_eq!(
         outcome.ended_by,
-        EndReason::Device(tandem_session::runner::DeviceEnd::InputsExhausted)
+        EndReason::Device(tandem_session::DeviceEnd::InputsExhausted)
     );
     assert_eq!(outcome.ticks as usize, t.inputs.len());
     assert_eq!(outs, t.outputs);
@@ -247,10 +247,7 @@ fn a_device_that_sends_only_bad_poses_ends_the_session_as_invalid() {
     };
     let outcome = run_session(&mut stack, &mut device, &mut [], &end).unwrap();
     assert_eq!(outcome.ended_by, EndReason::DeviceInvalid);
-    assert_eq!(
-        outcome.ticks,
-        1 + tandem_session::runner::MAX_REJECTED_IN_A_ROW
-    );
+    assert_eq!(outcome.ticks, 1 + tandem_session::MAX_REJECTED_IN_A_ROW);
     assert_eq!(outcome.counters.accepted, 1);
 }
 
@@ -272,7 +269,7 @@ fn a_clock_that_jumps_ahead_and_goes_on_is_taken_after_a_few_inputs() {
         accepted.push(out.accepted);
     }
     assert!(accepted[..100].iter().all(|a| *a));
-    let resumed = tandem_session::stack::TIME_RESYNC_INPUTS as usize;
+    let resumed = tandem_session::TIME_RESYNC_INPUTS as usize;
     assert!(
         accepted[100..99 + resumed].iter().all(|a| !*a),
         "{:?}",

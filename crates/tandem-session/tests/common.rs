@@ -5,8 +5,8 @@ use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
-use tandem_session::trial::{TrialSpec, TrialSummary, run_trial};
 use tandem_session::{OperatorScript, SessionConfig, TickInput, TickOutput};
+use tandem_session::{TrialSpec, TrialSummary, run_trial};
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")

@@ -18,8 +18,8 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use std::collections::{BTreeMap, BTreeSet};
-use tandem_session::script::{IntentSpec, OperatorParams, OperatorScript};
 use tandem_session::{ConfigOverride, SessionConfig};
+use tandem_session::{IntentSpec, OperatorParams, OperatorScript};
 
 /// The page, read from the workspace.
 fn doc() -> String {

@@ -8,12 +8,12 @@ mod common;
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use tandem_model::EnvironmentModel;
-use tandem_session::participant::{
+use tandem_session::{
     FitError, FitOptions, FitSample, FittedTarget, ParticipantFit, fit_participant,
 };
-use tandem_session::script::{IntentSpec, OperatorParams};
-use tandem_session::trial::{TrialSpec, run_trial};
+use tandem_session::{IntentSpec, OperatorParams};
 use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, run_trial};
 
 /// A trial's fit samples and the places its object passed through (the truth of the route).
 fn trial(

@@ -13,7 +13,7 @@ use tandem_model::EnvironmentModel;
 use tandem_planner::geometric_planner::RrtSearch;
 use tandem_planner::nearest_neighbour::MAX_TREE;
 use tandem_planner::work::{nearest_units, rebuild_units};
-use tandem_session::digest::OutputDigest;
+use tandem_session::OutputDigest;
 use tandem_session::{
     OperatorScript, SessionConfig, SessionCounters, SessionStack, SimulatedOperator, TickOutput,
 };

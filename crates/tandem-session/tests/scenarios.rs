@@ -5,7 +5,7 @@
 mod common;
 use common::*;
 use tandem_session::OperatorScript;
-use tandem_session::io::{EventKind, PlanReason};
+use tandem_session::{EventKind, PlanReason};
 
 fn names(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()

@@ -22,9 +22,9 @@ use std::sync::PoisonError;
 use tandem_recording::SessionReader;
 use tandem_replay::ReplayOptions;
 use tandem_report::{MeanCi, Paired};
-use tandem_session::channel::TickDecoder;
-use tandem_session::trial::{SummaryBuilder, TrialSummary};
+use tandem_session::TickDecoder;
 use tandem_session::{ConfigOverride, TickOutput};
+use tandem_session::{SummaryBuilder, TrialSummary};
 
 /// Why the report could not be made.
 #[derive(Debug, thiserror::Error)]

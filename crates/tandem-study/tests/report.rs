@@ -15,7 +15,7 @@ use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::BuildStamp;
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
-use tandem_session::trial::TrialSummary;
+use tandem_session::TrialSummary;
 use tandem_study::{Discarded, Manifest, TrialRecord, TrialStatus};
 use tandem_study::{
     MANIFEST_FILE_NAME, METRICS, ReportOptions, build_report, build_report_with, recorded_metrics,

@@ -8,8 +8,8 @@ use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
 use tandem_recording::{SCHEMA_VERSION, SessionInfo, SessionRecorder};
-use tandem_session::trial::{TrialSpec, run_trial};
 use tandem_session::{OperatorScript, SessionConfig};
+use tandem_session::{TrialSpec, run_trial};
 
 pub const ENV1: &str = include_str!("../../../experiments/scenes/env1.toml");
 pub const FIG11A: &str =

@@ -18,8 +18,8 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 use tandem_model::EnvironmentModel;
-use tandem_session::io::Mode;
-use tandem_session::runner::{BoxError, Device, DeviceEnd, DeviceInput, ParticipantEnd};
+use tandem_session::Mode;
+use tandem_session::{BoxError, Device, DeviceEnd, DeviceInput, ParticipantEnd};
 use tandem_session::{TickInput, TickOutput};
 
 /// State messages per second of session time.

@@ -51,7 +51,7 @@ fn every_known_reason_reads_back_as_itself() {
 
 #[test]
 fn the_session_reasons_convert_without_text() {
-    use runner::EndReason as S;
+    use tandem_session::EndReason as S;
     let cases = [
         (S::Goal, "goal"),
         (S::Duration, "duration"),
