@@ -3,7 +3,7 @@
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 use std::sync::{Arc, OnceLock};
-use tandem_model::environment::{BuildOptions, EnvironmentModel};
+use tandem_model::{BuildOptions, EnvironmentModel};
 
 fn model() -> Arc<EnvironmentModel> {
     static MODEL: OnceLock<Arc<EnvironmentModel>> = OnceLock::new();

@@ -194,7 +194,7 @@ pub(crate) fn transform_of(p: &PoseMsg) -> Option<rerun::Transform3D> {
     ))
 }
 
-pub(crate) fn mesh_of(m: &tandem_model::mesh::TriangleMesh, color: rerun::Color) -> rerun::Mesh3D {
+pub(crate) fn mesh_of(m: &tandem_model::TriangleMesh, color: rerun::Color) -> rerun::Mesh3D {
     rerun::Mesh3D::new(m.vertices.iter().map(f3))
         .with_triangle_indices(m.triangles.iter().map(|t| rerun::TriangleIndices::from(*t)))
         .with_albedo_factor(color.0)

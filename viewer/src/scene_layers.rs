@@ -9,8 +9,8 @@
 
 use crate::logger::{Out, f3, mesh_of, sanitize, transform_of, ui};
 use std::collections::BTreeMap;
-use tandem_model::free_space::CellClass;
-use tandem_model::mesh::TriangleMesh;
+use tandem_model::CellClass;
+use tandem_model::TriangleMesh;
 use tandem_model::{Complexity, EnvironmentModel, ObstacleId, Pose};
 use tandem_session::PoseMsg;
 

@@ -128,7 +128,7 @@ fn texts(b: &RecordBatch, name: &str) -> Vec<String> {
 }
 
 /// The intent column of border `b` of `model` (ids zero-padded to the widest).
-fn intent_column(model: &EnvironmentModel, b: &tandem_model::border::Border) -> String {
+fn intent_column(model: &EnvironmentModel, b: &tandem_model::Border) -> String {
     let width = (model.borders.len() - 1).to_string().len();
     format!("intent_{:0width$}_{}", b.id.0, b.label)
 }

@@ -6,8 +6,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;
 use tandem_model::Scene;
-use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
 use tandem_model::scene_generator::{GeneratorConfig, generate};
+use tandem_model::{BuildOptions, EnvironmentModel, PlaceSource};
 
 fn scene_text(name: &str) -> String {
     let p =

@@ -14,7 +14,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
-use tandem_model::environment::{BuildOptions, EnvironmentModel};
+use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_model::{Scene, SeededRng};
 
 /// Sphere radius, metres (centred in a 2 m workspace).

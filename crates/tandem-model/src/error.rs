@@ -187,11 +187,11 @@ impl std::fmt::Display for ErrNum {
     }
 }
 
-/// Why the geometry of a [`crate::shape::ShapeSpec`] could not be built. Fields a kind needs
+/// Why the geometry of a [`crate::ShapeSpec`] could not be built. Fields a kind needs
 /// are checked by serde when the scene is read; these are the values serde cannot judge.
 #[derive(Clone, Debug, Error, PartialEq)]
 pub enum ShapeBuildError {
-    /// A length is zero, negative, not finite or beyond [`crate::shape::MAX_SHAPE_LENGTH`].
+    /// A length is zero, negative, not finite or beyond [`crate::MAX_SHAPE_LENGTH`].
     #[error("{kind}: `{field}` must be a positive number of at most 1e9 m, got {}", ErrNum(*.value))]
     NotPositive {
         /// The shape kind as written in scene files.

@@ -34,9 +34,10 @@
 //! Moving obstacles are ignored: compatibility is a property of the static wall.
 
 use crate::environment::EnvironmentModel;
+use crate::error::MeshLoadError;
 use crate::ids::{ObstacleId, PlaceId};
 use crate::scene::ManipulatedObject;
-use crate::shape::{ConvexPart, MeshLoadError, PlacedPart, Shape, SurfaceMesh, aabb_overlap};
+use crate::shape::{ConvexPart, PlacedPart, Shape, SurfaceMesh, aabb_overlap};
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use serde::{Deserialize, Serialize};

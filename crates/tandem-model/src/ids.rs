@@ -32,12 +32,12 @@ macro_rules! typed_id {
 }
 
 typed_id!(
-    /// A semantic [`crate::place::Place`].
+    /// A semantic [`crate::Place`].
     PlaceId,
     "place#"
 );
 typed_id!(
-    /// A topological [`crate::border::Border`] (overlap of two places).
+    /// A topological [`crate::Border`] (overlap of two places).
     BorderId,
     "border#"
 );

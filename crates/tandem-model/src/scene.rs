@@ -46,13 +46,14 @@
 //! mesh, non-finite, too many triangles, degenerate, bad `scale`…) are [`ModelError::Mesh`]
 //! errors located at the obstacle's `shape = {…}` value.
 
+use crate::error::ShapeBuildError;
 use crate::error::{Location, MeshLoadError, ModelError, Result};
 use crate::ids::{ObjectId, ObstacleId};
 use crate::mesh::{TriangleMesh, parse_mesh};
 use crate::obstacle::{Motion, Obstacle, sweep_volume};
 use crate::place::{Complexity, Region};
 use crate::pose::PoseSpec;
-use crate::shape::{Shape, ShapeBuildError, ShapeSpec, build_shape};
+use crate::shape::{Shape, ShapeSpec, build_shape};
 use nalgebra::Isometry3;
 use parry3d_f64::bounding_volume::Aabb;
 use serde::{Deserialize, Serialize};
@@ -391,7 +392,7 @@ pub const MAX_PLACES: usize = 10_000;
 /// Longest name of an obstacle, object or place, in characters.
 pub const MAX_NAME_CHARS: usize = 128;
 
-/// An [`ModelError::Invalid`] error (its message [`crate::error::sanitized`]).
+/// An [`ModelError::Invalid`] error (its message [`crate::sanitized`]).
 fn invalid(location: Location, message: String) -> ModelError {
     let message = crate::error::sanitized(&message, crate::error::MAX_MESSAGE_CHARS);
     ModelError::Invalid { location, message }

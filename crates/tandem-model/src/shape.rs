@@ -12,9 +12,9 @@
 //! cross the surface lies wholly inside or wholly outside it, so one of its points decides. An **open** mesh stays
 //! a surface: its inside is free space.
 
-pub use crate::error::{MeshLoadError, ShapeBuildError};
+use crate::error::{MeshLoadError, ShapeBuildError};
 use crate::mesh::{TriangleMesh, prepare_mesh};
-pub use crate::polygon::{MAX_PROFILE_VERTICES, ProfileSpec};
+use crate::polygon::ProfileSpec;
 use crate::polygon::{is_convex, rect_minus_convex, triangulate};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
@@ -637,7 +637,7 @@ impl Geometry {
 }
 
 /// Largest length a scene may give a shape (half extent, radius, height, size), metres: the
-/// bound of mesh coordinates ([`crate::mesh::MAX_MESH_COORDINATE`]). Far larger boxes lose the
+/// bound of mesh coordinates ([`crate::MAX_MESH_COORDINATE`]). Far larger boxes lose the
 /// precision the collision tests need (a 1e300 box around the start was not seen).
 pub const MAX_SHAPE_LENGTH: f64 = crate::mesh::MAX_MESH_COORDINATE;
 

@@ -7,7 +7,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use tandem_model::environment::{BuildOptions, EnvironmentModel};
+use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_model::{ModelError, Scene};
 
 /// Every file of the corpus: a new bad scene must be listed here, a listed one must exist.
@@ -123,7 +123,7 @@ fn every_bad_scene_is_rejected_where_and_how_expected() {
                 if msg.chars().any(|c| c.is_control() && c != '\n') {
                     failures.push(format!("{name}: control character in {msg:?}"));
                 }
-                if msg.chars().count() > tandem_model::error::MAX_MESSAGE_CHARS + 200 {
+                if msg.chars().count() > tandem_model::MAX_MESSAGE_CHARS + 200 {
                     failures.push(format!("{name}: message of {} chars", msg.len()));
                 }
                 if !msg.contains(&fragment) {
@@ -268,7 +268,7 @@ fn odd_inputs_never_panic() {
 
 #[test]
 fn counts_and_the_scene_name_are_bounded() {
-    use tandem_model::scene::{MAX_NAME_CHARS, MAX_OBJECTS};
+    use tandem_model::{MAX_NAME_CHARS, MAX_OBJECTS};
     let head = "name = \"x\"\n[workspace]\nmin = [0, 0, 0]\nmax = [4, 4, 4]\n";
     let object = |i: usize| {
         format!(

@@ -13,8 +13,8 @@ mod common;
 
 use common::{PAPER_SCENES, build, parse_at, scenes_dir};
 use std::collections::BTreeSet;
-use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
-use tandem_model::place::Region;
+use tandem_model::Region;
+use tandem_model::{BuildOptions, EnvironmentModel, PlaceSource};
 
 fn matches(i: &Region, d: &Region, cell: f64) -> bool {
     let inside =

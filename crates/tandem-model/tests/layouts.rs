@@ -7,9 +7,9 @@
 mod common;
 
 use std::collections::BTreeSet;
-use tandem_model::environment::{BuildOptions, EnvironmentModel};
-use tandem_model::free_space::CellClass;
-use tandem_model::place::Region;
+use tandem_model::CellClass;
+use tandem_model::Region;
+use tandem_model::{BuildOptions, EnvironmentModel};
 
 fn region(min: [f64; 2], max: [f64; 2]) -> Region {
     Region {

@@ -12,11 +12,11 @@
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use std::path::Path;
-use tandem_model::environment::{BuildOptions, EnvironmentModel};
-use tandem_model::free_space::{CellClass, FreeSpace};
-use tandem_model::mesh::{MAX_MESH_TRIANGLES, MeshError, TriangleMesh, parse_mesh, prepare_mesh};
-use tandem_model::obstacle::Obstacle;
-use tandem_model::shape::{MeshLoadError, Shape, ShapeSpec, build_shape};
+use tandem_model::Obstacle;
+use tandem_model::{BuildOptions, EnvironmentModel};
+use tandem_model::{CellClass, FreeSpace};
+use tandem_model::{MAX_MESH_TRIANGLES, MeshError, TriangleMesh, parse_mesh, prepare_mesh};
+use tandem_model::{MeshLoadError, Shape, ShapeSpec, build_shape};
 use tandem_model::{ModelError, Scene, SeededRng};
 
 // ---------------------------------------------------------------------------------------

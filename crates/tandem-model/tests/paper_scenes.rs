@@ -7,10 +7,10 @@ mod common;
 use common::{PAPER_SCENES, all_paths, box_shape, build};
 use nalgebra::Isometry3;
 use std::collections::BTreeSet;
-use tandem_model::environment::{EnvironmentModel, PlaceSource};
-use tandem_model::fit::hole_frame;
-use tandem_model::place::Region;
+use tandem_model::Region;
+use tandem_model::hole_frame;
 use tandem_model::{Complexity, PlaceId};
+use tandem_model::{EnvironmentModel, PlaceSource};
 
 fn is_room(m: &EnvironmentModel, p: PlaceId) -> bool {
     m.place(p).tags.iter().any(|t| t == "room")

@@ -16,7 +16,7 @@
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use std::collections::{BTreeMap, BTreeSet};
-use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
+use tandem_model::{BuildOptions, EnvironmentModel, PlaceSource};
 use tandem_model::{Complexity, Scene};
 
 /// The page, read from the workspace.

@@ -1,5 +1,5 @@
 //! Table 3 of the paper (object/hole compatibility) computed from the shapes scene's geometry
-//! by collision checking (`tandem_model::fit`), and its clearance margins.
+//! by collision checking (`tandem_model::compatibility`), and its clearance margins.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 mod common;
@@ -7,10 +7,10 @@ mod common;
 use common::build;
 use nalgebra::Point3;
 use parry3d_f64::shape::SharedShape;
-use tandem_model::environment::PlaceSource;
-use tandem_model::fit::{compatibility, passes_through};
-use tandem_model::scene::ManipulatedObject;
-use tandem_model::shape::Shape;
+use tandem_model::ManipulatedObject;
+use tandem_model::PlaceSource;
+use tandem_model::Shape;
+use tandem_model::{compatibility, passes_through};
 
 /// Columns in the paper's order, by hole shape tag.
 const HOLES: [&str; 4] = ["round", "square", "triangular", "pentagonal"];
@@ -143,6 +143,6 @@ fn rooms_and_free_passages_are_not_holes_of_a_pierced_wall() {
     assert!(!r.passes && r.axis.is_none(), "{r:?}");
     // The large passage under the background wall: found by its free axis, and wide enough.
     let p8 = m.place_named("P8").unwrap().id;
-    let f = tandem_model::fit::hole_frame(&m, p8).unwrap();
+    let f = tandem_model::hole_frame(&m, p8).unwrap();
     assert!((f.normal.x.abs() - 1.0).abs() < 1e-9, "{f:?}");
 }

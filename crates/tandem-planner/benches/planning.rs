@@ -275,7 +275,7 @@ fn generated_floors() {
 /// found in 200 draws each.
 fn random_query<'a>(
     m: &EnvironmentModel,
-    o: &'a tandem_model::scene::ManipulatedObject,
+    o: &'a tandem_model::ManipulatedObject,
     rng: &mut SeededRng,
 ) -> Option<PlanRequest<'a>> {
     use tandem_planner::geometric_planner::CollisionChecker;

@@ -21,7 +21,7 @@
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use std::collections::BTreeSet;
 use std::time::Instant;
-use tandem_model::pose::interpolate;
+use tandem_model::interpolate;
 use tandem_model::scene_generator::{GeneratedKind, GeneratorConfig, GroundTruth, generate};
 use tandem_model::{BuildOptions, EnvironmentModel, Region, SeededRng};
 use tandem_planner::{Plan, PlanRequest, PlannerConfig, SemanticPlanner};
@@ -218,7 +218,7 @@ fn free_point(
     m: &EnvironmentModel,
     t: &GroundTruth,
     r: usize,
-    shape: &tandem_model::shape::Shape,
+    shape: &tandem_model::Shape,
     rng: &mut SeededRng,
 ) -> Option<Isometry3<f64>> {
     let boxes = &t.rooms[r].boxes;
@@ -237,7 +237,7 @@ fn free_point(
 }
 
 /// The first colliding configuration of a plan, by dense re-checking (1 cm, 0.01 rad).
-fn first_collision(m: &EnvironmentModel, plan: &Plan, shape: &tandem_model::shape::Shape) -> bool {
+fn first_collision(m: &EnvironmentModel, plan: &Plan, shape: &tandem_model::Shape) -> bool {
     for step in &plan.steps {
         for w in step.path.windows(2) {
             let (Some(a), Some(b)) = (w[0].to_isometry(), w[1].to_isometry()) else {
@@ -340,18 +340,10 @@ fn run_floor(kind: GeneratedKind, seed: u64, want: usize, show: bool) -> Floor {
     let scene = g.parse().unwrap();
     if show {
         std::fs::write(format!("/tmp/dump_{seed}.toml"), &g.toml).unwrap();
-        let fs = tandem_model::free_space::FreeSpace::build(
-            &scene.workspace,
-            &scene.obstacles,
-            scene.min_cell,
-        );
-        let params = tandem_model::place_identification::IdentificationParams::from_scene(
-            &scene.identification,
-            &fs,
-            0.5,
-            0.2,
-        );
-        for p in tandem_model::place_identification::identify_places(&fs, &params) {
+        let fs = tandem_model::FreeSpace::build(&scene.workspace, &scene.obstacles, scene.min_cell);
+        let params =
+            tandem_model::IdentificationParams::from_scene(&scene.identification, &fs, 0.5, 0.2);
+        for p in tandem_model::identify_places(&fs, &params) {
             eprintln!("id room {} {:?} {:?}", p.room, p.region.min, p.region.max);
         }
     }

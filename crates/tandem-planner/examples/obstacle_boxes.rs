@@ -27,8 +27,8 @@ use nalgebra::{Isometry3, Point3};
 use parry3d_f64::bounding_volume::Aabb;
 use serde_json::{Value, json};
 use std::path::Path;
-use tandem_model::shape::{ConvexPart, PlacedPart, axis_aligned};
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
+use tandem_model::{ConvexPart, PlacedPart, axis_aligned};
 
 /// `[x, y, z]` of a point.
 fn xyz(p: &Point3<f64>) -> [f64; 3] {

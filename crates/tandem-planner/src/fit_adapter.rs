@@ -1,21 +1,21 @@
-//! Adapter to the geometric object/hole compatibility of `tandem_model::fit` (paper Table 3):
+//! Adapter to the geometric object/hole compatibility of `tandem_model::compatibility` (paper Table 3):
 //! used by the fit-aware mode of the semantic planner to exclude holes, and by the fine
 //! planning to orient and centre the object in the holes it crosses.
 
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-use tandem_model::fit::{self, FitParams};
-use tandem_model::scene::ManipulatedObject;
+use tandem_model::ManipulatedObject;
 use tandem_model::{EnvironmentModel, PlaceId};
+use tandem_model::{FitParams, hole_frame, passes_through_with};
 
 /// For every shape-tagged place (hole): can `object` pass through it?
-/// (`tandem_model::fit::compatibility`.)
+/// (`tandem_model::compatibility`.)
 pub fn compatibility(model: &EnvironmentModel, object: &ManipulatedObject) -> Vec<(PlaceId, bool)> {
-    fit::compatibility(model, object)
+    tandem_model::compatibility(model, object)
 }
 
 /// The places `object` cannot pass, sorted by id.
 pub fn incompatible_places(model: &EnvironmentModel, object: &ManipulatedObject) -> Vec<PlaceId> {
-    compatibility(model, object)
+    tandem_model::compatibility(model, object)
         .into_iter()
         .filter(|(_, ok)| !ok)
         .map(|(p, _)| p)
@@ -50,7 +50,7 @@ pub fn crossing_params() -> FitParams {
 }
 
 /// The pose with which `object` crosses the hole of `place`, when it fits. Rebuilds the pose
-/// `tandem_model::fit::passes_through_with` tested from its rotation and offset (the same
+/// `tandem_model::passes_through_with` tested from its rotation and offset (the same
 /// construction: local z onto the axis, turn θ about it, bounding-box centre of the
 /// cross-section on the hole centre plus the offset, centred in the slab).
 pub fn crossing(
@@ -58,12 +58,12 @@ pub fn crossing(
     object: &ManipulatedObject,
     place: PlaceId,
 ) -> Option<HoleCrossing> {
-    let r = fit::passes_through_with(model, object, place, &crossing_params());
+    let r = passes_through_with(model, object, place, &crossing_params());
     let (theta, off) = (r.rotation_deg?, r.offset?);
     if !r.passes {
         return None;
     }
-    let frame = fit::hole_frame(model, place)?;
+    let frame = hole_frame(model, place)?;
     let n = frame.normal;
     let align = UnitQuaternion::rotation_between(&Vector3::z(), &n).unwrap_or_else(|| {
         UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)

@@ -5,7 +5,7 @@
 //! The manipulated object is a rigid body with 6 DoF; a configuration is an
 //! [`Isometry3`]. The configuration distance is `|Δp| + w·|Δθ|` with `w =
 //! rotation_weight` (metres per radian). Local paths interpolate linearly in position and
-//! spherically in orientation ([`tandem_model::pose::interpolate`]) and are certified
+//! spherically in orientation ([`tandem_model::interpolate`]) and are certified
 //! collision-free by conservative advancement on distance queries
 //! ([`CollisionChecker::segment_free`]), not by a fixed sampling step.
 //! Collisions are tested against fixed obstacles and against the moving obstacles at their
@@ -25,12 +25,12 @@ use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult, VoronoiSimplex};
 use parry3d_f64::shape::SupportMap;
 use serde::{Deserialize, Serialize};
 use sweep::Sweep;
-use tandem_model::border::Border;
-use tandem_model::obstacle::Obstacle;
-use tandem_model::part_tree::aabb_gap;
-use tandem_model::pose::interpolate;
-use tandem_model::scene::inside_workspace;
-use tandem_model::shape::{ConvexPart, PlacedPart, Shape, axis_aligned};
+use tandem_model::Border;
+use tandem_model::Obstacle;
+use tandem_model::aabb_gap;
+use tandem_model::inside_workspace;
+use tandem_model::interpolate;
+use tandem_model::{ConvexPart, PlacedPart, Shape, axis_aligned};
 use tandem_model::{EnvironmentModel, Region, SeededRng};
 
 mod search;

@@ -24,7 +24,7 @@ use crate::semantic_planner::{PlanRequest, SemanticPlanner, Strategy};
 use crate::topological_planner::TopologicalPath;
 use crate::work::{COARSE_UNITS, Work, coarse_units};
 use nalgebra::Isometry3;
-use tandem_model::scene::ManipulatedObject;
+use tandem_model::ManipulatedObject;
 use tandem_model::{BorderId, Pose, SeededRng};
 
 /// What one slice of a [`PlanJob`] gave.

@@ -27,7 +27,7 @@ use crate::work::Work;
 use nalgebra::Isometry3;
 use serde::{Deserialize, Serialize};
 use std::sync::OnceLock;
-use tandem_model::scene::ManipulatedObject;
+use tandem_model::ManipulatedObject;
 use tandem_model::{BorderId, EnvironmentModel, SeededRng, SemanticInterpreter};
 
 /// The geometric strategy of a step.

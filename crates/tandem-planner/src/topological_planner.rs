@@ -1,7 +1,7 @@
 //! The *Topological planner* (§3.2.1): Dijkstra over the topological graph, with temporary
 //! start and goal nodes, under the semantic costs of eq. (1)–(3).
 //!
-//! The shared [`tandem_model::topological_graph::TopologicalGraph`] is never mutated: every
+//! The shared [`tandem_model::TopologicalGraph`] is never mutated: every
 //! query builds a small directed *query graph* (a copy of the border nodes plus the start
 //! node `S` and the goal node `G`). Each undirected place edge `(a, b)` of the shared graph
 //! becomes two arcs; the arc into border `n` carries the place's edge cost `C_e` plus the

@@ -83,7 +83,7 @@ fn monitor_follows_the_plan_to_the_goal() {
     for w in wps.windows(2) {
         let (a, b) = (w[0].to_isometry().unwrap(), w[1].to_isometry().unwrap());
         for k in 0..=100 {
-            let q = tandem_model::pose::interpolate(&a, &b, k as f64 / 100.0);
+            let q = tandem_model::interpolate(&a, &b, k as f64 / 100.0);
             events.extend(mon.update(&q).iter());
         }
     }

@@ -8,7 +8,7 @@ mod common;
 
 use common::*;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use tandem_model::pose::interpolate;
+use tandem_model::interpolate;
 use tandem_model::{EnvironmentModel, SeededRng};
 use tandem_planner::PlannerConfig;
 use tandem_planner::geometric_planner::{CollisionChecker, uniform_rotation};

@@ -6,7 +6,7 @@
 use std::fs::File;
 use std::io::Read;
 use std::path::{Component, Path};
-use tandem_model::mesh::MAX_MESH_FILE_BYTES;
+use tandem_model::MAX_MESH_FILE_BYTES;
 use tandem_model::{ModelError, Scene};
 
 /// The largest scene file read, bytes (64 MiB; the largest scene shipped is a few kB, a

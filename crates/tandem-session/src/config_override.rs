@@ -12,7 +12,7 @@
 
 use crate::config::{ConfigError, SessionConfig, merge};
 use std::ops::Range;
-use tandem_model::error::Location;
+use tandem_model::Location;
 use toml::de::{DeTable, DeValue};
 
 /// An override as read: the name it is reported under (its path) and its text.

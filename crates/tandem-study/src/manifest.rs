@@ -182,7 +182,7 @@ impl Manifest {
             return Err(invalid(format!(
                 "the recording '{}' is not a file name of the participant's folder (a path \
                  that leaves it, or an absolute one)",
-                tandem_model::error::sanitized(f, 120)
+                tandem_model::sanitized(f, 120)
             )));
         }
         Ok(m)

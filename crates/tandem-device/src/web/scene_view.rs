@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 use tandem_model::EnvironmentModel;
-use tandem_model::mesh::TriangleMesh;
+use tandem_model::TriangleMesh;
 
 /// A triangle mesh for the page.
 #[derive(Clone, Debug, PartialEq, Serialize)]

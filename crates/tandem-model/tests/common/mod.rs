@@ -2,8 +2,8 @@
 #![allow(dead_code, clippy::unwrap_used, missing_docs)]
 
 use std::path::{Path, PathBuf};
-use tandem_model::environment::{BuildOptions, EnvironmentModel, PlaceSource};
-use tandem_model::place::Region;
+use tandem_model::Region;
+use tandem_model::{BuildOptions, EnvironmentModel, PlaceSource};
 use tandem_model::{ModelError, Scene};
 
 /// The five paper scenes.
@@ -56,12 +56,10 @@ pub fn bound_gap(a: &Region, b: &Region) -> f64 {
 }
 
 /// A box shape with the given half extents.
-pub fn box_shape(he: [f64; 3]) -> tandem_model::shape::Shape {
-    let spec = tandem_model::shape::ShapeSpec::Box { half_extents: he };
-    tandem_model::shape::build_shape(&spec, &mut |_| {
-        Err(tandem_model::shape::MeshLoadError::Unavailable(
-            "no meshes".into(),
-        ))
+pub fn box_shape(he: [f64; 3]) -> tandem_model::Shape {
+    let spec = tandem_model::ShapeSpec::Box { half_extents: he };
+    tandem_model::build_shape(&spec, &mut |_| {
+        Err(tandem_model::MeshLoadError::Unavailable("no meshes".into()))
     })
     .unwrap()
 }
@@ -80,7 +78,7 @@ pub struct BrutePath {
 /// Start and goal are joined to the borders of the place they are in, the edge crossing that
 /// place over the distance to each border centre.
 pub fn all_paths(model: &EnvironmentModel, object: &str) -> Vec<BrutePath> {
-    use tandem_model::semantic_interpreter::SemanticInterpreter;
+    use tandem_model::SemanticInterpreter;
     let si = SemanticInterpreter::default();
     let obj = model.object(object).unwrap();
     let tag = obj.shape_tag.as_deref();

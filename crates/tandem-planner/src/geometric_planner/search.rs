@@ -14,7 +14,7 @@ use super::{
 use crate::config::RrtConfig;
 use crate::work::{Work, nearest_units};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
-use tandem_model::border::Border;
+use tandem_model::Border;
 use tandem_model::{Region, SeededRng};
 
 /// A border milestone being looked for (see [`super::border_milestone`]).

@@ -24,10 +24,10 @@ use nalgebra::{Isometry3, Vector3};
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::query::gjk::{self, CSOPoint, GJKResult};
 use std::cell::Cell;
-use tandem_model::obstacle::Obstacle;
-use tandem_model::part_tree::aabb_gap;
-use tandem_model::pose::interpolate;
-use tandem_model::shape::{ConvexPart, PlacedPart, axis_aligned};
+use tandem_model::Obstacle;
+use tandem_model::aabb_gap;
+use tandem_model::interpolate;
+use tandem_model::{ConvexPart, PlacedPart, axis_aligned};
 
 /// A local path `a → b` and its motion bounds.
 pub(super) struct Sweep {

@@ -4,7 +4,7 @@
 
 use nalgebra::Isometry3;
 use std::path::PathBuf;
-use tandem_model::pose::interpolate;
+use tandem_model::interpolate;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_planner::Plan;
 
@@ -220,11 +220,11 @@ pub fn first_collision(
 /// (`EnvironmentModel::inside_workspace` uses the rotated local box, which is loose).
 pub fn inside_workspace_tight(
     model: &EnvironmentModel,
-    shape: &tandem_model::shape::Shape,
+    shape: &tandem_model::Shape,
     pose: &Isometry3<f64>,
 ) -> bool {
     shape.parts.iter().all(|p| {
         let b = p.shape.compute_aabb(&(pose * p.offset));
-        tandem_model::scene::inside_workspace(&model.scene.workspace, &b)
+        tandem_model::inside_workspace(&model.scene.workspace, &b)
     })
 }
