@@ -11,9 +11,9 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene, SeededRng, SemanticInterpreter};
+use tandem_planner::work::Work;
 use tandem_planner::{
     PlanRequest, PlannerConfig, Progress, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
-    Work,
 };
 
 /// The session's default planning work per tick (`tandem_session::PLAN_WORK_PER_TICK`;
@@ -278,7 +278,7 @@ fn random_query<'a>(
     o: &'a tandem_model::ManipulatedObject,
     rng: &mut SeededRng,
 ) -> Option<PlanRequest<'a>> {
-    use tandem_planner::geometric_planner::CollisionChecker;
+    use tandem_planner::CollisionChecker;
     let cfg = PlannerConfig::default();
     let checker = CollisionChecker::new(m, &o.shape, 0.0, &cfg.rrt);
     let free_point = |rng: &mut SeededRng| {

@@ -169,28 +169,15 @@ fn milestone_relaxation_flags_colliding_milestones() {
     inside.center = inside.region.center();
     let obj = m.object("star").unwrap();
     let cfg = PlannerConfig::default();
-    let checker =
-        tandem_planner::geometric_planner::CollisionChecker::new(&m, &obj.shape, 0.0, &cfg.rrt);
+    let checker = tandem_planner::CollisionChecker::new(&m, &obj.shape, 0.0, &cfg.rrt);
     let mut rng = SeededRng::new(5);
-    let ms = tandem_planner::geometric_planner::border_milestone(
-        &checker,
-        &inside,
-        obj.start.rotation,
-        50,
-        &mut rng,
-    );
+    let ms = tandem_planner::border_milestone(&checker, &inside, obj.start.rotation, 50, &mut rng);
     assert!(ms.colliding);
     assert_eq!(ms.samples, 50);
     assert_eq!(
         ms.pose.translation.vector,
         nalgebra::Vector3::from(inside.center)
     );
-    let ok = tandem_planner::geometric_planner::border_milestone(
-        &checker,
-        &border,
-        obj.start.rotation,
-        50,
-        &mut rng,
-    );
+    let ok = tandem_planner::border_milestone(&checker, &border, obj.start.rotation, 50, &mut rng);
     assert!(!ok.colliding);
 }

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use tandem_model::SeededRng;
-use tandem_planner::local_planner::Velocity;
+use tandem_planner::Velocity;
 use tandem_planner::{LocalPlanner, MonitorEvent, PlannerConfig, ProcessMonitor, SemanticPlanner};
 
 #[test]
@@ -21,7 +21,7 @@ fn force_norm_never_exceeds_the_limit() {
                 rng.range(-5.0, 5.0),
                 rng.range(-5.0, 5.0),
             ),
-            tandem_planner::geometric_planner::uniform_rotation(&mut rng),
+            tandem_planner::uniform_rotation(&mut rng),
         );
         let v = Velocity {
             linear: [
@@ -52,11 +52,11 @@ fn torque_direction_reduces_orientation_error() {
     for _ in 0..500 {
         let cur = Isometry3::from_parts(
             Translation3::identity(),
-            tandem_planner::geometric_planner::uniform_rotation(&mut rng),
+            tandem_planner::uniform_rotation(&mut rng),
         );
         let tgt = Isometry3::from_parts(
             Translation3::identity(),
-            tandem_planner::geometric_planner::uniform_rotation(&mut rng),
+            tandem_planner::uniform_rotation(&mut rng),
         );
         let before = cur.rotation.angle_to(&tgt.rotation);
         if !(1e-3..=std::f64::consts::PI - 1e-3).contains(&before) {

@@ -8,10 +8,10 @@ mod common;
 use common::{CORRIDORS, HOLES, build, paper_scene};
 use tandem_model::EnvironmentModel;
 use tandem_model::SeededRng;
-use tandem_planner::geometric_planner::RrtSearch;
-use tandem_planner::nearest_neighbour::MAX_TREE;
-use tandem_planner::work::{MAX_ITEM_UNITS, nearest_units, rebuild_units};
-use tandem_planner::{Plan, PlanRequest, PlannerConfig, Progress, SemanticPlanner, Work};
+use tandem_planner::MAX_TREE;
+use tandem_planner::RrtSearch;
+use tandem_planner::work::{MAX_ITEM_UNITS, Work, nearest_units, rebuild_units};
+use tandem_planner::{Plan, PlanRequest, PlannerConfig, Progress, SemanticPlanner};
 
 /// The plan of `object` made in slices of `budget` units; the number of slices.
 fn sliced(sp: &SemanticPlanner<'_>, req: &PlanRequest<'_>, seed: u64, budget: u64) -> (Plan, u32) {

@@ -11,7 +11,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use tandem_model::interpolate;
 use tandem_model::{EnvironmentModel, SeededRng};
 use tandem_planner::PlannerConfig;
-use tandem_planner::geometric_planner::{CollisionChecker, uniform_rotation};
+use tandem_planner::{CollisionChecker, uniform_rotation};
 
 /// The whole-object conservative advancement (before the pair-by-pair test): step by the
 /// clearance of the whole object until the path is certified or a configuration is within

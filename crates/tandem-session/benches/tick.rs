@@ -225,8 +225,7 @@ fn floors() {
 fn holds(m: &EnvironmentModel, n: usize, rng: &mut SeededRng) -> Vec<nalgebra::Isometry3<f64>> {
     let o = &m.scene.objects[0];
     let cfg = tandem_planner::PlannerConfig::default();
-    let checker =
-        tandem_planner::geometric_planner::CollisionChecker::new(m, &o.shape, 0.0, &cfg.rrt);
+    let checker = tandem_planner::CollisionChecker::new(m, &o.shape, 0.0, &cfg.rrt);
     let mut out = vec![o.start];
     while out.len() < n {
         let r = m.places[rng.index(m.places.len())].region;

@@ -43,9 +43,10 @@ use tandem_control::Trajectory;
 use tandem_control::{AuthorityController, AuthorityMode};
 use tandem_control::{Candidate, IntentDecision, IntentPredictor};
 use tandem_model::{BorderId, EnvironmentModel, PlaceId, Pose, SeededRng};
+use tandem_planner::work::Work;
 use tandem_planner::{
     FitCache, LocalPlanner, MonitorEvent, Plan, PlanJob, PlanRequest, ProcessMonitor, Progress,
-    SemanticPlanner, Work,
+    SemanticPlanner,
 };
 use thiserror::Error;
 

@@ -10,8 +10,8 @@ mod common;
 use common::*;
 use std::sync::Arc;
 use tandem_model::EnvironmentModel;
-use tandem_planner::geometric_planner::RrtSearch;
-use tandem_planner::nearest_neighbour::MAX_TREE;
+use tandem_planner::MAX_TREE;
+use tandem_planner::RrtSearch;
 use tandem_planner::work::{nearest_units, rebuild_units};
 use tandem_session::OutputDigest;
 use tandem_session::{
