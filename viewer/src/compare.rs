@@ -11,11 +11,11 @@ use crate::blueprint::SceneView;
 use crate::logger::{Paths, sanitize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use tandem_recording::SessionReader;
 use tandem_recording::TrialLabels;
-use tandem_recording::session::SessionReader;
+use tandem_session::TickDecoder;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
-use tandem_session::io::{EventKind, PlanReason};
+use tandem_session::{EventKind, PlanReason};
 
 /// Trial colours (Tableau 10), in the order of the sorted colour keys.
 const PALETTE: [(u8, u8, u8); 10] = [
@@ -123,7 +123,7 @@ fn colors(labels: &[String], study: &[TrialLabels]) -> (Vec<rerun::Color>, Strin
 /// Lays out `readers` (opened from `inputs`): a lone session as before, several as trials.
 pub(crate) fn plan(inputs: &[PathBuf], readers: &[SessionReader]) -> Plan {
     let workspace = |r: &SessionReader| {
-        let ws = tandem_replay::replay::rebuild_scene(r, "").ok()?.workspace;
+        let ws = tandem_replay::rebuild_scene(r, "").ok()?.workspace;
         Some((
             [ws.mins.x, ws.mins.y, ws.mins.z],
             [ws.maxs.x, ws.maxs.y, ws.maxs.z],

@@ -8,10 +8,10 @@ use rerun::RecordingStream;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::read_ahead::ReadAhead;
-use tandem_recording::session::{RecordedTick, SessionReader};
+use tandem_recording::ReadAhead;
+use tandem_recording::{RecordedTick, SessionReader};
 use tandem_session::TickOutput;
-use tandem_session::channel::{OutputChannel, TickDecoder};
+use tandem_session::{OutputChannel, TickDecoder};
 
 /// Most undecodable messages reported one by one per session.
 const MAX_DAMAGE_LINES: usize = 8;
@@ -133,7 +133,7 @@ pub(crate) fn force_limit(reader: &SessionReader) -> f64 {
 
 /// The scene model of a recording, or why there is none (only the recorded data is shown).
 fn session_model(reader: &SessionReader, p: &str) -> Result<Arc<EnvironmentModel>, String> {
-    let scene = tandem_replay::replay::rebuild_scene(reader, p).map_err(|e| {
+    let scene = tandem_replay::rebuild_scene(reader, p).map_err(|e| {
         format!("{p}: the scene cannot be rebuilt ({e}); only the recorded data is shown")
     })?;
     EnvironmentModel::build(scene, &BuildOptions::default())

@@ -8,16 +8,14 @@ use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tandem_device::web::{
-    Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation,
-};
 use tandem_device::{ControlPose, TrialStart};
+use tandem_device::{Coupling, DEFAULT_INPUT_RATE_HZ, SceneView, ServerMsg, TrialInfo, WebStation};
 use tandem_model::{EnvironmentModel, Scene};
+use tandem_recording::BuildStamp;
 use tandem_recording::EndReason;
-use tandem_recording::session::BuildStamp;
 use tandem_runner::{DeviceSpec, RunReport, RunSpec, SessionRun};
 #[cfg(feature = "viewer")]
-use tandem_session::runner::TickSink;
+use tandem_session::TickSink;
 use tandem_session::{OperatorScript, SessionConfig};
 
 /// Arguments of `tandem run`.
@@ -86,7 +84,7 @@ pub fn config_with(over: Option<(&str, &str)>, rate: Option<f64>) -> Result<Sess
 pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConfig> {
     let text = path
         .map(|p| {
-            tandem_recording::scene_file::read_text(p)
+            tandem_recording::read_text(p)
                 .with_context(|| format!("cannot read config {}", p.display()))
         })
         .transpose()?;
@@ -98,7 +96,7 @@ pub fn load_config(path: Option<&Path>, rate: Option<f64>) -> Result<SessionConf
 pub fn load_script(path: Option<&Path>) -> Result<OperatorScript> {
     Ok(match path {
         Some(p) => {
-            let text = tandem_recording::scene_file::read_text(p)
+            let text = tandem_recording::read_text(p)
                 .with_context(|| format!("cannot read script {}", p.display()))?;
             OperatorScript::parse(&p.display().to_string(), &text)?
         }
@@ -125,9 +123,7 @@ pub fn load_script_for(
         config.planner.force_limit,
     );
     match (checked, path) {
-        (Err(tandem_session::operator::OperatorError::UnknownObject(_)), _) | (Ok(_), _) => {
-            Ok(script)
-        }
+        (Err(tandem_session::OperatorError::UnknownObject(_)), _) | (Ok(_), _) => Ok(script),
         (Err(e), Some(p)) => Err(anyhow::Error::new(e).context(p.display().to_string())),
         (Err(e), None) => Err(e.into()),
     }
@@ -222,7 +218,7 @@ pub fn udp_trial(t: &TrialContext<'_>) -> Result<TrialStart> {
     })?;
     let at = &t.at;
     Ok(TrialStart {
-        protocol: tandem_device::trial_control::CONTROL_VERSION,
+        protocol: tandem_device::CONTROL_VERSION,
         study: at.study.clone(),
         participant: at.participant.clone(),
         trial: at.index,

@@ -8,9 +8,9 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
+use tandem_session::TickDecoder;
 use tandem_session::TickOutput;
-use tandem_session::channel::TickDecoder;
 
 /// The file format of an export.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,11 +76,10 @@ fn open(
         return Ok(Opened { reader, model });
     }
     let p = path.display().to_string();
-    let scene =
-        tandem_replay::replay::rebuild_scene(&reader, &p).map_err(|source| ExportError::Scene {
-            path: path.to_path_buf(),
-            source: Box::new(source),
-        })?;
+    let scene = tandem_replay::rebuild_scene(&reader, &p).map_err(|source| ExportError::Scene {
+        path: path.to_path_buf(),
+        source: Box::new(source),
+    })?;
     let model = EnvironmentModel::build(scene, &BuildOptions::default()).map_err(|source| {
         ExportError::Scene {
             path: path.to_path_buf(),
@@ -109,12 +108,11 @@ pub fn export_file(path: &Path, out_dir: &Path, format: Format) -> Result<Export
 /// file has the same columns (the union of the recordings' labels and scene borders), so a
 /// reader takes the folder as one dataset (`pandas.read_parquet(out_dir)`).
 pub fn export_dir(dir: &Path, out_dir: &Path, format: Format) -> Result<DirExport, ExportError> {
-    let list = tandem_replay::batch::list_recordings(&[dir.to_path_buf()]).map_err(|source| {
-        ExportError::Io {
+    let list =
+        tandem_replay::list_recordings(&[dir.to_path_buf()]).map_err(|source| ExportError::Io {
             path: dir.to_path_buf(),
             source,
-        }
-    })?;
+        })?;
     if list.is_empty() {
         return Err(ExportError::NoRecordings {
             dir: dir.to_path_buf(),
@@ -274,12 +272,12 @@ pub fn study_status(path: &Path) -> String {
     let (Some(dir), Some(file)) = (path.parent(), path.file_name()) else {
         return String::new();
     };
-    let mpath = dir.join(tandem_study::manifest::FILE_NAME);
+    let mpath = dir.join(tandem_study::MANIFEST_FILE_NAME);
     let Ok(m) = tandem_study::Manifest::load(&mpath) else {
         return String::new();
     };
     let file = file.to_string_lossy();
-    tandem_study::report::recordings(&m)
+    tandem_study::study_recordings(&m)
         .iter()
         .find(|r| r.file == file)
         .map_or("unlisted".to_string(), |r| r.status.as_str().to_string())

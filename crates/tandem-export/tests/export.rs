@@ -16,10 +16,10 @@ use std::sync::atomic::AtomicBool;
 use tandem_export::{ExportError, Format, export_dir, export_file};
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::{BuildStamp, SessionReader, SessionRecorder};
+use tandem_recording::{BuildStamp, SessionReader, SessionRecorder};
 use tandem_runner::{DeviceSpec, RunSpec};
-use tandem_session::channel::TickDecoder;
-use tandem_session::runner::{EndConditions, RecordedInputs, TickSink, run_session};
+use tandem_session::TickDecoder;
+use tandem_session::{EndConditions, RecordedInputs, TickSink, run_session};
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, TickInput, TickOutput};
 
 fn repo() -> PathBuf {
@@ -128,7 +128,7 @@ fn texts(b: &RecordBatch, name: &str) -> Vec<String> {
 }
 
 /// The intent column of border `b` of `model` (ids zero-padded to the widest).
-fn intent_column(model: &EnvironmentModel, b: &tandem_model::border::Border) -> String {
+fn intent_column(model: &EnvironmentModel, b: &tandem_model::Border) -> String {
     let width = (model.borders.len() - 1).to_string().len();
     format!("intent_{:0width$}_{}", b.id.0, b.label)
 }
@@ -267,7 +267,7 @@ fn with_rejected(src: &Path, dst: &Path, bad: &[u64]) {
     let (_, model) = env1();
     let reader = SessionReader::open(src).unwrap();
     let info = reader.info().clone();
-    let atts = tandem_replay::replay::attachments(&reader);
+    let atts = tandem_replay::attachments(&reader);
     let inputs: Vec<TickInput> = decoded(src)
         .into_iter()
         .map(|(mut i, _)| {

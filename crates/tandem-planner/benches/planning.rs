@@ -11,12 +11,12 @@ use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene, SeededRng, SemanticInterpreter};
+use tandem_planner::work::Work;
 use tandem_planner::{
     PlanRequest, PlannerConfig, Progress, SemanticPlanner, TopologicalPlanner, TopologicalQuery,
-    Work,
 };
 
-/// The session's default planning work per tick (`tandem_session::config::PLAN_WORK_PER_TICK`;
+/// The session's default planning work per tick (`tandem_session::PLAN_WORK_PER_TICK`;
 /// the session crate is not a dependency of the planner's benches).
 const BUDGET: u64 = 200;
 
@@ -275,10 +275,10 @@ fn generated_floors() {
 /// found in 200 draws each.
 fn random_query<'a>(
     m: &EnvironmentModel,
-    o: &'a tandem_model::scene::ManipulatedObject,
+    o: &'a tandem_model::ManipulatedObject,
     rng: &mut SeededRng,
 ) -> Option<PlanRequest<'a>> {
-    use tandem_planner::geometric_planner::CollisionChecker;
+    use tandem_planner::CollisionChecker;
     let cfg = PlannerConfig::default();
     let checker = CollisionChecker::new(m, &o.shape, 0.0, &cfg.rrt);
     let free_point = |rng: &mut SeededRng| {

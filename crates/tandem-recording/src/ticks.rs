@@ -16,7 +16,7 @@
 //!
 //! The recording thread does one thing per tick: it appends the tick's raw record
 //! ([`tandem_session::tick_block::push_raw`]) to a reused buffer and hands a copy to the
-//! recorder's `/session/ticks` stream ([`tandem_mcap::stream`]). Everything else, the mirror
+//! recorder's `/session/ticks` stream ([`tandem_mcap::Stream`]). Everything else, the mirror
 //! messages, the plans and events (their JSON is the record's blobs) and the blocks, is made
 //! by the stream's `TickAssembler` on the writer thread, in the order the ticks came.
 
@@ -26,7 +26,7 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use tandem_mcap::{Assembler, MessageSink, RecordingError};
-use tandem_session::channel::OutputChannel;
+use tandem_session::OutputChannel;
 use tandem_session::tick_block::{self, BlockTick, RawTick};
 
 /// The base64 engine of the blocks: standard alphabet, padded; SIMD where the CPU has it
@@ -144,7 +144,7 @@ impl TickAssembler {
         sink: &mut dyn MessageSink,
     ) -> Result<(), RecordingError> {
         let (channel, topic) = match m {
-            Mirror::Input => (self.channels.input, tandem_session::channel::INPUT.topic),
+            Mirror::Input => (self.channels.input, tandem_session::INPUT.topic),
             Mirror::Output(ch) => (self.channels.outputs[ch.index()], ch.topic()),
         };
         self.payload.clear();

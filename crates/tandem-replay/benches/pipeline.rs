@@ -17,7 +17,7 @@ use std::sync::Arc;
 use std::time::Instant;
 use tandem_model::{BuildOptions, EnvironmentModel, Scene};
 use tandem_recording::RecorderOptions;
-use tandem_recording::session::SessionRecorder;
+use tandem_recording::SessionRecorder;
 use tandem_session::tick_block;
 use tandem_session::{OperatorScript, SessionConfig, SessionStack, SimulatedOperator, TickOutput};
 
@@ -305,7 +305,7 @@ fn fit_and_closed_loop(long: &Path, ticks: u64) {
         p.compliance, p.speed, p.noise, fit.fit.quality.r2_velocity
     );
     let t = Instant::now();
-    let cf = tandem_replay::closed_loop::closed_loop_file(long, &Default::default()).unwrap();
+    let cf = tandem_replay::closed_loop_file(long, &Default::default()).unwrap();
     let secs = t.elapsed().as_secs_f64();
     let s = &cf.counterfactual.summary;
     println!(

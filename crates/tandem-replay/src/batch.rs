@@ -266,7 +266,7 @@ pub struct ClosedLoopRow {
     /// The fit's R² of the hand's velocity.
     pub fit_r2: f64,
     /// The fit reproduces its own recording within the documented thresholds
-    /// ([`crate::closed_loop::fidelity_limits`]); when false the counterfactual is no result.
+    /// ([`crate::fidelity_limits`]); when false the counterfactual is no result.
     #[serde(default)]
     pub reliable: bool,
     /// The thresholds the fit's self-consistency exceeded (empty when reliable).
@@ -541,7 +541,7 @@ fn replay_row(index: usize, path: &Path, config_override: Option<&ConfigOverride
             row.max_force_difference_n = r
                 .channels
                 .iter()
-                .find(|c| c.topic == tandem_recording::session::topics::GUIDANCE)
+                .find(|c| c.topic == tandem_recording::topics::GUIDANCE)
                 .and_then(|c| c.max_difference)
                 .unwrap_or(0.0);
             row.digest = r.replayed_digest;

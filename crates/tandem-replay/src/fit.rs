@@ -1,4 +1,4 @@
-//! `tandem fit`: the participant model of a recording ([`tandem_session::participant`]),
+//! `tandem fit`: the participant model of a recording ([`tandem_session::fit_participant`]),
 //! read from the recorded poses and guidance in the recording's own scene.
 
 use crate::replay::{ReplayError, rebuild_scene, replay_config};
@@ -7,10 +7,10 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::session::SessionReader;
+use tandem_recording::SessionReader;
 use tandem_session::TickOutput;
-use tandem_session::channel::{OutputChannel, TickDecoder};
 use tandem_session::{ConfigOverride, SessionConfig, TickInput};
+use tandem_session::{OutputChannel, TickDecoder};
 
 /// The channels a fit decodes.
 const FIT_CHANNELS: [OutputChannel; 3] = [
@@ -18,7 +18,7 @@ const FIT_CHANNELS: [OutputChannel; 3] = [
     OutputChannel::Events,
     OutputChannel::TopologicalPlan,
 ];
-use tandem_session::participant::{
+use tandem_session::{
     FitOptions, FitSample, FittedTarget, IntentEnd, ParticipantFit, fit_participant,
 };
 
@@ -44,7 +44,7 @@ pub struct FitReport {
 /// A recording opened for a fit: its reader, info, model and recorded configuration.
 pub(crate) struct Opened {
     pub reader: SessionReader,
-    pub info: tandem_recording::session::SessionInfo,
+    pub info: tandem_recording::SessionInfo,
     pub model: Arc<EnvironmentModel>,
     pub config: SessionConfig,
 }

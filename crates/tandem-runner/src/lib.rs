@@ -3,8 +3,8 @@
 //! [`SessionRun`] is what `tandem run`, `tandem study run` and the demo share: from a
 //! [`RunSpec`] (scene and model, object, seed, configuration, device, end conditions, labels)
 //! it builds the stack and the device, opens the recording with its header
-//! ([`tandem_recording::session::SessionHeader`]), runs the session loop of
-//! [`tandem_session::runner`] with the recorder, the caller's extra sinks (e.g. a live viewer)
+//! ([`tandem_recording::SessionHeader`]), runs the session loop of
+//! [`tandem_session::run_session`] with the recorder, the caller's extra sinks (e.g. a live viewer)
 //! and the [`StatusLine`], and closes the recording with the `session_end` counters. The
 //! recorder times the loop on the wall clock ([`LoopTimer`], [`TimedRecorder`]) and records
 //! it to `/session/loop` once per second of session time, for `tandem doctor`.
@@ -26,13 +26,13 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
-use tandem_device::web::{RoundTrips, TrialInfo, WebDevice, WebStation};
+use tandem_device::{RoundTrips, TrialInfo, WebDevice, WebStation};
 use tandem_device::{TrialStart, UdpDevice};
 use tandem_model::{EnvironmentModel, Scene};
-use tandem_recording::session::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
 use tandem_recording::{BridgeCounters, EndReason, RecorderOptions, RecordingError, SessionEnd};
-use tandem_session::operator::OperatorError;
-use tandem_session::runner::{Device, EndConditions, TickSink, run_session};
+use tandem_recording::{BuildStamp, SessionHeader, SessionRecorder, SessionSetup};
+use tandem_session::OperatorError;
+use tandem_session::{Device, EndConditions, TickSink, run_session};
 use tandem_session::{
     OperatorScript, SessionConfig, SessionError, SessionStack, SimulatedOperator,
 };
@@ -147,7 +147,7 @@ pub enum RunError {
     },
     /// The trial message for the device cannot be made.
     #[error(transparent)]
-    Trial(#[from] tandem_device::trial_control::ControlError),
+    Trial(#[from] tandem_device::ControlError),
     /// The UDP address could not be bound.
     #[error("cannot bind UDP {addr}: {source}")]
     Bind {
