@@ -58,7 +58,7 @@ pub const FOLDS: usize = 5;
 pub const PARSIMONY: f64 = 0.02;
 /// A richer hand-model family is chosen only if its held-out error is this much (relative)
 /// below first order's.
-pub const FAMILY_PARSIMONY: f64 = 0.15;
+pub const FAMILY_PARSIMONY: f64 = 0.05;
 /// The predicted velocity noise a smoothing window aims at, m/s.
 pub const TARGET_NOISE: f64 = 0.03;
 /// Most steps a family is scored on: about 100 s at 1 kHz (a recording up to that long is
