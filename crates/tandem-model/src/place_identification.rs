@@ -802,9 +802,16 @@ fn overlaps(a: &GBox, b: &GBox) -> bool {
     (0..3).all(|k| a.lo[k] < b.hi[k] && b.lo[k] < a.hi[k])
 }
 
-/// Step 4: the boxes of one uncovered component (see the module documentation).
-fn component_boxes(grid: &Grid, label: &[u32], id: u32, count: usize, bb: GBox) -> Vec<GBox> {
-    if (bb.volume() - grid.blocked(&bb) as usize) == count {
+/// Step 4: the boxes of one uncovered component (see the module documentation): its
+/// bounding box when that is a hole ([`hole_box`]), else boxes of its own cells only.
+fn component_boxes(
+    grid: &Grid,
+    rooms: &Rooms,
+    label: &[u32],
+    (id, count): (u32, usize),
+    bb: GBox,
+) -> Vec<GBox> {
+    if hole_box(grid, rooms, label, (id, count), &bb) {
         return vec![bb];
     }
     let mut taken = vec![false; bb.volume()];
@@ -834,6 +841,29 @@ fn component_boxes(grid: &Grid, label: &[u32], id: u32, count: usize, bb: GBox) 
         out.push(best);
     }
     out
+}
+
+/// True when the bounding box `bb` of uncovered component `id` (`count` cells) is one passage
+/// (a hole, a doorway, a hatch): it lies inside a wall, a lid or a slab — it is thinner than a
+/// room on some axis ([`Rooms::leftover_cells`]) and meets no room box — and holds no open
+/// cell but the component's and recesses ([`mark_recesses`]: the cells beside a hole on a
+/// lid's face). A box across a wall with strips of free space on its two sides (what rooms
+/// left before a doorway) is not one: it would reach through the wall beside the doorway.
+fn hole_box(
+    grid: &Grid,
+    rooms: &Rooms,
+    label: &[u32],
+    (id, count): (u32, usize),
+    bb: &GBox,
+) -> bool {
+    let thin = (0..3).any(|k| bb.hi[k] - bb.lo[k] < rooms.leftover_cells[k]);
+    if !thin || rooms.boxes.iter().any(|r| overlaps(r, bb)) {
+        return false;
+    }
+    bb.volume() - grid.blocked(bb) as usize == count
+        || grid
+            .cells(*bb)
+            .all(|c| !grid.open[c] || label[c] == id || rooms.covered[c])
 }
 
 /// Extends each face of `b` while open, up to `margin` cells; says along which axes it grew.
@@ -925,7 +955,7 @@ fn passages(
         if count < MIN_PASSAGE_CELLS {
             continue;
         }
-        for b in component_boxes(grid, &label, id as u32, count, bb) {
+        for b in component_boxes(grid, rooms, &label, (id as u32, count), bb) {
             if !fits(&b) {
                 continue;
             }
@@ -1262,7 +1292,14 @@ mod tests {
             lo: [0; 3],
             hi: [4, 4, 1],
         };
-        let boxes = component_boxes(&g, &label, 0, 7, bb);
+        // Thin (one cell high, rooms are two), in no room box.
+        let rooms = Rooms {
+            boxes: Vec::new(),
+            covered: vec![false; 16],
+            min_cells: [1; 3],
+            leftover_cells: [2; 3],
+        };
+        let boxes = component_boxes(&g, &rooms, &label, (0, 7), bb);
         assert_eq!(boxes.iter().map(GBox::volume).sum::<usize>(), 7);
         assert!(boxes.len() == 2, "{boxes:?}");
         assert!(boxes.iter().all(|b| g.cells(*b).all(|c| label[c] == 0)));
@@ -1274,6 +1311,18 @@ mod tests {
         let (label, comps) = components(&g, |i| g.open[i]);
         assert_eq!(comps.len(), 1);
         assert_eq!(comps[0].0, 7);
-        assert_eq!(component_boxes(&g, &label, 0, 7, comps[0].1), vec![bb]);
+        assert_eq!(
+            component_boxes(&g, &rooms, &label, (0, 7), comps[0].1),
+            vec![bb]
+        );
+        // Not when it is as thick as a room: the box would reach through the wall.
+        let thick = Rooms {
+            leftover_cells: [1; 3],
+            ..rooms
+        };
+        assert_eq!(
+            component_boxes(&g, &thick, &label, (0, 7), comps[0].1).len(),
+            2
+        );
     }
 }
