@@ -50,15 +50,18 @@
 //! 4. **Passages.** First, the open cells just outside a room's faces that end against an
 //!    obstacle within [`RECESS_CELLS`] (the recesses of a ragged wall) count as covered by
 //!    the room. Open cells covered by no room are grouped into 6-connected components
-//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box holds
-//!    no open cell outside the component (a hole, a doorway, a hatch: the box lies inside the
-//!    wall) is one passage, its bounding box. Any other component (free cells around furniture
-//!    joined to a doorway, say) is cut into boxes of its own cells only, largest first. A box
-//!    whose middle side is under the smallest object's width (less a cell) is dropped: no
-//!    object passes it (a slit where a wall piece is missing, a gap at a joint). Each passage
-//!    box is extended through each face by up to `margin` while the extension is open, which
-//!    makes it overlap the places it joins. A passage meeting fewer than two places (a dead
-//!    end) that cannot hold the smallest object is dropped too (a sliver along a wall).
+//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box is
+//!    thinner than a room and holds no open cell outside the component but recesses (a hole,
+//!    a doorway, a hatch: the box lies inside the wall) is one passage, its bounding box. Any
+//!    other component (free cells around furniture joined to a doorway, strips left on both
+//!    sides of a doorway, say) is cut into boxes of its own cells only, largest first. Each
+//!    passage box is extended through each face by up to `margin` while the extension is
+//!    open, which makes it overlap the places it joins. A box the smallest object cannot pass
+//!    (less a cell) is dropped: across an axis it was extended along, both other sides must
+//!    hold the object's width (a slit where a wall piece is missing, a gap under a wall or at
+//!    a joint is narrower, however thick the wall); a box extended along no axis, its middle
+//!    side. A passage meeting fewer than two places (a dead end) that cannot hold the
+//!    smallest object is dropped too (a sliver along a wall).
 //! 5. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
 //!    across the directions it was extended in) relative to the largest object's diameter `d`:
 //!    `≥ 3d` low, `≥ 2d` average, `≥ 1.2d` high, otherwise very high.
@@ -940,14 +943,14 @@ fn mark_recesses(grid: &Grid, rooms: &mut Rooms) {
     }
 }
 
-/// Step 4: passages from the open cells no room covers. A box whose free section across is
-/// narrower than `min_open` cells' worth (see [`IdentificationParams::min_width`]) joins
-/// nothing and is dropped.
+/// Step 4: passages from the open cells no room covers. A box the smallest object cannot pass
+/// (`fits`, given the axes it was extended along; see [`opening_fits`]) joins nothing and is
+/// dropped.
 fn passages(
     grid: &Grid,
     rooms: &Rooms,
     margin: [usize; 3],
-    (fits, holds): (&dyn Fn(&GBox) -> bool, &dyn Fn(&GBox) -> bool),
+    (fits, holds): (&dyn Fn(&GBox, &[bool; 3]) -> bool, &dyn Fn(&GBox) -> bool),
 ) -> Vec<(GBox, [bool; 3])> {
     let (label, comps) = components(grid, |i| grid.open[i] && !rooms.covered[i]);
     let mut out = Vec::new();
@@ -956,11 +959,8 @@ fn passages(
             continue;
         }
         for b in component_boxes(grid, rooms, &label, (id as u32, count), bb) {
-            if !fits(&b) {
-                continue;
-            }
             let (e, extended) = extend(grid, b, margin);
-            if e.volume() >= MIN_PASSAGE_CELLS {
+            if fits(&b, &extended) && e.volume() >= MIN_PASSAGE_CELLS {
                 out.push((e, extended));
             }
         }
@@ -968,6 +968,20 @@ fn passages(
     out.sort();
     out.dedup();
     prune_dead_ends(&rooms.boxes, out, holds)
+}
+
+/// True when an object `width` wide passes a passage box of sides `e` (metres) that was
+/// extended along the axes `through`: across one of those axes both other sides are at least
+/// `width` (the depth through a wall is no opening: a slit where a wall piece is missing is
+/// narrower than the object however thick the wall). A box extended along no axis (free cells
+/// beside furniture) passes when its middle side is at least `width`.
+fn opening_fits(e: &[f64; 3], through: &[bool; 3], width: f64) -> bool {
+    if !through.iter().any(|t| *t) {
+        let mut s = *e;
+        s.sort_by(f64::total_cmp);
+        return s[1] >= width;
+    }
+    (0..3).any(|t| through[t] && (0..3).all(|k| k == t || e[k] >= width))
 }
 
 /// True if two boxes overlap or share a face (of positive area).
@@ -1045,10 +1059,9 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     leftover_rooms(&grid, &mut rooms);
     mark_recesses(&grid, &mut rooms);
     let margin = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
-    let fits = |b: &GBox| {
-        let mut e = [0, 1, 2].map(|k| (b.hi[k] - b.lo[k]) as f64 * size[k]);
-        e.sort_by(f64::total_cmp);
-        e[1] >= params.min_width - size.max()
+    let fits = |b: &GBox, through: &[bool; 3]| {
+        let e = [0, 1, 2].map(|k| (b.hi[k] - b.lo[k]) as f64 * size[k]);
+        opening_fits(&e, through, params.min_width - size.max())
     };
     let holds = |b: &GBox| {
         (0..3).all(|k| (b.hi[k] - b.lo[k]) as f64 * size[k] >= params.min_width.max(size[k]))
