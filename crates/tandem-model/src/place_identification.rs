@@ -847,11 +847,13 @@ fn component_boxes(
 }
 
 /// True when the bounding box `bb` of uncovered component `id` (`count` cells) is one passage
-/// (a hole, a doorway, a hatch): it lies inside a wall, a lid or a slab — it is thinner than a
-/// room on some axis ([`Rooms::leftover_cells`]) and meets no room box — and holds no open
-/// cell but the component's and recesses ([`mark_recesses`]: the cells beside a hole on a
-/// lid's face). A box across a wall with strips of free space on its two sides (what rooms
-/// left before a doorway) is not one: it would reach through the wall beside the doorway.
+/// (a hole, a doorway, a hatch): it lies inside a wall, a lid or a slab. It meets no room box,
+/// it is thinner than a room on some axis ([`Rooms::leftover_cells`]), and it holds no open
+/// cell but the component's — or, besides them, recesses ([`mark_recesses`]: the cells beside
+/// a hole on a lid's face), and then on such a thin axis every cell of the component lies on a
+/// line of the box open from side to side (through the opening). A box across a wall with
+/// strips of free space on its two sides (what rooms left beside a doorway, or along a wall
+/// with a gap under it) is not one: it would reach through the wall beside the opening.
 fn hole_box(
     grid: &Grid,
     rooms: &Rooms,
@@ -859,14 +861,32 @@ fn hole_box(
     (id, count): (u32, usize),
     bb: &GBox,
 ) -> bool {
-    let thin = (0..3).any(|k| bb.hi[k] - bb.lo[k] < rooms.leftover_cells[k]);
-    if !thin || rooms.boxes.iter().any(|r| overlaps(r, bb)) {
+    let thin = |t: usize| bb.hi[t] - bb.lo[t] < rooms.leftover_cells[t];
+    if !(0..3).any(thin) || rooms.boxes.iter().any(|r| overlaps(r, bb)) {
         return false;
     }
-    bb.volume() - grid.blocked(bb) as usize == count
-        || grid
-            .cells(*bb)
-            .all(|c| !grid.open[c] || label[c] == id || rooms.covered[c])
+    if bb.volume() - grid.blocked(bb) as usize == count {
+        return true;
+    }
+    grid.cells(*bb)
+        .all(|c| !grid.open[c] || label[c] == id || rooms.covered[c])
+        && (0..3).any(|t| thin(t) && through_lines(grid, label, id, bb, t))
+}
+
+/// True when every cell of component `id` in `bb` lies on a line of `bb` along `axis` that is
+/// open from one side of the box to the other.
+fn through_lines(grid: &Grid, label: &[u32], id: u32, bb: &GBox, axis: usize) -> bool {
+    let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+    (bb.lo[a]..bb.hi[a]).all(|u| {
+        (bb.lo[b]..bb.hi[b]).all(|v| {
+            let mut line = *bb;
+            line.lo[a] = u;
+            line.hi[a] = u + 1;
+            line.lo[b] = v;
+            line.hi[b] = v + 1;
+            grid.is_open(&line) || grid.cells(line).all(|c| label[c] != id)
+        })
+    })
 }
 
 /// Extends each face of `b` while open, up to `margin` cells; says along which axes it grew.
