@@ -12,6 +12,15 @@
 //! border milestone search, or the goal), then its start and direct segment, then when
 //! needed an RRT / RRT-Connect in the place and the shortcut of its path, then the step is
 //! assembled (no unit) and the next one starts.
+//!
+//! **Re-routing around a blocked place.** When the tree search of a step exhausts its
+//! samples although both ends of the step are free (the place or its border cannot be
+//! crossed: a speck in an enclosure's slot, say), the place is avoided and the topological
+//! path planned again, at most [`MAX_REROUTES`] times a plan: if the new path differs, the fine
+//! planning restarts on it from the request's start, with the same random generator (so the
+//! plan stays a function of the request and the seed, whatever the slices); otherwise the
+//! step stays failed and the plan goes on as before. A place holding the start or the goal is
+//! never avoided.
 
 use crate::Result;
 use crate::fit_adapter::HoleCrossing;
@@ -25,7 +34,11 @@ use crate::topological_planner::TopologicalPath;
 use crate::work::{COARSE_UNITS, Work, coarse_units};
 use nalgebra::Isometry3;
 use tandem_model::scene::ManipulatedObject;
-use tandem_model::{BorderId, Pose, SeededRng};
+use tandem_model::{BorderId, PlaceId, Pose, SeededRng};
+
+/// Most re-routes of one plan around places whose tree search failed (see the module
+/// documentation).
+pub const MAX_REROUTES: usize = 2;
 
 /// What one slice of a [`PlanJob`] gave.
 #[derive(Debug)]
@@ -46,6 +59,8 @@ pub struct PlanJob {
     stage: Stage,
     spent: u64,
     slices: u32,
+    /// Places avoided after their tree search failed (re-routes so far).
+    avoid: Vec<PlaceId>,
 }
 
 #[derive(Debug)]
@@ -69,6 +84,9 @@ struct Fine {
     total: u64,
     success: bool,
     step: Option<StepState>,
+    /// The place of a step whose tree search failed with both ends free, once the step is
+    /// finished (a re-route may avoid it).
+    blocked: Option<PlaceId>,
 }
 
 /// The end configuration of a step, and whether it was relaxed into collision.
@@ -86,6 +104,8 @@ struct StepState {
     /// The step's RRT trees, when kept.
     trees: Vec<RrtTree>,
     phase: Phase,
+    /// Its tree search ran out of samples with both ends free.
+    exhausted: bool,
 }
 
 #[derive(Debug)]
@@ -135,6 +155,7 @@ impl PlanJob {
             stage: Stage::Coarse,
             spent: 0,
             slices: 0,
+            avoid: Vec::new(),
         }
     }
 
@@ -193,7 +214,7 @@ impl PlanJob {
                 }
             }
         }
-        let Stage::Fine(fine) = &mut self.stage else {
+        let Stage::Fine(mut fine) = std::mem::replace(&mut self.stage, Stage::Finished) else {
             return Progress::Pending;
         };
         let ctx = Ctx {
@@ -206,13 +227,51 @@ impl PlanJob {
             ),
             goal: self.goal,
         };
-        if !fine.run(&ctx, work, rng) {
-            return Progress::Pending;
+        loop {
+            if !fine.run(&ctx, work, rng) {
+                self.stage = Stage::Fine(fine);
+                return Progress::Pending;
+            }
+            let Some(place) = fine.blocked.take() else {
+                break;
+            };
+            if let Some(next) = self.reroute(planner, object, &fine, place, work) {
+                *fine = next;
+            }
         }
-        let Stage::Fine(fine) = std::mem::replace(&mut self.stage, Stage::Finished) else {
-            return Progress::Pending;
-        };
         Progress::Ready(Ok(fine.into_plan(object, self.time)))
+    }
+
+    /// After a step of `fine` whose tree search failed in `place`: the fine planning started
+    /// again on the topological path that avoids it too (its coarse work charged), when a
+    /// re-route is left, the place holds neither the start nor the goal and that path differs;
+    /// `None` otherwise (the plan goes on). The samples drawn so far stay counted.
+    fn reroute(
+        &mut self,
+        planner: &SemanticPlanner<'_>,
+        object: &ManipulatedObject,
+        fine: &Fine,
+        place: PlaceId,
+        work: &mut Work,
+    ) -> Option<Fine> {
+        let model = planner.model();
+        let ends = [pos(&self.from), pos(&self.goal)];
+        if self.avoid.len() >= MAX_REROUTES
+            || self.avoid.contains(&place)
+            || ends.iter().any(|p| model.place(place).contains(p))
+        {
+            return None;
+        }
+        work.charge(coarse_units(model.places.len(), model.borders.len()));
+        self.avoid.push(place);
+        let next = self.coarse(planner, object).ok()?;
+        if next.topo.places() == fine.topo.places() {
+            return None;
+        }
+        Some(Fine {
+            total: fine.total,
+            ..next
+        })
     }
 
     /// The topological path and the fit test's ways through its holes.
@@ -224,7 +283,11 @@ impl PlanJob {
             through: self.through,
             time: self.time,
         };
-        let topo = planner.plan_topological(&req)?;
+        let topo = if self.avoid.is_empty() {
+            planner.plan_topological(&req)?
+        } else {
+            planner.plan_topological_avoiding(&req, &self.avoid)?
+        };
         let crossings = topo
             .steps
             .iter()
@@ -241,6 +304,7 @@ impl PlanJob {
             total: 0,
             success: true,
             step: None,
+            blocked: None,
         })
     }
 }
@@ -258,7 +322,8 @@ enum Next {
 }
 
 impl Fine {
-    /// Advances step by step while `work` allows; true once every step is done.
+    /// Advances step by step while `work` allows; true once every step is done, or once a
+    /// step's tree search failed (`blocked` set: the caller re-routes or calls again).
     fn run(&mut self, ctx: &Ctx<'_, '_>, work: &mut Work, rng: &mut SeededRng) -> bool {
         while self.steps.len() < self.topo.steps.len() {
             let i = self.steps.len();
@@ -269,11 +334,18 @@ impl Fine {
                 samples: 0,
                 trees: Vec::new(),
                 phase: Phase::End(None),
+                exhausted: false,
             });
             loop {
                 match std::mem::replace(&mut st.phase, Phase::End(None)) {
                     Phase::Done(path, end) => {
+                        let exhausted = st.exhausted;
                         self.finish_step(ctx, st, path, end);
+                        if exhausted {
+                            // The caller may re-route around the place (or go on).
+                            self.blocked = Some(self.topo.steps[i].place);
+                            return true;
+                        }
                         break;
                     }
                     phase => match self.next_phase(ctx, &mut st, phase, work, rng) {
@@ -487,6 +559,7 @@ impl Fine {
             Some(p) if rrt.shortcut => Phase::Shortcut(ShortcutSearch::new(p), end),
             Some(p) => Phase::Done(Some(p), end),
             None => {
+                st.exhausted = true;
                 st.choice.reason.push_str(&format!(
                     "; RRT found no path within {} random configurations",
                     rrt.max_samples

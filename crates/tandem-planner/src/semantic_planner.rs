@@ -240,6 +240,26 @@ impl<'m> SemanticPlanner<'m> {
         })
     }
 
+    /// Coarse planning that also avoids the places `avoid` (besides those excluded in
+    /// fit-aware mode); places holding the start or the goal are never avoided.
+    pub fn plan_topological_avoiding(
+        &self,
+        req: &PlanRequest<'_>,
+        avoid: &[tandem_model::PlaceId],
+    ) -> Result<crate::topological_planner::TopologicalPath> {
+        let mut excluded = self.excluded_places(req.object);
+        excluded.extend_from_slice(avoid);
+        excluded.sort();
+        excluded.dedup();
+        self.topological.plan(&TopologicalQuery {
+            start: pos(&req.from),
+            goal: pos(&req.goal),
+            object_shape: req.object.shape_tag.as_deref(),
+            through: req.through,
+            excluded: &excluded,
+        })
+    }
+
     /// The strategy of a place and the reason, from its semantics.
     pub fn choose_strategy(&self, step: usize, place: &tandem_model::Place) -> StrategyChoice {
         if place.cluttered {
