@@ -5,8 +5,9 @@
 //! `cargo run --release -p tandem-planner --example corpus_table -- --kind office`.
 //!
 //! Held here are the targets: room places per truth room <= 1.2, places of every
-//! kind per truth room or door <= 1.3, room recall >= 0.95, every door found (an L-shaped or
-//! open-plan room is one place of several boxes: ARCHITECTURE.md, identification).
+//! kind per truth room or door <= 1.3, room recall >= 0.95, every door found, with a border on
+//! it (an L-shaped or open-plan room is one place of several boxes: ARCHITECTURE.md,
+//! identification).
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use parry3d_f64::bounding_volume::Aabb;
@@ -127,6 +128,22 @@ fn office_floors_are_valid_and_identified() {
         let got = joined(&m, &g.truth);
         let missed: Vec<_> = want.difference(&got).collect();
         assert!(missed.is_empty(), "{}: doors missed {missed:?}", g.name);
+        // Every door has a border on it (within two cells of its opening), lid holes too.
+        let cell = m.free_space.min_cell_size().max();
+        for (i, d) in g.truth.doors.iter().enumerate() {
+            let near = Region {
+                min: d.region.min.map(|v| v - 2.0 * cell),
+                max: d.region.max.map(|v| v + 2.0 * cell),
+            };
+            assert!(
+                m.borders
+                    .iter()
+                    .any(|b| b.region.intersection(&near).is_some()),
+                "{}: no border on door D{i} {:?}",
+                g.name,
+                d.region
+            );
+        }
         rooms += g.truth.rooms.len();
         doors += g.truth.doors.len();
         recalled += rooms_recalled(&m, &g.truth);
