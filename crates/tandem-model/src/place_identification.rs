@@ -847,13 +847,14 @@ fn component_boxes(
 }
 
 /// True when the bounding box `bb` of uncovered component `id` (`count` cells) is one passage
-/// (a hole, a doorway, a hatch): it lies inside a wall, a lid or a slab. It meets no room box,
-/// it is thinner than a room on some axis ([`Rooms::leftover_cells`]), and it holds no open
-/// cell but the component's — or, besides them, recesses ([`mark_recesses`]: the cells beside
-/// a hole on a lid's face), and then on such a thin axis every cell of the component lies on a
-/// line of the box open from side to side (through the opening). A box across a wall with
-/// strips of free space on its two sides (what rooms left beside a doorway, or along a wall
-/// with a gap under it) is not one: it would reach through the wall beside the opening.
+/// (a hole, a doorway, a hatch; or free cells against a ragged wall, a pocket). It meets no
+/// room box, and either it holds no open cell but the component's, and it is thinner than a
+/// room on some axis ([`Rooms::leftover_cells`]: it lies inside a wall, a lid or a slab) or no
+/// layer of it mostly blocked has cells of the component on both sides ([`separated`]: a box
+/// across a wall with strips of free space on its two sides, what rooms left beside a
+/// doorway, would reach through the wall beside the opening); or it holds recesses besides
+/// ([`mark_recesses`]: the cells beside a hole on a lid's face), and then on such a thin axis
+/// every cell of the component lies on a line of the box open from side to side.
 fn hole_box(
     grid: &Grid,
     rooms: &Rooms,
@@ -862,15 +863,39 @@ fn hole_box(
     bb: &GBox,
 ) -> bool {
     let thin = |t: usize| bb.hi[t] - bb.lo[t] < rooms.leftover_cells[t];
-    if !(0..3).any(thin) || rooms.boxes.iter().any(|r| overlaps(r, bb)) {
+    if rooms.boxes.iter().any(|r| overlaps(r, bb)) {
         return false;
     }
     if bb.volume() - grid.blocked(bb) as usize == count {
-        return true;
+        return (0..3).any(thin) || !separated(grid, label, id, bb);
     }
     grid.cells(*bb)
         .all(|c| !grid.open[c] || label[c] == id || rooms.covered[c])
         && (0..3).any(|t| thin(t) && through_lines(grid, label, id, bb, t))
+}
+
+/// True when some layer of `bb` across an axis is at least three quarters blocked and has
+/// cells of component `id` on both sides (a wall with a doorway between two strips of free
+/// cells; not a cabinet under the free cells along a wall, which leaves half the layer open).
+fn separated(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> bool {
+    let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
+    let mut per_layer = [vec![0usize; e[0]], vec![0; e[1]], vec![0; e[2]]];
+    for c in grid.cells(*bb).filter(|&c| label[c] == id) {
+        let p = grid.coords(c);
+        for k in 0..3 {
+            per_layer[k][p[k] - bb.lo[k]] += 1;
+        }
+    }
+    (0..3).any(|k| {
+        (1..e[k].saturating_sub(1)).any(|l| {
+            let mut layer = *bb;
+            layer.lo[k] = bb.lo[k] + l;
+            layer.hi[k] = bb.lo[k] + l + 1;
+            4 * grid.blocked(&layer) as usize >= 3 * layer.volume()
+                && per_layer[k][..l].iter().any(|&n| n > 0)
+                && per_layer[k][l + 1..].iter().any(|&n| n > 0)
+        })
+    })
 }
 
 /// True when every cell of component `id` in `bb` lies on a line of `bb` along `axis` that is
