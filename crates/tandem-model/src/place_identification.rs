@@ -375,6 +375,16 @@ fn thickest_open_slab(grid: &Grid, b: &GBox, axis: usize, upper: bool, room: usi
 /// by a union–find with the overlapping runs of the row below in y and in z (time linear in
 /// the cells, but a few operations per run instead of a stack push per cell).
 fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(usize, GBox)>) {
+    components_in(grid, member, Vec::new())
+}
+
+/// [`components`], the labels written into `label` (its memory reused: a grid of 2^24 cells
+/// has 64 MB of labels, whose fresh pages cost more than the labelling).
+fn components_in(
+    grid: &Grid,
+    member: impl Fn(usize) -> bool,
+    mut label: Vec<u32>,
+) -> (Vec<u32>, Vec<(usize, GBox)>) {
     let [nx, ny, nz] = grid.n;
     // Runs as (first cell, end cell), in cell order; `row_start[r]` indexes the first run of
     // row r = z * ny + y.
@@ -430,7 +440,8 @@ fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(us
             }
         }
     }
-    let mut label = vec![u32::MAX; grid.len()];
+    label.clear();
+    label.resize(grid.len(), u32::MAX);
     let mut id_of_root = vec![u32::MAX; runs.len()];
     let mut comps: Vec<(usize, GBox)> = Vec::new();
     for row in 0..ny * nz {
@@ -560,9 +571,9 @@ fn enclosed_cells(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> usize {
     seen.iter().filter(|&&m| m == 31).count()
 }
 
-/// Step 1: the open raster, with noise and clutter removed; and the cells of clutter seen
-/// through.
-fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>) {
+/// Step 1: the open raster, with noise and clutter removed; the cells of clutter seen
+/// through; and a buffer of labels to reuse.
+fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>, Vec<u32>) {
     let (n, classes) = fs.rasterize();
     let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
     drop(classes);
@@ -585,8 +596,7 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<b
             seen_through[i] = true;
         }
     }
-    drop(label);
-    let (label, comps) = components(&probe, |i| probe.open[i]);
+    let (label, comps) = components_in(&probe, |i| probe.open[i], label);
     let mut open = probe.open;
     for (i, o) in open.iter_mut().enumerate() {
         if *o {
@@ -596,7 +606,7 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<b
             }
         }
     }
-    (Grid::new(n, open), seen_through)
+    (Grid::new(n, open), seen_through, label)
 }
 
 /// Rooms accepted so far and the cells they cover.
@@ -996,8 +1006,9 @@ fn passages(
     rooms: &Rooms,
     margin: [usize; 3],
     (fits, holds): (&dyn Fn(&GBox, &[bool; 3]) -> bool, &dyn Fn(&GBox) -> bool),
+    labels: Vec<u32>,
 ) -> Vec<(GBox, [bool; 3])> {
-    let (label, comps) = components(grid, |i| grid.open[i] && !rooms.covered[i]);
+    let (label, comps) = components_in(grid, |i| grid.open[i] && !rooms.covered[i], labels);
     let mut out = Vec::new();
     for (id, &(count, bb)) in comps.iter().enumerate() {
         if count < MIN_PASSAGE_CELLS {
@@ -1093,7 +1104,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     };
     let min_cells = [0, 1, 2].map(|i| cells_of(params.min_extent, i));
     let fit = (params.min_width / size.max()).floor() as usize;
-    let (grid, seen_through) = open_cells(fs, min_cells, fit);
+    let (grid, seen_through, labels) = open_cells(fs, min_cells, fit);
     let mut rooms = Rooms {
         boxes: Vec::new(),
         covered: vec![false; grid.len()],
@@ -1111,7 +1122,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     let holds = |b: &GBox| {
         (0..3).all(|k| (b.hi[k] - b.lo[k]) as f64 * size[k] >= params.min_width.max(size[k]))
     };
-    let ps = passages(&grid, &rooms, margin, (&fits, &holds));
+    let ps = passages(&grid, &rooms, margin, (&fits, &holds), labels);
     let cluttered = |b: &GBox| grid.cells(*b).any(|c| seen_through[c]);
     let mut room_boxes = rooms.boxes;
     room_boxes.sort();
