@@ -13,8 +13,13 @@
 //! needed an RRT / RRT-Connect in the place and the shortcut of its path, then the step is
 //! assembled (no unit) and the next one starts.
 //!
-//! **Re-routing around a blocked place.** When the tree search of a step exhausts its
-//! samples although both ends of the step are free (the place or its border cannot be
+//! **When a tree search fails in an identified place.** Identified places are approximate
+//! (clutter is seen through; a speck the identification ignored can block a slot), declared
+//! places are their author's: in a declared place a failed search fails the step, as in the
+//! paper (the star in the triangular hole, §5.2.2), and plans in scenes that declare their
+//! places are unchanged. In an identified place, a goal-biased RRT that runs out of samples
+//! although both ends of the step are free is followed by RRT-Connect between the same ends
+//! in the same space. **Re-routing around a blocked place.** When that fails too (the place or its border cannot be
 //! crossed: a speck in an enclosure's slot, say), the place is avoided and the topological
 //! path planned again, at most [`MAX_REROUTES`] times a plan: if the new path differs, the fine
 //! planning restarts on it from the request's start, with the same random generator (so the
@@ -389,7 +394,7 @@ impl Fine {
                     Search::Connect(s) => s.run(&ctx.checker, &space, cfg, work, rng),
                 };
                 if done {
-                    Next::Go(self.searched(ctx, st, *search, end))
+                    Next::Go(self.searched(ctx, st, *search, space, end))
                 } else {
                     Next::Wait(Phase::Search(search, space, end))
                 }
@@ -547,24 +552,48 @@ impl Fine {
     }
 
     /// After the tree search: its trees kept, its path shortcut when asked for.
-    fn searched(&self, ctx: &Ctx<'_, '_>, st: &mut StepState, search: Search, end: End) -> Phase {
+    /// In an identified place, a goal-biased RRT that found no path is followed by RRT-Connect
+    /// in the same space (two trees reach into a large cluttered room's corners where one tree
+    /// grown from the start runs out of samples); the step is *exhausted* when that fails too.
+    /// In a declared place the step fails (the paper's behaviour: the star in the triangular
+    /// hole, §5.2.2).
+    fn searched(
+        &self,
+        ctx: &Ctx<'_, '_>,
+        st: &mut StepState,
+        search: Search,
+        space: SampleSpace,
+        end: End,
+    ) -> Phase {
         let rrt = &ctx.planner.config().rrt;
-        let out = match search {
-            Search::Rrt(s) => s.into_outcome(rrt),
-            Search::Connect(s) => s.into_outcome(rrt),
+        let (out, connect) = match search {
+            Search::Rrt(s) => (s.into_outcome(rrt), false),
+            Search::Connect(s) => (s.into_outcome(rrt), true),
         };
         st.samples += out.samples;
-        st.trees = out.trees;
+        st.trees.extend(out.trees);
         match out.path {
             Some(p) if rrt.shortcut => Phase::Shortcut(ShortcutSearch::new(p), end),
             Some(p) => Phase::Done(Some(p), end),
             None => {
-                st.exhausted = true;
+                let name = if connect { "RRT-Connect" } else { "RRT" };
                 st.choice.reason.push_str(&format!(
-                    "; RRT found no path within {} random configurations",
+                    "; {name} found no path within {} random configurations",
                     rrt.max_samples
                 ));
-                Phase::Done(None, end)
+                let place = ctx
+                    .planner
+                    .model()
+                    .place(self.topo.steps[self.steps.len()].place);
+                if connect || place.declared {
+                    st.exhausted = !place.declared;
+                    return Phase::Done(None, end);
+                }
+                st.choice
+                    .reason
+                    .push_str(": RRT-Connect in the place region");
+                let search = ConnectSearch::new(&self.current, &end.pose, rrt, rrt.max_samples);
+                Phase::Search(Box::new(Search::Connect(search)), space, end)
             }
         }
     }
