@@ -237,6 +237,7 @@ impl<'m> SemanticPlanner<'m> {
             object_shape: req.object.shape_tag.as_deref(),
             through: req.through,
             excluded: &excluded,
+            reach: req.object.shape.bounding_radius(),
         })
     }
 
@@ -257,6 +258,7 @@ impl<'m> SemanticPlanner<'m> {
             object_shape: req.object.shape_tag.as_deref(),
             through: req.through,
             excluded: &excluded,
+            reach: req.object.shape.bounding_radius(),
         })
     }
 

@@ -106,6 +106,10 @@ pub struct TopologicalQuery<'a> {
     /// Places that must not be crossed (fit-aware mode). Places containing the start or the
     /// goal are never excluded.
     pub excluded: &'a [PlaceId],
+    /// A start or goal outside every place is taken to be in the place nearest to it when
+    /// that is at most `reach` metres away (the object, of this bounding radius, overlaps it:
+    /// free space along a ragged wall that no place covers). 0: containing places only.
+    pub reach: f64,
 }
 
 impl<'a> TopologicalQuery<'a> {
@@ -117,8 +121,37 @@ impl<'a> TopologicalQuery<'a> {
             object_shape,
             through: None,
             excluded: &[],
+            reach: 0.0,
         }
     }
+}
+
+/// The places containing `p`; outside every place, the place nearest to `p` if it is at most
+/// `reach` away (ties by lowest id).
+fn places_at(m: &EnvironmentModel, p: &[f64; 3], reach: f64) -> Vec<PlaceId> {
+    let inside = m.places_containing(p);
+    if !inside.is_empty() || reach <= 0.0 {
+        return inside;
+    }
+    let gap = |r: &tandem_model::Region| {
+        (0..3)
+            .map(|k| (r.min[k] - p[k]).max(p[k] - r.max[k]).max(0.0))
+            .map(|d| d * d)
+            .sum::<f64>()
+            .sqrt()
+    };
+    m.places
+        .iter()
+        .map(|pl| {
+            (
+                pl.boxes().iter().map(gap).fold(f64::INFINITY, f64::min),
+                pl.id,
+            )
+        })
+        .filter(|(d, _)| *d <= reach)
+        .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+        .map(|(_, id)| vec![id])
+        .unwrap_or_default()
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -168,14 +201,14 @@ impl<'m> TopologicalPlanner<'m> {
         let m = self.model;
         let si = &self.interpreter;
         let shape = q.object_shape;
-        let start_places = m.places_containing(&q.start);
+        let start_places = places_at(m, &q.start, q.reach);
         if start_places.is_empty() {
             return Err(PlannerError::OutsidePlaces {
                 what: "start",
                 position: q.start,
             });
         }
-        let goal_places = m.places_containing(&q.goal);
+        let goal_places = places_at(m, &q.goal, q.reach);
         if goal_places.is_empty() {
             return Err(PlannerError::OutsidePlaces {
                 what: "goal",
