@@ -50,15 +50,18 @@
 //! 4. **Passages.** First, the open cells just outside a room's faces that end against an
 //!    obstacle within [`RECESS_CELLS`] (the recesses of a ragged wall) count as covered by
 //!    the room. Open cells covered by no room are grouped into 6-connected components
-//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box holds
-//!    no open cell outside the component (a hole, a doorway, a hatch: the box lies inside the
-//!    wall) is one passage, its bounding box. Any other component (free cells around furniture
-//!    joined to a doorway, say) is cut into boxes of its own cells only, largest first. A box
-//!    whose middle side is under the smallest object's width (less a cell) is dropped: no
-//!    object passes it (a slit where a wall piece is missing, a gap at a joint). Each passage
-//!    box is extended through each face by up to `margin` while the extension is open, which
-//!    makes it overlap the places it joins. A passage meeting fewer than two places (a dead
-//!    end) that cannot hold the smallest object is dropped too (a sliver along a wall).
+//!    (smaller than [`MIN_PASSAGE_CELLS`] cells are noise). A component whose bounding box is
+//!    thinner than a room and holds no open cell outside the component but recesses (a hole,
+//!    a doorway, a hatch: the box lies inside the wall) is one passage, its bounding box. Any
+//!    other component (free cells around furniture joined to a doorway, strips left on both
+//!    sides of a doorway, say) is cut into boxes of its own cells only, largest first. Each
+//!    passage box is extended through each face by up to `margin` while the extension is
+//!    open, which makes it overlap the places it joins. A box the smallest object cannot pass
+//!    (less a cell) is dropped: across an axis it was extended along, both other sides must
+//!    hold the object's width (a slit where a wall piece is missing, a gap under a wall or at
+//!    a joint is narrower, however thick the wall); a box extended along no axis, its middle
+//!    side. A passage meeting fewer than two places (a dead end) that cannot hold the
+//!    smallest object is dropped too (a sliver along a wall).
 //! 5. **Complexity.** From the clearance (a room's smallest side; a passage's smallest side
 //!    across the directions it was extended in) relative to the largest object's diameter `d`:
 //!    `≥ 3d` low, `≥ 2d` average, `≥ 1.2d` high, otherwise very high.
@@ -372,6 +375,16 @@ fn thickest_open_slab(grid: &Grid, b: &GBox, axis: usize, upper: bool, room: usi
 /// by a union–find with the overlapping runs of the row below in y and in z (time linear in
 /// the cells, but a few operations per run instead of a stack push per cell).
 fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(usize, GBox)>) {
+    components_in(grid, member, Vec::new())
+}
+
+/// [`components`], the labels written into `label` (its memory reused: a grid of 2^24 cells
+/// has 64 MB of labels, whose fresh pages cost more than the labelling).
+fn components_in(
+    grid: &Grid,
+    member: impl Fn(usize) -> bool,
+    mut label: Vec<u32>,
+) -> (Vec<u32>, Vec<(usize, GBox)>) {
     let [nx, ny, nz] = grid.n;
     // Runs as (first cell, end cell), in cell order; `row_start[r]` indexes the first run of
     // row r = z * ny + y.
@@ -427,7 +440,8 @@ fn components(grid: &Grid, member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<(us
             }
         }
     }
-    let mut label = vec![u32::MAX; grid.len()];
+    label.clear();
+    label.resize(grid.len(), u32::MAX);
     let mut id_of_root = vec![u32::MAX; runs.len()];
     let mut comps: Vec<(usize, GBox)> = Vec::new();
     for row in 0..ny * nz {
@@ -557,9 +571,9 @@ fn enclosed_cells(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> usize {
     seen.iter().filter(|&&m| m == 31).count()
 }
 
-/// Step 1: the open raster, with noise and clutter removed; and the cells of clutter seen
-/// through.
-fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>) {
+/// Step 1: the open raster, with noise and clutter removed; the cells of clutter seen
+/// through; and a buffer of labels to reuse.
+fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>, Vec<u32>) {
     let (n, classes) = fs.rasterize();
     let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
     drop(classes);
@@ -582,8 +596,7 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<b
             seen_through[i] = true;
         }
     }
-    drop(label);
-    let (label, comps) = components(&probe, |i| probe.open[i]);
+    let (label, comps) = components_in(&probe, |i| probe.open[i], label);
     let mut open = probe.open;
     for (i, o) in open.iter_mut().enumerate() {
         if *o {
@@ -593,7 +606,7 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<b
             }
         }
     }
-    (Grid::new(n, open), seen_through)
+    (Grid::new(n, open), seen_through, label)
 }
 
 /// Rooms accepted so far and the cells they cover.
@@ -802,9 +815,16 @@ fn overlaps(a: &GBox, b: &GBox) -> bool {
     (0..3).all(|k| a.lo[k] < b.hi[k] && b.lo[k] < a.hi[k])
 }
 
-/// Step 4: the boxes of one uncovered component (see the module documentation).
-fn component_boxes(grid: &Grid, label: &[u32], id: u32, count: usize, bb: GBox) -> Vec<GBox> {
-    if (bb.volume() - grid.blocked(&bb) as usize) == count {
+/// Step 4: the boxes of one uncovered component (see the module documentation): its
+/// bounding box when that is a hole ([`hole_box`]), else boxes of its own cells only.
+fn component_boxes(
+    grid: &Grid,
+    rooms: &Rooms,
+    label: &[u32],
+    (id, count): (u32, usize),
+    bb: GBox,
+) -> Vec<GBox> {
+    if hole_box(grid, rooms, label, (id, count), &bb) {
         return vec![bb];
     }
     let mut taken = vec![false; bb.volume()];
@@ -834,6 +854,74 @@ fn component_boxes(grid: &Grid, label: &[u32], id: u32, count: usize, bb: GBox) 
         out.push(best);
     }
     out
+}
+
+/// True when the bounding box `bb` of uncovered component `id` (`count` cells) is one passage
+/// (a hole, a doorway, a hatch; or free cells against a ragged wall, a pocket). It meets no
+/// room box, and either it holds no open cell but the component's, and it is thinner than a
+/// room on some axis ([`Rooms::leftover_cells`]: it lies inside a wall, a lid or a slab) or no
+/// layer of it mostly blocked has cells of the component on both sides ([`separated`]: a box
+/// across a wall with strips of free space on its two sides, what rooms left beside a
+/// doorway, would reach through the wall beside the opening); or it holds recesses besides
+/// ([`mark_recesses`]: the cells beside a hole on a lid's face), and then on such a thin axis
+/// every cell of the component lies on a line of the box open from side to side.
+fn hole_box(
+    grid: &Grid,
+    rooms: &Rooms,
+    label: &[u32],
+    (id, count): (u32, usize),
+    bb: &GBox,
+) -> bool {
+    let thin = |t: usize| bb.hi[t] - bb.lo[t] < rooms.leftover_cells[t];
+    if rooms.boxes.iter().any(|r| overlaps(r, bb)) {
+        return false;
+    }
+    if bb.volume() - grid.blocked(bb) as usize == count {
+        return (0..3).any(thin) || !separated(grid, label, id, bb);
+    }
+    grid.cells(*bb)
+        .all(|c| !grid.open[c] || label[c] == id || rooms.covered[c])
+        && (0..3).any(|t| thin(t) && through_lines(grid, label, id, bb, t))
+}
+
+/// True when some layer of `bb` across an axis is at least three quarters blocked and has
+/// cells of component `id` on both sides (a wall with a doorway between two strips of free
+/// cells; not a cabinet under the free cells along a wall, which leaves half the layer open).
+fn separated(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> bool {
+    let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
+    let mut per_layer = [vec![0usize; e[0]], vec![0; e[1]], vec![0; e[2]]];
+    for c in grid.cells(*bb).filter(|&c| label[c] == id) {
+        let p = grid.coords(c);
+        for k in 0..3 {
+            per_layer[k][p[k] - bb.lo[k]] += 1;
+        }
+    }
+    (0..3).any(|k| {
+        (1..e[k].saturating_sub(1)).any(|l| {
+            let mut layer = *bb;
+            layer.lo[k] = bb.lo[k] + l;
+            layer.hi[k] = bb.lo[k] + l + 1;
+            4 * grid.blocked(&layer) as usize >= 3 * layer.volume()
+                && per_layer[k][..l].iter().any(|&n| n > 0)
+                && per_layer[k][l + 1..].iter().any(|&n| n > 0)
+        })
+    })
+}
+
+/// True when every cell of component `id` in `bb` lies on a line of `bb` along `axis` that is
+/// open from one side of the box to the other.
+fn through_lines(grid: &Grid, label: &[u32], id: u32, bb: &GBox, axis: usize) -> bool {
+    let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+    (bb.lo[a]..bb.hi[a]).all(|u| {
+        (bb.lo[b]..bb.hi[b]).all(|v| {
+            let mut line = *bb;
+            line.lo[a] = u;
+            line.hi[a] = u + 1;
+            line.lo[b] = v;
+            line.hi[b] = v + 1;
+            grid.is_open(&line) || grid.cells(line).all(|c| label[c] != id)
+        })
+    })
 }
 
 /// Extends each face of `b` while open, up to `margin` cells; says along which axes it grew.
@@ -910,27 +998,25 @@ fn mark_recesses(grid: &Grid, rooms: &mut Rooms) {
     }
 }
 
-/// Step 4: passages from the open cells no room covers. A box whose free section across is
-/// narrower than `min_open` cells' worth (see [`IdentificationParams::min_width`]) joins
-/// nothing and is dropped.
+/// Step 4: passages from the open cells no room covers. A box the smallest object cannot pass
+/// (`fits`, given the axes it was extended along; see [`opening_fits`]) joins nothing and is
+/// dropped.
 fn passages(
     grid: &Grid,
     rooms: &Rooms,
     margin: [usize; 3],
-    (fits, holds): (&dyn Fn(&GBox) -> bool, &dyn Fn(&GBox) -> bool),
+    (fits, holds): (&dyn Fn(&GBox, &[bool; 3]) -> bool, &dyn Fn(&GBox) -> bool),
+    labels: Vec<u32>,
 ) -> Vec<(GBox, [bool; 3])> {
-    let (label, comps) = components(grid, |i| grid.open[i] && !rooms.covered[i]);
+    let (label, comps) = components_in(grid, |i| grid.open[i] && !rooms.covered[i], labels);
     let mut out = Vec::new();
     for (id, &(count, bb)) in comps.iter().enumerate() {
         if count < MIN_PASSAGE_CELLS {
             continue;
         }
-        for b in component_boxes(grid, &label, id as u32, count, bb) {
-            if !fits(&b) {
-                continue;
-            }
+        for b in component_boxes(grid, rooms, &label, (id as u32, count), bb) {
             let (e, extended) = extend(grid, b, margin);
-            if e.volume() >= MIN_PASSAGE_CELLS {
+            if fits(&b, &extended) && e.volume() >= MIN_PASSAGE_CELLS {
                 out.push((e, extended));
             }
         }
@@ -938,6 +1024,20 @@ fn passages(
     out.sort();
     out.dedup();
     prune_dead_ends(&rooms.boxes, out, holds)
+}
+
+/// True when an object `width` wide passes a passage box of sides `e` (metres) that was
+/// extended along the axes `through`: across one of those axes both other sides are at least
+/// `width` (the depth through a wall is no opening: a slit where a wall piece is missing is
+/// narrower than the object however thick the wall). A box extended along no axis (free cells
+/// beside furniture) passes when its middle side is at least `width`.
+fn opening_fits(e: &[f64; 3], through: &[bool; 3], width: f64) -> bool {
+    if !through.iter().any(|t| *t) {
+        let mut s = *e;
+        s.sort_by(f64::total_cmp);
+        return s[1] >= width;
+    }
+    (0..3).any(|t| through[t] && (0..3).all(|k| k == t || e[k] >= width))
 }
 
 /// True if two boxes overlap or share a face (of positive area).
@@ -1004,7 +1104,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     };
     let min_cells = [0, 1, 2].map(|i| cells_of(params.min_extent, i));
     let fit = (params.min_width / size.max()).floor() as usize;
-    let (grid, seen_through) = open_cells(fs, min_cells, fit);
+    let (grid, seen_through, labels) = open_cells(fs, min_cells, fit);
     let mut rooms = Rooms {
         boxes: Vec::new(),
         covered: vec![false; grid.len()],
@@ -1015,15 +1115,14 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     leftover_rooms(&grid, &mut rooms);
     mark_recesses(&grid, &mut rooms);
     let margin = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
-    let fits = |b: &GBox| {
-        let mut e = [0, 1, 2].map(|k| (b.hi[k] - b.lo[k]) as f64 * size[k]);
-        e.sort_by(f64::total_cmp);
-        e[1] >= params.min_width - size.max()
+    let fits = |b: &GBox, through: &[bool; 3]| {
+        let e = [0, 1, 2].map(|k| (b.hi[k] - b.lo[k]) as f64 * size[k]);
+        opening_fits(&e, through, params.min_width - size.max())
     };
     let holds = |b: &GBox| {
         (0..3).all(|k| (b.hi[k] - b.lo[k]) as f64 * size[k] >= params.min_width.max(size[k]))
     };
-    let ps = passages(&grid, &rooms, margin, (&fits, &holds));
+    let ps = passages(&grid, &rooms, margin, (&fits, &holds), labels);
     let cluttered = |b: &GBox| grid.cells(*b).any(|c| seen_through[c]);
     let mut room_boxes = rooms.boxes;
     room_boxes.sort();
@@ -1262,7 +1361,14 @@ mod tests {
             lo: [0; 3],
             hi: [4, 4, 1],
         };
-        let boxes = component_boxes(&g, &label, 0, 7, bb);
+        // Thin (one cell high, rooms are two), in no room box.
+        let rooms = Rooms {
+            boxes: Vec::new(),
+            covered: vec![false; 16],
+            min_cells: [1; 3],
+            leftover_cells: [2; 3],
+        };
+        let boxes = component_boxes(&g, &rooms, &label, (0, 7), bb);
         assert_eq!(boxes.iter().map(GBox::volume).sum::<usize>(), 7);
         assert!(boxes.len() == 2, "{boxes:?}");
         assert!(boxes.iter().all(|b| g.cells(*b).all(|c| label[c] == 0)));
@@ -1274,6 +1380,18 @@ mod tests {
         let (label, comps) = components(&g, |i| g.open[i]);
         assert_eq!(comps.len(), 1);
         assert_eq!(comps[0].0, 7);
-        assert_eq!(component_boxes(&g, &label, 0, 7, comps[0].1), vec![bb]);
+        assert_eq!(
+            component_boxes(&g, &rooms, &label, (0, 7), comps[0].1),
+            vec![bb]
+        );
+        // Not when it is as thick as a room: the box would reach through the wall.
+        let thick = Rooms {
+            leftover_cells: [1; 3],
+            ..rooms
+        };
+        assert_eq!(
+            component_boxes(&g, &thick, &label, (0, 7), comps[0].1).len(),
+            2
+        );
     }
 }

@@ -54,7 +54,7 @@ pub use geometric_planner::{
 pub use local_planner::{LocalPlanner, Torsor, Velocity};
 pub use nearest_neighbour::{BUFFER, MAX_TREE, NearestIndex};
 pub use plan::{Milestone, MilestoneKind, Plan, PlannedStep, RrtTree, StrategyChoice, path_length};
-pub use plan_job::{PlanJob, Progress};
+pub use plan_job::{MAX_REROUTES, PlanJob, Progress};
 pub use process_monitor::{Events, MAX_EVENTS, MonitorEvent, ProcessMonitor};
 pub use semantic_planner::{FitCache, PlanRequest, SemanticPlanner, Strategy};
 pub use topological_planner::{

@@ -237,6 +237,28 @@ impl<'m> SemanticPlanner<'m> {
             object_shape: req.object.shape_tag.as_deref(),
             through: req.through,
             excluded: &excluded,
+            reach: req.object.shape.bounding_radius(),
+        })
+    }
+
+    /// Coarse planning that also avoids the places `avoid` (besides those excluded in
+    /// fit-aware mode); places holding the start or the goal are never avoided.
+    pub fn plan_topological_avoiding(
+        &self,
+        req: &PlanRequest<'_>,
+        avoid: &[tandem_model::PlaceId],
+    ) -> Result<crate::topological_planner::TopologicalPath> {
+        let mut excluded = self.excluded_places(req.object);
+        excluded.extend_from_slice(avoid);
+        excluded.sort();
+        excluded.dedup();
+        self.topological.plan(&TopologicalQuery {
+            start: pos(&req.from),
+            goal: pos(&req.goal),
+            object_shape: req.object.shape_tag.as_deref(),
+            through: req.through,
+            excluded: &excluded,
+            reach: req.object.shape.bounding_radius(),
         })
     }
 
