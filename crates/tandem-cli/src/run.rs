@@ -424,7 +424,7 @@ pub fn report_text(rep: &RunReport) -> String {
         rep.rejected
     );
     if let Some(b) = &rep.bridge {
-        s.push_str(&format!("device bridge: {b:?}\n"));
+        s.push_str(&format!("device bridge: {:?}\n", b.all()));
     }
     s
 }

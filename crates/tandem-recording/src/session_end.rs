@@ -276,6 +276,14 @@ impl BridgeCounters {
     }
 }
 
+/// Written as the map of [`BridgeCounters::all`] (`{"accepted": 10, …}`), as the counters
+/// were before they were typed.
+impl Serialize for BridgeCounters {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.all().serialize(s)
+    }
+}
+
 /// The `session_end` record of a recording.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct SessionEnd {

@@ -118,8 +118,9 @@ pub struct RunReport {
     pub rejected: u64,
     /// How it ended (serialized as its text: `goal`, `duration`, `device-silent`, …).
     pub ended_by: EndReason,
-    /// Bridge counters (UDP only).
-    pub bridge: Option<BTreeMap<String, u64>>,
+    /// The bridge's counters (a UDP or web device; serialized as a map of counter names, as
+    /// [`BridgeCounters::all`]).
+    pub bridge: Option<BridgeCounters>,
     /// The address the device was served on (UDP, operator station).
     pub device_address: Option<SocketAddr>,
 }
@@ -227,12 +228,16 @@ impl SessionRun {
         if let Some(s) = &status {
             s.finish(&outcome.last, outcome.counters.plans);
         }
-        let bridge = self.device.counters();
+        let bridge = self
+            .device
+            .counters()
+            .as_ref()
+            .map(BridgeCounters::from_device);
         let ended_by = EndReason::from(outcome.ended_by);
         let ticks = recorder.ticks();
         let c = outcome.counters;
         let goal = self.stack.goal_reached();
-        recorder.finish(&session_end(&ended_by, ticks, &c, goal, bridge.as_ref()))?;
+        recorder.finish(&session_end(&ended_by, ticks, &c, goal, bridge.clone()))?;
         Ok(RunReport {
             recording: self.spec.record,
             ticks,
@@ -253,7 +258,7 @@ fn session_end(
     ticks: u64,
     c: &tandem_session::SessionCounters,
     goal_reached: bool,
-    bridge: Option<&BTreeMap<String, u64>>,
+    bridge: Option<BridgeCounters>,
 ) -> SessionEnd {
     SessionEnd {
         ended_by: Some(ended_by.clone()),
@@ -262,7 +267,7 @@ fn session_end(
         rejected: Some(c.rejected),
         plans: Some(c.plans),
         goal_reached: Some(goal_reached),
-        bridge: bridge.map(BridgeCounters::from_device),
+        bridge,
         ..SessionEnd::default()
     }
 }

@@ -204,3 +204,19 @@ fn an_empty_reason_is_an_error() {
     let e = SessionEnd::from_metadata(&map(&[("ended_by", "")])).unwrap_err();
     assert_eq!(e, SessionEndError::EmptyReason);
 }
+
+#[test]
+fn bridge_counters_serialize_as_the_device_map() {
+    let device: BTreeMap<String, u64> = [("accepted", 10), ("hellos", 1), ("lost", 0)]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+    let typed = BridgeCounters::from_device(&device);
+    assert_eq!(typed.accepted, Some(10));
+    assert_eq!(typed.other, BTreeMap::from([("hellos".to_string(), 1)]));
+    assert_eq!(
+        serde_json::to_string(&typed).unwrap(),
+        serde_json::to_string(&device).unwrap()
+    );
+    assert_eq!(typed.all(), device);
+}
