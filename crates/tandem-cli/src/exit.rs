@@ -139,12 +139,18 @@ mod tests {
         assert_eq!(code(EndReason::Other("later".into())), OK);
     }
 
+    /// Exit code 6 of `run` and the study's device failures (a trial run again, excluded from
+    /// the report) are the same ends.
     #[test]
     fn a_device_failure_fails_the_command() {
-        for r in EndReason::KNOWN {
+        let other = EndReason::Other("device-gone".into());
+        for r in EndReason::KNOWN.into_iter().chain([other]) {
             let failed = for_session_end(&r) == DEVICE_FAILED;
             assert_eq!(failed, r.is_device_failure(), "{r}");
+            let trial = tandem_study::TrialEnd::Ended(r.clone());
+            assert_eq!(failed, trial.is_device_failure(), "{r}");
         }
+        assert!(!tandem_study::TrialEnd::Error("device-silent".into()).is_device_failure());
     }
 
     #[test]

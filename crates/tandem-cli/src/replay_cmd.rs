@@ -2,10 +2,11 @@
 
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
+use tandem_recording::write_atomic;
 use tandem_replay::{ClosedLoopOptions, closed_loop_file};
 use tandem_replay::{
     MergeError, Shard, ShardReport, SummaryRow, closed_loop_batch, list_recordings, merge_reports,
-    replay_batch, shard_file_name, write_atomic,
+    replay_batch, shard_file_name,
 };
 use tandem_replay::{ReplayOptions, fit_file, replay_file};
 use tandem_report::{counterfactual_csv, counterfactual_markdown, summary_csv};

@@ -21,7 +21,9 @@
 //! each written and read in one place, tolerant of the keys of other versions.
 //!
 //! [`load_scene`] reads a scene and its meshes from disk (with the limits on mesh paths and
-//! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader.
+//! sizes) for the recorder's callers: `tandem run`, `tandem plan`, the study loader;
+//! [`write_atomic`] writes a file whole (manifests, reports), so that a crash leaves the old
+//! one or the new one.
 //!
 //! # The recording contract
 //!
@@ -55,6 +57,7 @@
 //! holds the closing counters. A recording alone is enough to rebuild and replay its session;
 //! [`RecordedTick::decode`] gives back the `TickOutput` the stack produced.
 
+mod atomic_write;
 mod loop_timing;
 mod read_ahead;
 mod scene_file;
@@ -63,6 +66,7 @@ mod session_end;
 mod ticks;
 mod trial_labels;
 
+pub use atomic_write::{sync_dir, write_atomic};
 pub use loop_timing::{
     BINS_PER_DECADE, HIST_BINS, HIST_MIN_S, IntervalHistogram, LOOP_TIMING_SCHEMA,
     LOOP_TIMING_TOPIC, LoopTiming,

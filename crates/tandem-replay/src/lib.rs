@@ -27,7 +27,7 @@ mod report;
 pub use batch::{
     ClosedLoopRow, MergeError, RowMetrics, Shard, ShardError, ShardReport, SummaryRow,
     closed_loop_batch, config_digest, list_digest, list_recordings, merge_reports, replay_batch,
-    shard_file_name, write_atomic,
+    shard_file_name,
 };
 pub use closed_loop::{
     ClosedLoopOptions, CounterfactualReport, Fidelity, Intervals, Parting, Range, TrialMetrics,

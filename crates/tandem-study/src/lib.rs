@@ -26,14 +26,14 @@ mod study_runner;
 mod trial_results;
 
 pub use manifest::{
-    Discarded, MANIFEST_FILE_NAME, MANIFEST_FORMAT, Manifest, ManifestError, TrialRecord,
-    TrialStatus, aside_name, is_plain_file_name, sha256_hex, sync_dir, write_atomic,
+    Discarded, MANIFEST_FILE_NAME, MANIFEST_FORMAT, Manifest, ManifestError, TrialEnd, TrialRecord,
+    TrialStatus, aside_name, is_plain_file_name, sha256_hex,
 };
 pub use pattern::{MAX_COMPILED_BYTES, Pattern, PatternError};
 pub use report::{
     Cell, Comparison, ConditionSummary, Excluded, METRICS, Metric, ParticipantRow, RecordingStatus,
     Report, ReportError, ReportOptions, StudyRecording, TrialRow, build_report, build_report_with,
-    is_device_failure, manifests, recorded_metrics, study_recordings,
+    manifests, recorded_metrics, study_recordings,
 };
 pub use sequence::{PlannedTrial, fnv1a64, participant_number, trial_seed};
 pub use study::{Condition, DEFAULT_DURATION_S, Grouping, Order, Study, StudyError, is_safe_name};

@@ -6,9 +6,10 @@
 //! state, never a torn one, and a trial is `finished` only once its recording is on disk.
 
 use crate::sequence::PlannedTrial;
-use serde::{Deserialize, Serialize};
-use std::io::Write as _;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
 use std::path::{Path, PathBuf};
+use tandem_recording::{EndReason, write_atomic};
 
 /// The manifest format tag.
 pub const MANIFEST_FORMAT: &str = "tandem-study-manifest/1";
@@ -27,6 +28,74 @@ pub enum TrialStatus {
     Interrupted,
 }
 
+/// How a trial ended, as its record holds it (`ended_by`): the session's [`EndReason`], or
+/// the error that kept the trial from running.
+///
+/// Written as the text manifests have always held (`goal`, `device-silent`, …, or
+/// `error: <message>`), so that a manifest reads and writes back to the same bytes; a reason
+/// this version does not know is kept as [`EndReason::Other`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum TrialEnd {
+    /// The session ran and ended for this reason.
+    Ended(EndReason),
+    /// The trial could not be run: the runner's error message.
+    Error(String),
+}
+
+impl TrialEnd {
+    /// What precedes an error's message in the text.
+    pub const ERROR_PREFIX: &'static str = "error: ";
+
+    /// The end recorded as `text`: `error: <message>` is an error, any other text a reason.
+    pub fn parse(text: &str) -> TrialEnd {
+        match text.strip_prefix(Self::ERROR_PREFIX) {
+            Some(message) => TrialEnd::Error(message.to_string()),
+            None => TrialEnd::Ended(EndReason::parse(text)),
+        }
+    }
+
+    /// The session's end reason (`None`: the trial did not run).
+    pub fn reason(&self) -> Option<&EndReason> {
+        match self {
+            TrialEnd::Ended(r) => Some(r),
+            TrialEnd::Error(_) => None,
+        }
+    }
+
+    /// The device failed ([`EndReason::is_device_failure`]): the trial is not a result. An
+    /// error is not a device failure.
+    pub fn is_device_failure(&self) -> bool {
+        self.reason().is_some_and(EndReason::is_device_failure)
+    }
+}
+
+impl From<EndReason> for TrialEnd {
+    fn from(r: EndReason) -> TrialEnd {
+        TrialEnd::Ended(r)
+    }
+}
+
+impl fmt::Display for TrialEnd {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TrialEnd::Ended(r) => f.write_str(r.as_str()),
+            TrialEnd::Error(message) => write!(f, "{}{message}", Self::ERROR_PREFIX),
+        }
+    }
+}
+
+impl Serialize for TrialEnd {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for TrialEnd {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<TrialEnd, D::Error> {
+        Ok(TrialEnd::parse(&String::deserialize(d)?))
+    }
+}
+
 /// What happened to one trial of the sequence.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrialRecord {
@@ -42,9 +111,9 @@ pub struct TrialRecord {
     pub practice: bool,
     /// State.
     pub status: TrialStatus,
-    /// How the session ended (`goal`, `duration`, `interrupted`, `device-silent`), once ended.
+    /// How the trial ended (a session's reason, or the error that stopped it), once ended.
     #[serde(default)]
-    pub ended_by: Option<String>,
+    pub ended_by: Option<TrialEnd>,
     /// Goal reached.
     #[serde(default)]
     pub goal_reached: bool,
@@ -268,37 +337,6 @@ pub fn is_plain_file_name(name: &str) -> bool {
         && name != ".."
         && !name.contains(['/', '\\', '\0'])
         && !Path::new(name).is_absolute()
-}
-
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, `fsync`, rename
-/// over `path`, then `fsync` of the folder so the rename itself is durable.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-    }
-    std::fs::rename(&tmp, path)?;
-    sync_dir(dir)
-}
-
-/// `fsync` of a folder (makes renames and creations in it durable; a no-op where folders
-/// cannot be opened).
-pub fn sync_dir(dir: &Path) -> std::io::Result<()> {
-    match std::fs::File::open(dir) {
-        Ok(f) => f.sync_all().or(Ok(())),
-        Err(_) => Ok(()),
-    }
 }
 
 /// Hex SHA-256 of `bytes`.

@@ -10,12 +10,12 @@
 mod classify;
 mod render;
 
-pub use classify::{RecordingStatus, StudyRecording, is_device_failure, study_recordings};
+pub use classify::{RecordingStatus, StudyRecording, study_recordings};
 
-use crate::manifest::{self, Manifest};
+use crate::manifest::{self, Manifest, TrialEnd};
 use crate::study::Study;
 use crate::trial_results::{BlockPosition, block_positions};
-use serde::Serialize;
+use serde::{Serialize, Serializer};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::PoisonError;
@@ -168,8 +168,10 @@ pub struct TrialRow {
     pub file: String,
     /// Seed.
     pub seed: u64,
-    /// How the recorded session ended.
-    pub ended_by: String,
+    /// How the recorded session ended (the manifest's `ended_by`; written `""` when it has
+    /// none).
+    #[serde(serialize_with = "end_text")]
+    pub ended_by: Option<TrialEnd>,
     /// `finished`, or `device-failure` when those are included on request.
     pub status: RecordingStatus,
     /// Block and place in the block of the participant's sequence (`trial_results.csv`).
@@ -180,6 +182,15 @@ pub struct TrialRow {
     pub ended_unix_s: Option<u64>,
     /// Metrics (recorded, or replayed with the variant).
     pub metrics: TrialSummary,
+}
+
+/// A trial's end as its text, `""` for none (the report's JSON wrote a string before the end
+/// was typed).
+fn end_text<S: Serializer>(end: &Option<TrialEnd>, s: S) -> Result<S::Ok, S::Error> {
+    match end {
+        Some(end) => s.collect_str(end),
+        None => s.serialize_str(""),
+    }
 }
 
 /// A recording left out of the summaries, and why.
@@ -374,7 +385,7 @@ struct Job {
     repetition: u32,
     path: PathBuf,
     seed: u64,
-    ended_by: String,
+    ended_by: Option<TrialEnd>,
     status: RecordingStatus,
     block: BlockPosition,
     started_unix_s: Option<u64>,
@@ -549,7 +560,7 @@ fn job(m: &Manifest, r: StudyRecording, path: PathBuf, positions: &[BlockPositio
         repetition: r.repetition,
         path,
         seed: record.map_or(0, |t| t.seed),
-        ended_by: record.and_then(|t| t.ended_by.clone()).unwrap_or_default(),
+        ended_by: record.and_then(|t| t.ended_by.clone()),
         status: r.status,
         block,
         started_unix_s: record.map(|t| t.started_unix_s),

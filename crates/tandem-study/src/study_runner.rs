@@ -17,7 +17,8 @@
 //! - on resume, `running` (the runner died) and `interrupted` records are discarded
 //!   (`.partial-N.mcap`, reason `crashed` / `interrupted`) and their trials run again.
 
-use crate::manifest::{self, Discarded, Manifest, ManifestError, TrialRecord, TrialStatus};
+use crate::manifest::TrialStatus;
+use crate::manifest::{self, Discarded, Manifest, ManifestError, TrialEnd, TrialRecord};
 use crate::{Condition, PlannedTrial, Study, StudyError};
 use std::path::{Path, PathBuf};
 use tandem_recording::{EndReason, TrialLabels};
@@ -466,7 +467,7 @@ impl<'s> StudyRunner<'s> {
             Ok(o) => o,
             Err(source) => {
                 rec.status = TrialStatus::Interrupted;
-                rec.ended_by = Some(format!("error: {source}"));
+                rec.ended_by = Some(TrialEnd::Error(source.to_string()));
                 self.manifest.set_record(rec);
                 self.save()?;
                 return Err(StudyRunError::Trial {
@@ -500,11 +501,11 @@ impl<'s> StudyRunner<'s> {
         std::fs::File::open(record)
             .and_then(|f| f.sync_all())
             .map_err(io("cannot sync", record))?;
-        manifest::sync_dir(&self.dir).map_err(io("cannot sync", &self.dir))?;
+        tandem_recording::sync_dir(&self.dir).map_err(io("cannot sync", &self.dir))?;
         rec.ticks = outcome.ticks;
         rec.duration_s = outcome.duration_s;
         rec.goal_reached = outcome.goal_reached;
-        rec.ended_by = Some(outcome.ended_by.to_string());
+        rec.ended_by = Some(TrialEnd::Ended(outcome.ended_by.clone()));
         rec.sha256 = Some(manifest::sha256_hex(&bytes));
         rec.status = if outcome.interrupted() {
             TrialStatus::Interrupted
@@ -633,6 +634,6 @@ fn move_aside(dir: &Path, file: &str, tag: &str) -> Result<Option<String>, Study
     }
     let to = manifest::aside_name(dir, file, tag);
     std::fs::rename(&p, &to).map_err(io("cannot move aside", &p))?;
-    manifest::sync_dir(dir).map_err(io("cannot sync", dir))?;
+    tandem_recording::sync_dir(dir).map_err(io("cannot sync", dir))?;
     Ok(to.file_name().map(|s| s.to_string_lossy().to_string()))
 }

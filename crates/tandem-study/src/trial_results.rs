@@ -22,6 +22,7 @@
 //! Numbers are written invariant-locale (`.` decimal point, no thousands separator) by
 //! [`CsvTable`].
 
+use crate::manifest::TrialEnd;
 use crate::report::{METRICS, Report, ReportError};
 use crate::sequence::PlannedTrial;
 use crate::study::Grouping;
@@ -93,7 +94,7 @@ struct Row<'a> {
     end_time: Option<u64>,
     repetition: u32,
     seed: u64,
-    ended_by: &'a str,
+    ended_by: Option<&'a TrialEnd>,
     goal_reached: bool,
 }
 
@@ -118,7 +119,7 @@ impl Report {
                 end_time: t.ended_unix_s,
                 repetition: t.repetition,
                 seed: t.seed,
-                ended_by: &t.ended_by,
+                ended_by: t.ended_by.as_ref(),
                 goal_reached: t.metrics.goal_reached,
             };
             table.row(&(row, Report::trial_metrics(t), [&t.file]))?;

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use tandem_model::{BuildOptions, EnvironmentModel};
-use tandem_recording::BuildStamp;
+use tandem_recording::{BuildStamp, EndReason};
 use tandem_runner::{DeviceSpec, RunSpec};
 use tandem_session::OperatorScript;
 use tandem_session::TrialSummary;
@@ -94,7 +94,7 @@ fn finished(p: &PlannedTrial, file: &Path, rep: &tandem_runner::RunReport) -> Tr
         condition: p.condition.clone(),
         practice: p.practice,
         status: TrialStatus::Finished,
-        ended_by: Some(rep.ended_by.to_string()),
+        ended_by: Some(rep.ended_by.clone().into()),
         goal_reached: rep.goal_reached,
         ticks: rep.ticks,
         duration_s: rep.duration_s,
@@ -137,7 +137,7 @@ fn run_participant(
             let rep = record(study, p, &file);
             let mut rec = finished(p, &file, &rep);
             if matches!(kind, Aside::DeviceFailure) {
-                rec.ended_by = Some("device-silent".into());
+                rec.ended_by = Some(EndReason::DeviceSilent.into());
             }
             if matches!(kind, Aside::Crashed) {
                 rec.status = TrialStatus::Running;

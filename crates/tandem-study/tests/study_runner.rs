@@ -10,7 +10,7 @@ use tandem_recording::EndReason;
 use tandem_study::BoxError;
 use tandem_study::{
     Answer, Manifest, Operator, PlannedTrial, Study, StudyEvent, StudyRunConfig, StudyRunError,
-    StudyRunner, StudyStop, TrialOutcome, TrialRun, TrialRunner, TrialStatus,
+    StudyRunner, StudyStop, TrialEnd, TrialOutcome, TrialRun, TrialRunner, TrialStatus,
 };
 
 fn scratch(name: &str) -> PathBuf {
@@ -137,7 +137,7 @@ fn a_sequence_runs_to_the_end_with_synced_recordings_and_their_digests() {
     assert_eq!(m.device, "udp");
     for t in &m.trials {
         assert_eq!(t.status, TrialStatus::Finished);
-        assert_eq!(t.ended_by.as_deref(), Some("goal"));
+        assert_eq!(t.ended_by, Some(TrialEnd::Ended(EndReason::Goal)));
         assert_eq!(t.ticks, 100 + u64::from(t.index));
         let bytes = std::fs::read(root.join("s/P01").join(&t.file)).unwrap();
         assert_eq!(
@@ -207,7 +207,12 @@ fn a_trial_left_running_by_a_dead_runner_is_set_aside_as_crashed() {
     let m = Manifest::load(&mpath).unwrap();
     let t2 = m.record(2).unwrap();
     assert_eq!(t2.status, TrialStatus::Interrupted);
-    assert!(t2.ended_by.as_deref().unwrap().starts_with("error: "));
+    let Some(TrialEnd::Error(message)) = &t2.ended_by else {
+        panic!("{:?}", t2.ended_by);
+    };
+    assert!(message.contains("the scene cannot be loaded"), "{message}");
+    let written = std::fs::read_to_string(&mpath).unwrap();
+    assert!(written.contains("\"ended_by\": \"error: "), "{written}");
     // Now as a runner killed mid-trial leaves it: `running`, a partial file.
     let text = std::fs::read_to_string(&mpath)
         .unwrap()
@@ -253,8 +258,8 @@ fn a_device_failure_is_kept_aside_and_the_same_trial_offered_again() {
         m.discarded[0].file
     );
     assert_eq!(
-        m.record(1).unwrap().ended_by.as_deref(),
-        Some("participant-done")
+        m.record(1).unwrap().ended_by,
+        Some(TrialEnd::Ended(EndReason::ParticipantDone))
     );
     assert_eq!(m.record(1).unwrap().status, TrialStatus::Finished);
 }

@@ -111,7 +111,7 @@ fn run_participant(study: &Study, root: &Path) {
             condition: p.condition.clone(),
             practice: p.practice,
             status: TrialStatus::Finished,
-            ended_by: Some(rep.ended_by.to_string()),
+            ended_by: Some(rep.ended_by.clone().into()),
             goal_reached: rep.goal_reached,
             ticks: rep.ticks,
             duration_s: rep.duration_s,

@@ -2,7 +2,7 @@
 //! the study report (which trials it summarises, which it lists as excluded) and the export
 //! (its `status` column) share.
 
-use crate::manifest::{Manifest, TrialRecord, TrialStatus};
+use crate::manifest::{Manifest, TrialEnd, TrialRecord, TrialStatus};
 use serde::Serialize;
 use tandem_recording::EndReason;
 
@@ -32,22 +32,17 @@ impl RecordingStatus {
         }
     }
 
-    /// The status of a discarded recording from its manifest reason.
+    /// The status of a discarded recording from its manifest reason (`redo…`, `crashed`,
+    /// `interrupted`, `stale`, or the end reason of a device failure).
     pub fn of_discard_reason(reason: &str) -> RecordingStatus {
         if reason == "redo" || reason.starts_with("redo:") {
             RecordingStatus::Redo
-        } else if is_device_failure(reason) {
+        } else if EndReason::parse(reason).is_device_failure() {
             RecordingStatus::DeviceFailure
         } else {
             RecordingStatus::Partial
         }
     }
-}
-
-/// `ended_by` (or a discard reason), as a manifest holds it, says the device failed
-/// ([`EndReason::is_device_failure`]; a text that is no end reason, such as `redo`, does not).
-pub fn is_device_failure(ended_by: &str) -> bool {
-    EndReason::parse(ended_by).is_device_failure()
 }
 
 /// One recording of a participant's folder, classified.
@@ -79,11 +74,11 @@ pub fn study_recordings(m: &Manifest) -> Vec<StudyRecording> {
         .trials
         .iter()
         .map(|t| {
-            let ended_by = t.ended_by.clone().unwrap_or_default();
+            let failed = t.ended_by.as_ref().is_some_and(TrialEnd::is_device_failure);
+            let ended_by = t.ended_by.as_ref().map(ToString::to_string);
+            let ended_by = ended_by.unwrap_or_default();
             let status = match t.status {
-                TrialStatus::Finished if is_device_failure(&ended_by) => {
-                    RecordingStatus::DeviceFailure
-                }
+                TrialStatus::Finished if failed => RecordingStatus::DeviceFailure,
                 TrialStatus::Finished => RecordingStatus::Finished,
                 TrialStatus::Running | TrialStatus::Interrupted => RecordingStatus::Partial,
             };

@@ -7,7 +7,7 @@
 use super::{
     Cell, Comparison, ConditionSummary, METRICS, Metric, Report, ReportError, TrialRow, io,
 };
-use crate::manifest;
+use crate::manifest::TrialEnd;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use tandem_report::{
@@ -92,7 +92,7 @@ struct TrialCsvRow<'a> {
     status: &'a str,
     file: &'a str,
     seed: u64,
-    ended_by: &'a str,
+    ended_by: Option<&'a TrialEnd>,
     goal_reached: bool,
 }
 
@@ -226,7 +226,7 @@ impl Report {
                 status: t.status.as_str(),
                 file: &t.file,
                 seed: t.seed,
-                ended_by: &t.ended_by,
+                ended_by: t.ended_by.as_ref(),
                 goal_reached: t.metrics.goal_reached,
             };
             table.row(&(row, Self::trial_metrics(t)))?;
@@ -574,7 +574,12 @@ impl Report {
         for t in &self.trials {
             s.push_str(&format!(
                 "| {} | {:02} | {} | {} |",
-                t.participant, t.trial, t.condition, t.ended_by
+                t.participant,
+                t.trial,
+                t.condition,
+                t.ended_by
+                    .as_ref()
+                    .map_or(String::new(), ToString::to_string)
             ));
             for m in &METRICS {
                 s.push_str(&format!(" {} |", md_of(m, (m.value)(&t.metrics))));
@@ -728,7 +733,7 @@ impl Report {
             files.push((out.join(format!("{}.svg", m.key)), self.svg(k)?));
         }
         for (p, text) in &files {
-            manifest::write_atomic(p, text.as_bytes()).map_err(io(p))?;
+            tandem_recording::write_atomic(p, text.as_bytes()).map_err(io(p))?;
         }
         Ok(files.into_iter().map(|(p, _)| p).collect())
     }
