@@ -229,7 +229,10 @@ fn free_point(
             Translation3::new(p[0], p[1], p[2]),
             UnitQuaternion::identity(),
         );
-        if m.inside_workspace(shape, &iso) && !m.collides_at(shape, &iso, 0.0) {
+        // At least the planner's clearance from every obstacle: a start or goal closer than
+        // that is not a query the planner may certify a path from.
+        let clearance = PlannerConfig::default().rrt.clearance_epsilon;
+        if m.inside_workspace(shape, &iso) && !m.collides_at(shape, &iso, clearance) {
             return Some(iso);
         }
     }
