@@ -230,15 +230,7 @@ impl<'m> SemanticPlanner<'m> {
         &self,
         req: &PlanRequest<'_>,
     ) -> Result<crate::topological_planner::TopologicalPath> {
-        let excluded = self.excluded_places(req.object);
-        self.topological.plan(&TopologicalQuery {
-            start: pos(&req.from),
-            goal: pos(&req.goal),
-            object_shape: req.object.shape_tag.as_deref(),
-            through: req.through,
-            excluded: &excluded,
-            reach: req.object.shape.bounding_radius(),
-        })
+        self.plan_topological_avoiding(req, &[])
     }
 
     /// Coarse planning that also avoids the places `avoid` (besides those excluded in
