@@ -36,15 +36,22 @@ fn bench(c: &mut Criterion) {
     floor(c);
 }
 
-/// A generated 60 x 40 x 3 m building floor (thousands of wall boxes, some at an angle, 0.8 m
-/// doors): the whole model build with identified places (octree, raster, rooms, passages,
-/// borders, graph). Prints the floor's size once.
+/// The generated 60 x 40 x 3 m building floors: `floor` (thousands of wall boxes, some at an
+/// angle, 0.8 m doors) and `office_floor` (the same size as a cluttered, scanned office: the
+/// issue 39 target of 0.5 s): the whole model build with identified places (parse, octree,
+/// raster, rooms, passages, borders, graph). Prints each floor's size once.
 fn floor(c: &mut Criterion) {
-    let generated = generate(&GeneratorConfig::floor(1));
+    floor_bench(c, "floor_60x40", GeneratorConfig::floor(1));
+    floor_bench(c, "office_floor_60x40", GeneratorConfig::office_floor(1));
+}
+
+/// One generated floor's build, named `{label}/identified`.
+fn floor_bench(c: &mut Criterion, label: &str, cfg: GeneratorConfig) {
+    let generated = generate(&cfg);
     let m = EnvironmentModel::build(generated.parse().unwrap(), &BuildOptions::default()).unwrap();
     let dims = m.free_space.grid_dims();
     println!(
-        "floor: {} obstacles, grid {}x{}x{} (cell {:.3} m), {} octree leaves, {} places, {} borders, {} doors in the truth",
+        "{label}: {} obstacles, grid {}x{}x{} (cell {:.3} m), {} octree leaves, {} places, {} borders, {} doors in the truth",
         m.scene.obstacles.len(),
         dims[0],
         dims[1],
@@ -57,7 +64,7 @@ fn floor(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("build_model");
     g.sample_size(10);
-    g.bench_function("floor_60x40/identified", |b| {
+    g.bench_function(format!("{label}/identified"), |b| {
         b.iter(|| {
             let scene = generated.parse().unwrap();
             black_box(EnvironmentModel::build(scene, &BuildOptions::default()).unwrap())

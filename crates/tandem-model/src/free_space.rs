@@ -243,7 +243,7 @@ impl FreeSpace {
         Vector3::from_fn(|i, _| e[i] / f64::from(1u32 << self.depths[i]))
     }
 
-    /// Minimum cells per axis: the dimensions of [`FreeSpace::rasterize`]'s grid.
+    /// Minimum cells per axis: the dimensions of [`FreeSpace::rasterize_open`]'s grid.
     pub fn grid_dims(&self) -> [usize; 3] {
         self.depths.map(|d| 1usize << d)
     }
@@ -362,29 +362,29 @@ impl FreeSpace {
     }
 
     /// Rasterises the leaves onto the uniform grid of minimum cells: the grid's dimensions
-    /// ([`FreeSpace::grid_dims`]) and, in x-fastest order, the class of every grid cell.
-    pub fn rasterize(&self) -> ([usize; 3], Vec<CellClass>) {
+    /// ([`FreeSpace::grid_dims`]) and, in x-fastest order, whether each grid cell is *open*
+    /// (no fixed obstacle touches it: free, or touched only by a moving obstacle's sweep).
+    pub fn rasterize_open(&self) -> ([usize; 3], Vec<bool>) {
         let n = self.grid_dims();
         let size = self.min_cell_size();
-        let mut grid = vec![CellClass::Free; n[0] * n[1] * n[2]];
-        for l in &self.leaves {
-            if l.class == CellClass::Free {
-                continue;
-            }
-            let lo = [0, 1, 2].map(|i| {
-                (((l.aabb.mins[i] - self.root.mins[i]) / size[i]).round() as usize).min(n[i])
-            });
-            let hi = [0, 1, 2].map(|i| {
-                (((l.aabb.maxs[i] - self.root.mins[i]) / size[i]).round() as usize).min(n[i])
-            });
+        let mut open = vec![true; n[0] * n[1] * n[2]];
+        // Leaf bounds lie on the grid up to rounding: scaled by the inverse cell size, they
+        // are within far less than half a cell of an integer, rounded by adding a half.
+        let inv = size.map(|s| 1.0 / s);
+        let cell_of = |v: f64, i: usize| {
+            (((v - self.root.mins[i]) * inv[i] + 0.5).max(0.0) as usize).min(n[i])
+        };
+        for l in self.leaves.iter().filter(|l| l.class == CellClass::Fixed) {
+            let lo = [0, 1, 2].map(|i| cell_of(l.aabb.mins[i], i));
+            let hi = [0, 1, 2].map(|i| cell_of(l.aabb.maxs[i], i));
             for z in lo[2]..hi[2] {
                 for y in lo[1]..hi[1] {
-                    grid[(z * n[1] + y) * n[0] + lo[0]..(z * n[1] + y) * n[0] + hi[0]]
-                        .fill(l.class);
+                    let row = (z * n[1] + y) * n[0];
+                    open[row + lo[0]..row + hi[0]].fill(false);
                 }
             }
         }
-        (n, grid)
+        (n, open)
     }
 }
 

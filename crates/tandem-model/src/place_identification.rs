@@ -86,7 +86,7 @@
 
 pub mod fragments;
 
-use crate::free_space::{CellClass, FreeSpace};
+use crate::free_space::FreeSpace;
 use crate::place::{Complexity, Region};
 use crate::scene::IdentificationSpec;
 use fragments::Fragment;
@@ -205,20 +205,7 @@ struct Grid {
 
 impl Grid {
     fn new(n: [usize; 3], open: Vec<bool>) -> Self {
-        let m = n.map(|v| v + 1);
-        let at = |x: usize, y: usize, z: usize| (z * m[1] + y) * m[0] + x;
-        let mut prefix = vec![0u32; m[0] * m[1] * m[2]];
-        for z in 0..n[2] {
-            for y in 0..n[1] {
-                let mut row = 0u32;
-                for x in 0..n[0] {
-                    row += u32::from(!open[(z * n[1] + y) * n[0] + x]);
-                    prefix[at(x + 1, y + 1, z + 1)] =
-                        row + prefix[at(x + 1, y, z + 1)] + prefix[at(x + 1, y + 1, z)]
-                            - prefix[at(x + 1, y, z)];
-                }
-            }
-        }
+        let prefix = blocked_prefix(n, &open, Vec::new());
         Grid { n, open, prefix }
     }
 
@@ -281,6 +268,35 @@ impl Grid {
     fn cells(&self, b: GBox) -> impl Iterator<Item = usize> + '_ {
         self.rows(b).flatten()
     }
+}
+
+/// The 3D prefix sum of blocked cells of raster `open` (dimensions `n`), written into `prefix`
+/// (its memory reused): entry `(x, y, z)` of the `(n + 1)³` array counts the blocked cells
+/// of the box from the origin to `(x, y, z)`. Each layer is summed in 2D, then the layer
+/// below is added to it.
+fn blocked_prefix(n: [usize; 3], open: &[bool], mut prefix: Vec<u32>) -> Vec<u32> {
+    let m = n.map(|v| v + 1);
+    let layer_len = m[0] * m[1];
+    prefix.clear();
+    prefix.resize(layer_len * m[2], 0);
+    for z in 0..n[2] {
+        let (below, rest) = prefix.split_at_mut((z + 1) * layer_len);
+        let (below, layer) = (&below[z * layer_len..], &mut rest[..layer_len]);
+        for y in 0..n[1] {
+            let cells = &open[(z * n[1] + y) * n[0]..][..n[0]];
+            let (before, after) = layer.split_at_mut((y + 1) * m[0]);
+            let (prev, cur) = (&before[y * m[0] + 1..], &mut after[1..m[0]]);
+            let mut row = 0u32;
+            for ((c, p), &o) in cur.iter_mut().zip(prev).zip(cells) {
+                row += u32::from(!o);
+                *c = row + p;
+            }
+        }
+        for (c, b) in layer.iter_mut().zip(below) {
+            *c += b;
+        }
+    }
+    prefix
 }
 
 const ORDERS: [[usize; 3]; 6] = [
@@ -574,9 +590,7 @@ fn enclosed_cells(grid: &Grid, label: &[u32], id: u32, bb: &GBox) -> usize {
 /// Step 1: the open raster, with noise and clutter removed; the cells of clutter seen
 /// through; and a buffer of labels to reuse.
 fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<bool>, Vec<u32>) {
-    let (n, classes) = fs.rasterize();
-    let open: Vec<bool> = classes.iter().map(|c| *c != CellClass::Fixed).collect();
-    drop(classes);
+    let (n, open) = fs.rasterize_open();
     let structure = structure_cells(n, &open);
     let mut probe = Grid::unsummed(n, open);
     let (label, comps) = components(&probe, |i| !probe.open[i] && !structure[i]);
@@ -597,14 +611,13 @@ fn open_cells(fs: &FreeSpace, min_cells: [usize; 3], fit: usize) -> (Grid, Vec<b
         }
     }
     let (label, comps) = components_in(&probe, |i| probe.open[i], label);
+    let void: Vec<bool> = comps
+        .iter()
+        .map(|(_, bb)| (0..3).any(|k| bb.hi[k] - bb.lo[k] < min_cells[k]))
+        .collect();
     let mut open = probe.open;
-    for (i, o) in open.iter_mut().enumerate() {
-        if *o {
-            let bb = comps[label[i] as usize].1;
-            if (0..3).any(|k| bb.hi[k] - bb.lo[k] < min_cells[k]) {
-                *o = false;
-            }
-        }
+    for (o, &l) in open.iter_mut().zip(&label) {
+        *o = *o && !void[l as usize];
     }
     (Grid::new(n, open), seen_through, label)
 }
@@ -770,12 +783,17 @@ fn lattice_rooms(grid: &Grid, rooms: &mut Rooms) {
 /// Step 3: rooms grown from every cell the lattice rooms left uncovered, through uncovered
 /// cells only (so that a box never runs from an uncovered corner through a doorway into a
 /// room already found: an L-shaped room's second arm touches its first, it does not cross
-/// it).
-fn leftover_rooms(grid: &Grid, rooms: &mut Rooms) {
-    let free: Vec<bool> = (0..grid.len())
+/// it). The prefix sum of the uncovered cells is written into `scratch`, returned for reuse.
+fn leftover_rooms(grid: &Grid, rooms: &mut Rooms, scratch: Vec<u32>) -> Vec<u32> {
+    let open: Vec<bool> = (0..grid.len())
         .map(|i| grid.open[i] && !rooms.covered[i])
         .collect();
-    let free = Grid::new(grid.n, free);
+    let prefix = blocked_prefix(grid.n, &open, scratch);
+    let free = Grid {
+        n: grid.n,
+        open,
+        prefix,
+    };
     let mut tried = vec![false; grid.len()];
     let mut accepted: Vec<GBox> = Vec::new();
     for i in 0..grid.len() {
@@ -808,6 +826,7 @@ fn leftover_rooms(grid: &Grid, rooms: &mut Rooms) {
             tried[r].fill(true);
         }
     }
+    free.prefix
 }
 
 /// True if two boxes share a cell.
@@ -827,31 +846,46 @@ fn component_boxes(
     if hole_box(grid, rooms, label, (id, count), &bb) {
         return vec![bb];
     }
-    let mut taken = vec![false; bb.volume()];
-    let local = |i: usize| {
-        let p = grid.coords(i);
-        let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
-        ((p[2] - bb.lo[2]) * e[1] + (p[1] - bb.lo[1])) * e[0] + (p[0] - bb.lo[0])
+    let e = [0, 1, 2].map(|k| bb.hi[k] - bb.lo[k]);
+    // Row `(y, z)` of `bb` from x = `x0`, `len` cells long: in the grid, and in `taken`.
+    let row = |y: usize, z: usize, x0: usize, len: usize| {
+        let g = grid.idx([x0, y, z]);
+        let l = ((z - bb.lo[2]) * e[1] + (y - bb.lo[1])) * e[0] + (x0 - bb.lo[0]);
+        (g..g + len, l..l + len)
     };
+    let mut taken = vec![false; bb.volume()];
     let mut out = Vec::new();
-    for i in grid.cells(bb) {
-        if label[i] != id || taken[local(i)] {
-            continue;
+    for z in bb.lo[2]..bb.hi[2] {
+        for y in bb.lo[1]..bb.hi[1] {
+            for x in bb.lo[0]..bb.hi[0] {
+                let (g, l) = row(y, z, x, 1);
+                if label[g.start] != id || taken[l.start] {
+                    continue;
+                }
+                let free = |t: &GBox| {
+                    (0..3).all(|k| t.lo[k] >= bb.lo[k] && t.hi[k] <= bb.hi[k])
+                        && (t.lo[2]..t.hi[2]).all(|z| {
+                            (t.lo[1]..t.hi[1]).all(|y| {
+                                let (g, l) = row(y, z, t.lo[0], t.hi[0] - t.lo[0]);
+                                label[g].iter().all(|&c| c == id) && !taken[l].contains(&true)
+                            })
+                        })
+                };
+                let seed = [x, y, z];
+                let best = ORDERS
+                    .iter()
+                    .map(|&o| grow_while(&grid.n, seed, o, &free))
+                    .fold(GBox::cell(seed), |a, b| {
+                        if b.volume() > a.volume() { b } else { a }
+                    });
+                for z in best.lo[2]..best.hi[2] {
+                    for y in best.lo[1]..best.hi[1] {
+                        taken[row(y, z, best.lo[0], best.hi[0] - best.lo[0]).1].fill(true);
+                    }
+                }
+                out.push(best);
+            }
         }
-        let free = |t: &GBox| {
-            (0..3).all(|k| t.lo[k] >= bb.lo[k] && t.hi[k] <= bb.hi[k])
-                && grid.cells(*t).all(|c| label[c] == id && !taken[local(c)])
-        };
-        let best = ORDERS
-            .iter()
-            .map(|&o| grow_while(&grid.n, grid.coords(i), o, &free))
-            .fold(GBox::cell(grid.coords(i)), |a, b| {
-                if b.volume() > a.volume() { b } else { a }
-            });
-        for c in grid.cells(best) {
-            taken[local(c)] = true;
-        }
-        out.push(best);
     }
     out
 }
@@ -1104,7 +1138,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     };
     let min_cells = [0, 1, 2].map(|i| cells_of(params.min_extent, i));
     let fit = (params.min_width / size.max()).floor() as usize;
-    let (grid, seen_through, labels) = open_cells(fs, min_cells, fit);
+    let (grid, seen_through, scratch) = open_cells(fs, min_cells, fit);
     let mut rooms = Rooms {
         boxes: Vec::new(),
         covered: vec![false; grid.len()],
@@ -1112,7 +1146,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
         leftover_cells: [0, 1, 2].map(|i| cells_of(params.min_extent.max(params.object_size), i)),
     };
     lattice_rooms(&grid, &mut rooms);
-    leftover_rooms(&grid, &mut rooms);
+    let scratch = leftover_rooms(&grid, &mut rooms, scratch);
     mark_recesses(&grid, &mut rooms);
     let margin = [0, 1, 2].map(|i| (params.margin / size[i]).round() as usize);
     let fits = |b: &GBox, through: &[bool; 3]| {
@@ -1122,7 +1156,7 @@ pub fn identify_places(fs: &FreeSpace, params: &IdentificationParams) -> Vec<Ide
     let holds = |b: &GBox| {
         (0..3).all(|k| (b.hi[k] - b.lo[k]) as f64 * size[k] >= params.min_width.max(size[k]))
     };
-    let ps = passages(&grid, &rooms, margin, (&fits, &holds), labels);
+    let ps = passages(&grid, &rooms, margin, (&fits, &holds), scratch);
     let cluttered = |b: &GBox| grid.cells(*b).any(|c| seen_through[c]);
     let mut room_boxes = rooms.boxes;
     room_boxes.sort();
