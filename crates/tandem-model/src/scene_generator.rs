@@ -349,9 +349,12 @@ pub fn generate(config: &GeneratorConfig) -> GeneratedScene {
         }
     }
     let name = config.scene_name();
+    // A 60 x 40 x 3 m floor at 1024 cells on its longest side has a 1024 x 1024 x 64
+    // identification grid, twice `MAX_IDENTIFICATION_CELLS`: its model could not be built.
+    // Its openings are drawn at least 4.5 cells of 512 wide instead.
     let max_cells = match config.kind {
         GeneratedKind::Rooms | GeneratedKind::Office => 256,
-        GeneratedKind::Floor | GeneratedKind::OfficeFloor => 1024,
+        GeneratedKind::Floor | GeneratedKind::OfficeFloor => 512,
     };
     let mut place = Placement::new(&building);
     place.max_cells = f64::from(max_cells);

@@ -24,7 +24,7 @@ use std::time::Instant;
 use tandem_model::interpolate;
 use tandem_model::scene_generator::{GeneratedKind, GeneratorConfig, GroundTruth, generate};
 use tandem_model::{BuildOptions, EnvironmentModel, Region, SeededRng};
-use tandem_planner::{Plan, PlanRequest, PlannerConfig, SemanticPlanner};
+use tandem_planner::{CollisionChecker, Plan, PlanRequest, PlannerConfig, SemanticPlanner};
 
 struct Args {
     kind: GeneratedKind,
@@ -222,6 +222,7 @@ fn free_point(
     rng: &mut SeededRng,
 ) -> Option<Isometry3<f64>> {
     let boxes = &t.rooms[r].boxes;
+    let checker = CollisionChecker::new(m, shape, 0.0, &PlannerConfig::default().rrt);
     for _ in 0..400 {
         let b = boxes[rng.index(boxes.len())];
         let p: [f64; 3] = [0, 1, 2].map(|k| rng.range(b.min[k], b.max[k]));
@@ -229,10 +230,10 @@ fn free_point(
             Translation3::new(p[0], p[1], p[2]),
             UnitQuaternion::identity(),
         );
-        // At least the planner's clearance from every obstacle: a start or goal closer than
-        // that is not a query the planner may certify a path from.
-        let clearance = PlannerConfig::default().rrt.clearance_epsilon;
-        if m.inside_workspace(shape, &iso) && !m.collides_at(shape, &iso, clearance) {
+        // More than the planner's clearance from every obstacle (the path of no length from
+        // the pose to itself is certified): a start or goal closer than that is not a query
+        // the planner may certify a path from.
+        if checker.segment_free(&iso, &iso) {
             return Some(iso);
         }
     }
@@ -303,9 +304,11 @@ fn plan_pairs(m: &EnvironmentModel, t: &GroundTruth, want: usize, f: &mut Floor,
             Ok(p) if p.success && !first_collision(m, &p, &object.shape) => f.pairs_ok += 1,
             Ok(p) if p.success => f.problems.push(format!("pair R{a}-R{b}: plan collides")),
             Ok(p) => f.problems.push(format!(
-                "pair R{a}-R{b} ({} - {}): plan unsuccessful, {} steps; failed: {}",
+                "pair R{a}-R{b} ({} - {}, {:.3?} to {:.3?}): plan unsuccessful, {} steps; failed: {}",
                 t.rooms[a].name,
                 t.rooms[b].name,
+                from.translation.vector.as_slice(),
+                goal.translation.vector.as_slice(),
                 p.steps.len(),
                 p.steps
                     .iter()

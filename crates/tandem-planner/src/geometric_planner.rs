@@ -367,10 +367,15 @@ pub enum OrientationSampling {
 }
 
 /// The space sampled by a planner: a position region and an orientation law.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SampleSpace {
-    /// Positions are uniform in this box.
+    /// Positions are uniform in this box, unless `parts` is given.
     pub region: Region,
+    /// The boxes of a place that is a union of boxes (an L-shaped room, a corridor network):
+    /// positions are uniform in their union, each box drawn in proportion to its volume, so
+    /// that a search in a long, thin place does not spend its samples in the rooms its
+    /// bounding box takes in. Empty: `region` alone (one draw fewer).
+    pub parts: Vec<Region>,
     /// Orientation law.
     pub orientation: OrientationSampling,
 }
@@ -391,7 +396,7 @@ pub fn uniform_rotation(rng: &mut SeededRng) -> UnitQuaternion<f64> {
 impl SampleSpace {
     /// Draws one configuration (the caller counts it).
     pub fn sample(&self, rng: &mut SeededRng) -> Isometry3<f64> {
-        let r = &self.region;
+        let r = self.position_box(rng);
         let p = Vector3::new(
             rng.range(r.min[0], r.max[0]),
             rng.range(r.min[1], r.max[1]),
@@ -412,6 +417,22 @@ impl SampleSpace {
             OrientationSampling::Uniform => uniform_rotation(rng),
         };
         Isometry3::from_parts(Translation3::from(p), q)
+    }
+
+    /// The box the next position is drawn in: `region`, or one of `parts` by volume.
+    fn position_box(&self, rng: &mut SeededRng) -> &Region {
+        let total: f64 = self.parts.iter().map(Region::volume).sum();
+        if !(total > 0.0) {
+            return &self.region;
+        }
+        let mut t = rng.next_f64() * total;
+        for p in &self.parts {
+            if t < p.volume() {
+                return p;
+            }
+            t -= p.volume();
+        }
+        self.parts.last().unwrap_or(&self.region)
     }
 }
 

@@ -537,6 +537,7 @@ impl Fine {
             .place(self.topo.steps[self.steps.len()].place);
         let space = SampleSpace {
             region: place.region,
+            parts: place.parts.clone(),
             orientation,
         };
         let search = match strategy {

@@ -27,6 +27,7 @@ pub fn plan(
     let checker = CollisionChecker::new(model, &req.object.shape, req.time, &config.rrt);
     let space = SampleSpace {
         region: Region::from_aabb(&model.scene.workspace),
+        parts: Vec::new(),
         orientation: match config.rrt_only_orientation {
             RrtOnlyOrientation::Between => {
                 OrientationSampling::Between(req.from.rotation, req.goal.rotation)

@@ -80,6 +80,7 @@ impl MilestoneSearch {
             };
             let space = SampleSpace {
                 region: self.region,
+                parts: Vec::new(),
                 orientation,
             };
             let q = space.sample(rng);
