@@ -934,7 +934,17 @@ fn finish(
             .map(|(r, i)| i.speed * r.len() as f64)
             .sum();
         let total: f64 = p.intents.iter().map(|(r, _)| r.len() as f64).sum();
-        weighted / total
+        let own = weighted / total;
+        if own < p.gain {
+            // The script's following speed is compliance x speed with compliance at most 1:
+            // an own speed under the gain would slow the replayed following (a constant
+            // profile fitted to bell-shaped movements gives their mean speed, half the peak).
+            warnings.push(format!(
+                "the own movements ({own:.3} m/s) are slower than the following gain ({:.3} m/s): speed = gain, compliance 1",
+                p.gain
+            ));
+        }
+        own.max(p.gain)
     } else {
         warnings.push(
             "no own intent in the recording: speed and compliance cannot be told apart (only their product, the gain, moves the hand); compliance 1 assumed".to_string(),
@@ -950,7 +960,7 @@ fn finish(
     if speed_identified {
         let intents: Vec<(usize, f64)> =
             p.intents.iter().map(|(r, i)| (r.len(), i.speed)).collect();
-        bootstrap.speed = Some(hand_fit::speed_interval(&intents));
+        bootstrap.speed = Some(hand_fit::speed_interval(&intents).at_least(p.gain));
     }
     let predicted = predict(k, &p, model);
     let (r2, rms) = r2_and_rms(&k.v, &predicted);

@@ -37,6 +37,15 @@ pub struct ParamInterval {
 }
 
 impl ParamInterval {
+    /// The interval with both bounds raised to at least `floor` (a parameter the model bounds
+    /// below, such as the speed by the gain).
+    pub fn at_least(self, floor: f64) -> Self {
+        ParamInterval {
+            lo: self.lo.max(floor),
+            hi: self.hi.max(floor),
+        }
+    }
+
     /// Half the interval's width relative to `estimate` (infinite at a zero estimate with a
     /// non-zero width).
     pub fn relative_half_width(&self, estimate: f64) -> f64 {
