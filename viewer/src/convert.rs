@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use tandem_model::{BuildOptions, EnvironmentModel};
 use tandem_recording::ReadAhead;
-use tandem_recording::{RecordedTick, SessionReader};
+use tandem_recording::{RecordedTick, RecordingError, SessionReader};
 use tandem_session::TickOutput;
 use tandem_session::{OutputChannel, TickDecoder};
 
@@ -195,6 +195,7 @@ fn convert_session(
             Ok(Some(t)) => t,
             Ok(None) => break,
             Err(e) => {
+                lg.stats.damaged_file = matches!(e, RecordingError::Damaged { .. });
                 lg.stats.damage.push(format!(
                     "{p}: damaged after {} complete ticks ({e}); the readable part was converted",
                     lg.stats.ticks_read

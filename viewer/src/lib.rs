@@ -220,6 +220,9 @@ pub struct SessionStats {
     /// What could not be read (damaged tail, undecodable messages, missing scene…). The
     /// readable part was converted anyway.
     pub damage: Vec<String>,
+    /// The file itself is damaged (a truncated or corrupt MCAP file: `tandem recover`
+    /// rebuilds a valid one), not only some of its messages.
+    pub damaged_file: bool,
 }
 
 /// What a conversion logged.

@@ -127,6 +127,29 @@ mod tests {
     }
 
     #[test]
+    fn an_export_of_a_damaged_file_ends_with_the_recover_command() {
+        let damaged = tandem_mcap::RecordingError::Damaged {
+            path: "cut.mcap".into(),
+            offset: 100,
+            what: tandem_mcap::Damage::NoFooter { file_len: 100 },
+            messages_before: 3,
+            last_log_time_ns: None,
+        };
+        let e = anyhow::Error::new(tandem_export::ExportError::Damaged {
+            path: "cut.mcap".into(),
+            out: "cut.csv".into(),
+            rows: 3,
+            damage: Box::new(tandem_export::Damage::Recording(damaged)),
+        });
+        let m = message(&e);
+        assert!(m.starts_with("cut.mcap: damaged after 3 rows"), "{m}");
+        assert!(
+            m.ends_with("; rebuild a valid file with: tandem recover cut.mcap FIXED.mcap"),
+            "{m}"
+        );
+    }
+
+    #[test]
     fn session_ends_map_to_codes() {
         let code = |r: EndReason| for_session_end(&r);
         assert_eq!(code(EndReason::Goal), OK);

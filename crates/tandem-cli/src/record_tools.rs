@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use std::path::Path;
+use tandem_export::{Damage, ExportError};
 use tandem_mcap::{RecordingError, info, recover};
 use tandem_recording::{SessionInfo, SessionReader};
 use tandem_replay::DoctorError;
@@ -65,8 +66,9 @@ pub fn recover_hint(path: &Path) -> String {
     )
 }
 
-/// The damaged recording an error is about: a [`RecordingError::Damaged`] among its causes,
-/// or inside the replay, doctor and run errors that show it as their own.
+/// The damaged recording an error is about: a [`RecordingError::Damaged`] among its causes
+/// (an export's damaged file too), or inside the replay, doctor and run errors that show it
+/// as their own.
 pub fn damaged_file(e: &anyhow::Error) -> Option<&Path> {
     e.chain().find_map(|cause| {
         let recording = cause.downcast_ref::<RecordingError>().or_else(|| {
@@ -81,8 +83,13 @@ pub fn damaged_file(e: &anyhow::Error) -> Option<&Path> {
                 _ => None,
             }
         });
-        match recording {
-            Some(RecordingError::Damaged { path, .. }) => Some(path.as_path()),
+        match (recording, cause.downcast_ref::<ExportError>()) {
+            (Some(RecordingError::Damaged { path, .. }), _) => Some(path.as_path()),
+            (_, Some(ExportError::Damaged { path, damage, .. }))
+                if matches!(**damage, Damage::Recording(RecordingError::Damaged { .. })) =>
+            {
+                Some(path.as_path())
+            }
             _ => None,
         }
     })

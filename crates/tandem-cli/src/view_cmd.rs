@@ -115,6 +115,12 @@ fn convert(a: &ViewArgs) -> Result<String> {
     let inputs = expand(&a.inputs)?;
     let stats = tandem_viewer::convert(&inputs, &sink, &opts)?;
     let mut s = stats.summary();
+    for damaged in stats.sessions.iter().filter(|st| st.damaged_file) {
+        s.push_str(&crate::record_tools::recover_hint(std::path::Path::new(
+            &damaged.source,
+        )));
+        s.push('\n');
+    }
     s.push_str(&match &sink {
         Sink::Save(p) => format!(
             "saved {} (open it with `rerun {}`)\n",

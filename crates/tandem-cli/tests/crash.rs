@@ -67,6 +67,29 @@ fn sigkill_mid_session_loses_at_most_one_chunk_interval_and_recover_rebuilds_the
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("tandem recover"), "{err}");
+    // So do an export (of the rows before the damage) and a conversion for Rerun.
+    let o = tandem()
+        .args(["export", "--format", "csv", "--out"])
+        .arg(d.join("tables"))
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("tandem recover"),
+        "{err}"
+    );
+    #[cfg(feature = "viewer")]
+    {
+        let out = ok(&tandem()
+            .arg("view")
+            .arg(&rec)
+            .arg("--save")
+            .arg(d.join("killed.rrd"))
+            .output()
+            .unwrap());
+        assert!(out.contains("tandem recover"), "{out}");
+    }
 
     let fixed = d.join("recovered.mcap");
     let out = ok(&tandem()

@@ -422,7 +422,7 @@ impl SampleSpace {
     /// The box the next position is drawn in: `region`, or one of `parts` by volume.
     fn position_box(&self, rng: &mut SeededRng) -> &Region {
         let total: f64 = self.parts.iter().map(Region::volume).sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return &self.region;
         }
         let mut t = rng.next_f64() * total;
