@@ -104,15 +104,20 @@ mod tests {
         assert_eq!(message(&plain), "top: middle: root");
     }
 
-    #[test]
-    fn a_damaged_recording_ends_with_the_recover_command() {
-        let damaged = tandem_mcap::RecordingError::Damaged {
+    /// `cut.mcap`, cut off after 100 bytes.
+    fn cut_recording() -> tandem_mcap::RecordingError {
+        tandem_mcap::RecordingError::Damaged {
             path: "cut.mcap".into(),
             offset: 100,
             what: tandem_mcap::Damage::NoFooter { file_len: 100 },
             messages_before: 3,
             last_log_time_ns: None,
-        };
+        }
+    }
+
+    #[test]
+    fn a_damaged_recording_ends_with_the_recover_command() {
+        let damaged = cut_recording();
         // The MCAP layer names no command; the CLI adds it, through the replay's error too.
         assert!(!damaged.to_string().contains("tandem"), "{damaged}");
         let e = anyhow::Error::new(tandem_replay::ReplayError::Recording(damaged))
@@ -128,13 +133,7 @@ mod tests {
 
     #[test]
     fn an_export_of_a_damaged_file_ends_with_the_recover_command() {
-        let damaged = tandem_mcap::RecordingError::Damaged {
-            path: "cut.mcap".into(),
-            offset: 100,
-            what: tandem_mcap::Damage::NoFooter { file_len: 100 },
-            messages_before: 3,
-            last_log_time_ns: None,
-        };
+        let damaged = cut_recording();
         let e = anyhow::Error::new(tandem_export::ExportError::Damaged {
             path: "cut.mcap".into(),
             out: "cut.csv".into(),
