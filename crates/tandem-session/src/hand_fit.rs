@@ -45,8 +45,10 @@
 //! intervals, and the draws a counterfactual's seeded runs sample.
 
 mod bootstrap;
+mod consensus;
 
 pub use bootstrap::{Bootstrap, BootstrapInput, DRAWS, ParamInterval, bootstrap, speed_interval};
+pub use consensus::{Consensus, ConsensusInput, consensus, consensus_peaks};
 
 use nalgebra::Vector3;
 use serde::Serialize;

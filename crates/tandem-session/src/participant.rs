@@ -48,7 +48,9 @@
 //!
 //! Everything is a deterministic function of the samples (no RNG, no clock).
 
-use crate::hand_fit::{self, BootstrapInput, ChoiceInput, Family, FamilyChoice, Stochastic};
+use crate::hand_fit::{
+    self, BootstrapInput, ChoiceInput, ConsensusInput, Family, FamilyChoice, Stochastic,
+};
 use crate::io::PoseMsg;
 use crate::operator::profile_at;
 use crate::script::{
@@ -373,6 +375,24 @@ fn check(samples: &[FitSample], opts: &FitOptions) -> Result<f64, FitError> {
     Ok(median(&mut steps))
 }
 
+impl Kinematics {
+    /// Every `s`-th step (its series taken every `s` steps, its tick `s` times longer).
+    fn every(&self, s: usize) -> Kinematics {
+        let pick = |x: &[Vector3<f64>]| x.iter().step_by(s).copied().collect();
+        Kinematics {
+            dt: self.dt * s as f64,
+            v: pick(&self.v),
+            w: pick(&self.w),
+            g: pick(&self.g),
+            g_raw: pick(&self.g_raw),
+            window: self.window.div_ceil(s),
+            torque: pick(&self.torque),
+            pos: pick(&self.pos),
+            time: self.time.iter().step_by(s).copied().collect(),
+        }
+    }
+}
+
 fn kinematics(samples: &[FitSample], opts: &FitOptions) -> Result<Kinematics, FitError> {
     let dt = check(samples, opts)?;
     let limit = opts.force_limit.max(1e-9);
@@ -572,6 +592,9 @@ fn targets(model: &EnvironmentModel) -> Vec<(FittedTarget, Vector3<f64>)> {
     borders.chain(places).collect()
 }
 
+/// Consensus starts of the delay and gain the fit tries besides the first ([`best_start`]).
+const CONSENSUS_STARTS: usize = 3;
+
 /// The best target, mode and speed of the intent over `steps`: (target, ignore, speed, sse).
 fn fit_intent(
     k: &Kinematics,
@@ -732,6 +755,101 @@ fn follow_rounds(
     (lag, gain, own)
 }
 
+/// The delay, gain and own-motion steps of the best start: the steps still or along the force
+/// (`along`), and up to [`CONSENSUS_STARTS`] delays and gains many steps agree with
+/// ([`hand_fit::consensus_peaks`]), which own movements cannot pull when they make most of
+/// the recording. A consensus start within 5 % of the first's gain is not tried. The starts
+/// are compared on the steps taken every 10 ms ([`Kinematics::every`]): each runs its rounds
+/// there, and the best has the least squared error of following and intents
+/// ([`start_error`]; the first on a tie). A consensus start that wins with a gain more than
+/// 5 % from the first's runs its rounds again on every step, from its delay and gain.
+fn best_start(
+    k: &Kinematics,
+    (max_lag, noise): (usize, f64),
+    along: &[bool],
+    candidates: &[(FittedTarget, Vector3<f64>)],
+) -> (usize, f64, Vec<bool>) {
+    let first = follow_rounds(k, max_lag, noise, along.to_vec());
+    let input = ConsensusInput {
+        v: &k.v,
+        g: &k.g,
+        noise,
+        max_lag,
+        dt: k.dt,
+    };
+    let peaks: Vec<_> = hand_fit::consensus_peaks(&input, CONSENSUS_STARTS)
+        .into_iter()
+        .filter(|c| (c.gain - first.1).abs() > 0.05 * first.1.abs())
+        .collect();
+    if peaks.is_empty() {
+        return first;
+    }
+    let s = window_ticks(k.dt, 0.01);
+    let kd = k.every(s);
+    let coarse = |lag: usize| (lag + s / 2) / s;
+    let every_own: Vec<bool> = first.2.iter().step_by(s).copied().collect();
+    let mut best = (
+        None,
+        start_error(&kd, (coarse(first.0), first.1), &every_own, candidates),
+    );
+    let input = ConsensusInput {
+        v: &kd.v,
+        g: &kd.g,
+        max_lag: coarse(max_lag),
+        dt: kd.dt,
+        ..input
+    };
+    for c in peaks {
+        let agree = (0..kd.v.len())
+            .map(|i| input.agrees(i, coarse(c.lag), c.gain))
+            .collect();
+        let (lag, gain, own) = follow_rounds(&kd, coarse(max_lag), noise, agree);
+        let e = start_error(&kd, (lag, gain), &own, candidates);
+        if e < best.1 {
+            best = (Some((lag * s, gain)), e);
+        }
+    }
+    match best.0 {
+        // A start that ends at the first's gain is the first (its delay found on every step).
+        Some((lag, gain)) if (gain - first.1).abs() > 0.05 * first.1.abs() => {
+            let follow = own_motion(k, lag, gain, noise).iter().map(|o| !o).collect();
+            follow_rounds(k, max_lag, noise, follow)
+        }
+        _ => first,
+    }
+}
+
+/// Squared error of following at `(lag, gain)` outside `own`, plus that of the best intent
+/// over each of its runs (constant speed or minimum jerk).
+fn start_error(
+    k: &Kinematics,
+    (lag, gain): (usize, f64),
+    own: &[bool],
+    candidates: &[(FittedTarget, Vector3<f64>)],
+) -> f64 {
+    let follow = |r: Range<usize>| -> f64 {
+        r.map(|i| (k.v[i] - felt(&k.g, i, lag) * gain).norm_squared())
+            .sum()
+    };
+    let mut sse = 0.0;
+    let mut last = 0;
+    for r in runs(own) {
+        sse += follow(last..r.start);
+        last = r.end;
+        sse += match fit_intent(k, r.clone(), lag, gain, candidates) {
+            None => follow(r),
+            Some((target, ignore, speed, constant)) => {
+                let centre = candidates.iter().find(|(t, _)| *t == target).map(|c| c.1);
+                let jerk = centre.map_or(f64::INFINITY, |c| {
+                    fit_jerk(k, &r, (ignore, speed), &c, (lag, gain)).1
+                });
+                constant.min(jerk)
+            }
+        };
+    }
+    sse + follow(last..k.v.len())
+}
+
 /// Averages every per-step series of `k` over `m` steps.
 fn smooth(k: &mut Kinematics, m: usize) {
     k.window = m;
@@ -768,7 +886,8 @@ pub fn fit_participant(
     let noise = hand_fit::window_noise(&stochastic, sigma, k.dt, m);
     let max_lag = ((opts.max_delay_s / k.dt).round() as usize).min(k.v.len() / 2);
     let along = initial_follow(&k, noise);
-    let (mut lag, mut gain, mut own) = follow_rounds(&k, max_lag, noise, along.clone());
+    let candidates = targets(model);
+    let (mut lag, mut gain, mut own) = best_start(&k, (max_lag, noise), &along, &candidates);
     let limit = opts.force_limit.max(1e-9);
     let follow: Vec<bool> = own.iter().map(|o| !o).collect();
     // The family is chosen on the still or along-the-force ticks, less long own movements
@@ -798,7 +917,6 @@ pub fn fit_participant(
         max_lag,
         dt: k.dt,
     });
-    let candidates = targets(model);
     let fitted: Vec<(Range<usize>, FittedIntent, f64)> = runs(&own)
         .into_iter()
         .filter_map(|r| {
@@ -852,11 +970,11 @@ fn jerk_profile(
 fn fit_jerk(
     k: &Kinematics,
     run: &Range<usize>,
-    intent: &FittedIntent,
+    (ignore, speed): (bool, f64),
     centre: &Vector3<f64>,
     (lag, gain): (usize, f64),
 ) -> (f64, f64) {
-    let base = intent.speed.max(1e-3);
+    let base = speed.max(1e-3);
     (0..=34)
         .map(|j| base * (0.8 + 0.05 * j as f64))
         .map(|speed| {
@@ -864,10 +982,7 @@ fn fit_jerk(
             let sse: f64 = run
                 .clone()
                 .map(|i| {
-                    let mode = (
-                        intent.ignore_guidance,
-                        speed * profile_at(profile, k.time[i]),
-                    );
+                    let mode = (ignore, speed * profile_at(profile, k.time[i]));
                     (k.v[i] - intent_velocity(k, i, centre, mode, (lag, gain))).norm_squared()
                 })
                 .sum();
@@ -888,7 +1003,9 @@ fn choose_profile(
     let centre = |t: &FittedTarget| candidates.iter().find(|(c, _)| c == t).map(|(_, c)| *c);
     let jerk: Vec<Option<(f64, f64)>> = fitted
         .iter()
-        .map(|(r, i, _)| centre(&i.target).map(|c| fit_jerk(k, r, i, &c, fit)))
+        .map(|(r, i, _)| {
+            centre(&i.target).map(|c| fit_jerk(k, r, (i.ignore_guidance, i.speed), &c, fit))
+        })
         .collect();
     let constant: f64 = fitted.iter().map(|(_, _, sse)| sse).sum();
     let minimum: f64 = jerk.iter().map(|j| j.map_or(f64::INFINITY, |j| j.1)).sum();
