@@ -453,36 +453,53 @@ fn felt(g: &[Vector3<f64>], i: usize, lag: usize) -> Vector3<f64> {
     }
 }
 
-/// Least-squares gain of `v` on the felt force at `lag` over the steps `use_step` keeps, and
-/// its residual sum of squares.
-fn gain_at(k: &Kinematics, lag: usize, use_step: &[bool]) -> (f64, f64) {
-    let (mut vg, mut gg, mut vv) = (0.0, 0.0, 0.0);
-    for i in (0..k.v.len()).filter(|&i| use_step[i]) {
-        let f = felt(&k.g, i, lag);
-        vg += k.v[i].dot(&f);
-        gg += f.norm_squared();
-        vv += k.v[i].norm_squared();
+/// Least-squares gains of `v` on the felt force at each of `lags` over the steps `used`
+/// (indices, in order), and their residual sums of squares. Lags are summed four at a time
+/// in one pass over the steps; each lag's sums add its terms in step order, as one lag
+/// alone would.
+fn gains_at(k: &Kinematics, lags: &[usize], used: &[usize], vv: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(lags.len());
+    for chunk in lags.chunks(4) {
+        let mut sums = [(0.0f64, 0.0f64); 4];
+        for &i in used {
+            let v = k.v[i];
+            for (s, &lag) in sums.iter_mut().zip(chunk) {
+                if i >= lag {
+                    let f = k.g[i - lag];
+                    s.0 += v.dot(&f);
+                    s.1 += f.norm_squared();
+                }
+            }
+        }
+        out.extend(sums.iter().take(chunk.len()).map(|&(vg, gg)| {
+            if gg <= 0.0 {
+                (0.0, vv)
+            } else {
+                let gain = vg / gg;
+                (gain, vv - gain * vg)
+            }
+        }));
     }
-    if gg <= 0.0 {
-        return (0.0, vv);
-    }
-    let gain = vg / gg;
-    (gain, vv - gain * vg)
+    out
 }
 
 /// The delay (in steps) with the least residual, coarse then fine, and its gain.
 fn delay_and_gain(k: &Kinematics, max_lag: usize, use_step: &[bool]) -> (usize, f64) {
+    let used: Vec<usize> = (0..k.v.len()).filter(|&i| use_step[i]).collect();
+    let vv: f64 = used.iter().fold(0.0, |acc, &i| acc + k.v[i].norm_squared());
     let coarse = (max_lag / 40).max(1);
-    let best = |lags: &mut dyn Iterator<Item = usize>| {
-        lags.map(|lag| (lag, gain_at(k, lag, use_step)))
+    let best = |lags: Vec<usize>| {
+        let fits = gains_at(k, &lags, &used, vv);
+        lags.into_iter()
+            .zip(fits)
             .min_by(|a, b| a.1.1.total_cmp(&b.1.1).then(a.0.cmp(&b.0)))
             .map(|(lag, (gain, _))| (lag, gain))
             .unwrap_or((0, 0.0))
     };
-    let (rough, _) = best(&mut (0..=max_lag).step_by(coarse));
+    let (rough, _) = best((0..=max_lag).step_by(coarse).collect());
     let lo = rough.saturating_sub(coarse);
     let hi = (rough + coarse).min(max_lag);
-    best(&mut (lo..=hi))
+    best((lo..=hi).collect())
 }
 
 /// Steps whose residual, averaged over a window, stands above the noise: the hand's own
