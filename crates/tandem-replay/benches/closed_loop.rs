@@ -1,5 +1,5 @@
 //! Closed-loop counterfactual speed (issue 36, item 6), a bench command printing figures:
-//! `cargo bench -p tandem-replay --bench closed_loop [-- --minutes M]`.
+//! `cargo bench -p tandem-replay --bench closed_loop [-- --minutes M] [--keep]`.
 //!
 //! Records an M-minute (default 10) 1 kHz trial in environment 1 of a hand that is not
 //! Tandem's operator (second order with a 0.1 s lag, slow enough to take about the whole
@@ -8,7 +8,8 @@
 //! counterfactual and the fidelity run with a variant (the two runs on two threads). Each
 //! figure is the best of three; the machine's core count is printed. The whole process
 //! (`tandem replay --closed-loop`) adds only its start-up: measure it with
-//! `/usr/bin/time -v target/release/tandem replay --closed-loop <the printed recording>`.
+//! `/usr/bin/time -v target/release/tandem replay --closed-loop <the printed recording>`
+//! (`--keep` keeps it; it is removed otherwise).
 #![allow(clippy::unwrap_used, missing_docs, clippy::print_stdout)]
 
 mod common;
@@ -105,5 +106,9 @@ fn main() {
     };
     let (s, _, goal) = time(&path, &opts);
     println!("fit + counterfactual + fidelity run (a variant): {s:.2} s (goal {goal})");
-    std::fs::remove_dir_all(&dir).ok();
+    if args.iter().any(|a| a == "--keep") {
+        println!("kept {}", path.display());
+    } else {
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }
