@@ -609,6 +609,17 @@ fn targets(model: &EnvironmentModel) -> Vec<(FittedTarget, Vector3<f64>)> {
     borders.chain(places).collect()
 }
 
+/// The centre of `target` among the `candidates` ([`targets`]).
+fn centre_of(
+    candidates: &[(FittedTarget, Vector3<f64>)],
+    target: &FittedTarget,
+) -> Option<Vector3<f64>> {
+    candidates
+        .iter()
+        .find(|(t, _)| t == target)
+        .map(|(_, c)| *c)
+}
+
 /// Consensus starts of the delay and gain the fit tries besides the first ([`best_start`]).
 const CONSENSUS_STARTS: usize = 3;
 
@@ -685,14 +696,14 @@ fn refine_run(
     (lag, gain): (usize, f64),
     candidates: &[(FittedTarget, Vector3<f64>)],
 ) -> Range<usize> {
-    let Some((_, centre)) = candidates.iter().find(|(t, _)| *t == fitted.0) else {
+    let Some(centre) = centre_of(candidates, &fitted.0) else {
         return run;
     };
     let w = window_ticks(k.dt, 0.05);
     let n = k.v.len();
     let err = |i: usize, intent: bool| {
         let model = if intent {
-            intent_velocity(k, i, centre, (fitted.1, fitted.2), (lag, gain))
+            intent_velocity(k, i, &centre, (fitted.1, fitted.2), (lag, gain))
         } else {
             felt(&k.g, i, lag) * gain
         };
@@ -787,6 +798,7 @@ fn best_start(
     candidates: &[(FittedTarget, Vector3<f64>)],
 ) -> (usize, f64, Vec<bool>) {
     let first = follow_rounds(k, max_lag, noise, along.to_vec());
+    let off_first = |gain: f64| (gain - first.1).abs() > 0.05 * first.1.abs();
     let input = ConsensusInput {
         v: &k.v,
         g: &k.g,
@@ -796,7 +808,7 @@ fn best_start(
     };
     let peaks: Vec<_> = hand_fit::consensus_peaks(&input, CONSENSUS_STARTS)
         .into_iter()
-        .filter(|c| (c.gain - first.1).abs() > 0.05 * first.1.abs())
+        .filter(|c| off_first(c.gain))
         .collect();
     if peaks.is_empty() {
         return first;
@@ -828,7 +840,7 @@ fn best_start(
     }
     match best.0 {
         // A start that ends at the first's gain is the first (its delay found on every step).
-        Some((lag, gain)) if (gain - first.1).abs() > 0.05 * first.1.abs() => {
+        Some((lag, gain)) if off_first(gain) => {
             let follow = own_motion(k, lag, gain, noise).iter().map(|o| !o).collect();
             follow_rounds(k, max_lag, noise, follow)
         }
@@ -856,8 +868,7 @@ fn start_error(
         sse += match fit_intent(k, r.clone(), lag, gain, candidates) {
             None => follow(r),
             Some((target, ignore, speed, constant)) => {
-                let centre = candidates.iter().find(|(t, _)| *t == target).map(|c| c.1);
-                let jerk = centre.map_or(f64::INFINITY, |c| {
+                let jerk = centre_of(candidates, &target).map_or(f64::INFINITY, |c| {
                     fit_jerk(k, &r, (ignore, speed), &c, (lag, gain)).1
                 });
                 constant.min(jerk)
@@ -1017,7 +1028,7 @@ fn choose_profile(
     fit: (usize, f64),
     candidates: &[(FittedTarget, Vector3<f64>)],
 ) -> Vec<(Range<usize>, FittedIntent)> {
-    let centre = |t: &FittedTarget| candidates.iter().find(|(c, _)| c == t).map(|(_, c)| *c);
+    let centre = |t: &FittedTarget| centre_of(candidates, t);
     let jerk: Vec<Option<(f64, f64)>> = fitted
         .iter()
         .map(|(r, i, _)| {
@@ -1153,7 +1164,7 @@ fn predict(k: &Kinematics, p: &Parts, model: &EnvironmentModel) -> Vec<Vector3<f
         .collect();
     let centres = targets(model);
     for (run, intent) in &p.intents {
-        let Some((_, centre)) = centres.iter().find(|(t, _)| *t == intent.target) else {
+        let Some(centre) = centre_of(&centres, &intent.target) else {
             continue;
         };
         let profile = intent.duration_s.map(|d| (intent.from_time, d));
@@ -1162,7 +1173,7 @@ fn predict(k: &Kinematics, p: &Parts, model: &EnvironmentModel) -> Vec<Vector3<f
                 intent.ignore_guidance,
                 intent.speed * profile_at(profile, k.time[i]),
             );
-            out[i] = intent_velocity(k, i, centre, mode, (p.lag, p.gain));
+            out[i] = intent_velocity(k, i, &centre, mode, (p.lag, p.gain));
         }
     }
     out
